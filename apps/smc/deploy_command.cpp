@@ -80,7 +80,8 @@ int run_deploy_command(const DeployArgs& a) {
   plant::write_log_csv(log_path, s.log);
   nlohmann::json j;
   j["completed"] = s.completed;
-  j["stop_reason"] = s.stop_reason;
+  j["stop_reason"] = s.stop_message;
+  j["stop"] = deploy::stop_reason_token(s.stop_reason);
   j["rms_error_rad"] = s.rms_error_rad;
   j["loop_period_p50_ms"] = s.period_p50_ms;
   j["loop_period_p99_ms"] = s.period_p99_ms;
@@ -96,15 +97,15 @@ int run_deploy_command(const DeployArgs& a) {
   std::printf(
       "deploy: %s after %d periods; RMS error %.2f mrad; loop period p50 %.3f ms, p99 %.3f "
       "ms, %d overruns; %d time-outs, %d CRC errors; log %s\n",
-      s.stop_reason.c_str(), s.periods, 1e3 * s.rms_error_rad, s.period_p50_ms, s.period_p99_ms,
+      s.stop_message.c_str(), s.periods, 1e3 * s.rms_error_rad, s.period_p50_ms, s.period_p99_ms,
       s.overruns, s.timeouts, s.crc_errors, log_path.c_str());
-  return s.completed || s.stop_reason == "stopped by the user" ? 0 : 3;
+  return deploy::ended_normally(s.stop_reason) ? 0 : 3;
 }
 
 struct RecordArgs {
   std::string robot = "cool3";
   std::string out = "record.csv";
-  deploy::RecordOptions options;
+  deploy::RecorderOptions options;
 };
 
 int run_record_command(const RecordArgs& a) {
@@ -113,15 +114,16 @@ int run_record_command(const RecordArgs& a) {
   check_output_file("--out", a.out);
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
-  plant::ServoLog log;
-  if (const int rc = on_the_bus([&] { log = deploy::run_record(robot, a.options, g_deploy_stop); }))
+  deploy::RecordSummary rec;
+  if (const int rc = on_the_bus([&] { rec = deploy::run_record(robot, a.options, g_deploy_stop); }))
     return rc;
+  const plant::ServoLog& log = rec.log;
+  const bool complete = rec.stop_reason == deploy::StopReason::kCompleted;
   plant::write_log_csv(a.out, log);
   std::printf("record: %s on %s, %zu samples -> %s%s%s\n", a.options.excitation.c_str(),
               robot.source.c_str(), log.size(), a.out.c_str(),
-              log.metadata.count("stopped") ? "; stopped early: " : "",
-              log.metadata.count("stopped") ? log.metadata.at("stopped").c_str() : "");
-  return log.metadata.count("stopped") ? 3 : 0;
+              complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
+  return complete ? 0 : 3;  // an incomplete recording is not what was asked for
 }
 
 }  // namespace

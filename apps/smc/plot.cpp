@@ -60,9 +60,9 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
     for (const auto& rec : r.records) {
       out << rec.time_s;
       for (size_t j = 0; j < r.joint_names.size(); ++j) {
-        out << ' ' << rec.q_d[j] << ' ' << rec.q[j] << ' ' << rec.goal[j] << ' '
-            << (rec.q[j] - rec.q_d[j]) * 1e3 << ' ' << rec.sliding[j] << ' '
-            << rec.switching_gain[j];
+        out << ' ' << rec.reference_rad[j] << ' ' << rec.position_rad[j] << ' ' << rec.goal_rad[j]
+            << ' ' << (rec.position_rad[j] - rec.reference_rad[j]) * 1e3 << ' '
+            << rec.sliding_rad[j] << ' ' << rec.switching_gain_rad_s2[j];
       }
       out << '\n';
     }

@@ -67,47 +67,21 @@ std::unique_ptr<plant::Trajectory> make_trajectory(const ScenarioArgs& a,
     throw InputError("--amplitude", "",
                      fmt::format("{} rad, expected 0..3.2 rad", a.amplitude_rad));
   }
-  const std::vector<double> center(robot.home_rad);
-  std::vector<double> amplitude(robot.arm.dof(), a.amplitude_rad);
-  for (const std::string& name : a.move_joints) {
-    if (robot.arm.joint_index(name) < 0) {
-      throw InputError("--move-joints", name, "not a joint of " + robot.name);
+  if (plant::is_excitation_kind(a.trajectory)) {
+    plant::ExcitationSpec spec{a.trajectory,     robot.home_rad, {},       a.frequencies_hz,
+                               a.chirp_start_hz, a.chirp_end_hz, a.hold_s, a.duration_s};
+    try {
+      spec.amplitude_rad = plant::excitation_amplitudes(robot.arm, a.amplitude_rad, a.move_joints);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("--move-joints", "", e.what());
     }
-  }
-  if (!a.move_joints.empty()) {
-    for (int j = 0; j < robot.arm.dof(); ++j) {
-      const auto& names = a.move_joints;
-      if (std::find(names.begin(), names.end(), robot.arm.joints[j].name) == names.end()) {
-        amplitude[j] = 0.0;
-      }
+    if (a.trajectory == "quintic" && !(a.hold_s > 0.0 && std::isfinite(a.hold_s)))
+      throw InputError("--hold", "", fmt::format("{} s, expected > 0", a.hold_s));
+    try {
+      return plant::make_excitation(spec);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("--trajectory", "", e.what());
     }
-  }
-  const double ramp = std::min(0.5, a.duration_s / 4.0);
-  try {
-    if (a.trajectory == "multisine") {
-      return plant::make_multisine({center, amplitude, a.frequencies_hz, a.duration_s, ramp});
-    }
-    if (a.trajectory == "chirp") {
-      return plant::make_chirp(
-          {center, amplitude, a.chirp_start_hz, a.chirp_end_hz, a.duration_s, ramp});
-    }
-    if (a.trajectory == "steps")
-      return plant::make_steps({center, amplitude, a.hold_s, a.duration_s});
-    if (a.trajectory == "quintic") {
-      // Point to point from home to home + A, home - A, ... and back to home, one `--hold`
-      // per segment, as many segments as fit in `--duration` (at least two).
-      if (!(a.hold_s > 0.0 && std::isfinite(a.hold_s)))
-        throw InputError("--hold", "", fmt::format("{} s, expected > 0", a.hold_s));
-      const int segments = std::max(2, static_cast<int>(std::floor(a.duration_s / a.hold_s)));
-      std::vector<std::vector<double>> waypoints(static_cast<size_t>(segments) + 1, center);
-      for (int k = 1; k < segments; ++k) {
-        for (size_t j = 0; j < center.size(); ++j)
-          waypoints[static_cast<size_t>(k)][j] += (k % 2 ? 1.0 : -1.0) * amplitude[j];
-      }
-      return plant::make_quintic({waypoints, a.hold_s});
-    }
-  } catch (const std::invalid_argument& e) {
-    throw InputError("--trajectory", "", e.what());
   }
   if (!std::filesystem::exists(a.trajectory)) {
     throw InputError(
@@ -148,16 +122,12 @@ Scenario build_scenario(const ScenarioArgs& a, double default_payload_scale) {
                      fmt::format("{} joints, the robot has {}", sc.trajectory->dof(), n));
   }
   // A goal or reference beyond the joint limits is refused before anything moves.
-  plant::JointVectord lowest, highest;
-  sc.trajectory->bounds(0.001, lowest, highest);
-  for (int j = 0; j < n; ++j) {
-    const auto& joint = sc.nominal.arm.joints[j];
-    if (lowest[j] < joint.lower_rad - 1e-9 || highest[j] > joint.upper_rad + 1e-9) {
-      throw InputError("--trajectory", joint.name,
-                       fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
-                                   "[{:.3f}, {:.3f}] rad",
-                                   lowest[j], highest[j], joint.lower_rad, joint.upper_rad));
-    }
+  if (const auto v = plant::find_limit_violation(*sc.trajectory, sc.nominal.arm)) {
+    const auto& joint = sc.nominal.arm.joints[static_cast<size_t>(v->joint)];
+    throw InputError("--trajectory", joint.name,
+                     fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
+                                 "[{:.3f}, {:.3f}] rad",
+                                 v->lowest_rad, v->highest_rad, joint.lower_rad, joint.upper_rad));
   }
   return sc;
 }

@@ -61,7 +61,7 @@ int run_open_loop(const SimulateArgs& a) {
   const int n = robot.arm.dof();
   const plant::PlantModel model(robot, sc.plant);
   const auto wall0 = std::chrono::steady_clock::now();
-  plant::RecordOptions record;
+  plant::OpenLoopOptions record;
   record.sample_period_s = a.sample_period_s;
   for (const std::string& interval : a.torque_off) {
     const auto colon = interval.find(':');
@@ -189,7 +189,7 @@ LoopSetup loop_setup(const std::string& controller, const std::string& gains_fil
     if (f.converter_kind) s.converter = *f.converter_kind;
   }
   // Lookahead: the measurement's age plus half the period the goal is held.
-  s.lookahead_s = plant_options.bus_latency_s + 0.5 * s.control_period_s;
+  s.lookahead_s = control::lookahead_rule_s(plant_options.bus_latency_s, s.control_period_s);
   return s;
 }
 
@@ -275,9 +275,10 @@ void write_closed_loop_csv(const std::string& path, const control::ClosedLoopRes
   for (const auto& rec : r.records) {
     std::vector<double> row{rec.time_s};
     for (size_t j = 0; j < r.joint_names.size(); ++j) {
-      row.insert(row.end(), {rec.goal[j], rec.q_measured[j], rec.duty[j], rec.q_d[j], rec.q[j],
-                             rec.torque_desired[j], rec.torque_motor[j], rec.sliding[j],
-                             rec.switching_gain[j], rec.converter_saturated[j] ? 1.0 : 0.0});
+      row.insert(row.end(), {rec.goal_rad[j], rec.measured_position_rad[j], rec.duty[j],
+                             rec.reference_rad[j], rec.position_rad[j], rec.torque_desired_nm[j],
+                             rec.motor_torque_nm[j], rec.sliding_rad[j],
+                             rec.switching_gain_rad_s2[j], rec.converter_saturated[j] ? 1.0 : 0.0});
     }
     t.rows.push_back(std::move(row));
   }

@@ -172,7 +172,7 @@ nlohmann::json run_job(const tune::TuneJob& job, PreparedJob prepared, const Tun
   for (const auto& j : robot.arm.joints) f.joint_names.push_back(j.name);
   f.gains = s.best_gains;
   f.converter_kind = control::ConverterKind::kDynamic;
-  f.lookahead_s = 0.002 + 0.5 * job.control_period_s;
+  f.lookahead_s = control::lookahead_rule_s(control::kAssumedBusLatencyS, job.control_period_s);
   f.provenance = {{"robot", job.robot},
                   {"job", job.name},
                   {"batch_fingerprint", job_fingerprint(job)},

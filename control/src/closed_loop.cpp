@@ -36,12 +36,8 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
     throw std::invalid_argument(
         fmt::format("trajectory has {} joints, the robot {}", trajectory.dof(), n));
   }
-  if (controller.outputs_torque()) {
-    converter.validate();
-    if (static_cast<int>(converter.joints.size()) != n) {
-      throw std::invalid_argument("converter joint count differs from the robot's");
-    }
-  }
+  const double period = options.control_period_s;
+  ControlLoop loop(model.arm(), controller, converter, period, options.guard);
   ClosedLoopResult result;
   result.controller = std::string(controller.name());
   for (const auto& j : model.arm().joints) result.joint_names.push_back(j.name);
@@ -50,68 +46,49 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
   plant::TrajectorySample ref;
   trajectory.sample(0.0, ref);
   sim.reset(ref.position_rad, JointVectord::Zero(n));
-  controller.reset(ref.position_rad, JointVectord::Zero(n));
+  loop.reset(ref.position_rad, JointVectord::Zero(n));
 
-  const double period = options.control_period_s;
-  MeasurementGuard guard(result.joint_names, period, options.guard);
-  guard.reset(ref.position_rad, JointVectord::Zero(n));
-  ControlInput in;
-  in.previous_torque_nm = JointVectord::Zero(n);
-  ControlOutput out;
-  ConverterOutput conv;
+  LoopMeasurement reading;
+  LoopCommand command;
   JointVectord last_goal = ref.position_rad;
-  // One control period at plant time t_plant with reference `r`: read, guard, control,
-  // convert, write. Returns false when the guard faulted (the goal then holds the last good
-  // position).
+  // One control period at plant time t_plant with reference `r`: read, the loop's step, write.
+  // Returns false when the loop must stop (guard fault): the goal then holds the last good
+  // position.
   auto control_period = [&](double t_plant, double t_traj, const plant::TrajectorySample& r,
                             ClosedLoopRecord* rec) {
     sim.advance_to(t_plant);
     const plant::Measurement& m = sim.measurement();
-    in.time_s = t_plant;
-    in.q_d = r.position_rad;
-    in.qd_d = r.velocity_rad_s;
-    in.qdd_d = r.acceleration_rad_s2;
-    in.q = m.position_rad;
-    in.qd = m.velocity_rad_s;
+    reading.time_s = t_plant;
+    reading.position_rad = m.position_rad;
+    reading.velocity_rad_s = m.velocity_rad_s;
     bool ran = true, ok = true;
-    if (options.inject && !options.inject(t_traj, in.q, in.qd)) {
+    if (options.inject && !options.inject(t_traj, reading.position_rad, reading.velocity_rad_s)) {
       ran = false;  // missed cycle: nothing read, nothing written
       ++result.missed_cycles;
-    } else if (guard.check(in.q, in.qd, r.position_rad) == MeasurementGuard::Verdict::kFault) {
-      ok = false;
-      result.fault = guard.fault();
-      last_goal = in.q;  // hold where the arm was last seen
-      sim.set_goal_positions(last_goal);
     } else {
-      controller.step(in, out);
-      const JointVectord* goal = &out.goal_rad;
-      if (controller.outputs_torque()) {
-        convert_torque(converter, out.torque_nm, in.q, in.qd, out.expected_acceleration_rad_s2,
-                       conv);
-        in.previous_torque_nm = conv.achieved_torque_nm;
-        goal = &conv.goal_rad;
-      }
-      last_goal = *goal;
+      const LoopStatus status = loop.step(r, reading, command);
+      ok = !is_stop(status);
+      if (status == LoopStatus::kFault) result.fault = loop.fault();
+      last_goal = command.goal_rad;
       sim.set_goal_positions(last_goal);
     }
     if (!rec) return ok;
-    rec->goal = last_goal;
-    rec->converter_saturated.setZero(n);
-    rec->torque_desired = JointVectord::Zero(n);
-    rec->sliding = JointVectord::Zero(n);
-    rec->switching_gain = JointVectord::Zero(n);
-    if (ran && ok) {
-      if (controller.outputs_torque()) {
-        rec->converter_saturated = conv.saturated;
-        rec->torque_desired = out.torque_nm;
-      }
-      rec->sliding = out.sliding;
-      rec->switching_gain = out.switching_gain;
+    rec->goal_rad = last_goal;
+    if (ran) {
+      rec->converter_saturated = command.converter_saturated;
+      rec->torque_desired_nm = command.torque_desired_nm;
+      rec->sliding_rad = command.sliding_rad;
+      rec->switching_gain_rad_s2 = command.switching_gain_rad_s2;
+    } else {
+      rec->converter_saturated.setConstant(n, false);
+      rec->torque_desired_nm.setZero(n);
+      rec->sliding_rad.setZero(n);
+      rec->switching_gain_rad_s2.setZero(n);
     }
-    rec->q_d = r.position_rad;
-    rec->q = sim.position_rad();
-    rec->q_measured = in.q;
-    rec->torque_motor = sim.motor_torque_nm();
+    rec->reference_rad = r.position_rad;
+    rec->position_rad = sim.position_rad();
+    rec->measured_position_rad = reading.position_rad;
+    rec->motor_torque_nm = sim.motor_torque_nm();
     rec->duty = sim.duty();
     return ok;
   };
@@ -136,7 +113,7 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
     rec.time_s = t;
     healthy = control_period(t0 + t, t, ref, &rec);
     result.records.push_back(rec);
-    const double worst = (rec.q - rec.q_d).cwiseAbs().maxCoeff();
+    const double worst = (rec.position_rad - rec.reference_rad).cwiseAbs().maxCoeff();
     if (!std::isfinite(worst) || worst > options.divergence_error_rad) {
       result.metrics.diverged = true;
       break;
@@ -148,7 +125,7 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
   const bool diverged = result.metrics.diverged || !healthy;
   result.metrics = compute_metrics(result.records, limits, options.error_band_rad);
   result.metrics.diverged = diverged;
-  result.replaced_readings = guard.replaced_readings();
+  result.replaced_readings = loop.replaced_readings();
   return result;
 }
 
@@ -156,7 +133,7 @@ ClosedLoopMetrics compute_metrics(const std::vector<ClosedLoopRecord>& records,
                                   const std::vector<double>& pwm_limits, double band_rad) {
   ClosedLoopMetrics m;
   if (records.empty()) return m;
-  const int n = static_cast<int>(records.front().q.size());
+  const int n = static_cast<int>(records.front().position_rad.size());
   m.joints.assign(n, JointMetrics{});
   const double count = static_cast<double>(records.size());
   const double duration = records.back().time_s - records.front().time_s;
@@ -167,12 +144,12 @@ ClosedLoopMetrics compute_metrics(const std::vector<ClosedLoopRecord>& records,
     bool outside = false;
     for (int i = 0; i < n; ++i) {
       JointMetrics& j = m.joints[i];
-      const double e = r.q[i] - r.q_d[i];
+      const double e = r.position_rad[i] - r.reference_rad[i];
       j.rms_error_rad += e * e;
       j.max_error_rad = std::max(j.max_error_rad, std::abs(e));
       outside = outside || std::abs(e) > band_rad;
-      if (k > 0) j.tv_cmd_rad_per_s += std::abs(r.goal[i] - records[k - 1].goal[i]);
-      j.mean_abs_torque_nm += std::abs(r.torque_motor[i]);
+      if (k > 0) j.tv_cmd_rad_per_s += std::abs(r.goal_rad[i] - records[k - 1].goal_rad[i]);
+      j.mean_abs_torque_nm += std::abs(r.motor_torque_nm[i]);
       if (std::abs(r.duty[i]) >= pwm_limits[i] - 1e-12) j.pwm_saturation_fraction += 1.0;
       if (r.converter_saturated[i]) j.converter_saturation_fraction += 1.0;
     }

@@ -35,6 +35,10 @@ void ConverterParams::validate() const {
   }
 }
 
+double lookahead_rule_s(double bus_latency_s, double control_period_s) {
+  return bus_latency_s + 0.5 * control_period_s;
+}
+
 ConverterParams make_converter(const plant::RobotDescription& robot, ConverterKind kind,
                                double lookahead_s) {
   ConverterParams p;

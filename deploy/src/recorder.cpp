@@ -16,7 +16,7 @@
 
 namespace smc::deploy {
 
-void RecordOptions::validate() const {
+void RecorderOptions::validate() const {
   validate_port_options(port, baud);
   if (excitation != "multisine" && excitation != "chirp" && excitation != "steps") {
     throw InputError("--excitation", "",
@@ -50,43 +50,31 @@ void RecordOptions::validate() const {
     throw InputError("timeout_budget", "", fmt::format("{}, expected >= 1", timeout_budget));
 }
 
-plant::ServoLog run_record(const plant::RobotDescription& robot, const RecordOptions& o,
-                           const std::atomic<bool>& stop) {
+RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& o,
+                         const std::atomic<bool>& stop) {
   o.validate();
   const int n = robot.arm.dof();
-  std::vector<double> amplitude(n, o.amplitude_rad);
-  for (const auto& name : o.joints) {
-    if (robot.arm.joint_index(name) < 0)
-      throw InputError("--joints", "", "'" + name + "' is not a joint of " + robot.name);
+  plant::ExcitationSpec spec;
+  spec.kind = o.excitation;
+  spec.center_rad = robot.home_rad;
+  try {
+    spec.amplitude_rad = plant::excitation_amplitudes(robot.arm, o.amplitude_rad, o.joints);
+  } catch (const std::invalid_argument& e) {
+    throw InputError("--joints", "", e.what());
   }
-  if (!o.joints.empty()) {
-    for (int j = 0; j < n; ++j) {
-      if (std::find(o.joints.begin(), o.joints.end(), robot.arm.joints[j].name) == o.joints.end())
-        amplitude[j] = 0.0;
-    }
-  }
-  std::unique_ptr<plant::Trajectory> excitation;
-  const double ramp = std::min(0.5, o.duration_s / 4);
-  if (o.excitation == "multisine") {
-    excitation =
-        plant::make_multisine({robot.home_rad, amplitude, o.frequencies_hz, o.duration_s, ramp});
-  } else if (o.excitation == "chirp") {
-    excitation = plant::make_chirp(
-        {robot.home_rad, amplitude, o.chirp_start_hz, o.chirp_end_hz, o.duration_s, ramp});
-  } else {
-    excitation = plant::make_steps({robot.home_rad, amplitude, o.hold_s, o.duration_s});
-  }
-  plant::JointVectord lo, hi;
-  excitation->bounds(0.001, lo, hi);
-  for (int j = 0; j < n; ++j) {
-    if (lo[j] < robot.arm.joints[j].lower_rad || hi[j] > robot.arm.joints[j].upper_rad) {
-      const auto& jt = robot.arm.joints[j];
-      throw InputError(
-          "--amplitude", "",
-          fmt::format("{} rad takes joint {} to {:.3f}..{:.3f} rad, outside its "
-                      "limits {:.3f}..{:.3f} rad",
-                      amplitude[j], jt.name, lo[j], hi[j], jt.lower_rad, jt.upper_rad));
-    }
+  spec.frequencies_hz = o.frequencies_hz;
+  spec.chirp_start_hz = o.chirp_start_hz;
+  spec.chirp_end_hz = o.chirp_end_hz;
+  spec.hold_s = o.hold_s;
+  spec.duration_s = o.duration_s;
+  const std::unique_ptr<plant::Trajectory> excitation = plant::make_excitation(spec);
+  if (const auto v = plant::find_limit_violation(*excitation, robot.arm)) {
+    const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
+    throw InputError("--amplitude", "",
+                     fmt::format("{} rad takes joint {} to {:.3f}..{:.3f} rad, outside its "
+                                 "limits {:.3f}..{:.3f} rad",
+                                 spec.amplitude_rad[static_cast<size_t>(v->joint)], jt.name,
+                                 v->lowest_rad, v->highest_rad, jt.lower_rad, jt.upper_rad));
   }
 
   ServoBus servos(o.port, o.baud, robot);
@@ -102,7 +90,8 @@ plant::ServoLog run_record(const plant::RobotDescription& robot, const RecordOpt
           robot.home_rad},
          2.0});
 
-    plant::ServoLog log;
+    RecordSummary summary;
+    plant::ServoLog& log = summary.log;
     for (const auto& j : robot.arm.joints) log.joint_names.push_back(j.name);
     plant::add_identification_metadata(log, robot);
     log.metadata["source"] = "smc record";
@@ -112,23 +101,28 @@ plant::ServoLog run_record(const plant::RobotDescription& robot, const RecordOpt
     plant::TrajectorySample ref;
     const double move_s = 2.0, total = move_s + excitation->duration_s();
     const auto t0 = std::chrono::steady_clock::now();
-    std::string stop_reason;
     for (long k = 0; static_cast<double>(k) * o.sample_period_s <= total + 1e-9; ++k) {
       const double t = static_cast<double>(k) * o.sample_period_s;
       std::this_thread::sleep_until(t0 +
                                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                         std::chrono::duration<double>(t)));
       if (stop.load()) {
-        stop_reason = "stopped by the user";
+        summary.stop_reason = StopReason::kStoppedByUser;
+        summary.stop_message = "stopped by the user";
         break;
       }
       servos.read(state);
-      if (*std::max_element(state.missing.begin(), state.missing.end()) >= o.timeout_budget) {
-        stop_reason = fmt::format("a servo missed {} replies in a row", o.timeout_budget);
+      const auto worst = std::max_element(state.missing.begin(), state.missing.end());
+      if (*worst >= o.timeout_budget) {
+        summary.stop_reason = StopReason::kMissedReplies;
+        summary.stop_message =
+            fmt::format("servo ID {} missed {} replies in a row",
+                        servos.ids()[static_cast<size_t>(worst - state.missing.begin())], *worst);
         break;
       }
       if (state.alert) {
-        stop_reason = "hardware error: " + servos.hardware_errors();
+        summary.stop_reason = StopReason::kHardwareError;
+        summary.stop_message = "hardware error: " + servos.hardware_errors();
         break;
       }
       if (t < move_s) {
@@ -147,11 +141,14 @@ plant::ServoLog run_record(const plant::RobotDescription& robot, const RecordOpt
       }
       servos.write_goals(ref.position_rad);
     }
-    servos.write_goals(state.position_rad);
-    servos.stop(false);
+    // Hold where the arm is (torque off after a hardware error, as the runtime does).
+    const bool hardware = summary.stop_reason == StopReason::kHardwareError;
+    if (!hardware) servos.write_goals(state.position_rad);
+    servos.stop(hardware);
     guard.release();
-    if (!stop_reason.empty()) log.metadata["stopped"] = stop_reason;
-    return log;
+    if (summary.stop_reason != StopReason::kCompleted)
+      log.metadata["stopped"] = summary.stop_message;
+    return summary;
   } catch (const std::exception& e) {
     guard.switch_off();  // before anything else: the servos must not stay powered
     throw StoppedError(e.what());

@@ -5,14 +5,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 #include <thread>
 
 #include "smc/common/error.h"
+#include "smc/control/control_loop.h"
 #include "smc/control/controller.h"
 #include "smc/control/converter.h"
-#include "smc/control/measurement_guard.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/plant/trajectory.h"
 
@@ -38,212 +37,307 @@ void DeployOptions::validate() const {
     throw InputError("--watchdog", "", fmt::format("{}, expected 0..127", watchdog_20ms));
 }
 
+const char* stop_reason_token(StopReason r) {
+  switch (r) {
+    case StopReason::kCompleted:
+      return "completed";
+    case StopReason::kStoppedByUser:
+      return "stopped_by_user";
+    case StopReason::kMissedReplies:
+      return "missed_replies";
+    case StopReason::kHardwareError:
+      return "hardware_error";
+    case StopReason::kMeasurementFault:
+      return "measurement_fault";
+    case StopReason::kNonFiniteGoal:
+      return "non_finite_goal";
+  }
+  return "unknown";
+}
+
 namespace {
 
 // The multi-sine around home, checked against the joint limits: InputError naming the option.
 std::unique_ptr<plant::Trajectory> make_deploy_sine(const plant::RobotDescription& r,
                                                     const DeployOptions& o) {
-  auto sine =
-      plant::make_multisine({r.home_rad, std::vector<double>(r.arm.dof(), o.amplitude_rad),
-                             o.frequencies_hz, o.duration_s, std::min(0.5, o.duration_s / 4)});
-  plant::JointVectord lo, hi;
-  sine->bounds(0.001, lo, hi);
-  for (int j = 0; j < r.arm.dof(); ++j) {
-    const auto& jt = r.arm.joints[j];
-    if (lo[j] < jt.lower_rad || hi[j] > jt.upper_rad) {
-      throw InputError(
-          "--amplitude", "",
-          fmt::format("{} rad takes joint {} to {:.3f}..{:.3f} rad, outside its "
-                      "limits {:.3f}..{:.3f} rad",
-                      o.amplitude_rad, jt.name, lo[j], hi[j], jt.lower_rad, jt.upper_rad));
-    }
+  plant::ExcitationSpec spec;
+  spec.kind = "multisine";
+  spec.center_rad = r.home_rad;
+  spec.amplitude_rad = plant::excitation_amplitudes(r.arm, o.amplitude_rad, {});
+  spec.frequencies_hz = o.frequencies_hz;
+  spec.duration_s = o.duration_s;
+  auto sine = plant::make_excitation(spec);
+  if (const auto v = plant::find_limit_violation(*sine, r.arm)) {
+    const auto& jt = r.arm.joints[static_cast<size_t>(v->joint)];
+    throw InputError("--amplitude", "",
+                     fmt::format("{} rad takes joint {} to {:.3f}..{:.3f} rad, outside its "
+                                 "limits {:.3f}..{:.3f} rad",
+                                 o.amplitude_rad, jt.name, v->lowest_rad, v->highest_rad,
+                                 jt.lower_rad, jt.upper_rad));
   }
   return sine;
 }
 
-// The reference: a quintic from where the arm is to home in 2 s, then the multi-sine.
-class DeployTrajectory {
- public:
-  DeployTrajectory(const JointVectord& start, const plant::RobotDescription& r,
-                   std::unique_ptr<plant::Trajectory> sine)
-      : move_(plant::make_quintic(
-            {{std::vector<double>(start.data(), start.data() + start.size()), r.home_rad}, 2.0})),
-        sine_(std::move(sine)) {}
-  static constexpr double kMove = 2.0;
-  double duration() const { return kMove + sine_->duration_s(); }
-  void sample(double t, plant::TrajectorySample& out) const {
-    if (t < kMove) {
-      move_->sample(t, out);
-    } else {
-      sine_->sample(t - kMove, out);
-    }
-  }
-
- private:
-  std::unique_ptr<plant::Trajectory> move_, sine_;
-};
+constexpr double kMoveS = 2.0;  // the quintic from where the arm is to home [s]
 
 }  // namespace
 
-DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
-                         const DeployOptions& o, const std::atomic<bool>& stop) {
-  o.validate();
-  const int n = robot.arm.dof();
+struct Runtime::Impl {
+  const control::GainFile& gains;
+  const plant::RobotDescription& robot;
+  DeployOptions options;
+  int n;
+  double period_s;
   std::vector<std::string> names;
-  for (const auto& j : robot.arm.joints) names.push_back(j.name);
-  if (!gains.joint_names.empty() && gains.joint_names != names) {
-    throw std::runtime_error(fmt::format("gain file {} is for {} joints, the robot {} has {}",
-                                         gains.source, gains.joint_names.size(), robot.name, n));
-  }
-  auto controller =
-      control::make_controller(gains.controller, robot, gains.gains, gains.control_period_s);
-  const double period = gains.control_period_s;
-  const control::ConverterParams converter = control::make_converter(
-      robot, control::ConverterKind::kDynamic, gains.lookahead_s.value_or(0.002 + 0.5 * period));
-  std::unique_ptr<plant::Trajectory> sine = make_deploy_sine(robot, o);
+  std::unique_ptr<control::Controller> controller;
+  std::unique_ptr<control::ControlLoop> loop;
+  std::unique_ptr<plant::Trajectory> sine, move;
 
-  ServoBus servos(o.port, o.baud, robot);
-  servos.check();  // throws before anything moves
-  servos.configure();
+  std::unique_ptr<ServoBus> servos;
+  std::unique_ptr<TorqueGuard> torque_guard;
   ServoBus::State state;
+
+  // The loop's workspace, sized before the first period.
+  control::LoopMeasurement reading;
+  control::LoopCommand command;
+  plant::TrajectorySample ref;
+  std::vector<double> goal_v, pos_v, vel_v, duty_v, vin_v, en_v;  // one log row (n each)
+  std::vector<double> periods_ms;                                 // measured loop periods
+  std::chrono::steady_clock::time_point t0, last;
+  long k = 0;  // next period
+  double err_sq = 0.0;
+  long err_count = 0;
+  int stop_servo = -1;  // index of the servo that missed its budget of replies
+  int stop_missed = 0;
+
+  DeploySummary sum;
+  bool running = false;
+
+  Impl(const control::GainFile& g, const plant::RobotDescription& r, const DeployOptions& o)
+      : gains(g), robot(r), options(o), n(r.arm.dof()), period_s(g.control_period_s) {}
+
+  void sample_reference(double t) {
+    if (t < kMoveS) {
+      move->sample(t, ref);
+    } else {
+      sine->sample(t - kMoveS, ref);
+    }
+  }
+  // Ends the run with `reason`; the sentence is made in finish(), outside the loop.
+  bool end(StopReason reason) {
+    sum.stop_reason = reason;
+    running = false;
+    return false;
+  }
+};
+
+Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
+                 const DeployOptions& options)
+    : impl_(std::make_unique<Impl>(gains, robot, options)) {
+  Impl& m = *impl_;
+  m.options.validate();
+  for (const auto& j : robot.arm.joints) m.names.push_back(j.name);
+  if (!gains.joint_names.empty() && gains.joint_names != m.names) {
+    throw std::runtime_error(fmt::format("gain file {} is for {} joints, the robot {} has {}",
+                                         gains.source, gains.joint_names.size(), robot.name, m.n));
+  }
+  m.controller =
+      control::make_controller(gains.controller, robot, gains.gains, gains.control_period_s);
+  const control::ConverterParams converter =
+      control::make_converter(robot, control::ConverterKind::kDynamic,
+                              gains.lookahead_s.value_or(control::lookahead_rule_s(
+                                  control::kAssumedBusLatencyS, m.period_s)));
+  control::GuardOptions guard_options;
+  guard_options.max_bad_cycles = m.options.timeout_budget;  // a missed reply is a replaced reading
+  m.loop = std::make_unique<control::ControlLoop>(robot.arm, *m.controller, converter, m.period_s,
+                                                  guard_options);
+  m.sine = make_deploy_sine(robot, m.options);
+  total_periods_ = static_cast<long>(std::floor((kMoveS + m.sine->duration_s()) / m.period_s));
+
+  // Everything the loop writes, sized now.
+  const auto rows = static_cast<size_t>(total_periods_ + 1);
+  m.periods_ms.reserve(rows);
+  for (const auto& name : m.names) m.sum.log.joint_names.push_back(name);
+  m.sum.log.metadata["source"] = "smc deploy";
+  m.sum.log.metadata["robot"] = robot.source;
+  m.sum.log.metadata["gains"] = gains.source;
+  for (int j = 0; j < m.n; ++j) {
+    m.sum.log.metadata["kp." + m.names[static_cast<size_t>(j)]] =
+        std::to_string(robot.servos[static_cast<size_t>(j)].servo.firmware.p_gain_raw);
+  }
+  m.sum.log.reserve(rows);
+  const auto n = static_cast<size_t>(m.n);
+  m.goal_v.assign(n, 0.0);
+  m.pos_v.assign(n, 0.0);
+  m.vel_v.assign(n, 0.0);
+  m.duty_v.assign(n, 0.0);
+  m.en_v.assign(n, 1.0);
+  m.vin_v.resize(n);
+  for (size_t j = 0; j < n; ++j) m.vin_v[j] = robot.servos[j].servo.supply_voltage_v;
+}
+
+Runtime::~Runtime() = default;
+
+void Runtime::start() {
+  Impl& m = *impl_;
+  m.servos = std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
+  m.servos->check();  // throws before anything moves
+  m.servos->configure();
   for (int attempt = 0; attempt < 10; ++attempt) {
-    servos.read(state);
-    if (std::all_of(state.missing.begin(), state.missing.end(), [](int m) { return m == 0; }))
+    m.servos->read(m.state);
+    if (std::all_of(m.state.missing.begin(), m.state.missing.end(), [](int x) { return x == 0; }))
       break;
-    std::fill(state.missing.begin(), state.missing.end(), 0);
+    std::fill(m.state.missing.begin(), m.state.missing.end(), 0);
     if (attempt == 9) throw std::runtime_error("a servo does not report its position");
   }
-  JointVectord q = state.position_rad, qd = state.velocity_rad_s;
-  TorqueGuard guard(servos);
+  const JointVectord q = m.state.position_rad, qd = m.state.velocity_rad_s;
+  m.torque_guard = std::make_unique<TorqueGuard>(*m.servos);
   try {
-    servos.start(q, o.watchdog_20ms);
-    const std::vector<std::uint8_t>& ids = servos.ids();
-
-    DeploySummary sum;
-    for (const auto& name : names) sum.log.joint_names.push_back(name);
-    sum.log.metadata["source"] = "smc deploy";
-    sum.log.metadata["robot"] = robot.source;
-    sum.log.metadata["gains"] = gains.source;
-    for (int j = 0; j < n; ++j) {
-      sum.log.metadata["kp." + names[j]] =
-          std::to_string(robot.servos[j].servo.firmware.p_gain_raw);
-    }
-    const DeployTrajectory traj(q, robot, std::move(sine));
-    controller->reset(q, qd);
-    control::GuardOptions guard_options;
-    guard_options.max_bad_cycles = o.timeout_budget;  // a missed reply is a replaced reading
-    control::MeasurementGuard reading_guard(names, period, guard_options);
-    reading_guard.reset(q, qd);
-    control::ControlInput in;
-    in.previous_torque_nm = JointVectord::Zero(n);
-    control::ControlOutput out;
-    control::ConverterOutput conv;
-    plant::TrajectorySample ref;
-    std::vector<double> periods_ms;
-    double err_sq = 0.0;
-    long err_count = 0;
-    std::vector<double> goal_v(n), pos_v(n), vel_v(n), duty_v(n, 0.0), vin_v(n), en_v(n, 1.0);
-    for (int j = 0; j < n; ++j) vin_v[j] = robot.servos[j].servo.supply_voltage_v;
-    const auto t0 = std::chrono::steady_clock::now();
-    auto last = t0;
-    sum.stop_reason = "completed";
-    const long total = static_cast<long>(std::floor(traj.duration() / period));
-    for (long k = 0; k <= total; ++k) {
-      std::this_thread::sleep_until(
-          t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                   std::chrono::duration<double>(static_cast<double>(k) * period)));
-      const auto now = std::chrono::steady_clock::now();
-      if (k > 0) {
-        const double ms = std::chrono::duration<double, std::milli>(now - last).count();
-        periods_ms.push_back(ms);
-        if (ms > 1.5e3 * period) ++sum.overruns;
-      }
-      last = now;
-      if (stop.load()) {
-        sum.stop_reason = "stopped by the user";
-        break;
-      }
-      const double t = static_cast<double>(k) * period;
-      servos.read(state);
-      q = state.position_rad;
-      qd = state.velocity_rad_s;
-      const auto worst_it = std::max_element(state.missing.begin(), state.missing.end());
-      if (*worst_it > 0) ++sum.faults;
-      if (*worst_it >= o.timeout_budget) {
-        sum.stop_reason =
-            fmt::format("servo ID {} missed {} replies in a row",
-                        ids[static_cast<size_t>(worst_it - state.missing.begin())], *worst_it);
-        break;
-      }
-      if (state.alert) {
-        sum.stop_reason = "hardware error: " + servos.hardware_errors();
-        break;
-      }
-      // A missing reply is a reading the guard replaces by its prediction (not the stale
-      // value); non-finite values, spikes and a frozen sensor likewise (docs/control.md).
-      for (int j = 0; j < n; ++j) {
-        if (state.missing[static_cast<size_t>(j)] > 0) q[j] = qd[j] = NAN;
-      }
-      traj.sample(t, ref);
-      if (reading_guard.check(q, qd, ref.position_rad) ==
-          control::MeasurementGuard::Verdict::kFault) {
-        sum.stop_reason = "measurement fault: " + reading_guard.fault();
-        break;
-      }
-      in.time_s = t;
-      in.q_d = ref.position_rad;
-      in.qd_d = ref.velocity_rad_s;
-      in.qdd_d = ref.acceleration_rad_s2;
-      in.q = q;
-      in.qd = qd;
-      controller->step(in, out);
-      control::convert_torque(converter, out.torque_nm, q, qd, out.expected_acceleration_rad_s2,
-                              conv);
-      if (!conv.goal_rad.allFinite()) {
-        sum.stop_reason = "non-finite goal";
-        break;
-      }
-      for (int j = 0; j < n; ++j) {
-        const auto& jt = robot.arm.joints[j];
-        if (conv.goal_rad[j] < jt.lower_rad || conv.goal_rad[j] > jt.upper_rad)
-          ++sum.goals_outside_limits;
-      }
-      in.previous_torque_nm = conv.achieved_torque_nm;
-      servos.write_goals(conv.goal_rad);
-      if (t >= DeployTrajectory::kMove + 1.0) {  // the multi-sine, after its fade-in
-        err_sq += (q - ref.position_rad).squaredNorm();
-        err_count += n;
-      }
-      for (int j = 0; j < n; ++j) {
-        goal_v[j] = conv.goal_rad[j];
-        pos_v[j] = q[j];
-        vel_v[j] = qd[j];
-        duty_v[j] = state.duty[j];
-      }
-      sum.log.append(t, goal_v.data(), pos_v.data(), vel_v.data(), duty_v.data(), vin_v.data(),
-                     en_v.data());
-      ++sum.periods;
-    }
-    sum.completed = sum.stop_reason == "completed";
-    // Stop safely: hold where the arm is, or torque off (always after a hardware error).
-    const bool hardware = sum.stop_reason.rfind("hardware error", 0) == 0;
-    if (o.on_stop == OnStop::kHold && !hardware) servos.write_goals(q);
-    servos.stop(o.on_stop == OnStop::kTorqueOff || hardware);
-    guard.release();
-    sum.rms_error_rad = err_count ? std::sqrt(err_sq / static_cast<double>(err_count)) : 0.0;
-    if (!periods_ms.empty()) {
-      std::sort(periods_ms.begin(), periods_ms.end());
-      sum.period_p50_ms = periods_ms[periods_ms.size() / 2];
-      sum.period_p99_ms = periods_ms[std::min(periods_ms.size() - 1, periods_ms.size() * 99 / 100)];
-    }
-    sum.timeouts = servos.timeouts();
-    sum.replaced_readings = reading_guard.replaced_readings();
-    sum.crc_errors = servos.crc_errors();
-    return sum;
+    m.servos->start(q, m.options.watchdog_20ms);
+    m.move = plant::make_quintic(
+        {{std::vector<double>(q.data(), q.data() + q.size()), m.robot.home_rad}, kMoveS});
+    m.loop->reset(q, qd);
+    m.reading.position_rad = q;
+    m.reading.velocity_rad_s = qd;
+    m.sample_reference(0.0);
+    m.command.goal_rad = q;
+    m.sum.stop_reason = StopReason::kCompleted;
+    m.running = true;
+    m.t0 = m.last = std::chrono::steady_clock::now();
   } catch (const std::exception& e) {
-    guard.switch_off();  // before anything else: the servos must not stay powered
+    m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
     throw StoppedError(e.what());
   }
+}
+
+bool Runtime::step(const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  if (!m.running) return false;
+  if (m.k > total_periods_) return m.end(StopReason::kCompleted);
+  try {
+    const long k = m.k++;
+    std::this_thread::sleep_until(
+        m.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                   std::chrono::duration<double>(static_cast<double>(k) * m.period_s)));
+    const auto now = std::chrono::steady_clock::now();
+    if (k > 0) {
+      const double ms = std::chrono::duration<double, std::milli>(now - m.last).count();
+      m.periods_ms.push_back(ms);
+      if (ms > 1.5e3 * m.period_s) ++m.sum.overruns;
+    }
+    m.last = now;
+    if (stop.load()) return m.end(StopReason::kStoppedByUser);
+    const double t = static_cast<double>(k) * m.period_s;
+    m.servos->read(m.state);
+    const auto worst_it = std::max_element(m.state.missing.begin(), m.state.missing.end());
+    if (*worst_it > 0) ++m.sum.faults;
+    if (*worst_it >= m.options.timeout_budget) {
+      m.stop_servo = static_cast<int>(worst_it - m.state.missing.begin());
+      m.stop_missed = *worst_it;
+      return m.end(StopReason::kMissedReplies);
+    }
+    if (m.state.alert) return m.end(StopReason::kHardwareError);
+    // A missing reply is a reading the guard replaces by its prediction (not the stale
+    // value); non-finite values, spikes and a frozen sensor likewise (docs/control.md).
+    m.reading.time_s = t;
+    m.reading.position_rad = m.state.position_rad;
+    m.reading.velocity_rad_s = m.state.velocity_rad_s;
+    for (int j = 0; j < m.n; ++j) {
+      if (m.state.missing[static_cast<size_t>(j)] > 0) {
+        m.reading.position_rad[j] = m.reading.velocity_rad_s[j] = NAN;
+      }
+    }
+    m.sample_reference(t);
+    const control::LoopStatus status = m.loop->step(m.ref, m.reading, m.command);
+    if (status == control::LoopStatus::kFault) return m.end(StopReason::kMeasurementFault);
+    if (status == control::LoopStatus::kNonFiniteGoal) return m.end(StopReason::kNonFiniteGoal);
+    for (int j = 0; j < m.n; ++j) {
+      const auto& jt = m.robot.arm.joints[static_cast<size_t>(j)];
+      if (m.command.goal_rad[j] < jt.lower_rad || m.command.goal_rad[j] > jt.upper_rad)
+        ++m.sum.goals_outside_limits;
+    }
+    m.servos->write_goals(m.command.goal_rad);
+    if (t >= kMoveS + 1.0) {  // the multi-sine, after its fade-in
+      m.err_sq += (m.reading.position_rad - m.ref.position_rad).squaredNorm();
+      m.err_count += m.n;
+    }
+    for (int j = 0; j < m.n; ++j) {
+      const auto js = static_cast<size_t>(j);
+      m.goal_v[js] = m.command.goal_rad[j];
+      m.pos_v[js] = m.reading.position_rad[j];
+      m.vel_v[js] = m.reading.velocity_rad_s[j];
+      m.duty_v[js] = m.state.duty[j];
+    }
+    m.sum.log.append(t, m.goal_v.data(), m.pos_v.data(), m.vel_v.data(), m.duty_v.data(),
+                     m.vin_v.data(), m.en_v.data());
+    ++m.sum.periods;
+    return true;
+  } catch (const std::exception& e) {
+    m.running = false;
+    m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
+    throw StoppedError(e.what());
+  }
+}
+
+DeploySummary Runtime::finish() {
+  Impl& m = *impl_;
+  m.running = false;
+  try {
+    DeploySummary& sum = m.sum;
+    switch (sum.stop_reason) {
+      case StopReason::kCompleted:
+        sum.stop_message = "completed";
+        break;
+      case StopReason::kStoppedByUser:
+        sum.stop_message = "stopped by the user";
+        break;
+      case StopReason::kMissedReplies:
+        sum.stop_message =
+            fmt::format("servo ID {} missed {} replies in a row",
+                        m.servos->ids()[static_cast<size_t>(m.stop_servo)], m.stop_missed);
+        break;
+      case StopReason::kHardwareError:
+        sum.stop_message = "hardware error: " + m.servos->hardware_errors();
+        break;
+      case StopReason::kMeasurementFault:
+        sum.stop_message = "measurement fault: " + m.loop->fault();
+        break;
+      case StopReason::kNonFiniteGoal:
+        sum.stop_message = "non-finite goal";
+        break;
+    }
+    sum.completed = sum.stop_reason == StopReason::kCompleted;
+    // Stop safely: hold where the arm is, or torque off (always after a hardware error).
+    const bool hardware = sum.stop_reason == StopReason::kHardwareError;
+    if (m.options.on_stop == OnStop::kHold && !hardware) {
+      m.servos->write_goals(m.reading.position_rad);
+    }
+    m.servos->stop(m.options.on_stop == OnStop::kTorqueOff || hardware);
+    m.torque_guard->release();
+    sum.rms_error_rad = m.err_count ? std::sqrt(m.err_sq / static_cast<double>(m.err_count)) : 0.0;
+    if (!m.periods_ms.empty()) {
+      std::vector<double>& p = m.periods_ms;
+      std::sort(p.begin(), p.end());
+      sum.period_p50_ms = p[p.size() / 2];
+      sum.period_p99_ms = p[std::min(p.size() - 1, p.size() * 99 / 100)];
+    }
+    sum.timeouts = m.servos->timeouts();
+    sum.replaced_readings = m.loop->replaced_readings();
+    sum.crc_errors = m.servos->crc_errors();
+    return std::move(sum);
+  } catch (const std::exception& e) {
+    m.torque_guard->switch_off();
+    throw StoppedError(e.what());
+  }
+}
+
+DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
+                         const DeployOptions& options, const std::atomic<bool>& stop) {
+  Runtime runtime(gains, robot, options);
+  runtime.start();
+  while (runtime.step(stop)) {
+  }
+  return runtime.finish();
 }
 
 }  // namespace smc::deploy

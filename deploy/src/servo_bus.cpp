@@ -30,6 +30,9 @@ ServoBus::ServoBus(const std::string& port, int baud, const plant::RobotDescript
     ids_.push_back(static_cast<std::uint8_t>(robot.servos[j].bus_id));
     names_.push_back(robot.arm.joints[j].name);
   }
+  replies_.resize(ids_.size());
+  for (dxl::SyncReply& r : replies_) r.packet.params.reserve(64);
+  goal_data_.reserve(4 * ids_.size());
 }
 
 std::optional<std::uint32_t> ServoBus::read_item(std::uint8_t id, x::Item item) {
@@ -133,11 +136,12 @@ void ServoBus::read(State& s) {
     s.position_rad = s.velocity_rad_s = s.duty = plant::JointVectord::Zero(n);
     s.missing.assign(n, 0);
   }
-  const auto replies = bus_.sync_read(x::kPresentPwm.address, 12, ids_);
+  bus_.sync_read(x::kPresentPwm.address, 12, ids_, replies_);
   s.alert = false;
   for (int j = 0; j < n; ++j) {
-    const auto& r = replies[j];
-    if (!r || r->params.size() != 12) {
+    const dxl::SyncReply& reply = replies_[static_cast<size_t>(j)];
+    const dxl::Packet* r = &reply.packet;
+    if (!reply.received || r->params.size() != 12) {
       ++s.missing[j];
       continue;
     }
@@ -152,7 +156,8 @@ void ServoBus::read(State& s) {
 }
 
 void ServoBus::write_goals(const plant::JointVectord& goal) {
-  dxl::Bytes data;
+  dxl::Bytes& data = goal_data_;
+  data.clear();
   for (size_t j = 0; j < ids_.size(); ++j) {
     dxl::append_u32(data, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(
                               goal[static_cast<int>(j)] / robot_.servos[j].servo.rad_per_tick()))));

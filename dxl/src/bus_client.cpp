@@ -2,6 +2,7 @@
 
 #include <array>
 #include <chrono>
+#include <utility>
 
 namespace smc::dxl {
 namespace {
@@ -10,17 +11,37 @@ double now_s() {
 }
 }  // namespace
 
-std::optional<Packet> BusClient::receive(std::uint8_t id, double deadline) {
+namespace {
+constexpr size_t kPendingSlots = 32;  // statuses buffered at most (more than one bus answers)
+constexpr size_t kParamsCapacity = 64;
+}  // namespace
+
+BusClient::BusClient(SerialPort& port, double margin_s)
+    : port_(port), pending_(kPendingSlots), margin_s_(margin_s) {
+  for (Packet& p : pending_) p.params.reserve(kParamsCapacity);
+  scratch_.params.reserve(kParamsCapacity);
+  packet_.reserve(256);
+  params_.reserve(256);
+}
+
+bool BusClient::receive(std::uint8_t id, double deadline, Packet& out) {
   std::array<std::uint8_t, 512> buffer{};
   while (true) {
-    while (auto p = parser_.next()) {
-      if (p->is_status()) pending_.push_back(std::move(*p));
+    while (true) {
+      Packet& slot = pending_count_ < pending_.size() ? pending_[pending_count_] : scratch_;
+      if (!parser_.next(slot)) break;
+      if (slot.is_status() && &slot != &scratch_) ++pending_count_;
     }
-    for (size_t i = 0; i < pending_.size(); ++i) {
+    for (size_t i = 0; i < pending_count_; ++i) {
       if (pending_[i].id == id) {
-        Packet found = std::move(pending_[i]);
-        pending_.erase(pending_.begin() + static_cast<long>(i));
-        return found;
+        out.id = pending_[i].id;
+        out.instruction = pending_[i].instruction;
+        out.error = pending_[i].error;
+        out.params.assign(pending_[i].params.begin(), pending_[i].params.end());
+        // Keep the pool's order (first come, first claimed) without moving buffers out of it.
+        for (size_t k = i; k + 1 < pending_count_; ++k) std::swap(pending_[k], pending_[k + 1]);
+        --pending_count_;
+        return true;
       }
     }
     const double left = deadline - now_s();
@@ -29,7 +50,7 @@ std::optional<Packet> BusClient::receive(std::uint8_t id, double deadline) {
     parser_.feed(std::span<const std::uint8_t>(buffer.data(), n));
   }
   ++timeouts_;
-  return std::nullopt;
+  return false;
 }
 
 std::optional<Packet> BusClient::transact(const Bytes& packet, std::uint8_t id,
@@ -37,7 +58,9 @@ std::optional<Packet> BusClient::transact(const Bytes& packet, std::uint8_t id,
   discard_stale();
   port_.write_all(packet);
   const double t = SerialPort::transfer_time_s(port_.baud(), packet.size() + 11 + reply_params);
-  return receive(id, now_s() + t + margin_s_);
+  Packet p;
+  if (!receive(id, now_s() + t + margin_s_, p)) return std::nullopt;
+  return p;
 }
 
 std::optional<std::uint32_t> BusClient::read(std::uint8_t id, xseries::Item item) {
@@ -60,28 +83,45 @@ std::optional<std::uint8_t> BusClient::write(std::uint8_t id, xseries::Item item
 
 std::vector<std::optional<Packet>> BusClient::sync_read(std::uint16_t address, std::uint16_t length,
                                                         std::span<const std::uint8_t> ids) {
-  const Bytes packet = dxl::sync_read(address, length, ids);
-  discard_stale();
-  port_.write_all(packet);
-  const double t =
-      SerialPort::transfer_time_s(port_.baud(), packet.size() + ids.size() * (11 + length));
-  const double deadline = now_s() + t + margin_s_;
+  std::vector<SyncReply> replies;
+  sync_read(address, length, ids, replies);
   std::vector<std::optional<Packet>> out;
-  for (const std::uint8_t id : ids) out.push_back(receive(id, deadline));
+  for (SyncReply& r : replies) {
+    if (r.received) {
+      out.emplace_back(std::move(r.packet));
+    } else {
+      out.emplace_back(std::nullopt);
+    }
+  }
   return out;
+}
+
+void BusClient::sync_read(std::uint16_t address, std::uint16_t length,
+                          std::span<const std::uint8_t> ids, std::vector<SyncReply>& replies) {
+  sync_read_into(packet_, params_, address, length, ids);
+  discard_stale();
+  port_.write_all(packet_);
+  const double t =
+      SerialPort::transfer_time_s(port_.baud(), packet_.size() + ids.size() * (11 + length));
+  const double deadline = now_s() + t + margin_s_;
+  replies.resize(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    replies[i].received = receive(ids[i], deadline, replies[i].packet);
+  }
 }
 
 void BusClient::discard_stale() {
   // Replies that came too late for their transaction, and half packets, must not be taken for
   // the answers to the next one.
-  pending_.clear();
+  pending_count_ = 0;
   parser_.reset();
   port_.drain_input();
 }
 
 void BusClient::sync_write(std::uint16_t address, std::uint16_t length,
                            std::span<const std::uint8_t> ids, std::span<const std::uint8_t> data) {
-  port_.write_all(dxl::sync_write(address, length, ids, data));
+  sync_write_into(packet_, params_, address, length, ids, data);
+  port_.write_all(packet_);
 }
 
 }  // namespace smc::dxl

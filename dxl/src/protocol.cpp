@@ -81,30 +81,51 @@ Bytes unstuff(std::span<const std::uint8_t> p) {
 }
 
 namespace {
-Bytes encode(std::uint8_t id, const Bytes& payload) {
-  const Bytes stuffed = stuff(payload);
-  const size_t len = stuffed.size() + 2;  // + CRC
-  if (len > 0xFFFF) throw std::invalid_argument("dxl: packet too long");
-  Bytes out(kHeader.begin(), kHeader.end());
+// Header, ID, LEN, then `head` (INST, or INST and the error byte) and `params`, stuffed as
+// they are appended (SPEC §8: an FD after every FF FF FD from INST on), then the CRC.
+void encode_into(Bytes& out, std::uint8_t id, std::span<const std::uint8_t> head,
+                 std::span<const std::uint8_t> params) {
+  out.clear();
+  for (const std::uint8_t b : kHeader) out.push_back(b);  // (insert: a GCC 12 false warning)
   out.push_back(id);
-  append_u16(out, static_cast<std::uint16_t>(len));
-  out.insert(out.end(), stuffed.begin(), stuffed.end());
+  out.push_back(0);  // LEN, set below
+  out.push_back(0);
+  constexpr size_t kFirst = 7;  // INST
+  const auto put = [&](std::uint8_t b) {
+    out.push_back(b);
+    const size_t i = out.size() - 1;
+    if (i >= kFirst + 2 && b == 0xFD && out[i - 1] == 0xFF && out[i - 2] == 0xFF) {
+      out.push_back(0xFD);
+    }
+  };
+  for (const std::uint8_t b : head) put(b);
+  for (const std::uint8_t b : params) put(b);
+  const size_t len = out.size() - kFirst + 2;  // + CRC
+  if (len > 0xFFFF) throw std::invalid_argument("dxl: packet too long");
+  out[5] = static_cast<std::uint8_t>(len & 0xFF);
+  out[6] = static_cast<std::uint8_t>(len >> 8);
   append_u16(out, crc16(out));
-  return out;
 }
 }  // namespace
 
+void encode_instruction_into(Bytes& out, std::uint8_t id, std::uint8_t instruction,
+                             std::span<const std::uint8_t> params) {
+  const std::uint8_t head[1] = {instruction};
+  encode_into(out, id, head, params);
+}
+
 Bytes encode_instruction(std::uint8_t id, std::uint8_t instruction,
                          std::span<const std::uint8_t> params) {
-  Bytes payload{instruction};
-  payload.insert(payload.end(), params.begin(), params.end());
-  return encode(id, payload);
+  Bytes out;
+  encode_instruction_into(out, id, instruction, params);
+  return out;
 }
 
 Bytes encode_status(std::uint8_t id, std::uint8_t error, std::span<const std::uint8_t> params) {
-  Bytes payload{kStatus, error};
-  payload.insert(payload.end(), params.begin(), params.end());
-  return encode(id, payload);
+  const std::uint8_t head[2] = {kStatus, error};
+  Bytes out;
+  encode_into(out, id, head, params);
+  return out;
 }
 
 void append_u16(Bytes& out, std::uint16_t v) {
@@ -147,18 +168,25 @@ Bytes reboot(std::uint8_t id) {
   return encode_instruction(id, kReboot);
 }
 
-Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids) {
-  Bytes p;
+void sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
+                    std::span<const std::uint8_t> ids) {
+  p.clear();
   append_u16(p, address);
   append_u16(p, length);
   p.insert(p.end(), ids.begin(), ids.end());
-  return encode_instruction(kBroadcastId, kSyncRead, p);
+  encode_instruction_into(out, kBroadcastId, kSyncRead, p);
 }
 
-Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
-                 std::span<const std::uint8_t> data) {
+Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids) {
+  Bytes out, scratch;
+  sync_read_into(out, scratch, address, length, ids);
+  return out;
+}
+
+void sync_write_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
+                     std::span<const std::uint8_t> ids, std::span<const std::uint8_t> data) {
   if (data.size() != ids.size() * length) throw std::invalid_argument("dxl: sync_write data size");
-  Bytes p;
+  p.clear();
   append_u16(p, address);
   append_u16(p, length);
   for (size_t i = 0; i < ids.size(); ++i) {
@@ -166,7 +194,18 @@ Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const st
     p.insert(p.end(), data.begin() + static_cast<long>(i * length),
              data.begin() + static_cast<long>((i + 1) * length));
   }
-  return encode_instruction(kBroadcastId, kSyncWrite, p);
+  encode_instruction_into(out, kBroadcastId, kSyncWrite, p);
+}
+
+Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
+                 std::span<const std::uint8_t> data) {
+  Bytes out, scratch;
+  sync_write_into(out, scratch, address, length, ids, data);
+  return out;
+}
+
+StreamParser::StreamParser() {
+  buffer_.reserve(2 * (kMaxPacket + 16));  // a longest packet and a read after it
 }
 
 void StreamParser::feed(std::span<const std::uint8_t> bytes) {
@@ -174,6 +213,12 @@ void StreamParser::feed(std::span<const std::uint8_t> bytes) {
 }
 
 std::optional<Packet> StreamParser::next() {
+  Packet p;
+  if (!next(p)) return std::nullopt;
+  return p;
+}
+
+bool StreamParser::next(Packet& p) {
   while (true) {
     // Find a header; what comes before it is garbage. Without one, keep the last 3 bytes:
     // they may be the start of a header still arriving.
@@ -183,11 +228,11 @@ std::optional<Packet> StreamParser::next() {
         skipped_bytes_ += static_cast<int>(buffer_.size() - 3);
         buffer_.erase(buffer_.begin(), buffer_.end() - 3);
       }
-      return std::nullopt;
+      return false;
     }
     skipped_bytes_ += static_cast<int>(it - buffer_.begin());
     buffer_.erase(buffer_.begin(), it);
-    if (buffer_.size() < 7) return std::nullopt;
+    if (buffer_.size() < 7) return false;
     const size_t len = static_cast<size_t>(buffer_[5]) | (static_cast<size_t>(buffer_[6]) << 8);
     if (len < 3 || len > kMaxPacket) {  // impossible: resynchronise after this header
       ++crc_errors_;
@@ -196,7 +241,7 @@ std::optional<Packet> StreamParser::next() {
       continue;
     }
     const size_t total = 7 + len;
-    if (buffer_.size() < total) return std::nullopt;
+    if (buffer_.size() < total) return false;
     const std::uint16_t stated =
         static_cast<std::uint16_t>(buffer_[total - 2] | (buffer_[total - 1] << 8));
     const std::uint16_t actual = crc16(std::span<const std::uint8_t>(buffer_.data(), total - 2));
@@ -206,20 +251,30 @@ std::optional<Packet> StreamParser::next() {
       buffer_.erase(buffer_.begin());
       continue;
     }
-    Packet p;
+    // Unstuff INST .. last parameter (buffer_[7, total − 2)) straight into the packet.
     p.id = buffer_[4];
-    const Bytes payload = unstuff(std::span<const std::uint8_t>(buffer_.data() + 7, len - 2));
-    buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<long>(total));
-    if (payload.empty()) continue;
-    p.instruction = payload[0];
-    size_t first = 1;
-    if (p.instruction == kStatus) {
-      if (payload.size() < 2) continue;
-      p.error = payload[1];
-      first = 2;
+    p.error = 0;
+    p.params.clear();
+    const size_t begin = 7, end = total - 2;
+    size_t k = 0;  // index in the unstuffed payload
+    bool ok = end > begin;
+    for (size_t i = begin; i < end; ++i, ++k) {
+      const std::uint8_t b = buffer_[i];
+      if (k == 0) {
+        p.instruction = b;
+      } else if (k == 1 && p.instruction == kStatus) {
+        p.error = b;
+      } else {
+        p.params.push_back(b);
+      }
+      if (i >= begin + 2 && b == 0xFD && buffer_[i - 1] == 0xFF && buffer_[i - 2] == 0xFF &&
+          i + 1 < end && buffer_[i + 1] == 0xFD) {
+        ++i;  // drop the stuffing byte
+      }
     }
-    p.params.assign(payload.begin() + static_cast<long>(first), payload.end());
-    return p;
+    if (ok && p.instruction == kStatus && k < 2) ok = false;
+    buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<long>(total));
+    if (ok) return true;
   }
 }
 

@@ -20,6 +20,17 @@ void ServoLog::append(double t_s, const double* goal, const double* position,
   }
 }
 
+void ServoLog::reserve(size_t samples) {
+  if (joints.size() != joint_names.size()) joints.resize(joint_names.size());
+  time_s.reserve(samples);
+  for (JointChannels& ch : joints) {
+    for (std::vector<double>* v : {&ch.goal_rad, &ch.position_rad, &ch.velocity_rad_s, &ch.duty,
+                                   &ch.supply_voltage_v, &ch.torque_enable}) {
+      v->reserve(samples);
+    }
+  }
+}
+
 std::string format_log_csv(const ServoLog& log) {
   CsvTable table;
   table.metadata = log.metadata;

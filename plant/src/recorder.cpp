@@ -37,7 +37,7 @@ void add_identification_metadata(ServoLog& log, const RobotDescription& robot) {
 }
 
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
-                          const RecordOptions& options) {
+                          const OpenLoopOptions& options) {
   const double sample_period_s = options.sample_period_s;
   if (!(sample_period_s > 0.0)) throw std::invalid_argument("record_open_loop: period must be > 0");
   const int n = model.dof();

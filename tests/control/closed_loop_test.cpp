@@ -51,10 +51,10 @@ TEST(Metrics, KnownSignals) {
   for (int k = 0; k <= 100; ++k) {
     ClosedLoopRecord r;
     r.time_s = 0.01 * k;
-    r.q_d = JointVectord::Zero(1);
-    r.q = JointVectord::Constant(1, k % 2 ? 0.002 : -0.002);  // |e| = 2 mrad throughout
-    r.goal = JointVectord::Constant(1, k % 2 ? 0.1 : 0.0);    // jumps 0.1 rad every period
-    r.torque_motor = JointVectord::Constant(1, -0.5);
+    r.reference_rad = JointVectord::Zero(1);
+    r.position_rad = JointVectord::Constant(1, k % 2 ? 0.002 : -0.002);  // |e| = 2 mrad throughout
+    r.goal_rad = JointVectord::Constant(1, k % 2 ? 0.1 : 0.0);  // jumps 0.1 rad every period
+    r.motor_torque_nm = JointVectord::Constant(1, -0.5);
     r.duty = JointVectord::Constant(1, k < 10 ? 1.0 : 0.2);
     r.converter_saturated.setZero(1);
     records.push_back(r);

@@ -44,11 +44,12 @@ FaultRun run_faulty(const std::string& controller,
   FaultRun r;
   r.result = run_closed_loop(model, *c, conv, *traj, o);
   for (const auto& rec : r.result.records) {
-    r.all_finite = r.all_finite && rec.goal.allFinite() && rec.torque_desired.allFinite();
+    r.all_finite = r.all_finite && rec.goal_rad.allFinite() && rec.torque_desired_nm.allFinite();
     for (int j = 0; j < 3; ++j) {
       const auto& jt = robot.arm.joints[j];
-      r.worst_limit_violation_rad = std::max(
-          {r.worst_limit_violation_rad, jt.lower_rad - rec.goal[j], rec.goal[j] - jt.upper_rad});
+      r.worst_limit_violation_rad =
+          std::max({r.worst_limit_violation_rad, jt.lower_rad - rec.goal_rad[j],
+                    rec.goal_rad[j] - jt.upper_rad});
     }
   }
   return r;
@@ -106,7 +107,7 @@ TEST(FaultInjection, AServoThatDisappearsStopsTheRunHoldingItsLastPosition) {
   EXPECT_TRUE(r.all_finite);
   EXPECT_LE(r.worst_limit_violation_rad, 0.0);
   // The hold goal is where the arm is (the prediction of 5 cycles), not a jump.
-  EXPECT_LT((last.goal - last.q).cwiseAbs().maxCoeff(), 0.05);
+  EXPECT_LT((last.goal_rad - last.position_rad).cwiseAbs().maxCoeff(), 0.05);
 }
 
 TEST(FaultInjection, SpikesAreReplacedByThePrediction) {
@@ -165,8 +166,8 @@ double window_rms(const ClosedLoopResult& r, double t0, double t1) {
   long count = 0;
   for (const auto& rec : r.records) {
     if (rec.time_s < t0 || rec.time_s >= t1) continue;
-    sq += (rec.q - rec.q_d).squaredNorm();
-    count += rec.q.size();
+    sq += (rec.position_rad - rec.reference_rad).squaredNorm();
+    count += rec.position_rad.size();
   }
   return count ? std::sqrt(sq / static_cast<double>(count)) : 0.0;
 }

@@ -121,10 +121,10 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
         "[ info ] deploy run %d: %s, RMS %.2f mrad (simulation runner %.2f mrad with 0 latency, "
         "%.2f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
         "periods, %d time-outs, %d CRC errors\n",
-        attempt, s.stop_reason.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high,
+        attempt, s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high,
         1e3 * tick_s, s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
         s.crc_errors);
-    EXPECT_TRUE(s.completed) << s.stop_reason;
+    EXPECT_TRUE(s.completed) << s.stop_message;
     EXPECT_EQ(s.goals_outside_limits, 0);
     EXPECT_GT(s.periods, 3000);
     const bool real_time = s.overruns < s.periods / 100 && s.period_p99_ms < 2.5;
@@ -151,10 +151,10 @@ TEST(Deploy, WithDroppedAndCorruptedRepliesKeepsControlOrStopsSafely) {
   std::printf(
       "[ info ] deploy with 10%% drops and 10%% CRC errors: %s, RMS %.2f mrad, %d time-outs, "
       "%d CRC errors, %d faulty periods of %d\n",
-      s.stop_reason.c_str(), 1e3 * s.rms_error_rad, s.timeouts, s.crc_errors, s.faults, s.periods);
+      s.stop_message.c_str(), 1e3 * s.rms_error_rad, s.timeouts, s.crc_errors, s.faults, s.periods);
   EXPECT_EQ(s.goals_outside_limits, 0);
   EXPECT_GT(s.timeouts, 0);
-  EXPECT_TRUE(s.completed || s.stop_reason.find("missed") != std::string::npos) << s.stop_reason;
+  EXPECT_TRUE(s.completed || s.stop_message.find("missed") != std::string::npos) << s.stop_message;
   EXPECT_LT(bench.bus.plant().position_rad().cwiseAbs().maxCoeff(), 3.2);
 }
 
@@ -168,8 +168,8 @@ TEST(Deploy, HardwareErrorStopsWithItsMessage) {
   const std::atomic<bool> stop{false};
   const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 3.0), stop);
   EXPECT_FALSE(s.completed);
-  EXPECT_NE(s.stop_reason.find("servo ID 3: hardware error status 0x20"), std::string::npos)
-      << s.stop_reason;
+  EXPECT_NE(s.stop_message.find("servo ID 3: hardware error status 0x20"), std::string::npos)
+      << s.stop_message;
 }
 
 TEST(Deploy, RefusesBadSetupsBeforeAnyMotion) {
@@ -315,9 +315,9 @@ TEST(DeployFaults, AServoThatDisappearsStopsTheRunHoldingTheOthers) {
   const std::atomic<bool> stop{false};
   const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 3.0, 5), stop);
   std::printf("[ info ] servo ID 2 gone at 2.5 s: %s after %d periods, %ld readings replaced\n",
-              s.stop_reason.c_str(), s.periods, s.replaced_readings);
+              s.stop_message.c_str(), s.periods, s.replaced_readings);
   EXPECT_FALSE(s.completed);
-  EXPECT_NE(s.stop_reason.find("missed 5 replies in a row"), std::string::npos) << s.stop_reason;
+  EXPECT_NE(s.stop_message.find("missed 5 replies in a row"), std::string::npos) << s.stop_message;
   EXPECT_GT(s.replaced_readings, 0);
   expect_goals_finite_and_within_limits(s, robot);
 }
@@ -333,8 +333,8 @@ TEST(DeployFaults, APositionSpikeIsReplacedAndTheRunGoesOn) {
   const std::atomic<bool> stop{false};
   const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 2.0), stop);
   std::printf("[ info ] 0.5 rad spike of 4 ms: %s, RMS %.2f mrad, %ld readings replaced\n",
-              s.stop_reason.c_str(), 1e3 * s.rms_error_rad, s.replaced_readings);
-  EXPECT_TRUE(s.completed) << s.stop_reason;
+              s.stop_message.c_str(), 1e3 * s.rms_error_rad, s.replaced_readings);
+  EXPECT_TRUE(s.completed) << s.stop_message;
   EXPECT_GE(s.replaced_readings, 1);
   expect_goals_finite_and_within_limits(s, robot);
 }
@@ -352,8 +352,8 @@ TEST(DeployFaults, ALatencyBurstIsRiddenThroughOrStopsSafely) {
   std::printf(
       "[ info ] 6 ms latency burst for 0.4 s: %s, RMS %.2f mrad, %d overruns, %d "
       "time-outs, %ld readings replaced\n",
-      s.stop_reason.c_str(), 1e3 * s.rms_error_rad, s.overruns, s.timeouts, s.replaced_readings);
-  EXPECT_TRUE(s.completed || s.stop_reason.find("missed") != std::string::npos) << s.stop_reason;
+      s.stop_message.c_str(), 1e3 * s.rms_error_rad, s.overruns, s.timeouts, s.replaced_readings);
+  EXPECT_TRUE(s.completed || s.stop_message.find("missed") != std::string::npos) << s.stop_message;
   EXPECT_GT(s.overruns + s.timeouts, 0);  // the burst was felt
   expect_goals_finite_and_within_limits(s, robot);
 }
@@ -363,13 +363,13 @@ TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
   std::vector<identify::FitLog> logs;
   for (const char* excitation : {"multisine", "steps"}) {
     Bench bench(dxl::VirtualBusOptions{}, "pendulum1");
-    RecordOptions o;
+    RecorderOptions o;
     o.port = bench.pty.slave_path;
     o.excitation = excitation;
     o.duration_s = 4.0;
     o.amplitude_rad = 0.6;
     const std::atomic<bool> stop{false};
-    const plant::ServoLog log = run_record(robot, o, stop);
+    const plant::ServoLog log = run_record(robot, o, stop).log;
     ASSERT_GT(log.size(), 700u);
     EXPECT_EQ(log.metadata.at("kp.pendulum"), "400");
     logs.push_back(identify::make_fit_log(identify::resample(log, 0.005), excitation, "pendulum"));
@@ -391,7 +391,7 @@ TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
 TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::atomic<bool> stop{false};
-  RecordOptions o;
+  RecorderOptions o;
   o.port = "/dev/no-such-port";
   o.frequencies_hz = {-1.0};
   try {
@@ -408,7 +408,7 @@ TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {
   faults.overload_joint = 2;
   faults.overload_at_s = 0.0;
   Bench bench(faults);
-  o = RecordOptions{};
+  o = RecorderOptions{};
   o.port = bench.pty.slave_path;
   o.duration_s = 1.0;
   EXPECT_THROW(run_record(robot, o, stop), StoppedError);

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <functional>
+#include <numbers>
 #include <string>
 #include <vector>
 
+#include "smc/control/control_loop.h"
 #include "smc/control/controller.h"
 #include "smc/control/converter.h"
 #include "smc/control/measurement_guard.h"
@@ -22,7 +24,7 @@ struct ClosedLoopOptions {
   // powered on and holding, as on the bench), so each starts from its own settled state.
   double settle_s = 1.0;
   // A run whose error exceeds this [rad] (or turns non-finite) stops and is marked diverged.
-  double divergence_error_rad = 6.283185307179586;
+  double divergence_error_rad = 2.0 * std::numbers::pi;
   // Every reading passes the measurement guard before the controller sees it; a guard fault
   // stops the run holding the last good position (result.fault says why).
   GuardOptions guard;
@@ -36,17 +38,17 @@ struct ClosedLoopOptions {
 
 // One row per control period; every vector has one entry per joint.
 struct ClosedLoopRecord {
-  double time_s;
-  JointVectord q_d;             // reference [rad]
-  JointVectord q;               // true position [rad]
-  JointVectord q_measured;      // what the controller saw [rad]
-  JointVectord goal;            // goal sent [rad]
-  JointVectord torque_desired;  // τ from the controller [N·m] (0 for kinematic)
-  JointVectord torque_motor;    // τ_m the servo produced at that instant [N·m]
-  JointVectord sliding;         // s [rad] (0 where the law has none)
-  JointVectord switching_gain;  // K̂ [rad/s²]
-  JointVectord duty;            // PWM duty [-1, 1]
-  Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1> converter_saturated;
+  double time_s = 0.0;                 // trajectory time [s]
+  JointVectord reference_rad;          // q_d [rad]
+  JointVectord position_rad;           // true position q [rad]
+  JointVectord measured_position_rad;  // what the controller saw (after the guard) [rad]
+  JointVectord goal_rad;               // goal sent [rad]
+  JointVectord torque_desired_nm;      // τ_d from the controller [N·m] (0 for kinematic)
+  JointVectord motor_torque_nm;        // τ_m the servo produced at that instant [N·m]
+  JointVectord sliding_rad;            // s [rad] (0 where the law has none)
+  JointVectord switching_gain_rad_s2;  // K̂ [rad/s²]
+  JointVectord duty;                   // PWM duty [-1, 1]
+  JointMask converter_saturated;       // the converter clamped to its band
 };
 
 // Metrics of one run, per joint and overall. Tracking errors use the true position.
@@ -83,7 +85,9 @@ struct ClosedLoopResult {
 
 // Runs `controller` on a fresh plant of `model` along `trajectory`, starting with the
 // controller holding the trajectory's first point (see settle_s). Record times are
-// trajectory times. The converter is used when the controller outputs torques.
+// trajectory times. Each period is one ControlLoop::step (control_loop.h) between the plant's
+// measurement and its goal positions; the converter is used when the controller outputs
+// torques.
 ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& controller,
                                  const ConverterParams& converter,
                                  const plant::Trajectory& trajectory,

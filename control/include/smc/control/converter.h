@@ -42,6 +42,14 @@ struct ConverterParams {
   void validate() const;
 };
 
+// The bus latency the lookahead rule assumes when nothing better is known [s].
+inline constexpr double kAssumedBusLatencyS = 0.002;
+
+// The dynamic converter's lookahead rule: the reading is one bus latency old and the goal is
+// held for one control period, so the state is predicted latency + period / 2 ahead [s].
+// Every caller (tuner, simulation, deployment) uses this rule.
+double lookahead_rule_s(double bus_latency_s, double control_period_s);
+
 // K_s, B_e, band and limits from the robot's servo models (SPEC eq. 4 and §3).
 ConverterParams make_converter(const plant::RobotDescription& robot, ConverterKind kind,
                                double lookahead_s);

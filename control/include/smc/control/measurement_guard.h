@@ -26,6 +26,21 @@ struct GuardOptions {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
+// Why the guard faulted (kNone: it has not).
+enum class GuardFaultKind { kNone, kRejectedInARow, kFrozen };
+// Why one reading was rejected.
+enum class RejectReason { kNone, kNotFinite, kTooFast, kSpike };
+
+// A guard fault, as data: recorded in the real-time path, formatted by describe() outside it.
+struct GuardFault {
+  GuardFaultKind kind = GuardFaultKind::kNone;
+  int joint = -1;                                  // index of the joint that faulted
+  int rejected_in_a_row = 0;                       // kRejectedInARow: readings replaced in a row
+  RejectReason last_reason = RejectReason::kNone;  // kRejectedInARow: the last one's reason
+  double frozen_s = 0.0;              // kFrozen: how long the reading was unchanged [s]
+  double reference_motion_rad = 0.0;  // kFrozen: how far the reference moved [rad]
+};
+
 class MeasurementGuard {
  public:
   enum class Verdict { kOk, kRepaired, kFault };
@@ -38,22 +53,25 @@ class MeasurementGuard {
 
   // Checks one period's reading `q`, `qd` against the reference position `q_ref`; repairs
   // rejected joints in place (the result is always finite). kFault: fault() says why; the
-  // values are still the last prediction.
-  Verdict check(JointVectord& q, JointVectord& qd, const JointVectord& q_ref);
+  // values are still the last prediction. Real-time safe: noexcept, allocation free.
+  Verdict check(JointVectord& q, JointVectord& qd, const JointVectord& q_ref) noexcept;
 
-  const std::string& fault() const { return fault_; }
+  const GuardFault& fault_data() const { return fault_; }
+  // The fault as a sentence naming the joint ("joint elbow: 5 readings in a row rejected (last:
+  // not finite)"); empty while there is none. Allocates: not for the real-time path.
+  std::string fault() const;
   long replaced_readings() const { return replaced_; }  // joint-periods replaced so far
 
  private:
+  using JointVectori = Eigen::Matrix<int, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1>;
   std::vector<std::string> names_;
   double period_s_;
   GuardOptions options_;
   JointVectord last_q_, last_qd_;
-  std::vector<int> bad_run_;
-  std::vector<double> frozen_value_, frozen_ref_start_, frozen_time_s_;
-  std::vector<double> frozen_ref_motion_;
+  JointVectori bad_run_;
+  JointVectord frozen_value_, frozen_ref_start_, frozen_time_s_, frozen_ref_motion_;
   long replaced_ = 0;
-  std::string fault_;
+  GuardFault fault_;
 };
 
 }  // namespace smc::control

@@ -7,13 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::deploy {
 
-struct RecordOptions {
+struct RecorderOptions {
   std::string port;
   int baud = 1000000;
   std::string excitation = "multisine";  // multisine | chirp | steps
@@ -31,12 +32,19 @@ struct RecordOptions {
   void validate() const;
 };
 
+// What a recording made: its log and why it ended.
+struct RecordSummary {
+  StopReason stop_reason = StopReason::kCompleted;
+  std::string stop_message = "completed";  // the same as a sentence
+  plant::ServoLog log;  // SPEC §7 with the identification metadata ("stopped" when it ended early)
+};
+
 // Moves the arm to home (2 s), then runs the excitation and returns its log (time 0 at the
 // excitation's start). The options and the excitation they make (joints, limits) are checked
 // before the port is opened: smc::InputError naming the option. Errors before any motion
 // throw std::runtime_error naming the servo; an error once torque is being switched on throws
 // StoppedError after turning torque off and disarming the watchdog of every servo.
-plant::ServoLog run_record(const plant::RobotDescription& robot, const RecordOptions& options,
-                           const std::atomic<bool>& stop);
+RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& options,
+                         const std::atomic<bool>& stop);
 
 }  // namespace smc::deploy

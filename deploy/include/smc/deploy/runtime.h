@@ -8,10 +8,12 @@
 #pragma once
 
 #include <atomic>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "smc/control/gains_file.h"
+#include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
@@ -36,24 +38,62 @@ struct DeployOptions {
 };
 
 struct DeploySummary {
-  bool completed = false;      // ran the whole trajectory
-  std::string stop_reason;     // "completed", or what stopped it
-  double rms_error_rad = 0.0;  // measured position vs reference, multi-sine part
-  double period_p50_ms = 0.0, period_p99_ms = 0.0;
-  int periods = 0, overruns = 0;  // overrun: a period longer than 1.5 × L
+  bool completed = false;                           // ran the whole trajectory
+  StopReason stop_reason = StopReason::kCompleted;  // why it ended
+  std::string stop_message = "completed";  // the same as a sentence: "servo ID 2 missed 5 ..."
+  double rms_error_rad = 0.0;              // measured position vs reference, multi-sine part
+  double period_p50_ms = 0.0, period_p99_ms = 0.0;  // loop period percentiles [ms]
+  int periods = 0, overruns = 0;                    // overrun: a period longer than 1.5 × L
   int timeouts = 0, crc_errors = 0, faults = 0;
   int goals_outside_limits = 0;  // must stay 0
   long replaced_readings = 0;    // joint-periods the measurement guard replaced
   plant::ServoLog log;           // SPEC §7 log of the run
 };
 
-// Runs the deployment. Every option and the trajectory they make (frequencies, amplitude within
-// the joint limits) is checked before the port is opened: smc::InputError naming the option.
-// Errors before any motion (no answer, wrong model or mode, joint count) throw
-// std::runtime_error with a message naming the servo. An error once torque is being switched
-// on throws StoppedError after turning torque off and disarming the watchdog of every servo
-// (whatever `on_stop` says). `stop` ends the loop early (Ctrl-C), with torque handled as
-// configured.
+// The deployment as steps, for callers that drive the periods themselves (and for the test
+// that counts allocations in the loop): construct (checks everything that needs no bus and
+// allocates everything the run needs), start() (the bus: check, configure, torque on), step()
+// once per period until it returns false, finish() (stop safely, the summary). run_deploy()
+// below does exactly that.
+class Runtime {
+ public:
+  // Checks the options, the gain file against the robot and the trajectory against the joint
+  // limits (smc::InputError naming the option, std::runtime_error for a gain file of another
+  // robot); builds the controller, the control loop (control/control_loop.h) and the reference;
+  // preallocates the log and the timing buffers for every period. Nothing is opened yet.
+  Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
+          const DeployOptions& options);
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  // Opens the port, checks and configures every servo (std::runtime_error naming the servo:
+  // nothing moved), reads where the arm is and switches torque on (errors from then on:
+  // StoppedError after torque off and watchdog disarmed).
+  void start();
+  // Waits for the next period, reads the servos, runs one ControlLoop step and writes the goals.
+  // Returns false once the run is over (completed, `stop` set, or a fault: see finish()). No
+  // allocation; a bus error throws StoppedError after switching the servos off.
+  bool step(const std::atomic<bool>& stop);
+  // Stops safely — holds where the arm is or switches torque off as configured (always off
+  // after a hardware error) — and returns the summary.
+  DeploySummary finish();
+
+  long total_periods() const { return total_periods_ + 1; }  // periods of a complete run
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  long total_periods_ = 0;
+};
+
+// Runs the deployment: Runtime's steps in order. Every option and the trajectory they make
+// (frequencies, amplitude within the joint limits) is checked before the port is opened:
+// smc::InputError naming the option. Errors before any motion (no answer, wrong model or mode,
+// joint count) throw std::runtime_error with a message naming the servo. An error once torque
+// is being switched on throws StoppedError after turning torque off and disarming the watchdog
+// of every servo (whatever `on_stop` says). `stop` ends the loop early (Ctrl-C), with torque
+// handled as configured.
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
                          const DeployOptions& options, const std::atomic<bool>& stop);
 

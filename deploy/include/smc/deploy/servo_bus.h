@@ -40,9 +40,9 @@ class ServoBus {
     bool alert = false;  // a servo reported a latched hardware error
   };
   // Sync Read of present PWM, load, velocity and position; missing replies keep the previous
-  // values and count in `missing`.
+  // values and count in `missing`. Allocation free once `state` has been read into.
   void read(State& state);
-  // Sync Write of goal positions [rad] (rounded to ticks).
+  // Sync Write of goal positions [rad] (rounded to ticks). Allocation free.
   void write_goals(const plant::JointVectord& goal_rad);
   // Reads the Hardware Error Status of every servo: "servo ID 3: hardware error status 0x20".
   std::string hardware_errors();
@@ -63,6 +63,8 @@ class ServoBus {
   dxl::BusClient bus_;
   std::vector<std::uint8_t> ids_;
   std::vector<std::string> names_;
+  std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
+  dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
 };
 
 // Switches the servos off when a run ends by an exception. Armed before torque is switched on:

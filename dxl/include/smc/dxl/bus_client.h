@@ -12,10 +12,15 @@
 
 namespace smc::dxl {
 
+// One servo's answer to a Sync Read.
+struct SyncReply {
+  bool received = false;  // false: no valid status in time
+  Packet packet;          // the status (when received)
+};
+
 class BusClient {
  public:
-  explicit BusClient(SerialPort& port, double margin_s = 0.003)
-      : port_(port), margin_s_(margin_s) {}
+  explicit BusClient(SerialPort& port, double margin_s = 0.003);
 
   // Sends `packet` and waits for the status of servo `id` (time-out from the baud rate, the
   // packet lengths and the margin). nullopt on time-out.
@@ -27,6 +32,11 @@ class BusClient {
   // One status per ID, in order; nullopt where a servo did not answer in time.
   std::vector<std::optional<Packet>> sync_read(std::uint16_t address, std::uint16_t length,
                                                std::span<const std::uint8_t> ids);
+  // The same into `replies` (resized to one per ID; its buffers reused): the control loop's
+  // form, allocation free once the buffers have grown.
+  void sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
+                 std::vector<SyncReply>& replies);
+  // Allocation free once its buffers have grown.
   void sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                   std::span<const std::uint8_t> data);
 
@@ -34,10 +44,16 @@ class BusClient {
   int crc_errors() const { return parser_.crc_errors(); }
 
  private:
-  std::optional<Packet> receive(std::uint8_t id, double deadline_s);
+  // Waits until `deadline_s` for the status of `id` into `out`; false on time-out.
+  bool receive(std::uint8_t id, double deadline_s, Packet& out);
   void discard_stale();
   SerialPort& port_;
-  std::vector<Packet> pending_;  // statuses received, not yet claimed
+  // Statuses received, not yet claimed: the first pending_count_ slots of a fixed pool, so
+  // that receiving reuses their buffers instead of allocating.
+  std::vector<Packet> pending_;
+  size_t pending_count_ = 0;
+  Packet scratch_;         // where a status goes when the pool is full (it is dropped)
+  Bytes packet_, params_;  // instruction being built, and its parameters
   double margin_s_;
   StreamParser parser_;
   int timeouts_ = 0;

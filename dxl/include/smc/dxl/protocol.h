@@ -71,6 +71,15 @@ Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std
 Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                  std::span<const std::uint8_t> data);
 
+// The same packets written into `out` (cleared first, its capacity reused) with `scratch` for
+// the parameters: no allocation once the buffers have grown, for the control loop.
+void encode_instruction_into(Bytes& out, std::uint8_t id, std::uint8_t instruction,
+                             std::span<const std::uint8_t> params);
+void sync_read_into(Bytes& out, Bytes& scratch, std::uint16_t address, std::uint16_t length,
+                    std::span<const std::uint8_t> ids);
+void sync_write_into(Bytes& out, Bytes& scratch, std::uint16_t address, std::uint16_t length,
+                     std::span<const std::uint8_t> ids, std::span<const std::uint8_t> data);
+
 // Little-endian helpers for control-table values.
 void append_u16(Bytes& out, std::uint16_t v);
 void append_u32(Bytes& out, std::uint32_t v);
@@ -94,9 +103,13 @@ struct Packet {
 // next header. The caller times out partial packets with reset().
 class StreamParser {
  public:
+  StreamParser();
   void feed(std::span<const std::uint8_t> bytes);
   // The next complete, valid packet, if any.
   std::optional<Packet> next();
+  // The same into `out` (its parameter buffer reused: no allocation once it has grown);
+  // false when no complete packet is buffered (`out` is then unspecified).
+  bool next(Packet& out);
   // Forgets buffered bytes (a time-out on a partial packet).
   void reset() { buffer_.clear(); }
   bool has_partial() const { return !buffer_.empty(); }

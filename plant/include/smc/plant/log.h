@@ -27,6 +27,9 @@ struct ServoLog {
   // Appends one sample; every vector has one value per joint.
   void append(double t_s, const double* goal, const double* position, const double* velocity,
               const double* duty, const double* vin, const double* enable);
+  // Makes room for `samples` samples of every joint, so that append() does not allocate
+  // until then (the deployment runtime's loop).
+  void reserve(size_t samples);
   size_t size() const { return time_s.size(); }
 };
 

@@ -12,12 +12,8 @@
 
 namespace smc::plant {
 
-// Runs `trajectory` on a fresh plant of `model` (starting at rest on its first point) and
-// returns the log: one row per sample period, the measurement read then the goal written.
-// Metadata names the robot, the firmware gains per joint (kp.<joint>, p_divisor.<joint>,
-// pwm_limit.<joint>) and, for a one-joint robot, the load as a pendulum (load_mass_kg,
-// load_length_m, load_inertia_kg_m2 about the centre of mass) and vin_v.
-struct RecordOptions {
+// How record_open_loop() samples the run.
+struct OpenLoopOptions {
   double sample_period_s = 0.005;  // host read/write period [s]
   // Intervals [start, end) [s] during which every servo's torque is off (the arm falls
   // freely, as in the shared logs' lift-and-drop): they separate friction from back-EMF.
@@ -29,7 +25,10 @@ struct RecordOptions {
 // (load_mass_kg, load_length_m, load_inertia_kg_m2 about the centre of mass) and vin_v.
 void add_identification_metadata(ServoLog& log, const RobotDescription& robot);
 
+// Runs `trajectory` on a fresh plant of `model` (starting at rest on its first point) and
+// returns the log: one row per sample period, the measurement read then the goal written,
+// with the metadata of add_identification_metadata().
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
-                          const RecordOptions& options);
+                          const OpenLoopOptions& options);
 
 }  // namespace smc::plant

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "smc/plant/arm_model.h"
 #include "smc/plant/types.h"
 
 namespace smc::plant {
@@ -75,5 +77,39 @@ std::unique_ptr<Trajectory> make_quintic(const QuinticSpec& spec);
 // spline, so q̇ and q̈ are continuous. Throws smc::InputError naming file, line and column.
 std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
                                                 const std::vector<std::string>& joint_names);
+
+// An excitation around a centre: the trajectories `smc simulate`/`compare`, `smc record` and
+// `smc deploy` build from their options, one rule for all of them.
+struct ExcitationSpec {
+  std::string kind = "multisine";                      // multisine | chirp | steps | quintic
+  std::vector<double> center_rad;                      // c (n)
+  std::vector<double> amplitude_rad;                   // A (n)
+  std::vector<double> frequencies_hz{0.25, 0.6, 1.3};  // multisine
+  double chirp_start_hz = 0.1, chirp_end_hz = 3.0;     // chirp
+  double hold_s = 1.0;  // steps: time per level; quintic: time per segment [s]
+  double duration_s = 10.0;
+};
+// Names of the kinds make_excitation() builds.
+bool is_excitation_kind(const std::string& kind);
+// Builds the excitation: multisine and chirp fade in and out over min(0.5 s, duration / 4);
+// quintic goes home → c + A → c − A → ... → c, one hold_s per segment, as many segments as fit
+// in the duration (at least two). std::invalid_argument naming the field for a bad value.
+std::unique_ptr<Trajectory> make_excitation(const ExcitationSpec& spec);
+
+// Per-joint amplitudes: `amplitude_rad` for the joints named in `moving` (every joint when it
+// is empty), 0 for the others (they hold the centre). std::invalid_argument "'x' is not a joint
+// of <arm>" for a name the arm does not have.
+std::vector<double> excitation_amplitudes(const ArmModel& arm, double amplitude_rad,
+                                          const std::vector<std::string>& moving);
+
+// The first joint that `trajectory` takes beyond the arm's position limits (sampled every
+// `dt_s`, 1e-9 rad of tolerance), with the range it spans; nullopt when every joint stays within.
+struct LimitViolation {
+  int joint = -1;            // index of the joint
+  double lowest_rad = 0.0;   // smallest position of the joint over the trajectory [rad]
+  double highest_rad = 0.0;  // largest [rad]
+};
+std::optional<LimitViolation> find_limit_violation(const Trajectory& trajectory,
+                                                   const ArmModel& arm, double dt_s = 0.001);
 
 }  // namespace smc::plant

@@ -1,0 +1,78 @@
+// The excitations of trajectory.h (make_excitation and its helpers): one rule for the
+// trajectories every command builds from its options.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "smc/plant/trajectory.h"
+
+namespace smc::plant {
+
+bool is_excitation_kind(const std::string& kind) {
+  return kind == "multisine" || kind == "chirp" || kind == "steps" || kind == "quintic";
+}
+
+std::unique_ptr<Trajectory> make_excitation(const ExcitationSpec& s) {
+  if (!(s.duration_s > 0.0 && std::isfinite(s.duration_s))) {
+    throw std::invalid_argument(fmt::format("duration_s = {} s, expected > 0", s.duration_s));
+  }
+  const double ramp_s = std::min(0.5, s.duration_s / 4.0);
+  if (s.kind == "multisine") {
+    return make_multisine({s.center_rad, s.amplitude_rad, s.frequencies_hz, s.duration_s, ramp_s});
+  }
+  if (s.kind == "chirp") {
+    return make_chirp(
+        {s.center_rad, s.amplitude_rad, s.chirp_start_hz, s.chirp_end_hz, s.duration_s, ramp_s});
+  }
+  if (s.kind == "steps") return make_steps({s.center_rad, s.amplitude_rad, s.hold_s, s.duration_s});
+  if (s.kind == "quintic") {
+    if (!(s.hold_s > 0.0 && std::isfinite(s.hold_s))) {
+      throw std::invalid_argument(fmt::format("hold_s = {} s, expected > 0", s.hold_s));
+    }
+    const int segments = std::max(2, static_cast<int>(std::floor(s.duration_s / s.hold_s)));
+    std::vector<std::vector<double>> waypoints(static_cast<size_t>(segments) + 1, s.center_rad);
+    for (int k = 1; k < segments; ++k) {
+      for (size_t j = 0; j < s.center_rad.size(); ++j) {
+        waypoints[static_cast<size_t>(k)][j] += (k % 2 ? 1.0 : -1.0) * s.amplitude_rad.at(j);
+      }
+    }
+    return make_quintic({waypoints, s.hold_s});
+  }
+  throw std::invalid_argument(
+      fmt::format("kind = '{}', expected multisine, chirp, steps or quintic", s.kind));
+}
+
+std::vector<double> excitation_amplitudes(const ArmModel& arm, double amplitude_rad,
+                                          const std::vector<std::string>& moving) {
+  for (const std::string& name : moving) {
+    if (arm.joint_index(name) < 0) {
+      throw std::invalid_argument(fmt::format("'{}' is not a joint of {}", name, arm.name));
+    }
+  }
+  std::vector<double> amplitude(static_cast<size_t>(arm.dof()), amplitude_rad);
+  if (moving.empty()) return amplitude;
+  for (size_t j = 0; j < amplitude.size(); ++j) {
+    if (std::find(moving.begin(), moving.end(), arm.joints[j].name) == moving.end()) {
+      amplitude[j] = 0.0;
+    }
+  }
+  return amplitude;
+}
+
+std::optional<LimitViolation> find_limit_violation(const Trajectory& trajectory,
+                                                   const ArmModel& arm, double dt_s) {
+  JointVectord lowest, highest;
+  trajectory.bounds(dt_s, lowest, highest);
+  const int n = std::min(arm.dof(), trajectory.dof());
+  for (int j = 0; j < n; ++j) {
+    const ArmJoint& joint = arm.joints[static_cast<size_t>(j)];
+    if (lowest[j] < joint.lower_rad - 1e-9 || highest[j] > joint.upper_rad + 1e-9) {
+      return LimitViolation{j, lowest[j], highest[j]};
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace smc::plant
