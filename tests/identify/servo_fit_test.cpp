@@ -42,7 +42,7 @@ std::vector<FitLog> synthetic_logs(std::uint64_t seed, double noise_rad) {
     runs.push_back({plant::make_chirp({c, {0.5}, 0.2, 3.0, 6.0, 0.5}), {{2.5, 3.2}}});
     int i = 0;
     for (const Run& r : runs) {
-      plant::RecordOptions rec;
+      plant::OpenLoopOptions rec;
       rec.torque_off_s = r.off;
       const plant::ServoLog log = plant::record_open_loop(model, *r.traj, rec);
       logs.push_back(make_fit_log(
@@ -319,7 +319,7 @@ TEST(ArmJoint, Cool3ShoulderFromSyntheticLogsIsApproximate) {
   trajs.push_back(plant::make_chirp({home, amp, 0.1, 3.0, 8.0, 0.5}));
   trajs.push_back(plant::make_steps({home, {0.0, 0.4, 0.0}, 1.0, 8.0}));
   for (size_t i = 0; i < trajs.size(); ++i) {
-    plant::RecordOptions rec;
+    plant::OpenLoopOptions rec;
     if (i == 2) rec.torque_off_s = {{6.0, 6.4}};
     logs.push_back(make_arm_fit_log(plant::record_open_loop(model, *trajs[i], rec),
                                     "cool3-" + std::to_string(i), "shoulder", robot));
