@@ -125,6 +125,11 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
 # Tuning.
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp DEPS smc::tune)
 smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp DEPS smc::deploy smc::identify SERIAL)
+# The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
+smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/alloc_counter.cpp
+             DEPS smc::deploy SERIAL)
+target_include_directories(runtime_alloc_tests PRIVATE support)
+target_compile_options(runtime_alloc_tests PRIVATE -Wno-mismatched-new-delete)
 smc_add_test(dxl_tests SOURCES dxl/protocol_test.cpp dxl/serial_port_test.cpp dxl/virtual_bus_test.cpp
   DEPS smc::dxl)
 add_test(NAME cli.tune_quick COMMAND smc tune --batch ${PROJECT_SOURCE_DIR}/tune/batches/quick.yaml
