@@ -24,7 +24,8 @@ smc_add_test(plant_tests
   DEPS smc::plant PkgConfig::BULLET64 Ceres::ceres)
 smc_add_test(control_tests
   SOURCES control/abnftsmc_test.cpp control/converter_test.cpp control/closed_loop_test.cpp
-          control/fault_injection_test.cpp
+          control/fault_injection_test.cpp control/run_summary_test.cpp
+          control/control_loop_test.cpp
   DEPS smc::control)
 
 smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_test.cpp

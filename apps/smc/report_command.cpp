@@ -463,7 +463,7 @@ std::string compare_section(Report& rep, const fs::path& dir) {
     rows.push_back({esc(names.back()), esc(fs::path(str(c, "gains", "defaults")).filename()),
                     fixed(rms.back(), 2), fixed(1e3 * num(c, "max_error_rad"), 2),
                     fixed(tv.back(), 3), fixed(num(c, "mean_abs_torque_nm"), 3),
-                    fixed(100.0 * num(c, "saturation_fraction"), 1),
+                    fixed(100.0 * num(c, "pwm_saturation_fraction"), 1),
                     fixed(100.0 * num(c, "converter_saturation_fraction"), 1),
                     c.value("diverged", false) ? "yes" : "no"});
   }

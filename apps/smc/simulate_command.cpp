@@ -21,6 +21,7 @@
 #include "smc/control/abnftsmc.h"
 #include "smc/control/closed_loop.h"
 #include "smc/control/gains_file.h"
+#include "smc/control/run_summary.h"
 #include "smc/plant/log.h"
 #include "smc/plant/recorder.h"
 
@@ -234,54 +235,10 @@ control::ClosedLoopResult run_loop(Loop& loop, const Scenario& sc, const plant::
   return control::run_closed_loop(model, *loop.controller, loop.converter, *sc.trajectory, options);
 }
 
-nlohmann::json metrics_json(const control::ClosedLoopResult& r) {
-  const control::ClosedLoopMetrics& m = r.metrics;
-  nlohmann::json j;
-  j["controller"] = r.controller;
-  j["rms_error_rad"] = m.rms_error_rad;
-  j["max_error_rad"] = m.max_error_rad;
-  j["tv_cmd_rad_per_s"] = m.tv_cmd_rad_per_s;
-  j["mean_abs_torque_nm"] = m.mean_abs_torque_nm;
-  j["saturation_fraction"] = m.pwm_saturation_fraction;
-  j["converter_saturation_fraction"] = m.converter_saturation_fraction;
-  j["time_to_band_s"] = m.time_to_band_s;
-  j["diverged"] = m.diverged;
-  for (size_t i = 0; i < m.joints.size(); ++i) {
-    nlohmann::json jj;
-    jj["name"] = r.joint_names[i];
-    jj["rms_error_rad"] = m.joints[i].rms_error_rad;
-    jj["max_error_rad"] = m.joints[i].max_error_rad;
-    jj["tv_cmd_rad_per_s"] = m.joints[i].tv_cmd_rad_per_s;
-    jj["mean_abs_torque_nm"] = m.joints[i].mean_abs_torque_nm;
-    jj["saturation_fraction"] = m.joints[i].pwm_saturation_fraction;
-    jj["converter_saturation_fraction"] = m.joints[i].converter_saturation_fraction;
-    j["joints"].push_back(jj);
-  }
-  return j;
-}
-
 void write_closed_loop_csv(const std::string& path, const control::ClosedLoopResult& r,
                            const Scenario& sc) {
-  CsvTable t;
-  t.metadata["source"] = "smc simulate --controller " + r.controller;
+  CsvTable t = control::closed_loop_table(r);
   t.metadata["robot"] = sc.nominal.source;
-  t.columns.push_back("t");
-  for (const std::string& j : r.joint_names) {
-    for (const char* c : {"q_cmd.", "q.", "pwm.", "q_d.", "q_true.", "tau_d.", "tau_m.", "s.",
-                          "k_hat.", "converter_saturated."}) {
-      t.columns.push_back(c + j);
-    }
-  }
-  for (const auto& rec : r.records) {
-    std::vector<double> row{rec.time_s};
-    for (size_t j = 0; j < r.joint_names.size(); ++j) {
-      row.insert(row.end(), {rec.goal_rad[j], rec.measured_position_rad[j], rec.duty[j],
-                             rec.reference_rad[j], rec.position_rad[j], rec.torque_desired_nm[j],
-                             rec.motor_torque_nm[j], rec.sliding_rad[j],
-                             rec.switching_gain_rad_s2[j], rec.converter_saturated[j] ? 1.0 : 0.0});
-    }
-    t.rows.push_back(std::move(row));
-  }
   write_file_atomic(path, format_csv(t));
 }
 
@@ -313,23 +270,25 @@ int run_closed_loop_command(const SimulateArgs& a) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   write_closed_loop_csv(a.out, r, sc);
-  nlohmann::json summary = metrics_json(r);
-  summary["robot"] = sc.nominal.source;
-  summary["payload_scale"] = a.scenario.payload_scale.value_or(kClosedLoopPayloadScale);
-  summary["trajectory"] = a.scenario.trajectory;
-  summary["control_period_s"] = setup.control_period_s;
-  summary["converter"] = setup.converter == control::ConverterKind::kStatic ? "static" : "dynamic";
-  summary["wall_time_s"] = wall_s;
-  summary["log"] = a.out;
+  control::SimulateSummary summary{
+      control::summarize(r),
+      sc.nominal.source,
+      a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
+      a.scenario.trajectory,
+      setup.control_period_s,
+      setup.converter == control::ConverterKind::kStatic ? "static" : "dynamic",
+      wall_s,
+      a.out,
+      ""};
   std::string plot_error;
   if (!a.plot.empty()) {
     if (plot_closed_loop(r, a.plot, plot_error)) {
-      summary["plot"] = a.plot;
+      summary.plot = a.plot;
     } else {
       std::fprintf(stderr, "smc: warning: %s\n", plot_error.c_str());
     }
   }
-  if (!a.json.empty()) write_file_atomic(a.json, summary.dump(2) + "\n");
+  if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");
   if (!a.quiet) {
     std::printf("simulate: %s closed loop on %s (payload x%.2f), %s, %.2f s in %.2f s wall\n",
                 r.controller.c_str(), sc.nominal.source.c_str(),
@@ -337,9 +296,9 @@ int run_closed_loop_command(const SimulateArgs& a) {
                 a.scenario.trajectory.c_str(), sc.trajectory->duration_s(), wall_s);
     print_table_header();
     print_table_row(r);
-    std::printf(
-        "  log: %s%s%s%s%s\n", a.out.c_str(), a.json.empty() ? "" : ", summary: ", a.json.c_str(),
-        summary.contains("plot") ? ", plot: " : "", summary.contains("plot") ? a.plot.c_str() : "");
+    std::printf("  log: %s%s%s%s%s\n", a.out.c_str(),
+                a.json.empty() ? "" : ", summary: ", a.json.c_str(),
+                summary.plot.empty() ? "" : ", plot: ", summary.plot.c_str());
   }
   return r.metrics.diverged ? 3 : 0;
 }
@@ -391,14 +350,14 @@ int run_compare(const CompareArgs& a) {
               a.scenario.trajectory.c_str(), sc.trajectory->duration_s(), 1e3 * a.control_period_s,
               a.converter.c_str());
   print_table_header();
-  nlohmann::json all;
+  control::CompareSummary all;
   for (Loop& loop : loops) {
     const std::string& name = loop.name;
     const control::ClosedLoopResult r = run_loop(loop, sc, model);
     print_table_row(r);
-    nlohmann::json m = metrics_json(r);
-    m["gains"] = loop.setup.gains_source.empty() ? "defaults" : loop.setup.gains_source;
-    all["controllers"].push_back(m);
+    control::RunSummary m = control::summarize(r);
+    m.gains = loop.setup.gains_source.empty() ? "defaults" : loop.setup.gains_source;
+    all.controllers.push_back(std::move(m));
     if (!a.out_dir.empty()) {
       std::filesystem::create_directories(a.out_dir);
       write_closed_loop_csv(a.out_dir + "/" + name + ".csv", r, sc);
@@ -408,14 +367,14 @@ int run_compare(const CompareArgs& a) {
       }
     }
   }
-  all["robot"] = sc.nominal.source;
-  all["payload_scale"] = a.scenario.payload_scale.value_or(kClosedLoopPayloadScale);
-  all["trajectory"] = a.scenario.trajectory;
-  all["duration_s"] = sc.trajectory->duration_s();
-  all["seed"] = sc.plant.seed;
-  all["latency_s"] = sc.plant.bus_latency_s;
-  all["position_noise_rad"] = sc.plant.position_noise_rad;
-  if (!a.json.empty()) write_file_atomic(a.json, all.dump(2) + "\n");
+  all.robot = sc.nominal.source;
+  all.payload_scale = a.scenario.payload_scale.value_or(kClosedLoopPayloadScale);
+  all.trajectory = a.scenario.trajectory;
+  all.duration_s = sc.trajectory->duration_s();
+  all.seed = static_cast<long long>(sc.plant.seed);
+  all.latency_s = sc.plant.bus_latency_s;
+  all.position_noise_rad = sc.plant.position_noise_rad;
+  if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(all).dump(2) + "\n");
   return 0;
 }
 
