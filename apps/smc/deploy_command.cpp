@@ -78,21 +78,8 @@ int run_deploy_command(const DeployArgs& a) {
   std::filesystem::create_directories(a.out);
   const std::string log_path = (std::filesystem::path(a.out) / "deploy.csv").string();
   plant::write_log_csv(log_path, s.log);
-  nlohmann::json j;
-  j["completed"] = s.completed;
-  j["stop_reason"] = s.stop_message;
-  j["stop"] = deploy::stop_reason_token(s.stop_reason);
-  j["rms_error_rad"] = s.rms_error_rad;
-  j["loop_period_p50_ms"] = s.period_p50_ms;
-  j["loop_period_p99_ms"] = s.period_p99_ms;
-  j["periods"] = s.periods;
-  j["overruns"] = s.overruns;
-  j["timeouts"] = s.timeouts;
-  j["crc_errors"] = s.crc_errors;
-  j["faults"] = s.faults;
-  j["replaced_readings"] = s.replaced_readings;
-  j["goals_outside_limits"] = s.goals_outside_limits;
-  j["log"] = log_path;
+  s.log_path = log_path;
+  const nlohmann::json j = s;
   if (!a.json.empty()) write_file_atomic(a.json, j.dump(2) + "\n");
   std::printf(
       "deploy: %s after %d periods; RMS error %.2f mrad; loop period p50 %.3f ms, p99 %.3f "

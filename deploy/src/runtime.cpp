@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
 
@@ -329,6 +330,46 @@ DeploySummary Runtime::finish() {
     m.torque_guard->switch_off();
     throw StoppedError(e.what());
   }
+}
+
+void to_json(nlohmann::json& j, const DeploySummary& s) {
+  j = nlohmann::json{{"completed", s.completed},
+                     {"stop_reason", s.stop_message},
+                     {"stop", stop_reason_token(s.stop_reason)},
+                     {"rms_error_rad", s.rms_error_rad},
+                     {"loop_period_p50_ms", s.period_p50_ms},
+                     {"loop_period_p99_ms", s.period_p99_ms},
+                     {"periods", s.periods},
+                     {"overruns", s.overruns},
+                     {"timeouts", s.timeouts},
+                     {"crc_errors", s.crc_errors},
+                     {"faults", s.faults},
+                     {"replaced_readings", s.replaced_readings},
+                     {"goals_outside_limits", s.goals_outside_limits},
+                     {"log", s.log_path}};
+}
+
+void from_json(const nlohmann::json& j, DeploySummary& s) {
+  j.at("completed").get_to(s.completed);
+  j.at("stop_reason").get_to(s.stop_message);
+  const std::string token = j.value("stop", std::string());
+  s.stop_reason = s.completed ? StopReason::kCompleted : StopReason::kStoppedByUser;
+  for (const StopReason r :
+       {StopReason::kCompleted, StopReason::kStoppedByUser, StopReason::kMissedReplies,
+        StopReason::kHardwareError, StopReason::kMeasurementFault, StopReason::kNonFiniteGoal}) {
+    if (token == stop_reason_token(r)) s.stop_reason = r;
+  }
+  j.at("rms_error_rad").get_to(s.rms_error_rad);
+  j.at("loop_period_p50_ms").get_to(s.period_p50_ms);
+  j.at("loop_period_p99_ms").get_to(s.period_p99_ms);
+  j.at("periods").get_to(s.periods);
+  j.at("overruns").get_to(s.overruns);
+  j.at("timeouts").get_to(s.timeouts);
+  j.at("crc_errors").get_to(s.crc_errors);
+  j.at("faults").get_to(s.faults);
+  j.at("replaced_readings").get_to(s.replaced_readings);
+  j.at("goals_outside_limits").get_to(s.goals_outside_limits);
+  j.at("log").get_to(s.log_path);
 }
 
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,

@@ -1,14 +1,16 @@
 // The deployment runtime: loads a gain file and drives servos over Dynamixel Protocol 2.0 —
 // checks every servo (it answers, its model, position mode), configures it (torque off,
 // firmware P gain from the robot file, bus watchdog, torque on), then runs the loop at the gain
-// file's period: Sync Read of present velocity and position, controller + converter, Sync
-// Write of goal positions. It measures its own timing, enforces joint limits and the maximum
-// step, and stops safely on faults (time-outs beyond a budget, a hardware error, a non-finite
-// value), holding position or turning torque off as configured.
+// file's period: Sync Read of present velocity and position, one control::ControlLoop step
+// (measurement guard, controller, converter, joint limits: the same step the simulation runner
+// takes), Sync Write of goal positions. It measures its own timing and stops safely on faults
+// (time-outs beyond a budget, a hardware error, a guard fault, a non-finite goal), holding
+// position or turning torque off as configured.
 #pragma once
 
 #include <atomic>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -47,8 +49,14 @@ struct DeploySummary {
   int timeouts = 0, crc_errors = 0, faults = 0;
   int goals_outside_limits = 0;  // must stay 0
   long replaced_readings = 0;    // joint-periods the measurement guard replaced
-  plant::ServoLog log;           // SPEC §7 log of the run
+  plant::ServoLog log;           // SPEC §7 log of the run (not in the JSON)
+  std::string log_path;          // where the log was written (empty until it is)
 };
+
+// `smc deploy --json` (docs/formats.md lists the keys; the log itself is not in it).
+// from_json throws nlohmann::json::exception for a missing or mistyped key.
+void to_json(nlohmann::json& j, const DeploySummary& s);
+void from_json(const nlohmann::json& j, DeploySummary& s);
 
 // The deployment as steps, for callers that drive the periods themselves (and for the test
 // that counts allocations in the loop): construct (checks everything that needs no bus and
