@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -28,6 +29,7 @@ void ConverterParams::validate() const {
     if (!(j.rad_per_tick >= 0.0 && std::isfinite(j.rad_per_tick))) {
       bad("rad_per_tick", j.rad_per_tick, ">= 0");
     }
+    if (!(j.effort_limit_nm > 0.0)) bad("effort_limit_nm", j.effort_limit_nm, "> 0");
   }
   if (!(lookahead_s >= 0.0 && lookahead_s <= 0.1)) {
     throw std::invalid_argument(
@@ -53,6 +55,7 @@ ConverterParams make_converter(const plant::RobotDescription& robot, ConverterKi
     j.lower_rad = robot.arm.joints[i].lower_rad;
     j.upper_rad = robot.arm.joints[i].upper_rad;
     j.rad_per_tick = s.rad_per_tick();
+    j.effort_limit_nm = std::min(1e9, robot.arm.joints[i].effort_limit_nm);
     p.joints.push_back(j);
   }
   p.validate();
@@ -91,8 +94,11 @@ void convert_torque(const ConverterParams& p, const JointVectord& torque_nm, con
     // The state the servo will be in when the command acts (h = 0: the static converter).
     const double q_pred = q[i] + h * qd[i] + 0.5 * h * h * acc;
     const double qd_pred = qd[i] + h * acc;
-    double offset = (torque_nm[i] + j.damping_nm_s_per_rad * qd_pred) / j.stiffness_nm_per_rad;
-    out.saturated[i] = std::abs(offset) > j.band_rad;
+    double torque = torque_nm[i];
+    const bool over_effort = std::abs(torque) > j.effort_limit_nm;
+    if (over_effort) torque = torque > 0.0 ? j.effort_limit_nm : -j.effort_limit_nm;
+    double offset = (torque + j.damping_nm_s_per_rad * qd_pred) / j.stiffness_nm_per_rad;
+    out.saturated[i] = over_effort || std::abs(offset) > j.band_rad;
     if (offset > j.band_rad) offset = j.band_rad;
     if (offset < -j.band_rad) offset = -j.band_rad;
     double goal = q_pred + offset;

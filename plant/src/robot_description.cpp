@@ -192,7 +192,6 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
             j.upper_rad = uj->limits->upper;
           }
           if (uj->limits) {
-            if (uj->limits->velocity > 0) j.velocity_limit_rad_s = uj->limits->velocity;
             if (uj->limits->effort > 0) j.effort_limit_nm = uj->limits->effort;
           }
           j.link = body;

@@ -142,3 +142,27 @@ TEST(Converter, ParamsAreValidated) {
 
 }  // namespace
 }  // namespace smc::control
+
+namespace smc::control {
+namespace {
+
+// The URDF effort limit bounds the torque the converter turns into a goal (and is flagged).
+TEST(Converter, ClampsTheDesiredTorqueToTheEffortLimit) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const ConverterParams p = make_converter(robot, ConverterKind::kStatic, 0.0);
+  const int n = robot.arm.dof();
+  ASSERT_DOUBLE_EQ(p.joints[1].effort_limit_nm, 4.1);  // cool3.urdf
+  const JointVectord zero = JointVectord::Zero(n);
+  ConverterOutput at_limit, beyond;
+  convert_torque(p, JointVectord::Constant(n, 4.1), zero, zero, zero, at_limit);
+  convert_torque(p, JointVectord::Constant(n, 40.0), zero, zero, zero, beyond);
+  EXPECT_EQ(beyond.goal_rad[1], at_limit.goal_rad[1]);
+  EXPECT_TRUE(beyond.saturated[1]);
+  convert_torque(p, JointVectord::Constant(n, -40.0), zero, zero, zero, beyond);
+  EXPECT_LE(beyond.achieved_torque_nm[1], 0.0);
+  EXPECT_GE(beyond.achieved_torque_nm[1],
+            -4.1 - p.joints[1].stiffness_nm_per_rad * p.joints[1].rad_per_tick);
+}
+
+}  // namespace
+}  // namespace smc::control

@@ -10,6 +10,8 @@
 // old and the goal is held for a control period, so q and q̇ are predicted `lookahead_s`
 // ahead with the acceleration the controller asked for. Both then clamp |q_cmd − q| to the
 // unsaturated band, clamp to the joint limits, round to whole ticks, and flag each clamp.
+// A desired torque beyond the joint's effort limit (URDF `<limit effort>`) is clamped to it
+// first and flagged as saturated.
 #pragma once
 
 #include <string>
@@ -29,6 +31,7 @@ struct ConverterJoint {
   double band_rad = 1.0;                     // unsaturated half-width of |q_cmd − q|
   double lower_rad = -1e9, upper_rad = 1e9;  // joint limits for the goal
   double rad_per_tick = 0.0;                 // goal resolution; 0 = no rounding
+  double effort_limit_nm = 1e9;              // |τ_d| is clamped to this first (URDF effort)
 };
 
 enum class ConverterKind { kStatic, kDynamic };

@@ -33,7 +33,8 @@ struct ArmJoint {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();              // unit rotation axis, child frame
   double lower_rad = -std::numeric_limits<double>::infinity();  // position limits
   double upper_rad = std::numeric_limits<double>::infinity();
-  double velocity_limit_rad_s = std::numeric_limits<double>::infinity();
+  // URDF `<limit effort>`: the converter clamps desired torques to it [N·m]. (URDF `velocity`
+  // is not read: the servo model's no-load speed and the measurement guard bound velocities.)
   double effort_limit_nm = std::numeric_limits<double>::infinity();
   RigidInertia link;            // child link, with the links fixed to it merged in
   double armature_kg_m2 = 0.0;  // J_a, reflected rotor inertia of the joint's servo
