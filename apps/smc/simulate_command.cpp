@@ -59,7 +59,6 @@ int run_open_loop(const SimulateArgs& a) {
   check_output_file("--out", a.out);
   check_output_file("--json", a.json);
   const plant::RobotDescription& robot = sc.actual;
-  const int n = robot.arm.dof();
   const plant::PlantModel model(robot, sc.plant);
   const auto wall0 = std::chrono::steady_clock::now();
   plant::OpenLoopOptions record;
@@ -86,52 +85,22 @@ int run_open_loop(const SimulateArgs& a) {
   log.metadata["trajectory"] = a.scenario.trajectory;
   plant::write_log_csv(a.out, log);
 
-  // Summary from what the host read: measured position against the goal it had written.
-  const double samples = static_cast<double>(log.size());
-  nlohmann::json summary;
-  summary["robot"] = robot.source;
-  summary["trajectory"] = a.scenario.trajectory;
-  summary["duration_s"] = sc.trajectory->duration_s();
-  summary["physics_step_s"] = model.physics_step_s();
-  summary["wall_time_s"] = wall_s;
-  summary["log"] = a.out;
-  double total_sq = 0.0, total_max = 0.0, total_sat = 0.0;
-  for (int j = 0; j < n; ++j) {
-    const plant::JointChannels& ch = log.joints[j];
-    double sq = 0.0, mx = 0.0, sat = 0.0;
-    const double limit = robot.servos[j].servo.firmware.duty_max();
-    for (size_t k = 1; k < log.size(); ++k) {
-      const double e = ch.position_rad[k] - ch.goal_rad[k - 1];
-      sq += e * e;
-      mx = std::max(mx, std::abs(e));
-      if (std::abs(ch.duty[k]) >= limit - 1e-12) sat += 1.0;
-    }
-    nlohmann::json jj;
-    jj["name"] = robot.arm.joints[j].name;
-    jj["rms_goal_error_rad"] = std::sqrt(sq / samples);
-    jj["max_goal_error_rad"] = mx;
-    jj["pwm_saturation_fraction"] = sat / samples;
-    jj["stiffness_nm_per_rad"] = plant::stiffness_nm_per_rad(robot.servos[j].servo);
-    jj["back_emf_damping_nm_s_per_rad"] =
-        plant::back_emf_damping_nm_s_per_rad(robot.servos[j].servo);
-    summary["joints"].push_back(jj);
-    total_sq += sq;
-    total_max = std::max(total_max, mx);
-    total_sat += sat;
-  }
-  summary["rms_goal_error_rad"] = std::sqrt(total_sq / (samples * n));
-  summary["max_goal_error_rad"] = total_max;
-  summary["pwm_saturation_fraction"] = total_sat / (samples * n);
-  if (!a.json.empty()) write_file_atomic(a.json, summary.dump(2) + "\n");
+  plant::OpenLoopSummary summary = plant::summarize_open_loop(log, robot);
+  summary.robot = robot.source;
+  summary.trajectory = a.scenario.trajectory;
+  summary.duration_s = sc.trajectory->duration_s();
+  summary.physics_step_s = model.physics_step_s();
+  summary.wall_time_s = wall_s;
+  summary.log = a.out;
+  if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");
   if (!a.quiet) {
     std::printf("simulate: %s, %s, %.2f s simulated (physics step %.3g ms) in %.3f s wall\n",
                 robot.source.c_str(), a.scenario.trajectory.c_str(), sc.trajectory->duration_s(),
                 model.physics_step_s() * 1e3, wall_s);
     std::printf("  %-14s %14s %14s %12s\n", "joint", "rms q-goal", "max q-goal", "pwm sat");
-    for (const auto& jj : summary["joints"]) {
-      std::printf("  %-14s %10.4f rad %10.4f rad %11.1f%%\n", jj["name"].get<std::string>().c_str(),
-                  jj["rms_goal_error_rad"].get<double>(), jj["max_goal_error_rad"].get<double>(),
-                  100.0 * jj["pwm_saturation_fraction"].get<double>());
+    for (const plant::OpenLoopJointSummary& jj : summary.joints) {
+      std::printf("  %-14s %10.4f rad %10.4f rad %11.1f%%\n", jj.name.c_str(),
+                  jj.rms_goal_error_rad, jj.max_goal_error_rad, 100.0 * jj.pwm_saturation_fraction);
     }
     std::printf("  log: %s%s%s\n", a.out.c_str(),
                 a.json.empty() ? "" : ", summary: ", a.json.c_str());

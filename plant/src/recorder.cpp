@@ -1,5 +1,7 @@
 #include "smc/plant/recorder.h"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -75,6 +77,79 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
     sim.set_goal_positions(ref.position_rad);
   }
   return log;
+}
+
+OpenLoopSummary summarize_open_loop(const ServoLog& log, const RobotDescription& robot) {
+  OpenLoopSummary summary;
+  const int n = robot.arm.dof();
+  const double samples = static_cast<double>(log.size());
+  double total_sq = 0.0, total_max = 0.0, total_sat = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const auto js = static_cast<size_t>(j);
+    const JointChannels& ch = log.joints[js];
+    double sq = 0.0, mx = 0.0, sat = 0.0;
+    const ServoModel& servo = robot.servos[js].servo;
+    const double limit = servo.firmware.duty_max();
+    for (size_t k = 1; k < log.size(); ++k) {
+      const double e = ch.position_rad[k] - ch.goal_rad[k - 1];
+      sq += e * e;
+      mx = std::max(mx, std::abs(e));
+      if (std::abs(ch.duty[k]) >= limit - 1e-12) sat += 1.0;
+    }
+    summary.joints.push_back({robot.arm.joints[js].name, std::sqrt(sq / samples), mx, sat / samples,
+                              stiffness_nm_per_rad(servo), back_emf_damping_nm_s_per_rad(servo)});
+    total_sq += sq;
+    total_max = std::max(total_max, mx);
+    total_sat += sat;
+  }
+  summary.rms_goal_error_rad = std::sqrt(total_sq / (samples * n));
+  summary.max_goal_error_rad = total_max;
+  summary.pwm_saturation_fraction = total_sat / (samples * n);
+  return summary;
+}
+
+void to_json(nlohmann::json& j, const OpenLoopJointSummary& s) {
+  j = nlohmann::json{{"name", s.name},
+                     {"rms_goal_error_rad", s.rms_goal_error_rad},
+                     {"max_goal_error_rad", s.max_goal_error_rad},
+                     {"pwm_saturation_fraction", s.pwm_saturation_fraction},
+                     {"stiffness_nm_per_rad", s.stiffness_nm_per_rad},
+                     {"back_emf_damping_nm_s_per_rad", s.back_emf_damping_nm_s_per_rad}};
+}
+
+void from_json(const nlohmann::json& j, OpenLoopJointSummary& s) {
+  j.at("name").get_to(s.name);
+  j.at("rms_goal_error_rad").get_to(s.rms_goal_error_rad);
+  j.at("max_goal_error_rad").get_to(s.max_goal_error_rad);
+  j.at("pwm_saturation_fraction").get_to(s.pwm_saturation_fraction);
+  j.at("stiffness_nm_per_rad").get_to(s.stiffness_nm_per_rad);
+  j.at("back_emf_damping_nm_s_per_rad").get_to(s.back_emf_damping_nm_s_per_rad);
+}
+
+void to_json(nlohmann::json& j, const OpenLoopSummary& s) {
+  j = nlohmann::json{{"robot", s.robot},
+                     {"trajectory", s.trajectory},
+                     {"duration_s", s.duration_s},
+                     {"physics_step_s", s.physics_step_s},
+                     {"wall_time_s", s.wall_time_s},
+                     {"log", s.log},
+                     {"joints", s.joints},
+                     {"rms_goal_error_rad", s.rms_goal_error_rad},
+                     {"max_goal_error_rad", s.max_goal_error_rad},
+                     {"pwm_saturation_fraction", s.pwm_saturation_fraction}};
+}
+
+void from_json(const nlohmann::json& j, OpenLoopSummary& s) {
+  j.at("robot").get_to(s.robot);
+  j.at("trajectory").get_to(s.trajectory);
+  j.at("duration_s").get_to(s.duration_s);
+  j.at("physics_step_s").get_to(s.physics_step_s);
+  j.at("wall_time_s").get_to(s.wall_time_s);
+  j.at("log").get_to(s.log);
+  j.at("joints").get_to(s.joints);
+  j.at("rms_goal_error_rad").get_to(s.rms_goal_error_rad);
+  j.at("max_goal_error_rad").get_to(s.max_goal_error_rad);
+  j.at("pwm_saturation_fraction").get_to(s.pwm_saturation_fraction);
 }
 
 }  // namespace smc::plant

@@ -3,6 +3,8 @@
 // what the identification's synthetic data sets are made of.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -30,5 +32,35 @@ void add_identification_metadata(ServoLog& log, const RobotDescription& robot);
 // with the metadata of add_identification_metadata().
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
                           const OpenLoopOptions& options);
+
+// `smc simulate --json` (open loop): how well the servos followed their goals, from what the
+// host read — each reading against the goal written the sample before.
+struct OpenLoopJointSummary {
+  std::string name;
+  double rms_goal_error_rad = 0.0;             // RMS of q(k) − q_cmd(k−1) [rad]
+  double max_goal_error_rad = 0.0;             // [rad]
+  double pwm_saturation_fraction = 0.0;        // share of samples at the PWM limit
+  double stiffness_nm_per_rad = 0.0;           // K_s of SPEC eq. (4)
+  double back_emf_damping_nm_s_per_rad = 0.0;  // B_e of SPEC eq. (4)
+};
+struct OpenLoopSummary {
+  std::string robot;        // robot source
+  std::string trajectory;   // the --trajectory option
+  double duration_s = 0.0;  // of the trajectory [s]
+  double physics_step_s = 0.0;
+  double wall_time_s = 0.0;         // time the run took [s]
+  std::string log;                  // the CSV written
+  double rms_goal_error_rad = 0.0;  // over all joints
+  double max_goal_error_rad = 0.0;
+  double pwm_saturation_fraction = 0.0;
+  std::vector<OpenLoopJointSummary> joints;
+};
+// The error figures and servo constants of `log` (robot, trajectory and times left to the
+// caller).
+OpenLoopSummary summarize_open_loop(const ServoLog& log, const RobotDescription& robot);
+void to_json(nlohmann::json& j, const OpenLoopJointSummary& s);
+void from_json(const nlohmann::json& j, OpenLoopJointSummary& s);
+void to_json(nlohmann::json& j, const OpenLoopSummary& s);
+void from_json(const nlohmann::json& j, OpenLoopSummary& s);
 
 }  // namespace smc::plant
