@@ -105,4 +105,20 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
   return ok;
 }
 
+bool plot_fit_trace(const std::string& csv_path, const std::string& png_path,
+                    const std::string& title, std::string& error) {
+  const std::string tmp = png_path + ".tmp.png";
+  const std::string script = fmt::format(
+      "set terminal pngcairo noenhanced size 900,420 font 'sans,9'\nset output '{0}'\n"
+      "set datafile separator ','\nset title '{1}'\nset xlabel 'time [s]'\n"
+      "set ylabel 'position [rad]'\nset grid\nset key top right\n"
+      "plot '{2}' u 1:5:6 every ::1 w filledcurves lc rgb '#f4b183' t 'model, 95% band', "
+      "'' u 1:2 every ::1 w l lc rgb '#999999' t 'goal', '' u 1:3 every ::1 w l lw 1.5 "
+      "lc rgb '#1f77b4' t 'measured', '' u 1:4 every ::1 w l lw 1.5 lc rgb '#d62728' "
+      "t 'model (free rollout)', '' u 1:($7 < 1 ? -1.2 : 1/0) every ::1 w p pt 7 ps 0.2 "
+      "lc rgb '#cc3333' t 'torque off'\n",
+      tmp, title, csv_path);
+  return run_gnuplot(script, tmp, png_path, error);
+}
+
 }  // namespace smc::app

@@ -22,4 +22,10 @@ bool run_gnuplot(const std::string& script, const std::string& tmp_output,
 bool plot_closed_loop(const control::ClosedLoopResult& result, const std::string& png_path,
                       std::string& error);
 
+// The plot of a fit trace (identify::format_fit_trace, OUT/<log>.fit.csv): goal, measured,
+// the model's free rollout with its band, and where torque was off. Written atomically to
+// `png_path`; returns false with `error` set when gnuplot is missing or fails.
+bool plot_fit_trace(const std::string& csv_path, const std::string& png_path,
+                    const std::string& title, std::string& error);
+
 }  // namespace smc::app

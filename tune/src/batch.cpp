@@ -10,8 +10,8 @@
 
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
-#include "smc/common/hash.h"
 #include "smc/control/controller.h"
+#include "smc/identify/identification_file.h"
 
 namespace smc::tune {
 namespace {
@@ -213,37 +213,21 @@ std::vector<TuneJob> load_batch(const std::string& path) {
 }
 
 IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec) {
-  const std::string text = read_file(path);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
-  const Reader r{path};
-  if (!root.IsMap() || !root["schema"] || !root["schema"].IsScalar() ||
-      root["schema"].Scalar() != "smc-identification/1") {
-    throw InputError(path, r.line(root["schema"]), "schema",
-                     "expected an identification result (schema smc-identification/1)");
-  }
+  const identify::IdentificationFile file = identify::read_identification_file(path);
   auto rel_std = [&](const char* name) {
-    const YAML::Node p = root["parameters"][name];
-    if (!p || !p["value"] || !p["stddev"]) {
-      throw InputError(path, std::string("parameters.") + name, "missing (needs a physical model)");
-    }
     const std::string field = std::string("parameters.") + name;
-    const double v = r.number(p["value"], field + ".value");
-    const double sd = r.number(p["stddev"], field + ".stddev");
-    if (!(v > 0.0 && sd >= 0.0)) r.fail(p, field, "not positive");
-    return std::min(0.29, sd / v);
+    const identify::Estimate* e = file.find_parameter(name);
+    if (!e) throw InputError(path, field, "missing (needs a physical model)");
+    if (!(e->value > 0.0 && e->stddev >= 0.0)) {
+      throw InputError(path, file.parameter_lines.at(name), field, "not positive");
+    }
+    return std::min(0.29, e->stddev / e->value);
   };
   spec.torque_constant_rel_std = rel_std("torque_constant_nm_per_a");
   spec.resistance_rel_std = rel_std("resistance_ohm");
   IdentificationProvenance p;
-  p.identification_hash = fnv1a64_label(fnv1a64(text));
-  if (root["provenance"] && root["provenance"]["logs_hash"]) {
-    p.logs_hash = r.text(root["provenance"]["logs_hash"], "provenance.logs_hash");
-  }
+  p.identification_hash = file.content_hash;
+  p.logs_hash = file.logs_hash;
   return p;
 }
 

@@ -21,13 +21,13 @@
 #include <string>
 #include <vector>
 
+#include "smc/identify/parameters.h"
 #include "smc/plant/arm_model.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::identify {
 
-// A log prepared for fitting: one joint, uniform period.
 // The load of one arm joint: the arm's dynamics about that joint with the other joints where
 // the log says they were (their motion's coupling torques are not modelled: record with the
 // other joints holding or moving slowly).
@@ -37,6 +37,7 @@ struct ArmLoad {
   std::vector<std::vector<double>> positions;  // measured position of every joint, per sample
 };
 
+// A log prepared for fitting: one joint, uniform period.
 struct FitLog {
   std::string name;                                                 // file name
   double period_s = 0.005;                                          // sample period [s]
@@ -59,22 +60,21 @@ FitLog make_arm_fit_log(const plant::ServoLog& log, const std::string& source,
 FitLog make_fit_log(const plant::ServoLog& log, const std::string& source,
                     const std::string& joint);
 
-enum class ServoModelKind { kCoulombViscous, kStribeck, kLoadDependent, kTransferFunction };
-const char* model_name(ServoModelKind kind);
-// Parses "coulomb-viscous", "stribeck", "load-dependent", "transfer-function"; throws
-// std::invalid_argument.
-ServoModelKind parse_model(const std::string& name);
-
 struct ServoFitOptions {
   ServoModelKind model = ServoModelKind::kLoadDependent;  // validates best on the shared logs
   double firmware_period_s = 0.001;                       // simulation step (the firmware tick)
   double p_divisor = 256.0;                               // D_kp of the servo (256 on the XL330)
-  int ticks_per_turn = 4096;
-  double pwm_limit_raw = 885.0;
-  bool robust_loss = false;  // Huber loss (scale 0.05 rad) instead of squares
-  bool quantize = true;      // the firmware compares whole ticks (as the servo does)
-  int max_iterations = 100;
-  double gravity_m_s2 = 9.81;
+  int ticks_per_turn = 4096;                              // encoder ticks per revolution
+  double pwm_limit_raw = 885.0;                           // PWM Limit register (<= 885)
+  bool robust_loss = false;          // Huber loss (scale huber_scale_rad) instead of squares
+  double huber_scale_rad = 0.05;     // where the Huber loss turns linear [rad]
+  bool quantize = true;              // the firmware compares whole ticks (as the servo does)
+  int max_iterations = 100;          // Levenberg–Marquardt iterations at most
+  double function_tolerance = 1e-8;  // stop when |Δcost|/cost falls below this
+  int num_threads = 2;               // Ceres threads (results are deterministic for a fixed count)
+  // Each log's initial position is fitted within ± this of its first sample [rad].
+  double initial_position_bound_rad = 0.05;
+  double gravity_m_s2 = 9.81;  // [m/s²]
   // Starting point of a physical fit (e.g. the datasheet values of a robot file); default:
   // values typical of an XL330.
   std::optional<plant::ServoModel> initial_servo;
@@ -89,6 +89,7 @@ struct Estimate {
   std::string unit;
   double value = 0.0;
   double stddev = 0.0;
+  bool operator==(const Estimate&) const = default;
 };
 
 struct LogScore {
@@ -123,9 +124,10 @@ struct FrictionBound {
   double v0_nm = 0.0;              // [N·m]
   double v1_nm_per_rad = 0.0;      // [N·m/rad]
   double v2_nm_s2_per_rad2 = 0.0;  // [N·m·s²/rad²]
-  double coverage_target = 0.99;
+  double coverage_target = 0.99;   // share of samples the bound is asked to cover
   double coverage_achieved = 0.0;  // share of samples under the bound
-  size_t samples = 0;
+  size_t samples = 0;              // samples the bound was fitted on
+  bool operator==(const FrictionBound&) const = default;
 };
 
 // The friction residual along the logs, τ_f = τ_m − J q̈ − m g l sin(q − q_off) with τ_m from
@@ -144,6 +146,19 @@ std::vector<FitLog> split_log(const FitLog& log, double segment_s);
 ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<FitLog>& holdout,
                          const ServoFitOptions& options);
 
+// As fit_servo, but with `segment_s` > 0 each training log is fitted in segments of that
+// length (split_log) and then scored whole: `train` holds the whole logs' free-rollout MAE
+// (over every sample; rms and whiteness left 0). `segment_s` = 0: fit_servo.
+ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
+                                   const std::vector<FitLog>& holdout,
+                                   const ServoFitOptions& options, double segment_s);
+
+// Sets what the robot file knows about the servo of `joint`: its P divisor, PWM limit, and
+// its model as the starting point of a physical fit. Throws smc::InputError for an unknown
+// joint.
+void use_robot_servo(const plant::RobotDescription& robot, const std::string& joint,
+                     ServoFitOptions& options);
+
 // Residuals (simulated − measured position, per sample) of the model with fitted-space
 // parameters `p` (physical: α = k_t/R, β = k_t²/R, J_a, τ_c, τ_s − τ_c, v_s, b, offset, μ,
 // read delay; transfer function: ω_n, ζ, K, T_d, bias), and, when `jacobian` is given, their
@@ -151,9 +166,6 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
 void evaluate_residuals(ServoModelKind kind, const std::vector<double>& p, const FitLog& log,
                         const ServoFitOptions& options, std::vector<double>& residuals,
                         std::vector<double>* jacobian);
-
-// The starting point of the fit in the same parametrisation.
-std::vector<double> initial_parameters(ServoModelKind kind);
 
 // Free rollout of a fitted model on one log: the simulated position per sample.
 std::vector<double> simulate_fit(const ServoFitResult& fit, const FitLog& log,

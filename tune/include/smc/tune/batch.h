@@ -31,14 +31,16 @@ struct TuneJob {
 // Parses and validates a batch; throws smc::InputError naming file, line and field.
 std::vector<TuneJob> load_batch(const std::string& path);
 
-// Reads an identification YAML (smc-identification/1) and sets the scenario spec's relative
-// standard deviations of k_t and R from it (independent normals: the correlation between
-// them is not used). Returns the provenance: the file's content hash and the hash of the logs
-// it was fitted on.
+// Where an identification came from, for the provenance of the gains tuned with it.
 struct IdentificationProvenance {
-  std::string identification_hash;
-  std::string logs_hash;
+  std::string identification_hash;  // FNV-1a 64 of the identification file's bytes
+  std::string logs_hash;            // the file's provenance.logs_hash (empty if absent)
 };
+
+// Reads an identification YAML (smc-identification/1, identify::read_identification_file) and
+// sets the scenario spec's relative standard deviations of k_t and R from it (independent
+// normals: the correlation between them is not used; capped at 0.29). Throws smc::InputError
+// naming file, line and field. Returns the provenance.
 IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec);
 
 }  // namespace smc::tune

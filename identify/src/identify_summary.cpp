@@ -1,0 +1,167 @@
+#include "smc/identify/identify_summary.h"
+
+#include <nlohmann/json.hpp>
+
+namespace smc::identify {
+namespace {
+
+nlohmann::json log_json(const ScoredLog& s) {
+  return {{"name", s.name},
+          {"role", s.role},
+          {"mae_rad", s.mae_rad},
+          {"residual_lag1_autocorrelation", s.residual_lag1_autocorrelation}};
+}
+
+ScoredLog log_from_json(const nlohmann::json& j) {
+  ScoredLog s;
+  s.name = j.at("name").get<std::string>();
+  s.role = j.at("role").get<std::string>();
+  s.mae_rad = j.at("mae_rad").get<double>();
+  s.residual_lag1_autocorrelation = j.value("residual_lag1_autocorrelation", 0.0);
+  return s;
+}
+
+nlohmann::json parameters_json(const std::vector<Estimate>& parameters) {
+  nlohmann::json j;
+  for (const Estimate& e : parameters) {
+    j[e.name] = {{"value", e.value}, {"stddev", e.stddev}, {"unit", e.unit}};
+  }
+  return j;
+}
+
+std::vector<Estimate> parameters_from_json(const nlohmann::json& j) {
+  std::vector<Estimate> out;
+  for (const auto& [name, p] : j.items()) {
+    out.push_back({name, p.value("unit", std::string()), p.at("value").get<double>(),
+                   p.value("stddev", 0.0)});
+  }
+  return out;
+}
+
+// The chosen model's keys at the top level of the summary.
+const char* const kChosenKeys[] = {"model",      "train_mae_rad", "holdout_mae_rad",
+                                   "fit_time_s", "per_log",       "parameters"};
+
+}  // namespace
+
+ModelFitSummary summarize_fit(const ServoFitResult& fit) {
+  ModelFitSummary s;
+  s.model = model_name(fit.model);
+  s.train_mae_rad = fit.train_mae_rad;
+  s.holdout_mae_rad = fit.holdout_mae_rad;
+  s.fit_time_s = fit.fit_time_s;
+  s.iterations = fit.iterations;
+  s.cost = fit.cost;
+  for (const auto* set : {&fit.train, &fit.holdout}) {
+    for (const LogScore& l : *set) {
+      s.per_log.push_back(
+          {l.name, set == &fit.train ? "train" : "holdout", l.mae_rad, l.lag1_autocorrelation});
+    }
+  }
+  s.parameters = fit.parameters;
+  return s;
+}
+
+IdentifySummary make_identify_summary(const std::vector<ServoFitResult>& candidates, size_t chosen,
+                                      const IdentificationFile& file, const std::string& out_dir) {
+  IdentifySummary s;
+  for (const ServoFitResult& r : candidates) s.models.push_back(summarize_fit(r));
+  s.chosen = s.models.at(chosen);
+  s.logs_hash = file.logs_hash;
+  s.out = out_dir;
+  if (file.derived) {
+    s.stiffness_nm_per_rad = file.derived->stiffness_nm_per_rad;
+    s.back_emf_damping_nm_s_per_rad = file.derived->back_emf_damping_nm_s_per_rad;
+  }
+  s.friction_bound = file.friction_bound;
+  return s;
+}
+
+void to_json(nlohmann::json& j, const ModelFitSummary& s) {
+  j = nlohmann::json::object();
+  j["model"] = s.model;
+  j["train_mae_rad"] = s.train_mae_rad;
+  j["holdout_mae_rad"] = s.holdout_mae_rad;
+  j["fit_time_s"] = s.fit_time_s;
+  j["iterations"] = s.iterations;
+  j["cost"] = s.cost;
+  for (const ScoredLog& l : s.per_log) j["per_log"].push_back(log_json(l));
+  j["parameters"] = parameters_json(s.parameters);
+}
+
+void from_json(const nlohmann::json& j, ModelFitSummary& s) {
+  s = ModelFitSummary{};
+  s.model = j.at("model").get<std::string>();
+  s.train_mae_rad = j.value("train_mae_rad", 0.0);
+  s.holdout_mae_rad = j.value("holdout_mae_rad", 0.0);
+  s.fit_time_s = j.value("fit_time_s", 0.0);
+  s.iterations = j.value("iterations", 0);
+  s.cost = j.value("cost", 0.0);
+  if (j.contains("per_log")) {
+    for (const auto& l : j.at("per_log")) s.per_log.push_back(log_from_json(l));
+  }
+  if (j.contains("parameters")) s.parameters = parameters_from_json(j.at("parameters"));
+}
+
+void to_json(nlohmann::json& j, const IdentifySummary& s) {
+  j = nlohmann::json::object();
+  j["logs_hash"] = s.logs_hash;
+  for (const ModelFitSummary& m : s.models) j["models"].push_back(m);
+  const nlohmann::json chosen = s.chosen;
+  for (const char* k : kChosenKeys) j[k] = chosen[k];
+  j["out"] = s.out;
+  for (const StiffnessEntry& k : s.stiffness_nm_per_rad) {
+    j["stiffness_nm_per_rad"].push_back(
+        {{"kp", k.kp}, {"value", k.value_nm_per_rad}, {"stddev", k.stddev_nm_per_rad}});
+  }
+  if (const auto& b = s.back_emf_damping_nm_s_per_rad) {
+    j["back_emf_damping_nm_s_per_rad"] = {{"value", b->value}, {"stddev", b->stddev}};
+  }
+  if (const auto& f = s.friction_bound) {
+    j["friction_bound"] = {{"v0_nm", f->v0_nm},
+                           {"v1_nm_per_rad", f->v1_nm_per_rad},
+                           {"v2_nm_s2_per_rad2", f->v2_nm_s2_per_rad2},
+                           {"coverage_achieved", f->coverage_achieved}};
+  }
+}
+
+void from_json(const nlohmann::json& j, IdentifySummary& s) {
+  s = IdentifySummary{};
+  s.logs_hash = j.value("logs_hash", std::string());
+  s.out = j.value("out", std::string());
+  if (j.contains("models")) {
+    for (const auto& m : j.at("models")) s.models.push_back(m.get<ModelFitSummary>());
+  }
+  s.chosen = j.get<ModelFitSummary>();
+  for (const ModelFitSummary& m : s.models) {  // cost and iterations are not repeated on top
+    if (m.model == s.chosen.model) {
+      s.chosen.cost = m.cost;
+      s.chosen.iterations = m.iterations;
+    }
+  }
+  if (j.contains("stiffness_nm_per_rad")) {
+    for (const auto& k : j.at("stiffness_nm_per_rad")) {
+      StiffnessEntry e;
+      e.kp = k.at("kp").get<double>();
+      e.value_nm_per_rad = k.at("value").get<double>();
+      e.stddev_nm_per_rad = k.value("stddev", 0.0);
+      s.stiffness_nm_per_rad.push_back(e);
+    }
+  }
+  if (j.contains("back_emf_damping_nm_s_per_rad")) {
+    const auto& b = j.at("back_emf_damping_nm_s_per_rad");
+    s.back_emf_damping_nm_s_per_rad =
+        ValueWithStddev{b.at("value").get<double>(), b.value("stddev", 0.0)};
+  }
+  if (j.contains("friction_bound")) {
+    const auto& f = j.at("friction_bound");
+    FrictionBound fb;
+    fb.v0_nm = f.at("v0_nm").get<double>();
+    fb.v1_nm_per_rad = f.at("v1_nm_per_rad").get<double>();
+    fb.v2_nm_s2_per_rad2 = f.at("v2_nm_s2_per_rad2").get<double>();
+    fb.coverage_achieved = f.value("coverage_achieved", 0.0);
+    s.friction_bound = fb;
+  }
+}
+
+}  // namespace smc::identify
