@@ -12,21 +12,17 @@
 #include "commands.h"
 #include "plot.h"
 #include "smc/common/atomic_file.h"
-#include "smc/common/error.h"
 #include "smc/identify/fit_trace.h"
-#include "smc/identify/identification_file.h"
 #include "smc/identify/identify_run.h"
 #include "smc/identify/identify_summary.h"
 #include "smc/identify/log_io.h"
 #include "smc/identify/model_selection.h"
-#include "smc/identify/servo_fit.h"
 
 namespace smc::app {
 namespace {
 
 struct IdentifyArgs {
-  std::vector<std::string> logs;
-  std::vector<std::string> holdout;
+  std::vector<std::string> logs, holdout;  // training and held-out log files
   std::string model = "load-dependent";
   std::string joint = "pendulum";
   std::string robot;  // set: the load is this arm's joint, not a pendulum
@@ -35,8 +31,7 @@ struct IdentifyArgs {
   bool robust = false;
   double coverage = 0.99;
   double segment_s = 0.0;  // > 0: fit long logs in segments of this length
-  std::string out = "identify-out";
-  std::string json;
+  std::string out = "identify-out", json;
   bool quiet = false;
 };
 
@@ -52,11 +47,10 @@ identify::FitLog load(const std::string& path, const IdentifyArgs& a,
 void write_fit(const identify::FitLog& log, const identify::ServoFitResult& fit,
                const identify::ServoFitOptions& o, const std::string& stem_path,
                const std::string& title) {
-  const std::string data = stem_path + ".fit.csv";
+  const std::string data = stem_path + ".fit.csv", png = stem_path + ".png";
   write_file_atomic(data,
                     identify::format_fit_trace(log, identify::simulate_fit(fit, log, o),
                                                identify::prediction_band(fit, log, o), title));
-  const std::string png = stem_path + ".png";
   std::string error;
   if (!plot_fit_trace(data, png, title, error) && error.rfind("gnuplot not found", 0) != 0) {
     std::fprintf(stderr, "smc identify: %s: %s\n", png.c_str(), error.c_str());
@@ -89,8 +83,6 @@ int run_identify(const IdentifyArgs& a) {
   for (const auto& p : a.holdout) holdout.push_back(load(p, a, robot));
   std::vector<std::string> all = a.logs;
   all.insert(all.end(), a.holdout.begin(), a.holdout.end());
-  const std::string hash = identify::identification_logs_hash(all);
-
   run.fit.p_divisor = a.p_divisor;
   if (robot) identify::use_robot_servo(*robot, a.joint, run.fit);
   run.fit.robust_loss = a.robust;
@@ -111,16 +103,16 @@ int run_identify(const IdentifyArgs& a) {
   namespace fs = std::filesystem;
   fs::create_directories(a.out);
   const identify::IdentificationFile file = identify::make_identification_file(
-      best, a.joint, result.stiffness, result.bound, hash, "smc identify " SMC_VERSION);
+      best, a.joint, result.stiffness, result.bound, identify::identification_logs_hash(all),
+      "smc identify " SMC_VERSION);
   identify::write_identification_file((fs::path(a.out) / "identification.yaml").string(), file);
-  std::vector<const identify::FitLog*> everything;
-  for (const auto& l : train) everything.push_back(&l);
-  for (const auto& l : holdout) everything.push_back(&l);
-  for (const identify::FitLog* l : everything) {
-    const std::string stem = fs::path(l->name).stem().string();
-    write_fit(*l, best, result.best_options(), (fs::path(a.out) / stem).string(),
-              fmt::format("{} (kp {}): measured vs {} model", stem, l->kp,
-                          identify::model_name(best.model)));
+  for (const auto* set : {&train, &holdout}) {
+    for (const identify::FitLog& l : *set) {
+      const std::string stem = fs::path(l.name).stem().string();
+      write_fit(l, best, result.best_options(), (fs::path(a.out) / stem).string(),
+                fmt::format("{} (kp {}): measured vs {} model", stem, l.kp,
+                            identify::model_name(best.model)));
+    }
   }
   if (!a.json.empty()) {
     const nlohmann::json summary =
