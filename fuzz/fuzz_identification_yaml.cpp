@@ -1,16 +1,27 @@
-// Fuzz target: the identification result a tuning batch names (`identification:`), schema
-// smc-identification/1 (smc::tune::apply_identification). It reads from a path only, so the
-// input goes through a per-process temporary file.
+// Fuzz target: identification results, schema smc-identification/1
+// (smc::identify::read_identification_file, what `identification:` in a batch names), and
+// what tuning takes from them (smc::tune::apply_identification). Both read from a path only,
+// so the input goes through a per-process temporary file.
 #include <cmath>
 #include <cstdint>
 #include <exception>
 
 #include "fuzz_util.h"
+#include "smc/identify/identification_file.h"
 #include "smc/tune/batch.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   static smc::fuzz::TempFile file("identification_yaml", ".yaml");
   const std::string& path = file.write(data, size);
+  smc::identify::IdentificationFile parsed;
+  try {
+    parsed = smc::identify::read_identification_file(path);
+  } catch (const std::exception& e) {
+    return smc::fuzz::refused(e);
+  }
+  // What was accepted writes back and reads back the same.
+  const std::string text = smc::identify::format_identification_file(parsed);
+  SMC_FUZZ_CHECK(smc::identify::parse_identification_file(text, path) == parsed);
   smc::tune::ScenarioSpec spec;
   try {
     smc::tune::apply_identification(path, spec);

@@ -28,6 +28,8 @@ smc_add_test(control_tests
   DEPS smc::control)
 
 smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_test.cpp
+  identify/parameters_test.cpp identify/identification_file_test.cpp
+  identify/identify_summary_test.cpp
   DEPS smc::identify)
 
 # Allocation counting replaces the global allocator, so it lives in a binary of its own.
