@@ -161,8 +161,9 @@ void use_robot_servo(const plant::RobotDescription& robot, const std::string& jo
 
 // Residuals (simulated − measured position, per sample) of the model with fitted-space
 // parameters `p` (physical: α = k_t/R, β = k_t²/R, J_a, τ_c, τ_s − τ_c, v_s, b, offset, μ,
-// read delay; transfer function: ω_n, ζ, K, T_d, bias), and, when `jacobian` is given, their
-// derivatives by automatic differentiation (row-major, residuals × parameters). For tests.
+// read delay; transfer function: ω_n, ζ, K, T_d, bias: the rows of parameter_specs), and, when
+// `jacobian` is given, their derivatives by automatic differentiation (row-major, residuals ×
+// parameters). For tests.
 void evaluate_residuals(ServoModelKind kind, const std::vector<double>& p, const FitLog& log,
                         const ServoFitOptions& options, std::vector<double>& residuals,
                         std::vector<double>* jacobian);
