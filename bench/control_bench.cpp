@@ -66,7 +66,7 @@ void BM_AbnftsmcFixed6PlusConverter(benchmark::State& state) {
   const ConverterParams conv = make_converter(arm6(), ConverterKind::kDynamic, 0.003);
   AbnftsmcState<kN> s;
   s.reset(g, Vec<kN>::Zero());
-  ControlSample<kN> in;
+  ControlInputN<kN> in;
   in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm = Vec<kN>::Zero();
   AbnftsmcOutput<kN> out;
   ConverterOutput cout;

@@ -32,8 +32,8 @@ AbnftsmcGains<N> gains(int n) {
 }
 
 template <int N>
-ControlSample<N> zero_sample(int n) {
-  ControlSample<N> s;
+ControlInputN<N> zero_sample(int n) {
+  ControlInputN<N> s;
   s.q_d = s.qd_d = s.qdd_d = s.q = s.qd = s.previous_torque_nm = Vec<N>::Zero(n);
   return s;
 }
@@ -42,7 +42,7 @@ TEST(Abnftsmc, FiniteOutputAtZeroErrorAndZeroErrorRate) {
   const auto g = gains<3>(3);
   AbnftsmcState<3> state;
   state.reset(g, Vec<3>::Zero());
-  ControlSample<3> in = zero_sample<3>(3);
+  ControlInputN<3> in = zero_sample<3>(3);
   in.qdd_d << 1.0, -2.0, 0.5;
   in.previous_torque_nm << 0.3, -0.1, 0.0;
   AbnftsmcOutput<3> out;
@@ -91,7 +91,7 @@ TEST(Abnftsmc, SeededSweepOfStatesAndGainsGivesFiniteBoundedOutputs) {
     g.accel_filter_hz = uniform(0.0, 200.0);
     ASSERT_NO_THROW(g.validate());
     AbnftsmcState<kJoints> state;
-    ControlSample<kJoints> in = zero_sample<kJoints>(kJoints);
+    ControlInputN<kJoints> in = zero_sample<kJoints>(kJoints);
     for (int i = 0; i < kJoints; ++i) {
       in.qd[i] = uniform(-10.0, 10.0);
     }
@@ -138,13 +138,13 @@ TEST(Abnftsmc, FixedAndDynamicSizesAgree) {
   sd.reset(gd, Vec<Eigen::Dynamic>::Zero(3));
   std::mt19937_64 rng(3);
   for (int k = 0; k < 200; ++k) {
-    ControlSample<3> a = zero_sample<3>(3);
+    ControlInputN<3> a = zero_sample<3>(3);
     for (int i = 0; i < 3; ++i) {
       a.q[i] = std::uniform_real_distribution<double>(-0.1, 0.1)(rng);
       a.qd[i] = std::uniform_real_distribution<double>(-1, 1)(rng);
       a.qdd_d[i] = std::uniform_real_distribution<double>(-3, 3)(rng);
     }
-    ControlSample<Eigen::Dynamic> b;
+    ControlInput b;  // the dynamic-size form the Controller interface takes
     b.q_d = a.q_d;
     b.qd_d = a.qd_d;
     b.qdd_d = a.qdd_d;
@@ -196,7 +196,7 @@ TEST(Abnftsmc, WithPerfectEstimationSDecreasesOutsideTheBoundaryLayerAndEntersIt
   double previous_s = 1e9;
   bool entered = false;
   for (int k = 0; k < 200000 && !entered; ++k) {
-    ControlSample<1> in = zero_sample<1>(1);
+    ControlInputN<1> in = zero_sample<1>(1);
     in.q[0] = q;
     in.qd[0] = v;
     in.previous_torque_nm[0] = tau_prev;

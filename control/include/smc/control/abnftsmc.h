@@ -14,27 +14,12 @@
 // and allocation free, for N = 1..7 fixed or N = Eigen::Dynamic (≤ 12 joints, stack storage).
 #pragma once
 
-#include <fmt/format.h>
-
 #include <cmath>
-#include <stdexcept>
-#include <string>
 
+#include "smc/control/controller.h"
 #include "smc/control/tde.h"
 
 namespace smc::control {
-
-// A gain that violates its constraint; gain() names it so that a caller can point at the
-// line of a gain file.
-class GainError : public std::invalid_argument {
- public:
-  GainError(std::string gain, const std::string& message)
-      : std::invalid_argument(message), gain_(std::move(gain)) {}
-  const std::string& gain() const { return gain_; }
-
- private:
-  std::string gain_;
-};
 
 // Gains of eqs. (6)–(9), one value per joint (n each). Units: e in rad, ė in rad/s, s in rad,
 // u in rad/s².
@@ -56,56 +41,27 @@ struct AbnftsmcGains {
 
   int dof() const { return static_cast<int>(lambda1.size()); }
 
-  // Throws std::invalid_argument naming the field, joint, value and the constraint of SPEC §4.
-  void validate() const {
-    const int n = dof();
-    auto check = [&](const Vec<N>& v, const char* name) {
-      if (v.size() != n) {
-        throw GainError(
-            name, fmt::format("{}: {} values, expected {} (one per joint)", name, v.size(), n));
-      }
-      for (int i = 0; i < n; ++i) {
-        if (!std::isfinite(v[i]))
-          throw GainError(name, fmt::format("{}[{}] is not finite", name, i));
-      }
-    };
-    auto fail = [&](const char* name, int i, double value, const char* expected) {
-      throw GainError(name, fmt::format("{}[{}] = {}, expected {}", name, i, value, expected));
-    };
-    check(lambda1, "lambda1");
-    check(lambda2, "lambda2");
-    check(gamma1, "gamma1");
-    check(gamma2, "gamma2");
-    check(k_r, "k_r");
-    check(phi, "phi");
-    check(rho, "rho");
-    check(epsilon, "epsilon");
-    check(sigma, "sigma");
-    check(k_min, "k_min");
-    check(k_max, "k_max");
-    check(m_bar, "m_bar");
-    for (int i = 0; i < n; ++i) {
-      if (!(gamma2[i] > 1.0 && gamma2[i] < 2.0)) fail("gamma2", i, gamma2[i], "1 < gamma2 < 2");
-      if (!(gamma1[i] > gamma2[i])) fail("gamma1", i, gamma1[i], "gamma1 > gamma2");
-      if (!(lambda1[i] > 0.0)) fail("lambda1", i, lambda1[i], "> 0");
-      if (!(lambda2[i] > 0.0)) fail("lambda2", i, lambda2[i], "> 0");
-      if (!(k_r[i] >= 0.0)) fail("k_r", i, k_r[i], ">= 0");
-      if (!(phi[i] > 0.0)) fail("phi", i, phi[i], "> 0");
-      if (!(rho[i] >= 0.0)) fail("rho", i, rho[i], ">= 0");
-      if (!(epsilon[i] >= 0.0)) fail("epsilon", i, epsilon[i], ">= 0");
-      if (!(sigma[i] >= 0.0)) fail("sigma", i, sigma[i], ">= 0");
-      if (!(k_min[i] >= 0.0)) fail("k_min", i, k_min[i], ">= 0");
-      if (!(k_max[i] >= k_min[i])) fail("k_max", i, k_max[i], ">= k_min");
-      if (!(m_bar[i] > 0.0)) fail("m_bar", i, m_bar[i], "> 0");
-    }
-    if (!(accel_filter_hz >= 0.0 && std::isfinite(accel_filter_hz))) {
-      throw GainError(
-          "accel_filter_hz",
-          fmt::format("accel_filter_hz = {}, expected >= 0 (0 = no filter)", accel_filter_hz));
-    }
-  }
+  // Throws GainError naming the field, joint, value and the constraint of SPEC §4 (the
+  // constraints of the abnftsmc gain table, control/src/controllers/abnftsmc.cpp).
+  void validate() const;
 };
 
+// AbnftsmcGains<N>::validate() for every N (defined in control/src/controllers/abnftsmc.cpp).
+void validate_abnftsmc_gains(const AbnftsmcGains<Eigen::Dynamic>& gains);
+
+template <int N>
+void AbnftsmcGains<N>::validate() const {
+  if constexpr (N == Eigen::Dynamic) {
+    validate_abnftsmc_gains(*this);
+  } else {
+    const AbnftsmcGains<Eigen::Dynamic> dynamic{lambda1, lambda2, gamma1,         gamma2, k_r,
+                                                phi,     rho,     epsilon,        sigma,  k_min,
+                                                k_max,   m_bar,   accel_filter_hz};
+    validate_abnftsmc_gains(dynamic);
+  }
+}
+
+// The controller's memory between control periods.
 template <int N>
 struct AbnftsmcState {
   Vec<N> k_hat;  // K̂ [rad/s²] (n), adaptive switching gain
@@ -117,19 +73,12 @@ struct AbnftsmcState {
   }
 };
 
-// What the controller sees at one control period.
-template <int N>
-struct ControlSample {
-  Vec<N> q_d, qd_d, qdd_d;    // reference [rad, rad/s, rad/s²]
-  Vec<N> q, qd;               // measured position and velocity
-  Vec<N> previous_torque_nm;  // torque applied during the last period (converter output)
-};
-
+// What one step returns (n each).
 template <int N>
 struct AbnftsmcOutput {
   Vec<N> torque_nm;  // τ of eq. (8) [N·m]
   Vec<N> sliding;    // s of eq. (6) [rad]
-  Vec<N> k_hat;      // K̂ after the update of eq. (9)
+  Vec<N> k_hat;      // K̂ after the update of eq. (9) [rad/s²]
   Vec<N> n_hat;      // N̂ of eq. (7) [N·m]
 };
 
@@ -141,7 +90,7 @@ inline double sat(double x) {
 // One control period of eqs. (6)–(9). Noexcept, allocation free.
 template <int N>
 void abnftsmc_step(const AbnftsmcGains<N>& g, double period_s, double filter_alpha,
-                   const ControlSample<N>& in, AbnftsmcState<N>& state,
+                   const ControlInputN<N>& in, AbnftsmcState<N>& state,
                    AbnftsmcOutput<N>& out) noexcept {
   tde_update<N>(g.m_bar, filter_alpha, period_s, in.qd, in.previous_torque_nm, state.tde,
                 out.n_hat);

@@ -6,10 +6,12 @@
 
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "smc/control/joint_vector.h"
 #include "smc/plant/robot_description.h"
 #include "smc/plant/types.h"
 
@@ -17,13 +19,20 @@ namespace smc::control {
 
 using plant::JointVectord;
 
-// What a controller sees each control period (n each).
-struct ControlInput {
-  double time_s = 0.0;
-  JointVectord q_d, qd_d, qdd_d;    // reference: position, velocity, acceleration
-  JointVectord q, qd;               // measured (quantised, one bus latency old)
-  JointVectord previous_torque_nm;  // torque the converter achieved last period (TDE)
+// What a controller sees each control period, for N joints (fixed size N, or Eigen::Dynamic
+// for the Controller interface: ControlInput). The free functions of the laws (abnftsmc_step)
+// take the fixed-size form, the Controller interface the dynamic one.
+template <int N>
+struct ControlInputN {
+  double time_s = 0.0;        // time of the period [s]
+  Vec<N> q_d;                 // reference position [rad] (n)
+  Vec<N> qd_d;                // reference velocity [rad/s] (n)
+  Vec<N> qdd_d;               // reference acceleration [rad/s²] (n)
+  Vec<N> q;                   // measured position [rad] (n), quantised, one bus latency old
+  Vec<N> qd;                  // measured velocity [rad/s] (n), quantised, one bus latency old
+  Vec<N> previous_torque_nm;  // torque the converter achieved last period [N·m] (n), for TDE
 };
+using ControlInput = ControlInputN<Eigen::Dynamic>;
 
 // What it returns (n each). Torque controllers fill torque_nm and expected_acceleration
 // (for the dynamic converter); the kinematic controller fills goal_rad.
@@ -50,16 +59,32 @@ class Controller {
 // Gains by name, one value per joint (a file may give one value for all joints).
 using GainSet = std::map<std::string, std::vector<double>>;
 
+// A gain that violates its constraint; gain() names it so that a caller can point at the
+// line of a gain file.
+class GainError : public std::invalid_argument {
+ public:
+  GainError(std::string gain, const std::string& message)
+      : std::invalid_argument(message), gain_(std::move(gain)) {}
+  const std::string& gain() const { return gain_; }
+
+ private:
+  std::string gain_;
+};
+
 // Names of the controllers: kinematic, pd-gravity, computed-torque, smc, tdc, ntsm-tde,
 // abnftsmc.
 const std::vector<std::string>& controller_names();
 
-// One gain of a controller: name, unit and meaning (for --help, files and docs).
+// One gain of a controller (for --help, files and docs).
 struct GainInfo {
-  std::string name;
-  std::string unit;
-  std::string meaning;
+  std::string name;        // as in gain files: "lambda1"
+  std::string unit;        // "rad/s²", "-" for a pure number
+  std::string meaning;     // one line
+  std::string constraint;  // what make_controller checks, as its messages print it: "> 0"
+  bool one_value = false;  // true: one value for all joints (accel_filter_hz)
 };
+// The gains of a controller in the order docs and help list them; throws
+// std::invalid_argument for an unknown controller.
 const std::vector<GainInfo>& gain_info(const std::string& controller);
 
 // Documented default gains of a controller for a robot (docs/control.md gives the rules:

@@ -9,14 +9,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "smc/plant/types.h"
+#include "smc/control/joint_vector.h"
 
 namespace smc::control {
-
-// Joint vector of fixed size N (1..7) or, for N = Eigen::Dynamic, of dynamic size with a fixed
-// maximum (stack storage): neither allocates.
-template <int N>
-using Vec = Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? plant::kMaxJoints : N), 1>;
 
 // The estimator's memory between control periods.
 template <int N>
