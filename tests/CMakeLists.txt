@@ -25,6 +25,7 @@ smc_add_test(plant_tests
 smc_add_test(control_tests
   SOURCES control/abnftsmc_test.cpp control/converter_test.cpp control/closed_loop_test.cpp
           control/fault_injection_test.cpp
+          control/controller_registry_test.cpp
   DEPS smc::control)
 
 smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_test.cpp
