@@ -54,9 +54,19 @@ void AbnftsmcGains<N>::validate() const {
   if constexpr (N == Eigen::Dynamic) {
     validate_abnftsmc_gains(*this);
   } else {
-    const AbnftsmcGains<Eigen::Dynamic> dynamic{lambda1, lambda2, gamma1,         gamma2, k_r,
-                                                phi,     rho,     epsilon,        sigma,  k_min,
-                                                k_max,   m_bar,   accel_filter_hz};
+    const AbnftsmcGains<Eigen::Dynamic> dynamic{.lambda1 = lambda1,
+                                                .lambda2 = lambda2,
+                                                .gamma1 = gamma1,
+                                                .gamma2 = gamma2,
+                                                .k_r = k_r,
+                                                .phi = phi,
+                                                .rho = rho,
+                                                .epsilon = epsilon,
+                                                .sigma = sigma,
+                                                .k_min = k_min,
+                                                .k_max = k_max,
+                                                .m_bar = m_bar,
+                                                .accel_filter_hz = accel_filter_hz};
     validate_abnftsmc_gains(dynamic);
   }
 }
