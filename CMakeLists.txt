@@ -72,6 +72,7 @@ add_subdirectory(identify)
 add_subdirectory(tune)
 add_subdirectory(dxl)
 add_subdirectory(deploy)
+add_subdirectory(report)
 add_subdirectory(apps)
 
 if(SMC_BUILD_TESTS)

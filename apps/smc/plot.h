@@ -1,25 +1,11 @@
-// PNG plots through gnuplot (Debian's gnuplot-nox): tracking, error, goal, sliding variable
-// and adaptive gain of a closed-loop run, one column of panels per joint.
+// Forwarding header, temporary: the plots live in the report library (smc/report/plot.h).
+// Only apps/smc/identify_command.cpp still includes this (it is being changed on the
+// identify-refactor branch); delete this file once it includes smc/report/plot.h.
 #pragma once
 
-#include <string>
-
-#include "smc/control/closed_loop.h"
+#include "smc/report/plot.h"
 
 namespace smc::app {
-
-// True when gnuplot is on the PATH.
-bool have_gnuplot();
-
-// Runs a gnuplot script whose terminal output is `tmp_output` (the script must `set output` to
-// it), then renames that file to `output` (atomic). Returns false with `error` set (gnuplot's
-// own message) when gnuplot is missing or fails.
-bool run_gnuplot(const std::string& script, const std::string& tmp_output,
-                 const std::string& output, std::string& error);
-
-// Writes the plot atomically to `png_path`. Returns false with `error` set when gnuplot is
-// missing or fails (the caller reports it; the run's other outputs are still written).
-bool plot_closed_loop(const control::ClosedLoopResult& result, const std::string& png_path,
-                      std::string& error);
-
+using report::have_gnuplot;
+using report::run_gnuplot;
 }  // namespace smc::app

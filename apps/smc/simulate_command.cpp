@@ -13,7 +13,6 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "plot.h"
 #include "scenario.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/csv.h"
@@ -23,6 +22,7 @@
 #include "smc/control/gains_file.h"
 #include "smc/plant/log.h"
 #include "smc/plant/recorder.h"
+#include "smc/report/plot.h"
 
 namespace smc::app {
 namespace {
@@ -322,7 +322,7 @@ int run_closed_loop_command(const SimulateArgs& a) {
   summary["log"] = a.out;
   std::string plot_error;
   if (!a.plot.empty()) {
-    if (plot_closed_loop(r, a.plot, plot_error)) {
+    if (report::plot_closed_loop(r, a.plot, plot_error)) {
       summary["plot"] = a.plot;
     } else {
       std::fprintf(stderr, "smc: warning: %s\n", plot_error.c_str());
@@ -402,7 +402,7 @@ int run_compare(const CompareArgs& a) {
       std::filesystem::create_directories(a.out_dir);
       write_closed_loop_csv(a.out_dir + "/" + name + ".csv", r, sc);
       std::string error;
-      if (!plot_closed_loop(r, a.out_dir + "/" + name + ".png", error)) {
+      if (!report::plot_closed_loop(r, a.out_dir + "/" + name + ".png", error)) {
         std::fprintf(stderr, "smc: warning: %s\n", error.c_str());
       }
     }

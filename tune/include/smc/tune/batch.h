@@ -31,14 +31,16 @@ struct TuneJob {
 // Parses and validates a batch; throws smc::InputError naming file, line and field.
 std::vector<TuneJob> load_batch(const std::string& path);
 
+// Where a job's servo spread came from, for the gain file's provenance.
+struct IdentificationProvenance {
+  std::string identification_hash;  // content hash of the identification file
+  std::string logs_hash;            // hash of the logs it was fitted on
+};
+
 // Reads an identification YAML (smc-identification/1) and sets the scenario spec's relative
 // standard deviations of k_t and R from it (independent normals: the correlation between
 // them is not used). Returns the provenance: the file's content hash and the hash of the logs
 // it was fitted on.
-struct IdentificationProvenance {
-  std::string identification_hash;
-  std::string logs_hash;
-};
 IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec);
 
 }  // namespace smc::tune

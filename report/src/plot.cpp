@@ -1,4 +1,4 @@
-#include "plot.h"
+#include "smc/report/plot.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -8,10 +8,19 @@
 #include <filesystem>
 #include <fstream>
 
-namespace smc::app {
+namespace smc::report {
 
 bool have_gnuplot() {
   return std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+}
+
+std::string gnuplot_quote(const std::string& text) {
+  std::string o;
+  for (const char c : text) {
+    o += c;
+    if (c == '\'') o += '\'';
+  }
+  return o;
 }
 
 bool run_gnuplot(const std::string& script, const std::string& tmp_output,
@@ -105,4 +114,28 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
   return ok;
 }
 
-}  // namespace smc::app
+void plot_convergence(const std::vector<double>& history, const std::string& png,
+                      const std::string& title) {
+  namespace fs = std::filesystem;
+  if (!have_gnuplot()) return;
+  const std::string data = png + ".dat", gp = png + ".gp", tmp = png + ".tmp.png";
+  {
+    std::ofstream out(data);
+    for (size_t k = 0; k < history.size(); ++k) out << k + 1 << ' ' << history[k] << '\n';
+  }
+  std::ofstream(gp) << fmt::format(
+      "set terminal pngcairo noenhanced size 800,420 font 'sans,9'\nset output '{}'\n"
+      "set title '{}'\nset xlabel 'evaluation'\nset ylabel 'best cost J'\nset grid\nset logscale "
+      "y\n"
+      "plot '{}' u 1:2 w steps lw 2 notitle\n",
+      tmp, title, data);
+  std::error_code ec;
+  if (std::system(fmt::format("gnuplot '{}' 2>/dev/null", gp).c_str()) == 0 && fs::exists(tmp)) {
+    fs::rename(tmp, png, ec);
+  }
+  fs::remove(data, ec);
+  fs::remove(gp, ec);
+  fs::remove(tmp, ec);
+}
+
+}  // namespace smc::report

@@ -1,0 +1,60 @@
+// `smc gains check|stamp`: validate a gain file against its robot, or re-stamp the checksum of
+// a hand-edited one.
+#include <cstdio>
+
+#include "commands.h"
+#include "smc/common/atomic_file.h"
+#include "smc/common/error.h"
+#include "smc/control/gains_file.h"
+
+namespace smc::app {
+namespace {
+
+struct GainsArgs {
+  std::string file;
+  std::string robot;
+};
+
+int run_gains_check(const GainsArgs& a) {
+  const control::GainFile f = control::load_gain_file(a.file);
+  if (!f.has_checksum) {
+    throw InputError(a.file, "checksum",
+                     "no checksum line (a truncated copy? files written by `smc tune` end with "
+                     "one; after writing a file by hand, add it with `smc gains stamp`)");
+  }
+  const plant::RobotDescription robot = gain_file_robot(f, a.robot);
+  control::check_gain_file(f, robot);
+  std::printf(
+      "gains check: %s is valid: %s for %s (%zu joints), control period %.4g s, checksum OK\n",
+      a.file.c_str(), f.controller.c_str(), robot.name.c_str(), robot.arm.joints.size(),
+      f.control_period_s);
+  return 0;
+}
+
+int run_gains_stamp(const GainsArgs& a) {
+  const std::string stamped = control::restamp_gain_file(read_file(a.file));
+  control::parse_gain_file(stamped, a.file);  // still a valid gain file
+  write_file_atomic(a.file, stamped);
+  std::printf("gains stamp: %s: checksum %s\n", a.file.c_str(),
+              control::gain_file_checksum(stamped).c_str());
+  return 0;
+}
+
+}  // namespace
+
+Runner add_gains_command(CLI::App& app) {
+  auto args = std::make_shared<GainsArgs>();
+  CLI::App* sub = app.add_subcommand("gains", "Check or re-stamp a gain file");
+  sub->require_subcommand(1);
+  CLI::App* check = sub->add_subcommand(
+      "check", "Validate every field, the checksum and SPEC §4's constraints against the robot");
+  check->add_option("file", args->file, "Gain file")->required();
+  check->add_option("--robot", args->robot, "Robot (default: the file's provenance.robot)");
+  CLI::App* stamp = sub->add_subcommand(
+      "stamp", "Recompute the checksum of a deliberately hand-edited gain file");
+  stamp->add_option("file", args->file, "Gain file")->required();
+  return
+      [args, check] { return check->parsed() ? run_gains_check(*args) : run_gains_stamp(*args); };
+}
+
+}  // namespace smc::app

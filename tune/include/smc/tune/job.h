@@ -1,0 +1,63 @@
+// One job of a tuning batch, end to end: the fingerprint of what determines its evaluations,
+// its robot, scenarios, search space and evaluators (prepare_job), then the tuner, the
+// held-out scoring and the gain file with its provenance (run_job). `smc tune` is this, job
+// after job, with the console output and the convergence plot around it.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "smc/plant/robot_description.h"
+#include "smc/tune/batch.h"
+#include "smc/tune/batch_summary.h"
+#include "smc/tune/evaluator.h"
+#include "smc/tune/parametrization.h"
+#include "smc/tune/scenario.h"
+#include "smc/tune/tuner.h"
+
+namespace smc::tune {
+
+// A fingerprint (10 hex digits) of everything that determines a job's evaluations: robot,
+// controller, control period, identification, scenarios, weights and optimiser. The job's
+// checkpoint (<job>.<fingerprint>.checkpoint.jsonl) is only valid for the same fingerprint.
+std::string job_fingerprint(const TuneJob& job);
+
+// What a job runs on: its robot, scenarios, search space and evaluators, every one checked.
+struct PreparedJob {
+  plant::RobotDescription robot;            // the job's robot, as the controller knows it
+  IdentificationProvenance identification;  // hashes of the identification (empty: none)
+  std::vector<Scenario> holdout;            // held-out scenarios (at least one)
+  std::unique_ptr<Parametrization> space;   // the controller's search space
+  std::unique_ptr<Evaluator> train_eval;    // the job's controller on the training scenarios
+  std::unique_ptr<Evaluator> holdout_eval;  // the job's controller on the held-out scenarios
+  std::unique_ptr<Evaluator> kinematic;     // kinematic control on the held-out scenarios
+};
+
+// Builds job `index` (0-based) of the batch file `batch_path` (for messages), its evaluators
+// running `threads` scenarios in parallel. Throws InputError naming the batch, the job's line
+// and field (or the identification file's).
+PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string& batch_path,
+                        int threads);
+
+struct JobRunOptions {
+  std::string out_dir;       // <job>.gains.yaml and the checkpoint go here (created)
+  std::string tool = "smc";  // provenance.tool of the gain file, e.g. "smc 0.1.0"
+  std::function<void(const TuneProgress&)> progress;  // after each evaluation; may be empty
+};
+
+struct JobResult {
+  JobSummary summary;  // what `smc tune --json` writes for the job
+  TuneSummary tuning;  // the tuner's own summary (brief(), the best cost per evaluation)
+  std::size_t holdout_scenarios = 0;  // number of held-out scenarios scored
+};
+
+// Tunes the job from its default gains (resuming from its checkpoint in out_dir), scores the
+// default and tuned gains and kinematic control on the held-out scenarios, and exports the
+// tuned gains to out_dir/<job>.gains.yaml (dynamic converter, provenance: robot, job, batch
+// fingerprint, costs, evaluations, tool, date and the identification's hashes).
+JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunOptions& options);
+
+}  // namespace smc::tune

@@ -1,0 +1,145 @@
+#include "smc/tune/job.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <ctime>
+#include <filesystem>
+#include <stdexcept>
+
+#include "smc/common/atomic_file.h"
+#include "smc/common/error.h"
+#include "smc/common/hash.h"
+#include "smc/control/gains_file.h"
+
+namespace smc::tune {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string utc_date() {
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return buf;
+}
+
+}  // namespace
+
+std::string job_fingerprint(const TuneJob& j) {
+  const auto& s = j.scenarios;
+  std::string text = fmt::format(
+      "{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
+      j.robot, j.controller, j.control_period_s, j.identification, j.train_scenarios,
+      j.holdout_scenarios, j.scenario_seed, s.duration_s, s.amplitude_rad,
+      fmt::join(s.frequencies_hz, ","), s.frequency_jitter, s.payload_scale_min,
+      s.payload_scale_max, s.friction_scale_min, s.friction_scale_max, s.torque_constant_rel_std,
+      s.resistance_rel_std, s.latency_min_s, s.latency_max_s, s.position_noise_rad, j.weights.rms,
+      j.weights.max, j.weights.tv, j.weights.torque, j.weights.saturation, j.weights.divergence,
+      j.optimizer.global_algorithm, j.optimizer.local_algorithm);
+  text += fmt::format("|{}|{}|{}", j.optimizer.global_evaluations, j.optimizer.local_evaluations,
+                      j.optimizer.seed);
+  return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
+}
+
+PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string& batch_path,
+                        int threads) {
+  const std::string w = fmt::format("jobs[{}]", index);
+  auto line = [&](const char* field) {
+    const auto it = job.lines.find(field);
+    return it == job.lines.end() ? job.line : it->second;
+  };
+  PreparedJob p;
+  try {
+    p.robot = plant::load_robot(job.robot);
+  } catch (const InputError& e) {
+    throw InputError(batch_path, line("robot"), w + ".robot", e.what());
+  }
+  ScenarioSpec spec = job.scenarios;
+  if (!job.identification.empty())
+    p.identification = apply_identification(job.identification, spec);
+  const int n = p.robot.arm.dof();
+  try {
+    p.space = std::make_unique<Parametrization>(job.controller, p.robot);
+    // The search starts from the default gains: they must make a valid controller.
+    control::make_controller(job.controller, p.robot, p.space->gains(p.space->default_point()),
+                             job.control_period_s);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(batch_path, line("controller"), w + ".controller", e.what());
+  }
+  try {
+    const auto train = draw_scenarios(spec, n, job.train_scenarios, job.scenario_seed);
+    p.holdout =
+        draw_scenarios(spec, n, std::max(1, job.holdout_scenarios), job.scenario_seed + 7919);
+    p.train_eval = std::make_unique<Evaluator>(p.robot, job.controller, train, job.weights,
+                                               job.control_period_s, threads);
+    p.holdout_eval = std::make_unique<Evaluator>(p.robot, job.controller, p.holdout, job.weights,
+                                                 job.control_period_s, threads);
+    p.kinematic = std::make_unique<Evaluator>(p.robot, "kinematic", p.holdout, job.weights,
+                                              job.control_period_s, threads);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(batch_path, job.line, w, e.what());
+  }
+  return p;
+}
+
+JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunOptions& options) {
+  const Parametrization& space = *prepared.space;
+  TuneOptions tuner_options = job.optimizer;
+  fs::create_directories(options.out_dir);
+  const std::string fingerprint = job_fingerprint(job);
+  tuner_options.checkpoint_path =
+      (fs::path(options.out_dir) / (job.name + "." + fingerprint + ".checkpoint.jsonl")).string();
+  JobResult r;
+  r.tuning = tune(space, *prepared.train_eval, tuner_options, options.progress);
+  const TuneSummary& s = r.tuning;
+  const control::GainSet defaults = space.gains(space.default_point());
+  const Evaluation hold_default = prepared.holdout_eval->evaluate(defaults);
+  const Evaluation hold_tuned = prepared.holdout_eval->evaluate(s.best_gains);
+  const Evaluation hold_kinematic = prepared.kinematic->evaluate({});
+
+  control::GainFile f;
+  f.controller = job.controller;
+  f.control_period_s = job.control_period_s;
+  for (const auto& j : prepared.robot.arm.joints) f.joint_names.push_back(j.name);
+  f.gains = s.best_gains;
+  f.converter_kind = control::ConverterKind::kDynamic;
+  f.lookahead_s = 0.002 + 0.5 * job.control_period_s;
+  f.provenance = {{"robot", job.robot},
+                  {"job", job.name},
+                  {"batch_fingerprint", fingerprint},
+                  {"tuning_cost", fmt::format("{:.6g}", s.best_cost)},
+                  {"default_cost", fmt::format("{:.6g}", s.default_cost)},
+                  {"holdout_cost", fmt::format("{:.6g}", hold_tuned.cost)},
+                  {"evaluations", std::to_string(s.evaluations)},
+                  {"tool", options.tool},
+                  {"date", utc_date()}};
+  const IdentificationProvenance& identification = prepared.identification;
+  if (!identification.identification_hash.empty()) {
+    f.provenance["identification_hash"] = identification.identification_hash;
+    f.provenance["logs_hash"] = identification.logs_hash;
+  }
+  const std::string gains_path = (fs::path(options.out_dir) / (job.name + ".gains.yaml")).string();
+  write_file_atomic(gains_path, control::format_gain_file(f));
+
+  JobSummary& j = r.summary;
+  j.name = job.name;
+  j.controller = job.controller;
+  j.default_cost = s.default_cost;
+  j.tuned_cost = s.best_cost;
+  j.holdout_default_cost = hold_default.cost;
+  j.holdout_tuned_cost = hold_tuned.cost;
+  j.holdout_default_rms_error_rad = hold_default.rms_error_rad;
+  j.holdout_tuned_rms_error_rad = hold_tuned.rms_error_rad;
+  j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
+  j.evaluations = s.evaluations;
+  j.evaluations_from_checkpoint = s.from_checkpoint;
+  j.wall_time_s = s.wall_time_s;
+  j.termination = s.termination;
+  j.gains_file = gains_path;
+  j.gains = s.best_gains;
+  r.holdout_scenarios = prepared.holdout.size();
+  return r;
+}
+
+}  // namespace smc::tune
