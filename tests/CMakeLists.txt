@@ -123,7 +123,7 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
   PASS_REGULAR_EXPRESSION "stribeck model, train MAE [0-9]+\\.[0-9] mrad")
 
 # Tuning.
-smc_add_test(tune_tests SOURCES tune/tuner_test.cpp DEPS smc::tune)
+smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp DEPS smc::tune)
 smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp DEPS smc::deploy smc::identify SERIAL)
 smc_add_test(dxl_tests SOURCES dxl/protocol_test.cpp dxl/serial_port_test.cpp dxl/virtual_bus_test.cpp
   DEPS smc::dxl)
@@ -167,6 +167,7 @@ add_test(NAME cli.record_missing_port COMMAND smc record --robot pendulum1 --por
 set_tests_properties(cli.record_missing_port PROPERTIES
   PASS_REGULAR_EXPRESSION "/dev/no-such-port: cannot open the serial port.*nothing was moved")
 
+smc_add_test(report_tests SOURCES report/report_test.cpp DEPS smc::report smc::tune)
 # The report: every stage's section and plot, bad input refused, and (when Chromium is
 # installed, as in CI) the page rendered headless with the network off.
 add_test(NAME report.from_stage_outputs
