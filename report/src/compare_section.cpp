@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <map>
-#include <optional>
 
 #include "sections.h"
+#include "smc/common/error.h"
+#include "smc/control/run_summary.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
 
@@ -15,68 +16,37 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // ------------------------------------------------------------------ parse step
-// What the section shows of `smc compare --json` (a missing number reads NaN, shown "–").
-struct ControllerRow {
-  std::string controller;
-  std::string gains_file = "defaults";         // gain file used, "defaults" for the default gains
-  double rms_error_rad = NAN;                  // [rad] RMS tracking error over the joints
-  double max_error_rad = NAN;                  // [rad]
-  double tv_cmd_rad_per_s = NAN;               // [rad/s] total variation of the goal (chattering)
-  double mean_abs_torque_nm = NAN;             // [N·m]
-  double pwm_saturation_fraction = NAN;        // of the periods (JSON: saturation_fraction)
-  double converter_saturation_fraction = NAN;  // of the periods
-  bool diverged = false;
-};
-struct CompareData {
-  std::string robot, trajectory;
-  double duration_s = NAN;          // [s] NaN when the summary does not say
-  double payload_scale = NAN;       // payload of the plant / the controllers' payload
-  double latency_s = NAN;           // [s] bus latency
-  double position_noise_rad = NAN;  // [rad] standard deviation
-  std::optional<long long> seed;    // the scenario's seed
-  std::vector<ControllerRow> controllers;
-};
-
-CompareData parse_compare(const json& s) {
-  CompareData d;
-  d.robot = str(s, "robot");
-  d.trajectory = str(s, "trajectory");
-  d.duration_s = num(s, "duration_s");
-  d.payload_scale = num(s, "payload_scale");
-  d.latency_s = num(s, "latency_s");
-  d.position_noise_rad = num(s, "position_noise_rad");
-  if (s.contains("seed")) d.seed = s["seed"].get<long long>();
-  for (const auto& c : s.value("controllers", json::array())) {
-    d.controllers.push_back({str(c, "controller"), str(c, "gains", "defaults"),
-                             num(c, "rms_error_rad"), num(c, "max_error_rad"),
-                             num(c, "tv_cmd_rad_per_s"), num(c, "mean_abs_torque_nm"),
-                             num(c, "saturation_fraction"), num(c, "converter_saturation_fraction"),
-                             c.value("diverged", false)});
+// `smc compare --json`, read back through the control library's own conversion.
+control::CompareSummary parse_compare(const fs::path& path) {
+  const json j = read_json(path);
+  try {
+    return j.get<control::CompareSummary>();
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), "", fmt::format("not a compare summary ({})", e.what()));
   }
-  return d;
 }
 
 }  // namespace
 
 std::string compare_section(Stage& rep, const fs::path& dir) {
-  const CompareData s = parse_compare(read_json(dir / "compare.json"));
+  const control::CompareSummary s = parse_compare(dir / "compare.json");
   std::string h = fmt::format(
       "<p>Scenario: {}, {} trajectory of {} s, payload × {} (the controllers know × 1), bus "
       "latency {} ms, position noise {} mrad, seed {} — a scenario none of the tuned gains "
       "was tuned on.</p>\n",
       escape_html(s.robot), escape_html(s.trajectory), sig(s.duration_s), sig(s.payload_scale),
-      sig(1e3 * s.latency_s), sig(1e3 * s.position_noise_rad),
-      s.seed ? fmt::format("{}", *s.seed) : std::string("–"));
+      sig(1e3 * s.latency_s), sig(1e3 * s.position_noise_rad), fmt::format("{}", s.seed));
   std::vector<std::vector<std::string>> rows;
   std::vector<std::string> names;
   std::vector<double> rms, tv;
-  for (const ControllerRow& c : s.controllers) {
+  for (const control::RunSummary& c : s.controllers) {
     names.push_back(c.controller);
     rms.push_back(1e3 * c.rms_error_rad);
     tv.push_back(c.tv_cmd_rad_per_s);
     rows.push_back({escape_html(names.back()),
-                    escape_html(fs::path(c.gains_file).filename().string()), fixed(rms.back(), 2),
-                    fixed(1e3 * c.max_error_rad, 2), fixed(tv.back(), 3),
+                    escape_html(c.gains.empty() ? std::string("defaults")
+                                                : fs::path(c.gains).filename().string()),
+                    fixed(rms.back(), 2), fixed(1e3 * c.max_error_rad, 2), fixed(tv.back(), 3),
                     fixed(c.mean_abs_torque_nm, 3), fixed(100.0 * c.pwm_saturation_fraction, 1),
                     fixed(100.0 * c.converter_saturation_fraction, 1), c.diverged ? "yes" : "no"});
   }
@@ -179,7 +149,7 @@ std::string compare_section(Stage& rep, const fs::path& dir) {
       260 * nj + 60);
   // Chattering up close: the goal sent to the servo minus the reference, 1 s of the run.
   {
-    const double t_end = std::isnan(s.duration_s) ? 10.0 : s.duration_s;
+    const double t_end = s.duration_s;
     const double t0 = std::max(0.0, 0.5 * t_end - 0.5), t1 = t0 + 1.0;
     std::string b = fmt::format(
         "set multiplot layout {},1 title 'goal sent to the servo minus the reference, {:.1f} to "

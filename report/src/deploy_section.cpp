@@ -1,6 +1,8 @@
 #include <fmt/format.h>
 
 #include "sections.h"
+#include "smc/common/error.h"
+#include "smc/deploy/runtime.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
 
@@ -11,45 +13,28 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // ------------------------------------------------------------------ parse step
-// What the section shows of `smc deploy --json` (a missing number reads NaN, shown "–").
-struct DeployData {
-  std::string stop_reason;           // why the runtime stopped
-  double rms_error_rad = NAN;        // [rad] RMS tracking error
-  double loop_period_p50_ms = NAN;   // [ms] median control period measured
-  double loop_period_p99_ms = NAN;   // [ms] 99th percentile
-  int periods = 0, overruns = 0;     // control periods run, and those that overran
-  int timeouts = 0, crc_errors = 0;  // bus errors
-  int goals_outside_limits = 0;      // goals clamped to the joint limits
-  std::string log;                   // the deployment log (CSV), may be empty
-};
-
-DeployData parse_deploy(const json& s) {
-  DeployData d;
-  d.stop_reason = str(s, "stop_reason");
-  d.rms_error_rad = num(s, "rms_error_rad");
-  d.loop_period_p50_ms = num(s, "loop_period_p50_ms");
-  d.loop_period_p99_ms = num(s, "loop_period_p99_ms");
-  d.periods = s.value("periods", 0);
-  d.overruns = s.value("overruns", 0);
-  d.timeouts = s.value("timeouts", 0);
-  d.crc_errors = s.value("crc_errors", 0);
-  d.goals_outside_limits = s.value("goals_outside_limits", 0);
-  d.log = str(s, "log");
-  return d;
+// `smc deploy --json`, read back through the deploy library's own conversion.
+deploy::DeploySummary parse_deploy(const fs::path& path) {
+  const json j = read_json(path);
+  try {
+    return j.get<deploy::DeploySummary>();
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), "", fmt::format("not a deploy summary ({})", e.what()));
+  }
 }
 
 }  // namespace
 
 std::string deploy_section(Stage& rep, const fs::path& dir) {
-  const DeployData s = parse_deploy(read_json(dir / "deploy.json"));
+  const deploy::DeploySummary s = parse_deploy(dir / "deploy.json");
   std::string h = html_table(
       {"stop", "RMS error [mrad]", "period p50 [ms]", "period p99 [ms]", "periods", "overruns",
        "time-outs", "CRC errors", "goals outside limits"},
-      {{escape_html(s.stop_reason), fixed(1e3 * s.rms_error_rad, 2), fixed(s.loop_period_p50_ms, 3),
-        fixed(s.loop_period_p99_ms, 3), fmt::format("{}", s.periods), fmt::format("{}", s.overruns),
+      {{escape_html(s.stop_message), fixed(1e3 * s.rms_error_rad, 2), fixed(s.period_p50_ms, 3),
+        fixed(s.period_p99_ms, 3), fmt::format("{}", s.periods), fmt::format("{}", s.overruns),
         fmt::format("{}", s.timeouts), fmt::format("{}", s.crc_errors),
         fmt::format("{}", s.goals_outside_limits)}});
-  fs::path log = s.log;
+  fs::path log = s.log_path;
   if (log.empty() || !fs::exists(log)) log = dir / "deploy" / "deploy.csv";
   if (!fs::exists(log)) return h + "<p class=\"warn\">No deployment log.</p>\n";
   const CsvTable t = read_csv_file(log.string());
