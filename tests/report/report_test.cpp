@@ -94,6 +94,21 @@ TEST(WriteReport, RefusesATuneSummaryWithoutItsKeysNamingTheFile) {
   }
 }
 
+TEST(WriteReport, RefusesCompareAndDeploySummariesWithoutTheirKeys) {
+  for (const char* file : {"compare.json", "deploy.json"}) {
+    const fs::path dir = fresh_dir("smc_report_test_bad_summary");
+    write_file_atomic((dir / file).string(), "{\"robot\": \"cool3\"}\n");
+    try {
+      write_report(dir.string(), "");
+      ADD_FAILURE() << file << " without its keys was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), (dir / file).string());
+      EXPECT_NE(std::string(e.what()).find("summary"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir / "report"));
+  }
+}
+
 TEST(WriteReport, TuningSectionFromABatchSummary) {
   const fs::path dir = fresh_dir("smc_report_test_tune");
   tune::JobSummary job;
