@@ -10,7 +10,7 @@
 #include <optional>
 
 #include "commands.h"
-#include "plot.h"
+#include "smc/report/plot.h"
 #include "smc/common/atomic_file.h"
 #include "smc/identify/fit_trace.h"
 #include "smc/identify/identify_run.h"
@@ -52,7 +52,7 @@ void write_fit(const identify::FitLog& log, const identify::ServoFitResult& fit,
                     identify::format_fit_trace(log, identify::simulate_fit(fit, log, o),
                                                identify::prediction_band(fit, log, o), title));
   std::string error;
-  if (!plot_fit_trace(data, png, title, error) && error.rfind("gnuplot not found", 0) != 0) {
+  if (!report::plot_fit_trace(data, png, title, error) && error.rfind("gnuplot not found", 0) != 0) {
     std::fprintf(stderr, "smc identify: %s: %s\n", png.c_str(), error.c_str());
   }
 }

@@ -1,4 +1,4 @@
-#include "plot.h"
+#include "smc/report/plot.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -8,10 +8,19 @@
 #include <filesystem>
 #include <fstream>
 
-namespace smc::app {
+namespace smc::report {
 
 bool have_gnuplot() {
   return std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+}
+
+std::string gnuplot_quote(const std::string& text) {
+  std::string o;
+  for (const char c : text) {
+    o += c;
+    if (c == '\'') o += '\'';
+  }
+  return o;
 }
 
 bool run_gnuplot(const std::string& script, const std::string& tmp_output,
@@ -105,6 +114,26 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
   return ok;
 }
 
+void plot_convergence(const std::vector<double>& history, const std::string& png,
+                      const std::string& title) {
+  namespace fs = std::filesystem;
+  if (!have_gnuplot()) return;
+  const std::string data = png + ".dat", tmp = png + ".tmp.png";
+  {
+    std::ofstream out(data);
+    for (size_t k = 0; k < history.size(); ++k) out << k + 1 << ' ' << history[k] << '\n';
+  }
+  const std::string script = fmt::format(
+      "set terminal pngcairo noenhanced size 800,420 font 'sans,9'\nset output '{}'\n"
+      "set title '{}'\nset xlabel 'evaluation'\nset ylabel 'best cost J'\nset grid\n"
+      "set logscale y\nplot '{}' u 1:2 w steps lw 2 notitle\n",
+      gnuplot_quote(tmp), gnuplot_quote(title), gnuplot_quote(data));
+  std::string error;  // best effort (header): a failed plot is not reported
+  run_gnuplot(script, tmp, png, error);
+  std::error_code ec;
+  fs::remove(data, ec);
+}
+
 bool plot_fit_trace(const std::string& csv_path, const std::string& png_path,
                     const std::string& title, std::string& error) {
   const std::string tmp = png_path + ".tmp.png";
@@ -117,8 +146,8 @@ bool plot_fit_trace(const std::string& csv_path, const std::string& png_path,
       "lc rgb '#1f77b4' t 'measured', '' u 1:4 every ::1 w l lw 1.5 lc rgb '#d62728' "
       "t 'model (free rollout)', '' u 1:($7 < 1 ? -1.2 : 1/0) every ::1 w p pt 7 ps 0.2 "
       "lc rgb '#cc3333' t 'torque off'\n",
-      tmp, title, csv_path);
+      gnuplot_quote(tmp), gnuplot_quote(title), gnuplot_quote(csv_path));
   return run_gnuplot(script, tmp, png_path, error);
 }
 
-}  // namespace smc::app
+}  // namespace smc::report
