@@ -5,4 +5,4 @@ smc_add_library(report
           src/identification_section.cpp src/tuning_section.cpp src/compare_section.cpp
           src/deploy_section.cpp
   PUBLIC_DEPS smc::control
-  PRIVATE_DEPS smc::tune smc::deploy smc::common fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS smc::identify smc::tune smc::deploy smc::common fmt::fmt nlohmann_json::nlohmann_json)

@@ -6,6 +6,7 @@
 
 #include "sections.h"
 #include "smc/common/error.h"
+#include "smc/identify/identify_summary.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
 
@@ -16,100 +17,31 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // ------------------------------------------------------------------ parse step
-// What the section shows of `smc identify --json` (a missing number reads NaN, shown "–").
-struct ModelRow {
-  std::string model;
-  double train_mae_rad = NAN, holdout_mae_rad = NAN;  // [rad] free-rollout MAE
-  double cost = NAN;                                  // ½Σr² [rad²]
-  int iterations = 0;
-  double fit_time_s = NAN;  // [s]
-};
-struct ParameterRow {
-  std::string name, unit;
-  double value = NAN, stddev = NAN;  // [unit]
-};
-struct StiffnessRow {
-  double kp = NAN;                                         // raw Position P Gain
-  double value_nm_per_rad = NAN, stddev_nm_per_rad = NAN;  // K_s (SPEC eq. 4)
-};
-struct ValueStddev {
-  double value = NAN, stddev = NAN;
-};
-struct FrictionBoundRow {
-  double coverage_achieved = NAN;  // fraction of samples under the bound
-  double v0_nm = NAN, v1_nm_per_rad = NAN, v2_nm_s2_per_rad2 = NAN;  // SPEC eq. (2)
-};
-struct LogRow {
-  std::string name, role;  // log file, "training" or "holdout"
-  double mae_rad = NAN;    // [rad] free-rollout MAE
-  double residual_lag1_autocorrelation = NAN;
-};
-struct IdentificationData {
-  bool has_summary = false;  // DIR/<name>.json exists
-  std::string model = "?";   // the chosen model
-  std::string logs_hash = "?";
-  std::optional<std::vector<ModelRow>> models;
-  std::optional<std::vector<ParameterRow>> parameters;  // of the chosen model
-  std::optional<std::vector<StiffnessRow>> stiffness;
-  std::optional<ValueStddev> back_emf_damping_nm_s_per_rad;  // B_e = k_t²/R
-  std::optional<FrictionBoundRow> friction_bound;
-  std::optional<std::vector<LogRow>> per_log;
-};
-
-IdentificationData parse_identification(const json& s) {
-  IdentificationData d;
-  if (s.is_null()) return d;
-  d.has_summary = true;
-  d.model = str(s, "model", "?");
-  d.logs_hash = str(s, "logs_hash", "?");
-  if (s.contains("models")) {
-    d.models.emplace();
-    for (const auto& m : s["models"]) {
-      d.models->push_back({str(m, "model"), num(m, "train_mae_rad"), num(m, "holdout_mae_rad"),
-                           num(m, "cost"), m.value("iterations", 0), num(m, "fit_time_s")});
-    }
+// `smc identify --json`, read back through the identify library's own conversion (a summary
+// that is absent leaves the section with its figures only).
+std::optional<identify::IdentifySummary> parse_identification(const fs::path& path) {
+  if (!fs::exists(path)) return std::nullopt;
+  const json j = read_json(path);
+  try {
+    return j.get<identify::IdentifySummary>();
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), "", fmt::format("not an identify summary ({})", e.what()));
   }
-  if (s.contains("parameters")) {
-    d.parameters.emplace();
-    for (const auto& [pname, p] : s["parameters"].items())
-      d.parameters->push_back({pname, str(p, "unit"), num(p, "value"), num(p, "stddev")});
-  }
-  if (s.contains("stiffness_nm_per_rad")) {
-    d.stiffness.emplace();
-    for (const auto& k : s["stiffness_nm_per_rad"])
-      d.stiffness->push_back({num(k, "kp"), num(k, "value"), num(k, "stddev")});
-  }
-  if (s.contains("back_emf_damping_nm_s_per_rad")) {
-    const auto& b = s["back_emf_damping_nm_s_per_rad"];
-    d.back_emf_damping_nm_s_per_rad = ValueStddev{num(b, "value"), num(b, "stddev")};
-  }
-  if (s.contains("friction_bound")) {
-    const auto& f = s["friction_bound"];
-    d.friction_bound = FrictionBoundRow{num(f, "coverage_achieved"), num(f, "v0_nm"),
-                                        num(f, "v1_nm_per_rad"), num(f, "v2_nm_s2_per_rad2")};
-  }
-  if (s.contains("per_log")) {
-    d.per_log.emplace();
-    for (const auto& l : s["per_log"]) {
-      d.per_log->push_back({str(l, "name"), str(l, "role"), num(l, "mae_rad"),
-                            num(l, "residual_lag1_autocorrelation")});
-    }
-  }
-  return d;
 }
 
 // ------------------------------------------------------------------ tables
 
-std::string summary_tables(const IdentificationData& s) {
+std::string summary_tables(const identify::IdentifySummary& s) {
+  const std::string& chosen = s.chosen.model;
   std::string h = fmt::format(
       "<p>Chosen model: <b>{}</b> (lowest held-out mean absolute error when held-out logs are "
       "given, else training). Logs hash {}.</p>\n",
-      escape_html(s.model), escape_html(s.logs_hash));
-  if (s.models) {
+      escape_html(chosen), escape_html(s.logs_hash));
+  if (!s.models.empty()) {
     std::vector<std::vector<std::string>> rows;
-    for (const ModelRow& m : *s.models) {
+    for (const identify::ModelFitSummary& m : s.models) {
       rows.push_back(
-          {m.model == s.model ? "<b>" + escape_html(m.model) + "</b>" : escape_html(m.model),
+          {m.model == chosen ? "<b>" + escape_html(m.model) + "</b>" : escape_html(m.model),
            fixed(1e3 * m.train_mae_rad, 2), fixed(1e3 * m.holdout_mae_rad, 2), sig(m.cost),
            fmt::format("{}", m.iterations), fixed(m.fit_time_s, 2)});
     }
@@ -117,9 +49,9 @@ std::string summary_tables(const IdentificationData& s) {
                      "iterations", "fit time [s]"},
                     rows);
   }
-  if (s.parameters) {
+  if (!s.chosen.parameters.empty()) {
     std::vector<std::vector<std::string>> rows;
-    for (const ParameterRow& p : *s.parameters) {
+    for (const identify::Estimate& p : s.chosen.parameters) {
       rows.push_back({escape_html(p.name), sig(p.value), sig(p.stddev), escape_html(p.unit),
                       p.value != 0.0 ? fixed(100.0 * p.stddev / std::abs(p.value), 1) : "–"});
     }
@@ -128,28 +60,25 @@ std::string summary_tables(const IdentificationData& s) {
     h += html_table({"parameter", "value", "± σ", "unit", "σ / |value| [%]"}, rows);
   }
   std::vector<std::vector<std::string>> derived;
-  if (s.stiffness) {
-    for (const StiffnessRow& k : *s.stiffness) {
-      derived.push_back({fmt::format("stiffness K_s at kp {} (eq. 4)", k.kp),
-                         sig(k.value_nm_per_rad), sig(k.stddev_nm_per_rad), "N·m/rad"});
-    }
+  for (const identify::StiffnessEntry& k : s.stiffness_nm_per_rad) {
+    derived.push_back({fmt::format("stiffness K_s at kp {} (eq. 4)", k.kp),
+                       sig(k.value_nm_per_rad), sig(k.stddev_nm_per_rad), "N·m/rad"});
   }
-  if (s.back_emf_damping_nm_s_per_rad) {
-    const ValueStddev& b = *s.back_emf_damping_nm_s_per_rad;
-    derived.push_back({"back-EMF damping B_e = k_t²/R", sig(b.value), sig(b.stddev), "N·m·s/rad"});
+  if (const auto& b = s.back_emf_damping_nm_s_per_rad) {
+    derived.push_back(
+        {"back-EMF damping B_e = k_t²/R", sig(b->value), sig(b->stddev), "N·m·s/rad"});
   }
-  if (s.friction_bound) {
-    const FrictionBoundRow& f = *s.friction_bound;
+  if (const auto& f = s.friction_bound) {
     derived.push_back({fmt::format("friction bound (eq. 2), covers {:.1f}% of samples",
-                                   100.0 * f.coverage_achieved),
-                       fmt::format("{} + {}|q| + {}q̇²", sig(f.v0_nm), sig(f.v1_nm_per_rad),
-                                   sig(f.v2_nm_s2_per_rad2)),
+                                   100.0 * f->coverage_achieved),
+                       fmt::format("{} + {}|q| + {}q̇²", sig(f->v0_nm), sig(f->v1_nm_per_rad),
+                                   sig(f->v2_nm_s2_per_rad2)),
                        "", "N·m"});
   }
   if (!derived.empty()) h += html_table({"derived", "value", "± σ", "unit"}, derived);
-  if (s.per_log) {
+  if (!s.chosen.per_log.empty()) {
     std::vector<std::vector<std::string>> rows;
-    for (const LogRow& l : *s.per_log) {
+    for (const identify::ScoredLog& l : s.chosen.per_log) {
       rows.push_back({escape_html(fs::path(l.name).filename().string()), escape_html(l.role),
                       fixed(1e3 * l.mae_rad, 2), fixed(l.residual_lag1_autocorrelation, 3)});
     }
@@ -163,11 +92,10 @@ std::string summary_tables(const IdentificationData& s) {
 
 std::string identification_section(Stage& rep, const fs::path& dir, const std::string& name) {
   const fs::path summary_path = dir.parent_path() / (name + ".json");
-  const IdentificationData s =
-      parse_identification(fs::exists(summary_path) ? read_json(summary_path) : json());
-  const std::string& chosen = s.model;
+  const std::optional<identify::IdentifySummary> s = parse_identification(summary_path);
+  const std::string chosen = s ? s->chosen.model : "?";
   std::string h = fmt::format("<h3 id=\"id-{0}\">{0}</h3>\n", escape_html(name));
-  if (s.has_summary) h += summary_tables(s);
+  if (s) h += summary_tables(*s);
   // One figure per log: position with the model's 95% band, and the error with the band.
   std::vector<fs::path> fits;
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -180,8 +108,8 @@ std::string identification_section(Stage& rep, const fs::path& dir, const std::s
          ".</p>\n";
   }
   std::set<std::string> holdout;
-  if (s.per_log) {
-    for (const LogRow& l : *s.per_log) {
+  if (s) {
+    for (const identify::ScoredLog& l : s->chosen.per_log) {
       if (l.role == "holdout") holdout.insert(fs::path(l.name).stem().string());
     }
   }
