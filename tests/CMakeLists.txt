@@ -32,6 +32,8 @@ smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_
   identify/parameters_test.cpp identify/identification_file_test.cpp
   identify/identify_summary_test.cpp
   DEPS smc::identify)
+# The derivative checks call the fit's internal residuals (identify/src/residuals.h).
+target_include_directories(identify_tests PRIVATE ${PROJECT_SOURCE_DIR}/identify/src)
 
 # Allocation counting replaces the global allocator, so it lives in a binary of its own.
 smc_add_test(plant_alloc_tests SOURCES plant/step_alloc_test.cpp DEPS smc::control PkgConfig::BULLET64)

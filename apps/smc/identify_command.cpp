@@ -10,13 +10,13 @@
 #include <optional>
 
 #include "commands.h"
-#include "smc/report/plot.h"
 #include "smc/common/atomic_file.h"
 #include "smc/identify/fit_trace.h"
 #include "smc/identify/identify_run.h"
 #include "smc/identify/identify_summary.h"
 #include "smc/identify/log_io.h"
 #include "smc/identify/model_selection.h"
+#include "smc/report/plot.h"
 
 namespace smc::app {
 namespace {
@@ -52,7 +52,8 @@ void write_fit(const identify::FitLog& log, const identify::ServoFitResult& fit,
                     identify::format_fit_trace(log, identify::simulate_fit(fit, log, o),
                                                identify::prediction_band(fit, log, o), title));
   std::string error;
-  if (!report::plot_fit_trace(data, png, title, error) && error.rfind("gnuplot not found", 0) != 0) {
+  if (!report::plot_fit_trace(data, png, title, error) &&
+      error.rfind("gnuplot not found", 0) != 0) {
     std::fprintf(stderr, "smc identify: %s: %s\n", png.c_str(), error.c_str());
   }
 }

@@ -96,8 +96,8 @@ std::unique_ptr<plant::Trajectory> make_trajectory(const ScenarioArgs& a,
 
 }  // namespace
 
-Scenario build_scenario(const ScenarioArgs& a, double default_payload_scale) {
-  Scenario sc;
+SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale) {
+  SimulationSetup sc;
   sc.plant = a.plant;
   sc.plant.integrator =
       a.integrator == "euler" ? plant::Integrator::kSemiImplicitEuler : plant::Integrator::kHeun;

@@ -31,7 +31,9 @@ struct ScenarioArgs {
   std::vector<std::string> move_joints;  // empty: all joints move; else the others hold home
 };
 
-struct Scenario {
+// A validated simulation: the robot twice (as described, as simulated), the trajectory and the
+// plant options. (tune::Scenario is something else: one drawn perturbation of a tuning batch.)
+struct SimulationSetup {
   plant::RobotDescription nominal;  // the robot as described (what model-based controllers know)
   plant::RobotDescription actual;   // with the payload scale applied (what the plant simulates)
   std::unique_ptr<plant::Trajectory> trajectory;
@@ -45,6 +47,6 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& args,
 
 // Loads the robot, applies the overrides, builds and checks the trajectory (joint count,
 // joint limits). Throws smc::InputError naming the option.
-Scenario build_scenario(const ScenarioArgs& args, double default_payload_scale);
+SimulationSetup build_setup(const ScenarioArgs& args, double default_payload_scale);
 
 }  // namespace smc::app

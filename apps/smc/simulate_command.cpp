@@ -55,7 +55,7 @@ int run_open_loop(const SimulateArgs& a) {
     throw InputError("--sample-period", "",
                      fmt::format("{} s, expected 0 < period <= 1 s", a.sample_period_s));
   }
-  const Scenario sc = build_scenario(a.scenario, 1.0);
+  const SimulationSetup sc = build_setup(a.scenario, 1.0);
   check_output_file("--out", a.out);
   check_output_file("--json", a.json);
   const plant::RobotDescription& robot = sc.actual;
@@ -173,7 +173,7 @@ struct Loop {
 
 // Builds the controller and converter of `setup`; InputError naming the gain file's line or
 // the option (`option`: the command's, --controller or --controllers, with the name).
-Loop make_loop(const std::string& controller_name, const Scenario& sc, LoopSetup setup,
+Loop make_loop(const std::string& controller_name, const SimulationSetup& sc, LoopSetup setup,
                const std::string& option) {
   Loop loop;
   loop.name = controller_name;
@@ -198,14 +198,15 @@ Loop make_loop(const std::string& controller_name, const Scenario& sc, LoopSetup
   return loop;
 }
 
-control::ClosedLoopResult run_loop(Loop& loop, const Scenario& sc, const plant::PlantModel& model) {
+control::ClosedLoopResult run_loop(Loop& loop, const SimulationSetup& sc,
+                                   const plant::PlantModel& model) {
   control::ClosedLoopOptions options;
   options.control_period_s = loop.setup.control_period_s;
   return control::run_closed_loop(model, *loop.controller, loop.converter, *sc.trajectory, options);
 }
 
 void write_closed_loop_csv(const std::string& path, const control::ClosedLoopResult& r,
-                           const Scenario& sc) {
+                           const SimulationSetup& sc) {
   CsvTable t = control::closed_loop_table(r);
   t.metadata["robot"] = sc.nominal.source;
   write_file_atomic(path, format_csv(t));
@@ -224,7 +225,7 @@ void print_table_row(const control::ClosedLoopResult& r) {
 }
 
 int run_closed_loop_command(const SimulateArgs& a) {
-  const Scenario sc = build_scenario(a.scenario, kClosedLoopPayloadScale);
+  const SimulationSetup sc = build_setup(a.scenario, kClosedLoopPayloadScale);
   Loop loop = make_loop(a.controller, sc,
                         loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s,
                                    a.scenario.plant, sc.nominal),
@@ -285,7 +286,7 @@ struct CompareArgs {
 };
 
 int run_compare(const CompareArgs& a) {
-  const Scenario sc = build_scenario(a.scenario, kClosedLoopPayloadScale);
+  const SimulationSetup sc = build_setup(a.scenario, kClosedLoopPayloadScale);
   const plant::PlantModel model(sc.actual, sc.plant);
   const std::vector<std::string> names =
       a.controllers.empty() ? control::controller_names() : a.controllers;

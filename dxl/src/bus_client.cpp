@@ -81,21 +81,6 @@ std::optional<std::uint8_t> BusClient::write(std::uint8_t id, xseries::Item item
   return p->error;
 }
 
-std::vector<std::optional<Packet>> BusClient::sync_read(std::uint16_t address, std::uint16_t length,
-                                                        std::span<const std::uint8_t> ids) {
-  std::vector<SyncReply> replies;
-  sync_read(address, length, ids, replies);
-  std::vector<std::optional<Packet>> out;
-  for (SyncReply& r : replies) {
-    if (r.received) {
-      out.emplace_back(std::move(r.packet));
-    } else {
-      out.emplace_back(std::nullopt);
-    }
-  }
-  return out;
-}
-
 void BusClient::sync_read(std::uint16_t address, std::uint16_t length,
                           std::span<const std::uint8_t> ids, std::vector<SyncReply>& replies) {
   sync_read_into(packet_, params_, address, length, ids);

@@ -99,10 +99,12 @@ SerialPort::SerialPort(const std::string& path, int baud) : path_(path), baud_(b
     ::close(fd_);
     throw;
   }
+  // Best effort: asks the USB-serial driver for its low-latency mode (a pseudo-terminal and
+  // some drivers refuse it; nothing depends on it).
   serial_struct s{};
   if (::ioctl(fd_, TIOCGSERIAL, &s) == 0) {
     s.flags |= ASYNC_LOW_LATENCY;
-    low_latency_ = ::ioctl(fd_, TIOCSSERIAL, &s) == 0;
+    (void)::ioctl(fd_, TIOCSSERIAL, &s);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "smc/common/atomic_file.h"
 #include "smc/common/csv.h"
@@ -13,7 +14,7 @@
 namespace smc::identify {
 namespace {
 
-constexpr double kMaxAngleRad = 4.0 * 3.14159265358979323846;
+constexpr double kMaxAngleRad = 4.0 * std::numbers::pi;
 
 void check_angle(double v, const std::string& source, int line, const std::string& column) {
   if (std::abs(v) > kMaxAngleRad) {

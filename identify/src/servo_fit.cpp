@@ -10,6 +10,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "residuals.h"
 #include "rollout.h"
 #include "smc/common/error.h"
 
@@ -188,6 +189,8 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
   return r;
 }
 
+namespace detail {
+
 void evaluate_residuals(ServoModelKind kind, const std::vector<double>& p, const FitLog& log,
                         const ServoFitOptions& o, std::vector<double>& residuals,
                         std::vector<double>* jacobian) {
@@ -216,6 +219,8 @@ void evaluate_residuals(ServoModelKind kind, const std::vector<double>& p, const
     cost->Evaluate(params, residuals.data(), nullptr);
   }
 }
+
+}  // namespace detail
 
 ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
                                    const std::vector<FitLog>& holdout, const ServoFitOptions& o,

@@ -1,7 +1,6 @@
 #include "smc/identify/stiffness.h"
 
 #include <algorithm>
-#include <numbers>
 
 #include "smc/plant/servo_model.h"
 
@@ -12,7 +11,7 @@ std::vector<StiffnessEntry> stiffness_table(const ServoFitResult& fit,
                                             const ServoFitOptions& options) {
   plant::ServoModel servo;
   servo.ticks_per_turn = options.ticks_per_turn;
-  const double ticks_per_rad = servo.ticks_per_turn / (2.0 * std::numbers::pi);
+  const double ticks_per_rad = servo.ticks_per_rad();
   std::vector<StiffnessEntry> out;
   for (const FitLog& l : logs) {
     const bool seen =

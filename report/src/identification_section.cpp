@@ -61,8 +61,8 @@ std::string summary_tables(const identify::IdentifySummary& s) {
   }
   std::vector<std::vector<std::string>> derived;
   for (const identify::StiffnessEntry& k : s.stiffness_nm_per_rad) {
-    derived.push_back({fmt::format("stiffness K_s at kp {} (eq. 4)", k.kp),
-                       sig(k.value_nm_per_rad), sig(k.stddev_nm_per_rad), "N·m/rad"});
+    derived.push_back({fmt::format("stiffness K_s at kp {} (eq. 4)", k.kp), sig(k.value_nm_per_rad),
+                       sig(k.stddev_nm_per_rad), "N·m/rad"});
   }
   if (const auto& b = s.back_emf_damping_nm_s_per_rad) {
     derived.push_back(

@@ -22,11 +22,6 @@ double num(const json& j, const char* key, double fallback) {
   return it != j.end() && it->is_number() ? it->get<double>() : fallback;
 }
 
-std::string str(const json& j, const char* key, const std::string& fallback) {
-  const auto it = j.find(key);
-  return it != j.end() && it->is_string() ? it->get<std::string>() : fallback;
-}
-
 std::vector<double> column(const CsvTable& t, const std::string& name) {
   const int c = t.column_index(name);
   std::vector<double> v;

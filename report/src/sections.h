@@ -17,9 +17,8 @@ namespace smc::report {
 // A JSON file; InputError naming it when it is not valid JSON.
 nlohmann::json read_json(const std::filesystem::path& path);
 
-// j[key] when it is a number (a string), else `fallback`.
+// j[key] when it is a number, else `fallback`.
 double num(const nlohmann::json& j, const char* key, double fallback = NAN);
-std::string str(const nlohmann::json& j, const char* key, const std::string& fallback = "");
 
 // The column `name` of a table (empty when absent).
 std::vector<double> column(const CsvTable& table, const std::string& name);

@@ -74,6 +74,12 @@ TEST(RuntimeAllocation, TheDeploymentLoopAllocatesNothing) {
               periods, runtime.total_periods(), s.stop_message.c_str(), allocations,
               test::counts_malloc() ? "counted" : "not counted under this sanitizer");
   EXPECT_GT(periods, 100);  // the loop ran (a stop for missed replies still ran the path)
+  // A complete run is every period the preallocated buffers were sized for, and no more.
+  if (s.stop_reason == deploy::StopReason::kCompleted) {
+    EXPECT_EQ(periods, runtime.total_periods());
+  } else {
+    EXPECT_LT(periods, runtime.total_periods());
+  }
   EXPECT_EQ(allocations, 0);
 }
 

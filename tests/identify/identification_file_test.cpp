@@ -133,6 +133,21 @@ TEST(IdentificationFile, RefusesBadFilesNamingFileLineAndField) {
   expect_refused(head + "logs: {a: 1}\n", "id.yaml:3: logs: expected a list");
 }
 
+// The parts of a refusal, for callers that point an editor at the line.
+TEST(IdentificationFile, RefusalCarriesFileLineAndFieldApart) {
+  try {
+    parse_identification_file(
+        "schema: smc-identification/1\nmodel: stribeck\nparameters:\n"
+        "  resistance_ohm: {value: abc, stddev: 1}\n",
+        "id.yaml");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "id.yaml");
+    EXPECT_EQ(e.line(), 4);
+    EXPECT_EQ(e.field(), "parameters.resistance_ohm.value");
+  }
+}
+
 TEST(IdentificationFile, LogsHashCoversEveryFileInOrder) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("smc-id-hash-" + std::to_string(::getpid()));

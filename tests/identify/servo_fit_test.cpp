@@ -11,6 +11,7 @@
 #include <map>
 #include <random>
 
+#include "residuals.h"  // identify/src: detail::evaluate_residuals
 #include "smc/identify/log_io.h"
 #include "smc/plant/recorder.h"
 
@@ -120,7 +121,7 @@ TEST(PredictionBandTest, MatchesTheDeltaMethodAndCollapsesWithoutUncertainty) {
   const PredictionBand band = prediction_band(r, log, o, 400, 0.95, 3);
   std::vector<double> residuals, jac;
   const std::vector<double> p = fitted_parameters(r);
-  evaluate_residuals(r.model, p, log, o, residuals, &jac);
+  detail::evaluate_residuals(r.model, p, log, o, residuals, &jac);
   const size_t n = p.size(), m = nominal.size();
   const auto md = static_cast<double>(m);
   ASSERT_EQ(band.lower_rad.size(), m);
@@ -162,7 +163,7 @@ TEST(Derivatives, AutomaticJacobianMatchesFiniteDifferences) {
     std::vector<double> p = initial_parameters(kind);
     if (kind == ServoModelKind::kLoadDependent) p[8] = 0.05;
     std::vector<double> r, jac;
-    evaluate_residuals(kind, p, log, o, r, &jac);
+    detail::evaluate_residuals(kind, p, log, o, r, &jac);
     const size_t n = r.size(), m = p.size();
     double worst = 0.0;
     for (size_t j = 0; j < m; ++j) {
@@ -170,8 +171,8 @@ TEST(Derivatives, AutomaticJacobianMatchesFiniteDifferences) {
       std::vector<double> pp = p, pm = p, rp, rm;
       pp[j] += h;
       pm[j] -= h;
-      evaluate_residuals(kind, pp, log, o, rp, nullptr);
-      evaluate_residuals(kind, pm, log, o, rm, nullptr);
+      detail::evaluate_residuals(kind, pp, log, o, rp, nullptr);
+      detail::evaluate_residuals(kind, pm, log, o, rm, nullptr);
       double num = 0.0, den = 0.0;
       for (size_t k = 0; k < n; ++k) {
         const double fd = (rp[k] - rm[k]) / (2 * h);

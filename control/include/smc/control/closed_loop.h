@@ -28,9 +28,10 @@ struct ClosedLoopOptions {
   // Every reading passes the measurement guard before the controller sees it; a guard fault
   // stops the run holding the last good position (result.fault says why).
   GuardOptions guard;
-  // Fault injection (tests): called with each period's reading, trajectory time t_s (< 0
-  // while settling), before the guard; may change it. Returning false skips the period: a
-  // missed cycle, the servos keep their last goal.
+  // Fault injection, to try a controller against sensor faults in simulation (docs/control.md,
+  // the table of injected faults): called with each period's reading, trajectory time t_s
+  // (< 0 while settling), before the guard; may change it. Returning false skips the period:
+  // a missed cycle, the servos keep their last goal. Empty: no faults.
   std::function<bool(double t_s, JointVectord& q, JointVectord& qd)> inject;
 
   void validate() const;  // throws std::invalid_argument naming the field
@@ -93,7 +94,8 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
                                  const plant::Trajectory& trajectory,
                                  const ClosedLoopOptions& options);
 
-// Metrics of a recorded run (exposed for tests and for the tuner).
+// Metrics of a recorded run: what run_closed_loop reports in ClosedLoopResult::metrics, for
+// records of one's own.
 ClosedLoopMetrics compute_metrics(const std::vector<ClosedLoopRecord>& records,
                                   const std::vector<double>& pwm_limits, double band_rad);
 

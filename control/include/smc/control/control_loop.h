@@ -71,10 +71,6 @@ class ControlLoop {
   LoopStatus step(const plant::TrajectorySample& reference, LoopMeasurement& measurement,
                   LoopCommand& command) noexcept;
 
-  Controller& controller() { return controller_; }
-  const ConverterParams& converter() const { return converter_; }
-  int dof() const { return n_; }
-  double control_period_s() const { return period_s_; }
   // The guard's fault as a sentence (empty without one). Allocates: not in the real-time path.
   std::string fault() const { return guard_.fault(); }
   long replaced_readings() const { return guard_.replaced_readings(); }

@@ -56,7 +56,6 @@ class MeasurementGuard {
   // values are still the last prediction. Real-time safe: noexcept, allocation free.
   Verdict check(JointVectord& q, JointVectord& qd, const JointVectord& q_ref) noexcept;
 
-  const GuardFault& fault_data() const { return fault_; }
   // The fault as a sentence naming the joint ("joint elbow: 5 readings in a row rejected (last:
   // not finite)"); empty while there is none. Allocates: not for the real-time path.
   std::string fault() const;

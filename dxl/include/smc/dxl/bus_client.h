@@ -29,11 +29,8 @@ class BusClient {
   std::optional<std::uint32_t> read(std::uint8_t id, xseries::Item item);
   // Writes and waits for the status; returns its error byte, or nullopt on time-out.
   std::optional<std::uint8_t> write(std::uint8_t id, xseries::Item item, std::uint32_t value);
-  // One status per ID, in order; nullopt where a servo did not answer in time.
-  std::vector<std::optional<Packet>> sync_read(std::uint16_t address, std::uint16_t length,
-                                               std::span<const std::uint8_t> ids);
-  // The same into `replies` (resized to one per ID; its buffers reused): the control loop's
-  // form, allocation free once the buffers have grown.
+  // One status per ID into `replies` (resized to one per ID, in order; `received` false where
+  // a servo did not answer in time; its buffers reused): allocation free once they have grown.
   void sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                  std::vector<SyncReply>& replies);
   // Allocation free once its buffers have grown.

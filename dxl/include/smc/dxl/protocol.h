@@ -122,7 +122,7 @@ class StreamParser {
   int skipped_bytes_ = 0;
 };
 
-// Hex dump "FF FF FD 00 ..." (for messages and tests).
+// Hex dump "FF FF FD 00 ...", for printing packets while debugging a bus.
 std::string hex(std::span<const std::uint8_t> bytes);
 
 }  // namespace smc::dxl

@@ -25,9 +25,7 @@ class SerialPort {
   // Discards whatever has been received and not read.
   void drain_input();
 
-  const std::string& path() const { return path_; }
   int baud() const { return baud_; }
-  bool low_latency() const { return low_latency_; }
 
   // Time the line needs to carry `bytes` at `baud` (10 bits a byte) [s].
   static double transfer_time_s(int baud, size_t bytes) {
@@ -40,7 +38,6 @@ class SerialPort {
   std::string path_;
   int fd_ = -1;
   int baud_ = 0;
-  bool low_latency_ = false;
 };
 
 // A pseudo-terminal: `master_fd` is the device side (the virtual bus), `slave_path` what a

@@ -16,8 +16,8 @@ const char* model_name(ServoModelKind kind);
 // std::invalid_argument.
 ServoModelKind parse_model(const std::string& name);
 
-// One parameter in the parametrisation the fit works in (the order of `evaluate_residuals`
-// and of `ServoFitResult::covariance`).
+// One parameter in the parametrisation the fit works in (the order of the fit's parameter
+// vector, fitted_parameters, and of `ServoFitResult::covariance`).
 struct ParameterSpec {
   std::string_view name;  // fitted coordinate, e.g. "torque_per_volt_nm_per_v"
   std::string_view unit;  // its unit, e.g. "N·m/V"

@@ -25,6 +25,7 @@
 #include "smc/plant/arm_model.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
+#include "smc/plant/servo_model.h"
 
 namespace smc::identify {
 
@@ -64,7 +65,7 @@ struct ServoFitOptions {
   ServoModelKind model = ServoModelKind::kLoadDependent;  // validates best on the shared logs
   double firmware_period_s = 0.001;                       // simulation step (the firmware tick)
   double p_divisor = 256.0;                               // D_kp of the servo (256 on the XL330)
-  int ticks_per_turn = 4096;                              // encoder ticks per revolution
+  int ticks_per_turn = plant::kDefaultTicksPerTurn;       // encoder ticks per revolution
   double pwm_limit_raw = 885.0;                           // PWM Limit register (<= 885)
   bool robust_loss = false;          // Huber loss (scale huber_scale_rad) instead of squares
   double huber_scale_rad = 0.05;     // where the Huber loss turns linear [rad]
@@ -159,21 +160,12 @@ ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
 void use_robot_servo(const plant::RobotDescription& robot, const std::string& joint,
                      ServoFitOptions& options);
 
-// Residuals (simulated − measured position, per sample) of the model with fitted-space
-// parameters `p` (physical: α = k_t/R, β = k_t²/R, J_a, τ_c, τ_s − τ_c, v_s, b, offset, μ,
-// read delay; transfer function: ω_n, ζ, K, T_d, bias: the rows of parameter_specs), and, when
-// `jacobian` is given, their derivatives by automatic differentiation (row-major, residuals ×
-// parameters). For tests.
-void evaluate_residuals(ServoModelKind kind, const std::vector<double>& p, const FitLog& log,
-                        const ServoFitOptions& options, std::vector<double>& residuals,
-                        std::vector<double>* jacobian);
-
 // Free rollout of a fitted model on one log: the simulated position per sample.
 std::vector<double> simulate_fit(const ServoFitResult& fit, const FitLog& log,
                                  const ServoFitOptions& options);
 
-// The fitted-space parameter vector of a result: the parametrisation of `fit.covariance` and
-// of evaluate_residuals.
+// The fitted-space parameter vector of a result: the parametrisation of `fit.covariance` (the
+// rows of parameter_specs).
 std::vector<double> fitted_parameters(const ServoFitResult& fit);
 
 // What the parameter uncertainty means for the prediction: `samples` parameter vectors drawn

@@ -13,11 +13,6 @@ struct FrictionParams {
   T static_nm{0.0};                // τ_s [N·m], breakaway torque at rest (Stribeck peak)
   T stribeck_velocity_rad_s{0.1};  // v_s [rad/s], width of the Stribeck dip
   T viscous_nm_s_per_rad{0.0};     // b [N·m·s/rad]
-
-  template <typename U>
-  FrictionParams<U> cast() const {
-    return {U(coulomb_nm), U(static_nm), U(stribeck_velocity_rad_s), U(viscous_nm_s_per_rad)};
-  }
 };
 
 // Magnitude of the dry (Coulomb + Stribeck) friction at joint velocity v [rad/s]:

@@ -104,7 +104,6 @@ class Plant {
   const JointVectord& motor_torque_nm() const noexcept { return motor_torque_; }  // τ_m (n)
   const JointVectord& friction_torque_nm() const noexcept { return friction_torque_; }
   bool torque_enabled(int joint) const noexcept { return torque_enabled_[joint]; }
-  const PlantModel& model() const noexcept { return *model_; }
 
   // Bullet's joint accelerations [rad/s²] for a state and joint torques, with no servo and no
   // friction: the independent check of the Eigen dynamics. Leaves the simulation unchanged.

@@ -16,6 +16,7 @@
 namespace smc::plant {
 
 inline constexpr double kPwmFullScaleRaw = 885.0;  // PWM register value of duty 1.0
+inline constexpr int kDefaultTicksPerTurn = 4096;  // X-series encoder: ticks per revolution
 inline constexpr double kDefaultVelocityUnitRadS = 0.229 * 2.0 * std::numbers::pi / 60.0;
 
 // Electro-mechanical parameters of one servo, joint side; templated so that identification
@@ -26,12 +27,6 @@ struct MotorParams {
   T resistance_ohm{5.0};            // R [Ω], winding resistance
   T armature_kg_m2{0.0};            // J_a [kg·m²], rotor inertia reflected to the joint
   FrictionParams<T> friction;       // gearbox friction
-
-  template <typename U>
-  MotorParams<U> cast() const {
-    return {U(torque_constant_nm_per_a), U(resistance_ohm), U(armature_kg_m2),
-            friction.template cast<U>()};
-  }
 };
 
 // The firmware's position loop (control table items and the scaling that turns them into a
@@ -55,16 +50,17 @@ struct ServoModel {
   MotorParams<double> motor;
   FirmwareParams firmware;
   double supply_voltage_v = 12.0;                         // V_in [V]
-  int ticks_per_turn = 4096;                              // encoder ticks per revolution
+  int ticks_per_turn = kDefaultTicksPerTurn;              // encoder ticks per revolution
   double velocity_unit_rad_s = kDefaultVelocityUnitRadS;  // Present Velocity LSB [rad/s]
 
   double rad_per_tick() const { return 2.0 * std::numbers::pi / ticks_per_turn; }
+  double ticks_per_rad() const { return ticks_per_turn / (2.0 * std::numbers::pi); }
 };
 
 // SPEC eq. (4): stiffness of the unsaturated P loop, K_s = k_t V_in kp (ticks/rad) /
 // (R D_kp 885)  [N·m/rad].
 inline double stiffness_nm_per_rad(const ServoModel& s) {
-  const double ticks_per_rad = s.ticks_per_turn / (2.0 * std::numbers::pi);
+  const double ticks_per_rad = s.ticks_per_rad();
   return s.motor.torque_constant_nm_per_a * s.supply_voltage_v * s.firmware.p_gain_raw *
          ticks_per_rad / (s.motor.resistance_ohm * s.firmware.p_divisor * kPwmFullScaleRaw);
 }
@@ -110,7 +106,7 @@ struct FirmwareState {
 template <typename T>
 T firmware_duty(const ServoModel& s, FirmwareState<T>& state, const T& goal_rad,
                 const T& present_rad, bool quantize) {
-  const double ticks_per_rad = s.ticks_per_turn / (2.0 * std::numbers::pi);
+  const double ticks_per_rad = s.ticks_per_rad();
   T e = (goal_rad - present_rad) * ticks_per_rad;
   if (quantize) e = round_ticks(e);
   const FirmwareParams& f = s.firmware;

@@ -44,8 +44,6 @@ class Evaluator {
             double control_period_s = 0.002, int threads = 1);
 
   Evaluation evaluate(const control::GainSet& gains) const;
-  int threads() const { return threads_; }
-  size_t scenario_count() const { return cases_.size(); }
 
  private:
   struct Case {

@@ -23,7 +23,6 @@ class Parametrization {
   Parametrization(const std::string& controller, const plant::RobotDescription& robot);
 
   int dimension() const { return static_cast<int>(coords_.size()); }
-  const std::vector<TunedGain>& coordinates() const { return coords_; }
   // Gains for a point of the unit box (values are clamped into it).
   control::GainSet gains(const std::vector<double>& unit) const;
   // The unit-box point of the documented default gains (clamped into the bounds).
