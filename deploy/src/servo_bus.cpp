@@ -147,11 +147,11 @@ void ServoBus::read(State& s) {
     }
     s.missing[j] = 0;
     s.alert = s.alert || r->alert();
-    const plant::ServoModel& sm = robot_.servos[j].servo;
+    const plant::JointServo& js = robot_.servos[j];
     const auto pwm = static_cast<std::int16_t>(r->params[0] | (r->params[1] << 8));
-    s.duty[j] = pwm / 885.0;
-    s.velocity_rad_s[j] = dxl::read_i32(r->params, 4) * sm.velocity_unit_rad_s;
-    s.position_rad[j] = dxl::read_i32(r->params, 8) * sm.rad_per_tick();
+    s.duty[j] = js.direction * pwm / plant::kPwmFullScaleRaw;
+    s.velocity_rad_s[j] = js.direction * dxl::read_i32(r->params, 4) * js.servo.velocity_unit_rad_s;
+    s.position_rad[j] = js.rad_of(dxl::read_i32(r->params, 8));
   }
 }
 
@@ -159,8 +159,8 @@ void ServoBus::write_goals(const plant::JointVectord& goal) {
   dxl::Bytes& data = goal_data_;
   data.clear();
   for (size_t j = 0; j < ids_.size(); ++j) {
-    dxl::append_u32(data, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(
-                              goal[static_cast<int>(j)] / robot_.servos[j].servo.rad_per_tick()))));
+    dxl::append_u32(data, static_cast<std::uint32_t>(static_cast<std::int32_t>(
+                              robot_.servos[j].ticks_of(goal[static_cast<int>(j)]))));
   }
   bus_.sync_write(x::kGoalPosition.address, 4, ids_, data);
 }

@@ -104,11 +104,11 @@ void VirtualBus::set(Servo& s, std::uint16_t a, std::uint8_t size, std::uint32_t
 void VirtualBus::advance_to(double t) {
   plant::JointVectord goal = plant_.goal_rad();
   for (Servo& s : servos_) {
-    const plant::ServoModel& sm = model_->robot().servos[s.joint].servo;
+    const plant::JointServo& js = model_->robot().servos[s.joint];
     const bool torque = s.table[kTorqueEnable.address] != 0;
     const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
     const auto ticks = static_cast<std::int32_t>(get(s, kGoalPosition.address, 4));
-    if (torque) goal[s.joint] = (ticks - homing) * sm.rad_per_tick();
+    if (torque) goal[s.joint] = js.rad_of(ticks - homing);
     plant_.set_torque_enabled(s.joint, torque);
   }
   plant_.set_goal_positions(goal);
@@ -116,7 +116,8 @@ void VirtualBus::advance_to(double t) {
   const plant::Measurement& m = plant_.measurement();
   for (Servo& s : servos_) {
     const int j = s.joint;
-    const plant::ServoModel& sm = model_->robot().servos[j].servo;
+    const plant::JointServo& js = model_->robot().servos[j];
+    const plant::ServoModel& sm = js.servo;
     // The overload the options inject: latched, torque off, until a reboot.
     if (j == options_.overload_joint && plant_.time_s() >= options_.overload_at_s &&
         !(s.table[kHardwareErrorStatus.address] & kOverloadError)) {
@@ -132,9 +133,8 @@ void VirtualBus::advance_to(double t) {
       s.table[kBusWatchdog.address] = 0xFF;
       const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
       set(s, kGoalPosition.address, 4,
-          static_cast<std::uint32_t>(
-              static_cast<std::int32_t>(std::lround(m.position_rad[j] / sm.rad_per_tick())) +
-              homing));
+          static_cast<std::uint32_t>(static_cast<std::int32_t>(js.ticks_of(m.position_rad[j])) +
+                                     homing));
     }
     const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
     const double now = plant_.time_s();
@@ -143,15 +143,14 @@ void VirtualBus::advance_to(double t) {
                              ? options_.spike_rad
                              : 0.0;
     set(s, kPresentPosition.address, 4,
-        static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(
-                                       (m.position_rad[j] + spike) / sm.rad_per_tick())) +
-                                   homing));
+        static_cast<std::uint32_t>(
+            static_cast<std::int32_t>(js.ticks_of(m.position_rad[j] + spike)) + homing));
     set(s, kPresentVelocity.address, 4,
-        static_cast<std::uint32_t>(
-            static_cast<std::int32_t>(std::lround(m.velocity_rad_s[j] / sm.velocity_unit_rad_s))));
+        static_cast<std::uint32_t>(static_cast<std::int32_t>(
+            std::lround(js.direction * m.velocity_rad_s[j] / sm.velocity_unit_rad_s))));
     set(s, kPresentPwm.address, 2,
-        static_cast<std::uint32_t>(
-            static_cast<std::uint16_t>(static_cast<std::int16_t>(std::lround(m.duty[j] * 885.0)))));
+        static_cast<std::uint32_t>(static_cast<std::uint16_t>(static_cast<std::int16_t>(
+            std::lround(js.direction * m.duty[j] * plant::kPwmFullScaleRaw)))));
     set(s, kPresentInputVoltage.address, 2,
         static_cast<std::uint32_t>(std::lround(sm.supply_voltage_v * 10.0)));
     const double goal_error = std::abs(goal[j] - m.position_rad[j]);

@@ -473,6 +473,20 @@ RobotDescription build(
     YAML::Node overrides = YAML::Clone(jn);
     overrides.remove("servo");
     overrides.remove("id");
+    if (jn["zero_ticks"]) {
+      js.zero_ticks = get_int(c, jn["zero_ticks"], where + ".zero_ticks");
+      check_range(c, jn["zero_ticks"], where + ".zero_ticks", js.zero_ticks, -kMaxExtendedTicks,
+                  kMaxExtendedTicks, false, "ticks");
+      overrides.remove("zero_ticks");
+    }
+    if (jn["direction"]) {
+      js.direction = get_int(c, jn["direction"], where + ".direction");
+      if (js.direction != 1 && js.direction != -1) {
+        fail(c, jn["direction"], where + ".direction",
+             "expected 1 or -1 (-1: the servo is mounted mirrored)");
+      }
+      overrides.remove("direction");
+    }
     read_servo(c, overrides, where, js.servo, false);
     if (js.servo.motor.friction.static_nm < js.servo.motor.friction.coulomb_nm) {
       fail(c, jn, where + ".friction.static_nm", "static_nm below coulomb_nm after overrides");
@@ -529,6 +543,10 @@ RobotDescription build(
 }
 
 }  // namespace
+
+std::int64_t JointServo::ticks_of(double q_rad) const {
+  return zero_ticks + direction * std::llround(q_rad / servo.rad_per_tick());
+}
 
 ArmModel RobotDescription::arm_with_payload() const {
   if (!payload) return arm;

@@ -80,10 +80,11 @@ TEST(VirtualBus, SyncWriteGoalsMoveTheArmAndSyncReadReportsIt) {
   const Bytes ids{1, 2, 3};
   const Bytes on{1, 1, 1};
   bus.handle(instruction(sync_write(xseries::kTorqueEnable.address, 1, ids, on)));
-  // Goals in ticks: 0.2, 0.7, 1.0 rad (home is 0, 0.6, 0.9).
+  // Goals in ticks: 0.2, 0.7, 1.0 rad (home is 0, 0.6, 0.9); 0 rad is tick 2048, the centre
+  // of the X-series range 0..4095 (cool3's calibration is the default one).
   Bytes goals;
   for (const double q : {0.2, 0.7, 1.0})
-    append_u32(goals, static_cast<std::uint32_t>(std::lround(q * 4096 / (2 * M_PI))));
+    append_u32(goals, static_cast<std::uint32_t>(2048 + std::lround(q * 4096 / (2 * M_PI))));
   EXPECT_TRUE(
       bus.handle(instruction(sync_write(xseries::kGoalPosition.address, 4, ids, goals))).empty());
   bus.advance_to(2.0);
@@ -94,7 +95,7 @@ TEST(VirtualBus, SyncWriteGoalsMoveTheArmAndSyncReadReportsIt) {
   for (int j = 0; j < 3; ++j) {
     const Packet p = parse_one(replies[j]);
     EXPECT_EQ(p.id, ids[j]);
-    const double q = read_i32(p.params, 0) * 2 * M_PI / 4096;
+    const double q = (read_i32(p.params, 0) - 2048) * 2 * M_PI / 4096;
     // What the servo reports is the simulated arm, to the tick ...
     EXPECT_NEAR(q, bus.plant().position_rad()[j], 2 * M_PI / 4096) << "joint " << j;
     // ... which went to the goal, less the sag of a P loop under gravity (K_s ≈ 19 N·m/rad).

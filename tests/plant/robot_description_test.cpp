@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include "smc/common/error.h"
 
@@ -183,6 +184,65 @@ TEST(BadRobot, MissingFiles) {
     EXPECT_CONTAINS(e.what(), "cool3.urdf: cannot open file");
   }
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace smc::plant
+
+namespace smc::plant {
+namespace {
+
+RobotDescription cool3_with(const std::string& from, const std::string& to) {
+  const auto files = preset_files("cool3");
+  std::string yaml = files->yaml;
+  const auto pos = yaml.find(from);
+  EXPECT_NE(pos, std::string::npos) << "test setup: '" << from << "' not in the preset";
+  if (pos != std::string::npos) yaml.replace(pos, from.size(), to);
+  return load_robot_text(yaml, "cool3.yaml", files->urdf, "cool3.urdf");
+}
+
+// The calibration maps joint angles to encoder ticks: by default 0 rad is tick 2048 (the
+// centre of the X-series position range 0..4095), 4096 ticks a turn; a mirrored servo counts
+// the other way. Numbers by hand: 0.2 rad = 0.2 · 4096 / 2π = 130.4 → 130 ticks.
+TEST(Calibration, DefaultAndMirroredJointsMapToTheTicksByHand) {
+  const RobotDescription robot =
+      cool3_with("elbow: {servo: XM430-W350, id: 3",
+                 "elbow: {servo: XM430-W350, id: 3, zero_ticks: 1000, direction: -1");
+  const JointServo& base = robot.servos[0];
+  const JointServo& elbow = robot.servos[2];
+  EXPECT_EQ(base.zero_ticks, 2048);
+  EXPECT_EQ(base.direction, 1);
+  EXPECT_EQ(base.ticks_of(0.0), 2048);
+  EXPECT_EQ(base.ticks_of(0.2), 2048 + 130);
+  EXPECT_EQ(base.ticks_of(-0.2), 2048 - 130);
+  EXPECT_EQ(elbow.zero_ticks, 1000);
+  EXPECT_EQ(elbow.direction, -1);
+  EXPECT_EQ(elbow.ticks_of(0.2), 1000 - 130);
+  EXPECT_EQ(elbow.ticks_of(-0.2), 1000 + 130);
+  // Back to radians, to the tick.
+  const double tick = 2.0 * std::numbers::pi / 4096;
+  for (const double q : {-2.0, -0.2, 0.0, 0.37, 2.4}) {
+    EXPECT_NEAR(base.rad_of(static_cast<double>(base.ticks_of(q))), q, 0.5 * tick) << q;
+    EXPECT_NEAR(elbow.rad_of(static_cast<double>(elbow.ticks_of(q))), q, 0.5 * tick) << q;
+  }
+  EXPECT_NEAR(elbow.rad_of(1000 - 1024), std::numbers::pi / 2, 1e-12);  // a quarter turn
+}
+
+TEST(Calibration, RefusedNamingTheField) {
+  const auto error = [](const std::string& to) {
+    try {
+      cool3_with("elbow: {servo: XM430-W350, id: 3", to);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_CONTAINS(error("elbow: {servo: XM430-W350, id: 3, direction: 0"),
+                  "joints.elbow.direction: expected 1 or -1");
+  EXPECT_CONTAINS(error("elbow: {servo: XM430-W350, id: 3, zero_ticks: 2000000"),
+                  "joints.elbow.zero_ticks: zero_ticks = 2000000 ticks");
+  EXPECT_CONTAINS(error("elbow: {servo: XM430-W350, id: 3, zero_ticks: 20.5"),
+                  "joints.elbow.zero_ticks: 20.5 is not a whole number");
 }
 
 }  // namespace

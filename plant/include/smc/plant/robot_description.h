@@ -3,6 +3,7 @@
 // smc::InputError naming the file, the line where known, the field and the reason.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,12 +14,29 @@
 
 namespace smc::plant {
 
-// The servo behind one joint.
+// The servo behind one joint, and how its encoder maps to the joint angle (the calibration):
+// ticks = zero_ticks + direction · q / rad_per_tick. A servo's Present Position and Goal
+// Position are in ticks (the Homing Offset (address 20) already applied by the firmware).
 struct JointServo {
   std::string joint_name;  // URDF joint
   int bus_id = 1;          // Dynamixel ID, 0–252
   ServoModel servo;
+  // The tick the servo reads at q = 0 rad: YAML `zero_ticks`, default the middle of one turn
+  // (2048 of 4096, where an X-series horn is centred). Extended position mode reaches
+  // ±1,048,575 ticks, so that is the range.
+  int zero_ticks = kDefaultTicksPerTurn / 2;
+  int direction = 1;  // +1, or −1 for a servo mounted mirrored (YAML `direction`)
+
+  // The goal tick of joint angle `q_rad` (rounded to the nearest tick).
+  std::int64_t ticks_of(double q_rad) const;
+  // The joint angle of a reading `ticks` [rad].
+  double rad_of(double ticks) const {
+    return direction * (ticks - zero_ticks) * servo.rad_per_tick();
+  }
 };
+
+// Largest |tick| of an X-series servo in extended position mode (Operating Mode 4).
+inline constexpr int kMaxExtendedTicks = 1048575;
 
 // A payload rigidly attached to a link (e.g. what the end effector holds).
 struct Payload {
