@@ -79,6 +79,14 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
 
   ServoBus servos(o.port, o.baud, robot);
   servos.check();
+  {  // every goal written is the excitation (or the move to home): inside the servos' range
+    plant::JointVectord lowest, highest;
+    excitation->bounds(0.001, lowest, highest);
+    for (int j = 0; j < n; ++j) {
+      const double home = robot.home_rad[static_cast<size_t>(j)];
+      servos.check_range(j, std::min(lowest[j], home), std::max(highest[j], home));
+    }
+  }
   servos.configure();
   ServoBus::State state;
   servos.read(state);

@@ -183,6 +183,22 @@ void Runtime::start() {
   Impl& m = *impl_;
   m.servos = std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
   m.servos->check();  // throws before anything moves
+  // Every goal the loop can write must be one the firmware accepts: the joint limits (the
+  // loop clamps goals to them) inside each servo's goal range, or for a joint without limits
+  // the trajectory's extent.
+  {
+    JointVectord lowest, highest;
+    m.sine->bounds(0.001, lowest, highest);
+    for (int j = 0; j < m.n; ++j) {
+      const auto& jt = m.robot.arm.joints[static_cast<size_t>(j)];
+      const double home = m.robot.home_rad[static_cast<size_t>(j)];
+      if (std::isfinite(jt.lower_rad) && std::isfinite(jt.upper_rad)) {
+        m.servos->check_range(j, jt.lower_rad, jt.upper_rad);
+      } else {
+        m.servos->check_range(j, std::min(lowest[j], home), std::max(highest[j], home));
+      }
+    }
+  }
   m.servos->configure();
   for (int attempt = 0; attempt < 10; ++attempt) {
     m.servos->read(m.state);
@@ -325,6 +341,7 @@ DeploySummary Runtime::finish() {
     sum.timeouts = m.servos->timeouts();
     sum.replaced_readings = m.loop->replaced_readings();
     sum.crc_errors = m.servos->crc_errors();
+    sum.clamped_goals = m.servos->clamped_goals();
     return std::move(sum);
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();
@@ -346,6 +363,7 @@ void to_json(nlohmann::json& j, const DeploySummary& s) {
                      {"faults", s.faults},
                      {"replaced_readings", s.replaced_readings},
                      {"goals_outside_limits", s.goals_outside_limits},
+                     {"clamped_goals", s.clamped_goals},
                      {"log", s.log_path}};
 }
 
@@ -369,6 +387,7 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   j.at("faults").get_to(s.faults);
   j.at("replaced_readings").get_to(s.replaced_readings);
   j.at("goals_outside_limits").get_to(s.goals_outside_limits);
+  s.clamped_goals = j.value("clamped_goals", 0L);  // summaries before it lack it
   j.at("log").get_to(s.log_path);
 }
 

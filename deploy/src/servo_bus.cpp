@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <stdexcept>
@@ -22,7 +23,9 @@ void validate_port_options(const std::string& port, int baud) {
                                  baud));
   }
 }
-constexpr int kAttempts = 4;
+// Set-up transactions are retried: on a noisy line (the tests drop 10% of replies and corrupt
+// 10% more) four attempts left a 0.2^4 chance per transaction, and a set-up has about 40.
+constexpr int kAttempts = 8;
 
 ServoBus::ServoBus(const std::string& port, int baud, const plant::RobotDescription& robot)
     : robot_(robot), port_name_(port), baud_(baud), port_(port, baud), bus_(port_) {
@@ -30,6 +33,7 @@ ServoBus::ServoBus(const std::string& port, int baud, const plant::RobotDescript
     ids_.push_back(static_cast<std::uint8_t>(robot.servos[j].bus_id));
     names_.push_back(robot.arm.joints[j].name);
   }
+  settings_.resize(ids_.size());
   replies_.resize(ids_.size());
   for (dxl::SyncReply& r : replies_) r.packet.params.reserve(64);
   goal_data_.reserve(4 * ids_.size());
@@ -76,13 +80,59 @@ void ServoBus::check() {
                       names_[j], model, robot_.servos[j].servo.model_name, expected));
     }
     const auto mode = read_item(ids_[j], x::kOperatingMode);
-    if (!mode || *mode != x::kPositionMode) {
+    if (!mode || (*mode != x::kPositionMode && *mode != x::kExtendedPositionMode)) {
       throw std::runtime_error(fmt::format(
-          "servo ID {} (joint {}): operating mode {}, expected 3 (position control); set it with "
-          "torque off",
+          "servo ID {} (joint {}): Operating Mode (11) = {}, expected 3 (position control) or 4 "
+          "(extended position); set it with torque off",
           ids_[j], names_[j], mode ? std::to_string(*mode) : "unreadable"));
     }
+    ServoSettings& st = settings_[j];
+    st.operating_mode = static_cast<int>(*mode);
+    const auto unreadable = [&](const char* what) {
+      return std::runtime_error(
+          fmt::format("servo ID {} (joint {}): cannot read {}", ids_[j], names_[j], what));
+    };
+    const auto drive = read_item(ids_[j], x::kDriveMode);
+    const auto delay = read_item(ids_[j], x::kReturnDelayTime);
+    if (!drive) throw unreadable("Drive Mode (10)");
+    if (!delay) throw unreadable("Return Delay Time (9)");
+    st.drive_mode = static_cast<int>(*drive);
+    st.return_delay_us = 2 * static_cast<int>(*delay);
+    if (st.operating_mode == x::kPositionMode) {
+      const auto lo = read_item(ids_[j], x::kMinPositionLimit);
+      const auto hi = read_item(ids_[j], x::kMaxPositionLimit);
+      if (!lo || !hi) throw unreadable("Min/Max Position Limit (52/48)");
+      st.min_ticks = static_cast<std::int32_t>(*lo);
+      st.max_ticks = static_cast<std::int32_t>(*hi);
+    } else {  // extended position mode: the limits are not used (e-manual, Operating Mode)
+      st.min_ticks = -plant::kMaxExtendedTicks;
+      st.max_ticks = plant::kMaxExtendedTicks;
+    }
+    if (st.min_ticks > st.max_ticks) {
+      throw std::runtime_error(fmt::format(
+          "servo ID {} (joint {}): Min Position Limit (52) = {} above Max Position Limit (48) = {}",
+          ids_[j], names_[j], st.min_ticks, st.max_ticks));
+    }
   }
+}
+
+void ServoBus::check_range(int j, double lowest_rad, double highest_rad) const {
+  const plant::JointServo& js = robot_.servos[static_cast<size_t>(j)];
+  const ServoSettings& st = settings_.at(static_cast<size_t>(j));
+  const std::int64_t a = js.ticks_of(lowest_rad), b = js.ticks_of(highest_rad);
+  const std::int64_t lo = std::min(a, b), hi = std::max(a, b);
+  if (lo >= st.min_ticks && hi <= st.max_ticks) return;
+  const std::string registers =
+      st.operating_mode == x::kPositionMode
+          ? fmt::format("Min/Max Position Limit (52/48) = {}..{} ticks in Operating Mode 3",
+                        st.min_ticks, st.max_ticks)
+          : fmt::format("±{} ticks in Operating Mode 4", plant::kMaxExtendedTicks);
+  throw std::runtime_error(fmt::format(
+      "servo ID {} (joint {}): the joint's {:.3f}..{:.3f} rad are ticks {}..{} (zero_ticks {}, "
+      "direction {}), outside {}: calibrate the joint (smc calibrate, docs/robot-files.md), "
+      "narrow its limits, or widen the servo's limits with torque off",
+      ids_[static_cast<size_t>(j)], names_[static_cast<size_t>(j)], lowest_rad, highest_rad, lo, hi,
+      js.zero_ticks, js.direction, registers));
 }
 
 void ServoBus::configure() {
@@ -159,8 +209,13 @@ void ServoBus::write_goals(const plant::JointVectord& goal) {
   dxl::Bytes& data = goal_data_;
   data.clear();
   for (size_t j = 0; j < ids_.size(); ++j) {
-    dxl::append_u32(data, static_cast<std::uint32_t>(static_cast<std::int32_t>(
-                              robot_.servos[j].ticks_of(goal[static_cast<int>(j)]))));
+    std::int64_t ticks = robot_.servos[j].ticks_of(goal[static_cast<int>(j)]);
+    const ServoSettings& st = settings_[j];
+    if (ticks < st.min_ticks || ticks > st.max_ticks) {
+      ++clamped_goals_;
+      ticks = std::clamp(ticks, st.min_ticks, st.max_ticks);
+    }
+    dxl::append_u32(data, static_cast<std::uint32_t>(static_cast<std::int32_t>(ticks)));
   }
   bus_.sync_write(x::kGoalPosition.address, 4, ids_, data);
 }

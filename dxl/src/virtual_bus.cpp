@@ -70,6 +70,8 @@ VirtualBus::VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& 
     set(s, kReturnDelayTime.address, 1, 0);
     set(s, kOperatingMode.address, 1, kPositionMode);
     set(s, kPwmLimit.address, 2, static_cast<std::uint32_t>(js.servo.firmware.pwm_limit_raw));
+    set(s, kMaxPositionLimit.address, 4, 4095);  // factory values (e-manual, addresses 48/52)
+    set(s, kMinPositionLimit.address, 4, 0);
     set(s, kShutdown.address, 1, 0x34);
     set(s, kStatusReturnLevel.address, 1, 2);
     set(s, kPositionPGain.address, 2, static_cast<std::uint32_t>(js.servo.firmware.p_gain_raw));

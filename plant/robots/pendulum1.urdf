@@ -8,7 +8,7 @@
     <child link="arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159" upper="3.14159" effort="0.52" velocity="10.8"/>
+    <limit lower="-3.14" upper="3.14" effort="0.52" velocity="10.8"/>
   </joint>
   <link name="arm">
     <inertial>

@@ -7,7 +7,7 @@
     <child link="upper"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.14159" upper="3.14159" effort="4.1" velocity="4.8"/>
+    <limit lower="-3.14" upper="3.14" effort="4.1" velocity="4.8"/>
   </joint>
   <link name="upper">
     <inertial>

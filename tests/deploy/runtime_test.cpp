@@ -126,6 +126,7 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
         s.crc_errors);
     EXPECT_TRUE(s.completed) << s.stop_message;
     EXPECT_EQ(s.goals_outside_limits, 0);
+    EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
     EXPECT_GT(s.periods, 3000);
     const bool real_time = s.overruns < s.periods / 100 && s.period_p99_ms < 2.5;
     if (!real_time) continue;
@@ -210,11 +211,47 @@ TEST(Deploy, RefusesBadSetupsBeforeAnyMotion) {
       run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 1.0), stop);
       FAIL();
     } catch (const std::runtime_error& e) {
-      EXPECT_NE(
-          std::string(e.what()).find("servo ID 2 (joint shoulder): operating mode 1, expected 3"),
-          std::string::npos)
+      EXPECT_NE(std::string(e.what()).find(
+                    "servo ID 2 (joint shoulder): Operating Mode (11) = 1, expected 3"),
+                std::string::npos)
           << e.what();
     }
+  }
+  {  // the elbow's Max Position Limit (48) lowered to 2500 ticks: its joint limits ±2.5 rad
+     // are ticks 2048 ± 1630 (2.5 · 4096 / 2π = 1629.7), beyond it; refused before torque on
+    Bench bench(dxl::VirtualBusOptions{}, "cool3", [](dxl::VirtualBus& bus) {
+      dxl::StreamParser parser;
+      parser.feed(dxl::write(3, dxl::xseries::kMaxPositionLimit.address,
+                             dxl::Bytes{0xC4, 0x09, 0x00, 0x00}));  // 2500
+      bus.handle(*parser.next());
+    });
+    try {
+      run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 1.0), stop);
+      FAIL();
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(
+                    "servo ID 3 (joint elbow): the joint's -2.500..2.500 rad are ticks 418..3678 "
+                    "(zero_ticks 2048, direction 1), outside Min/Max Position Limit (52/48) = "
+                    "0..2500 ticks in Operating Mode 3"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(bench.bus.plant().torque_enabled(2));
+  }
+  {  // the same servo in extended position mode (4): the limits do not apply, the run starts
+    Bench bench(dxl::VirtualBusOptions{}, "cool3", [](dxl::VirtualBus& bus) {
+      for (const auto& packet :
+           {dxl::write(3, dxl::xseries::kMaxPositionLimit.address,
+                       dxl::Bytes{0xC4, 0x09, 0x00, 0x00}),
+            dxl::write(3, dxl::xseries::kOperatingMode.address, dxl::Bytes{4})}) {
+        dxl::StreamParser parser;
+        parser.feed(packet);
+        bus.handle(*parser.next());
+      }
+    });
+    const DeploySummary s =
+        run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 0.2), stop);
+    EXPECT_EQ(s.clamped_goals, 0);
   }
   {  // a port that does not exist
     EXPECT_THROW(

@@ -48,6 +48,7 @@ struct DeploySummary {
   int periods = 0, overruns = 0;                    // overrun: a period longer than 1.5 × L
   int timeouts = 0, crc_errors = 0, faults = 0;
   int goals_outside_limits = 0;  // must stay 0
+  long clamped_goals = 0;        // goals clamped into a servo's goal range (ServoBus): stays 0
   long replaced_readings = 0;    // joint-periods the measurement guard replaced
   plant::ServoLog log;           // SPEC §7 log of the run (not in the JSON)
   std::string log_path;          // where the log was written (empty until it is)

@@ -19,14 +19,28 @@ namespace smc::deploy {
 // the option).
 void validate_port_options(const std::string& port, int baud);
 
+// What check() reads from each servo's control table before anything moves.
+struct ServoSettings {
+  int operating_mode = 3;         // Operating Mode (11): 3 position, 4 extended position
+  int drive_mode = 0;             // Drive Mode (10); bit 0 = reverse
+  std::int64_t min_ticks = 0;     // the goal range the firmware accepts [ticks]: Min/Max
+  std::int64_t max_ticks = 4095;  // Position Limit (52/48) in mode 3, ±1,048,575 in mode 4
+  int return_delay_us = 0;        // Return Delay Time (9) × 2 µs
+};
+
 class ServoBus {
  public:
   // Opens the port (throws std::runtime_error naming it).
   ServoBus(const std::string& port, int baud, const plant::RobotDescription& robot);
 
-  // Pings every servo and checks its model and operating mode; throws std::runtime_error
-  // naming the servo and joint. Nothing moves.
+  // Pings every servo, checks its model and operating mode (3 or 4) and reads its settings
+  // (limits, Return Delay Time); throws std::runtime_error naming the servo and joint. Nothing
+  // moves.
   void check();
+  // After check(): refuses (std::runtime_error naming the joint, the registers and their
+  // values) a joint whose positions lowest_rad..highest_rad map outside its servo's goal range.
+  void check_range(int joint, double lowest_rad, double highest_rad) const;
+  const std::vector<ServoSettings>& settings() const { return settings_; }
   // Torque off, firmware P/I/D gains from the robot file, watchdog off.
   void configure();
   // Goal = present position, torque on, watchdog armed (×20 ms, 0 = off).
@@ -42,8 +56,11 @@ class ServoBus {
   // Sync Read of present PWM, load, velocity and position; missing replies keep the previous
   // values and count in `missing`. Allocation free once `state` has been read into.
   void read(State& state);
-  // Sync Write of goal positions [rad] (rounded to ticks). Allocation free.
+  // Sync Write of goal positions [rad] (rounded to ticks, clamped into each servo's goal range
+  // so that the firmware never refuses one silently: clamped_goals() counts those, which the
+  // checks before the run keep at 0). Allocation free.
   void write_goals(const plant::JointVectord& goal_rad);
+  long clamped_goals() const { return clamped_goals_; }
   // Reads the Hardware Error Status of every servo: "servo ID 3: hardware error status 0x20".
   std::string hardware_errors();
 
@@ -63,6 +80,8 @@ class ServoBus {
   dxl::BusClient bus_;
   std::vector<std::uint8_t> ids_;
   std::vector<std::string> names_;
+  std::vector<ServoSettings> settings_;  // per servo, read by check()
+  long clamped_goals_ = 0;
   std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
   dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
 };
