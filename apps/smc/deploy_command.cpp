@@ -86,6 +86,9 @@ int run_deploy_command(const DeployArgs& a) {
       "ms, %d overruns; %d time-outs, %d CRC errors; log %s\n",
       s.stop_message.c_str(), s.periods, 1e3 * s.rms_error_rad, s.period_p50_ms, s.period_p99_ms,
       s.overruns, s.timeouts, s.crc_errors, log_path.c_str());
+  std::printf("deploy: the bus needed about %.2f ms of each %.2f ms period\n",
+              1e3 * s.bus_budget.total_s, 1e3 * gains.control_period_s);
+  for (const std::string& w : s.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return deploy::ended_normally(s.stop_reason) ? 0 : 3;
 }
 
@@ -110,6 +113,7 @@ int run_record_command(const RecordArgs& a) {
   std::printf("record: %s on %s, %zu samples -> %s%s%s\n", a.options.excitation.c_str(),
               robot.source.c_str(), log.size(), a.out.c_str(),
               complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
+  for (const std::string& w : rec.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return complete ? 0 : 3;  // an incomplete recording is not what was asked for
 }
 

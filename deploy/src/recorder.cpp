@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "smc/common/error.h"
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/plant/recorder.h"
@@ -79,6 +80,12 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
 
   ServoBus servos(o.port, o.baud, robot);
   servos.check();
+  std::vector<std::string> warnings;
+  {  // one sample period must fit on the line (bus_budget.h)
+    std::vector<int> delays;
+    for (const ServoSettings& st : servos.settings()) delays.push_back(st.return_delay_us);
+    check_period_fits(o.port, o.baud, delays, o.sample_period_s, warnings);
+  }
   {  // every goal written is the excitation (or the move to home): inside the servos' range
     plant::JointVectord lowest, highest;
     excitation->bounds(0.001, lowest, highest);
@@ -99,6 +106,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
          2.0});
 
     RecordSummary summary;
+    summary.warnings = warnings;
     plant::ServoLog& log = summary.log;
     for (const auto& j : robot.arm.joints) log.joint_names.push_back(j.name);
     plant::add_identification_metadata(log, robot);

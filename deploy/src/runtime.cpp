@@ -13,6 +13,7 @@
 #include "smc/control/control_loop.h"
 #include "smc/control/controller.h"
 #include "smc/control/converter.h"
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/plant/trajectory.h"
 
@@ -183,6 +184,12 @@ void Runtime::start() {
   Impl& m = *impl_;
   m.servos = std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
   m.servos->check();  // throws before anything moves
+  {                   // the period must fit on the line (docs/deploy.md, "Bus timing")
+    std::vector<int> delays;
+    for (const ServoSettings& st : m.servos->settings()) delays.push_back(st.return_delay_us);
+    m.sum.bus_budget =
+        check_period_fits(m.options.port, m.options.baud, delays, m.period_s, m.sum.warnings);
+  }
   // Every goal the loop can write must be one the firmware accepts: the joint limits (the
   // loop clamps goals to them) inside each servo's goal range, or for a joint without limits
   // the trajectory's extent.
@@ -364,6 +371,8 @@ void to_json(nlohmann::json& j, const DeploySummary& s) {
                      {"replaced_readings", s.replaced_readings},
                      {"goals_outside_limits", s.goals_outside_limits},
                      {"clamped_goals", s.clamped_goals},
+                     {"bus_period_ms", 1e3 * s.bus_budget.total_s},
+                     {"warnings", s.warnings},
                      {"log", s.log_path}};
 }
 
@@ -387,7 +396,9 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   j.at("faults").get_to(s.faults);
   j.at("replaced_readings").get_to(s.replaced_readings);
   j.at("goals_outside_limits").get_to(s.goals_outside_limits);
-  s.clamped_goals = j.value("clamped_goals", 0L);  // summaries before it lack it
+  s.clamped_goals = j.value("clamped_goals", 0L);  // summaries before these lack them
+  s.bus_budget.total_s = 1e-3 * j.value("bus_period_ms", 0.0);
+  s.warnings = j.value("warnings", std::vector<std::string>());
   j.at("log").get_to(s.log_path);
 }
 

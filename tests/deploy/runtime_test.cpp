@@ -455,3 +455,63 @@ TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {
 
 }  // namespace
 }  // namespace smc::deploy
+
+namespace smc::deploy {
+namespace {
+
+// Bus timing by hand (Protocol 2.0 packets, 10 bits a byte): 3 servos, a Sync Write of 4-byte
+// goals is 10 + 4 + 3 · 5 = 29 bytes, the Sync Read instruction 10 + 4 + 3 = 17, each reply
+// 11 + 12 = 23: 115 bytes, 19.97 ms at 57,600 baud, 1.15 ms at 1,000,000; the factory Return
+// Delay Time (250 × 2 µs = 500 µs) adds 1.5 ms for three servos.
+TEST(BusBudget, PacketBytesAndTimesByHand) {
+  EXPECT_EQ(sync_write_bytes(3, 4), 29);
+  EXPECT_EQ(sync_read_bytes(3), 17);
+  EXPECT_EQ(status_bytes(12), 23);
+  const BusBudget slow = period_budget(57600, {0, 0, 0}, 0.0);
+  EXPECT_EQ(slow.bytes, 115);
+  EXPECT_NEAR(slow.total_s, 115 * 10.0 / 57600, 1e-12);
+  const auto refusal = budget_refusal(slow, 0.002);
+  ASSERT_TRUE(refusal);
+  EXPECT_NE(refusal->find("3 servos at 57600 baud need about 20.0 ms per period"),
+            std::string::npos)
+      << *refusal;
+  EXPECT_NE(refusal->find("the gain file asks 2.0 ms"), std::string::npos) << *refusal;
+  EXPECT_NE(refusal->find("use 1,000,000 baud"), std::string::npos) << *refusal;
+  EXPECT_FALSE(budget_refusal(period_budget(1000000, {0, 0, 0}, 0.0), 0.002));  // 1.15 ms fits
+  const BusBudget factory = period_budget(1000000, {500, 500, 500}, 0.0);
+  EXPECT_NEAR(factory.total_s, 1.15e-3 + 1.5e-3, 1e-12);
+  const auto delay_refusal = budget_refusal(factory, 0.002);
+  ASSERT_TRUE(delay_refusal);
+  EXPECT_NE(delay_refusal->find("set the servos' Return Delay Time (9) to 0"), std::string::npos)
+      << *delay_refusal;
+  // An FTDI adapter's default 16 ms latency timer does not fit a 2 ms period at any baud.
+  const auto ftdi = budget_refusal(period_budget(1000000, {0, 0, 0}, 0.016), 0.002);
+  ASSERT_TRUE(ftdi);
+  EXPECT_NE(ftdi->find("lower the adapter's latency timer to 1 ms"), std::string::npos) << *ftdi;
+  // A pseudo-terminal is no USB adapter.
+  EXPECT_FALSE(usb_latency_timer_s("/dev/ptmx"));
+}
+
+// At 57,600 baud the shipped 2 ms gain file is refused before the arm moves.
+TEST(Deploy, RefusesAPeriodTheBusCannotCarry) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  Bench bench;
+  const std::atomic<bool> stop{false};
+  DeployOptions o = options(bench.pty.slave_path, 1.0);
+  o.baud = 57600;
+  try {
+    run_deploy(gains, plant::load_robot("cool3"), o, stop);
+    FAIL();
+  } catch (const StoppedError& e) {
+    FAIL() << "refused only after torque on: " << e.what();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("3 servos at 57600 baud need about 20.0 ms"),
+              std::string::npos)
+        << e.what();
+  }
+  bench.halt();
+  for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
+}
+
+}  // namespace
+}  // namespace smc::deploy

@@ -37,6 +37,7 @@ struct RecordSummary {
   StopReason stop_reason = StopReason::kCompleted;
   std::string stop_message = "completed";  // the same as a sentence
   plant::ServoLog log;  // SPEC §7 with the identification metadata ("stopped" when it ended early)
+  std::vector<std::string> warnings;  // advice that did not stop the run (bus_budget.h)
 };
 
 // Moves the arm to home (2 s), then runs the excitation and returns its log (time 0 at the

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "smc/control/gains_file.h"
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
 #include "smc/plant/log.h"
@@ -47,11 +48,13 @@ struct DeploySummary {
   double period_p50_ms = 0.0, period_p99_ms = 0.0;  // loop period percentiles [ms]
   int periods = 0, overruns = 0;                    // overrun: a period longer than 1.5 × L
   int timeouts = 0, crc_errors = 0, faults = 0;
-  int goals_outside_limits = 0;  // must stay 0
-  long clamped_goals = 0;        // goals clamped into a servo's goal range (ServoBus): stays 0
-  long replaced_readings = 0;    // joint-periods the measurement guard replaced
-  plant::ServoLog log;           // SPEC §7 log of the run (not in the JSON)
-  std::string log_path;          // where the log was written (empty until it is)
+  int goals_outside_limits = 0;       // must stay 0
+  long clamped_goals = 0;             // goals clamped into a servo's goal range (ServoBus): stays 0
+  BusBudget bus_budget;               // what one period needs on the line (bus_budget.h)
+  std::vector<std::string> warnings;  // advice that did not stop the run (a latency timer > 1 ms)
+  long replaced_readings = 0;         // joint-periods the measurement guard replaced
+  plant::ServoLog log;                // SPEC §7 log of the run (not in the JSON)
+  std::string log_path;               // where the log was written (empty until it is)
 };
 
 // `smc deploy --json` (docs/formats.md lists the keys; the log itself is not in it).

@@ -1,0 +1,100 @@
+#include "smc/deploy/bus_budget.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace smc::deploy {
+
+int sync_write_bytes(int servos, int data_bytes) {
+  return 10 + 4 + servos * (1 + data_bytes);
+}
+
+int sync_read_bytes(int servos) {
+  return 10 + 4 + servos;
+}
+
+int status_bytes(int data_bytes) {
+  return 11 + data_bytes;
+}
+
+BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s) {
+  BusBudget b;
+  b.baud = baud;
+  b.servos = static_cast<int>(return_delay_us.size());
+  b.bytes = sync_write_bytes(b.servos, 4) + sync_read_bytes(b.servos) + b.servos * status_bytes(12);
+  b.line_s = b.bytes * 10.0 / baud;
+  for (const int us : return_delay_us) b.return_delays_s += us * 1e-6;
+  b.usb_latency_s = usb_latency_s;
+  b.total_s = b.line_s + b.return_delays_s + b.usb_latency_s;
+  return b;
+}
+
+std::optional<std::string> budget_refusal(const BusBudget& b, double period_s) {
+  if (b.total_s <= kBusShareOfPeriod * period_s) return std::nullopt;
+  std::string parts = fmt::format("{} bytes on the line: {:.2f} ms", b.bytes, 1e3 * b.line_s);
+  if (b.return_delays_s > 0.0) {
+    parts += fmt::format(", Return Delay Times: {:.2f} ms", 1e3 * b.return_delays_s);
+  }
+  if (b.usb_latency_s > 0.0) {
+    parts += fmt::format(", the adapter's latency timer: {:.1f} ms", 1e3 * b.usb_latency_s);
+  }
+  std::string advice;
+  const double line_at_1m = b.bytes * 10.0 / 1e6;
+  if (b.baud < 1000000 &&
+      line_at_1m + b.return_delays_s + b.usb_latency_s <= kBusShareOfPeriod * period_s) {
+    advice = "use 1,000,000 baud (set the servos' Baud Rate (8) to 3 with torque off)";
+  } else if (b.return_delays_s > 0.0) {
+    advice = "set the servos' Return Delay Time (9) to 0 with torque off";
+  } else if (b.usb_latency_s > 0.001) {
+    advice = "lower the adapter's latency timer to 1 ms";
+  } else {
+    advice = "use a higher baud rate";
+  }
+  return fmt::format(
+      "{} servos at {} baud need about {:.1f} ms per period ({}); the gain file asks {:.1f} ms "
+      "and the bus may take {:.0f}% of it: {} or a longer control period",
+      b.servos, b.baud, 1e3 * b.total_s, parts, 1e3 * period_s, 100 * kBusShareOfPeriod, advice);
+}
+
+std::optional<double> usb_latency_timer_s(const std::string& port) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path device = fs::canonical(port, ec);
+  if (ec) return std::nullopt;
+  const fs::path timer =
+      fs::path("/sys/bus/usb-serial/devices") / device.filename() / "latency_timer";
+  std::ifstream in(timer);
+  double ms = 0.0;
+  if (!(in >> ms) || ms < 0.0) return std::nullopt;
+  return ms * 1e-3;
+}
+
+std::string latency_timer_advice(const std::string& port, double latency_s) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string tty = fs::canonical(port, ec).filename().string();
+  return fmt::format(
+      "{}: the USB adapter's latency timer is {:.0f} ms, so each reply can wait that long; "
+      "set it to 1 ms: echo 1 | sudo tee /sys/bus/usb-serial/devices/{}/latency_timer (or a "
+      "udev rule: ATTR{{latency_timer}}=\"1\")",
+      port, 1e3 * latency_s, tty.empty() ? "ttyUSB0" : tty);
+}
+
+BusBudget check_period_fits(const std::string& port, int baud,
+                            const std::vector<int>& return_delay_us, double period_s,
+                            std::vector<std::string>& warnings) {
+  const std::optional<double> latency = usb_latency_timer_s(port);
+  const BusBudget budget = period_budget(baud, return_delay_us, latency.value_or(0.0));
+  const bool slow_adapter = latency && *latency > 0.001;
+  if (const auto refusal = budget_refusal(budget, period_s)) {
+    throw std::runtime_error(*refusal +
+                             (slow_adapter ? ". " + latency_timer_advice(port, *latency) : ""));
+  }
+  if (slow_adapter) warnings.push_back(latency_timer_advice(port, *latency));
+  return budget;
+}
+
+}  // namespace smc::deploy
