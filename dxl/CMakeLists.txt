@@ -1,2 +1,3 @@
 smc_add_library(dxl SOURCES src/protocol.cpp src/serial_port.cpp src/virtual_bus.cpp src/bus_client.cpp
+          src/simulated_line.cpp
   PUBLIC_DEPS smc::plant PRIVATE_DEPS fmt::fmt)

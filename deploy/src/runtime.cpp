@@ -3,11 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <thread>
 
 #include "smc/common/error.h"
 #include "smc/control/control_loop.h"
@@ -95,6 +93,7 @@ struct Runtime::Impl {
   std::unique_ptr<control::ControlLoop> loop;
   std::unique_ptr<plant::Trajectory> sine, move;
 
+  dxl::Transport* transport = nullptr;  // given to the constructor, else the port opened
   std::unique_ptr<ServoBus> servos;
   std::unique_ptr<TorqueGuard> torque_guard;
   ServoBus::State state;
@@ -105,8 +104,8 @@ struct Runtime::Impl {
   plant::TrajectorySample ref;
   std::vector<double> goal_v, pos_v, vel_v, duty_v, vin_v, en_v;  // one log row (n each)
   std::vector<double> periods_ms;                                 // measured loop periods
-  std::chrono::steady_clock::time_point t0, last;
-  long k = 0;  // next period
+  double t0_s = 0.0, last_s = 0.0;                                // on the transport's clock
+  long k = 0;                                                     // next period
   double err_sq = 0.0;
   long err_count = 0;
   int stop_servo = -1;  // index of the servo that missed its budget of replies
@@ -134,9 +133,10 @@ struct Runtime::Impl {
 };
 
 Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
-                 const DeployOptions& options)
+                 const DeployOptions& options, dxl::Transport* transport)
     : impl_(std::make_unique<Impl>(gains, robot, options)) {
   Impl& m = *impl_;
+  m.transport = transport;
   m.options.validate();
   for (const auto& j : robot.arm.joints) m.names.push_back(j.name);
   if (!gains.joint_names.empty() && gains.joint_names != m.names) {
@@ -182,13 +182,14 @@ Runtime::~Runtime() = default;
 
 void Runtime::start() {
   Impl& m = *impl_;
-  m.servos = std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
+  m.servos = m.transport ? std::make_unique<ServoBus>(*m.transport, m.options.port, m.robot)
+                         : std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
   m.servos->check();  // throws before anything moves
   {                   // the period must fit on the line (docs/deploy.md, "Bus timing")
     std::vector<int> delays;
     for (const ServoSettings& st : m.servos->settings()) delays.push_back(st.return_delay_us);
-    m.sum.bus_budget =
-        check_period_fits(m.options.port, m.options.baud, delays, m.period_s, m.sum.warnings);
+    m.sum.bus_budget = check_period_fits(m.options.port, m.servos->transport().baud(), delays,
+                                         m.period_s, m.sum.warnings);
   }
   // Every goal the loop can write must be one the firmware accepts: the joint limits (the
   // loop clamps goals to them) inside each servo's goal range, or for a joint without limits
@@ -227,7 +228,7 @@ void Runtime::start() {
     m.command.goal_rad = q;
     m.sum.stop_reason = StopReason::kCompleted;
     m.running = true;
-    m.t0 = m.last = std::chrono::steady_clock::now();
+    m.t0_s = m.last_s = m.servos->transport().now_s();
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
     throw StoppedError(e.what());
@@ -240,16 +241,17 @@ bool Runtime::step(const std::atomic<bool>& stop) {
   if (m.k > total_periods_) return m.end(StopReason::kCompleted);
   try {
     const long k = m.k++;
-    std::this_thread::sleep_until(
-        m.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                   std::chrono::duration<double>(static_cast<double>(k) * m.period_s)));
-    const auto now = std::chrono::steady_clock::now();
+    // An absolute deadline (clock_nanosleep TIMER_ABSTIME on a serial port): a late period
+    // does not push the later ones back.
+    dxl::Transport& line = m.servos->transport();
+    line.sleep_until_s(m.t0_s + static_cast<double>(k) * m.period_s);
+    const double now_s = line.now_s();
     if (k > 0) {
-      const double ms = std::chrono::duration<double, std::milli>(now - m.last).count();
+      const double ms = 1e3 * (now_s - m.last_s);
       m.periods_ms.push_back(ms);
       if (ms > 1.5e3 * m.period_s) ++m.sum.overruns;
     }
-    m.last = now;
+    m.last_s = now_s;
     if (stop.load()) return m.end(StopReason::kStoppedByUser);
     const double t = static_cast<double>(k) * m.period_s;
     m.servos->read(m.state);
@@ -403,8 +405,9 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
 }
 
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
-                         const DeployOptions& options, const std::atomic<bool>& stop) {
-  Runtime runtime(gains, robot, options);
+                         const DeployOptions& options, const std::atomic<bool>& stop,
+                         dxl::Transport* transport) {
+  Runtime runtime(gains, robot, options, transport);
   runtime.start();
   while (runtime.step(stop)) {
   }

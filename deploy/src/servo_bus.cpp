@@ -28,7 +28,20 @@ void validate_port_options(const std::string& port, int baud) {
 constexpr int kAttempts = 8;
 
 ServoBus::ServoBus(const std::string& port, int baud, const plant::RobotDescription& robot)
-    : robot_(robot), port_name_(port), baud_(baud), port_(port, baud), bus_(port_) {
+    : ServoBus(std::make_unique<dxl::SerialPort>(port, baud), port, robot) {}
+
+ServoBus::ServoBus(dxl::Transport& transport, const std::string& port,
+                   const plant::RobotDescription& robot)
+    : ServoBus(std::unique_ptr<dxl::SerialPort>(), port, robot, &transport) {}
+
+ServoBus::ServoBus(std::unique_ptr<dxl::SerialPort> owned, const std::string& port,
+                   const plant::RobotDescription& robot, dxl::Transport* transport)
+    : robot_(robot),
+      port_name_(port),
+      owned_port_(std::move(owned)),
+      port_(owned_port_ ? owned_port_.get() : transport),
+      bus_(*port_) {
+  baud_ = port_->baud();
   for (int j = 0; j < robot.arm.dof(); ++j) {
     ids_.push_back(static_cast<std::uint8_t>(robot.servos[j].bus_id));
     names_.push_back(robot.arm.joints[j].name);

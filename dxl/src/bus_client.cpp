@@ -1,22 +1,15 @@
 #include "smc/dxl/bus_client.h"
 
 #include <array>
-#include <chrono>
 #include <utility>
 
 namespace smc::dxl {
-namespace {
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-}  // namespace
-
 namespace {
 constexpr size_t kPendingSlots = 32;  // statuses buffered at most (more than one bus answers)
 constexpr size_t kParamsCapacity = 64;
 }  // namespace
 
-BusClient::BusClient(SerialPort& port, double margin_s)
+BusClient::BusClient(Transport& port, double margin_s)
     : port_(port), pending_(kPendingSlots), margin_s_(margin_s) {
   for (Packet& p : pending_) p.params.reserve(kParamsCapacity);
   scratch_.params.reserve(kParamsCapacity);
@@ -44,7 +37,7 @@ bool BusClient::receive(std::uint8_t id, double deadline, Packet& out) {
         return true;
       }
     }
-    const double left = deadline - now_s();
+    const double left = deadline - port_.now_s();
     if (left <= 0.0) break;
     const size_t n = port_.read_some(buffer, left);
     parser_.feed(std::span<const std::uint8_t>(buffer.data(), n));
@@ -59,7 +52,7 @@ std::optional<Packet> BusClient::transact(const Bytes& packet, std::uint8_t id,
   port_.write_all(packet);
   const double t = SerialPort::transfer_time_s(port_.baud(), packet.size() + 11 + reply_params);
   Packet p;
-  if (!receive(id, now_s() + t + margin_s_, p)) return std::nullopt;
+  if (!receive(id, port_.now_s() + t + margin_s_, p)) return std::nullopt;
   return p;
 }
 
@@ -88,7 +81,7 @@ void BusClient::sync_read(std::uint16_t address, std::uint16_t length,
   port_.write_all(packet_);
   const double t =
       SerialPort::transfer_time_s(port_.baud(), packet_.size() + ids.size() * (11 + length));
-  const double deadline = now_s() + t + margin_s_;
+  const double deadline = port_.now_s() + t + margin_s_;
   replies.resize(ids.size());
   for (size_t i = 0; i < ids.size(); ++i) {
     replies[i].received = receive(ids[i], deadline, replies[i].packet);

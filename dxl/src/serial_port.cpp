@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 #include <utility>
 
@@ -143,6 +144,25 @@ size_t SerialPort::read_some(std::span<std::uint8_t> buffer, double timeout_s) {
 
 void SerialPort::drain_input() {
   ::tcflush(fd_, TCIFLUSH);
+}
+
+double SerialPort::now_s() const {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void SerialPort::sleep_until_s(double t_s) {
+  if (!(t_s > 0.0)) return;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_s);
+  ts.tv_nsec = static_cast<long>((t_s - static_cast<double>(ts.tv_sec)) * 1e9);
+  if (ts.tv_nsec >= 1000000000L) {
+    ts.tv_sec += 1;
+    ts.tv_nsec -= 1000000000L;
+  }
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
 }
 
 Pty open_pty() {

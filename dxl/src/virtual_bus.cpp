@@ -103,6 +103,13 @@ void VirtualBus::set(Servo& s, std::uint16_t a, std::uint8_t size, std::uint32_t
     s.table[a + static_cast<std::uint16_t>(i)] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFF);
 }
 
+double VirtualBus::return_delay_s(std::uint8_t id) const {
+  for (const Servo& s : servos_) {
+    if (s.id == id) return 2e-6 * s.table[kReturnDelayTime.address];
+  }
+  return 0.0;
+}
+
 void VirtualBus::advance_to(double t) {
   plant::JointVectord goal = plant_.goal_rad();
   for (Servo& s : servos_) {

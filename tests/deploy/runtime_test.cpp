@@ -16,6 +16,7 @@
 #include "smc/control/closed_loop.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
+#include "smc/dxl/simulated_line.h"
 #include "smc/dxl/virtual_bus.h"
 
 namespace smc::deploy {
@@ -108,35 +109,43 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
   const double sim_low = simulate(0.0), sim_high = simulate(tick_s);
   EXPECT_LT(sim_low, sim_high);  // latency costs tracking: the bracket is a bracket
 
-  // A shared machine can stall the bus or the runtime for milliseconds, which costs tracking
-  // that no runtime could keep; so up to three runs, and the comparison counts only runs that
-  // kept real time. Every run must complete and stay within the limits.
-  int real_time_runs = 0;
-  bool tracked = false;
-  for (int attempt = 1; attempt <= 3 && !tracked; ++attempt) {
-    Bench bench;
+  // Lockstep: the runtime and the virtual bus on one simulated clock (dxl::SimulatedLine), so
+  // that the run does not depend on the machine's load and repeats exactly.
+  auto lockstep = [&] {
+    const plant::PlantModel model(robot, [] {
+      plant::PlantOptions o;
+      o.bus_latency_s = 0.0;  // the line is the latency
+      return o;
+    }());
+    dxl::VirtualBus bus(model, {});
+    dxl::SimulatedLine line(bus, 1000000);
     const std::atomic<bool> stop{false};
-    const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 5.0), stop);
-    std::printf(
-        "[ info ] deploy run %d: %s, RMS %.2f mrad (simulation runner %.2f mrad with 0 latency, "
-        "%.2f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
-        "periods, %d time-outs, %d CRC errors\n",
-        attempt, s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high,
-        1e3 * tick_s, s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
-        s.crc_errors);
-    EXPECT_TRUE(s.completed) << s.stop_message;
-    EXPECT_EQ(s.goals_outside_limits, 0);
-    EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
-    EXPECT_GT(s.periods, 3000);
-    const bool real_time = s.overruns < s.periods / 100 && s.period_p99_ms < 2.5;
-    if (!real_time) continue;
-    ++real_time_runs;
-    tracked = s.rms_error_rad >= 0.8 * sim_low && s.rms_error_rad <= 1.2 * sim_high;
-  }
-  if (real_time_runs == 0) {
-    std::printf("[ info ] no run kept real time on this machine: tracking not compared\n");
-  } else {
-    EXPECT_TRUE(tracked) << "no real-time run tracked within 20% of the simulation bracket";
+    return run_deploy(gains, robot, options("lockstep", 5.0), stop, &line);
+  };
+  const DeploySummary s = lockstep();
+  std::printf(
+      "[ info ] lockstep deploy: %s, RMS %.3f mrad (simulation runner %.3f mrad with 0 latency, "
+      "%.3f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
+      "periods, %d time-outs, bus %.2f ms of each period\n",
+      s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high, 1e3 * tick_s,
+      s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
+      1e3 * s.bus_budget.total_s);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  EXPECT_EQ(s.goals_outside_limits, 0);
+  EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
+  EXPECT_EQ(s.periods, 3501);     // 2 s to home and 5 s of multi-sine at 2 ms, every one
+  EXPECT_EQ(s.overruns, 0);
+  EXPECT_EQ(s.timeouts, 0);
+  EXPECT_NEAR(s.period_p99_ms, 2.0, 1e-9);  // simulated time: the period is exact
+  EXPECT_GE(s.rms_error_rad, sim_low);
+  EXPECT_LE(s.rms_error_rad, sim_high);
+  // Deterministic: a second run gives the same log, bit for bit.
+  const DeploySummary again = lockstep();
+  EXPECT_EQ(again.rms_error_rad, s.rms_error_rad);
+  ASSERT_EQ(again.log.size(), s.log.size());
+  for (size_t j = 0; j < s.log.joints.size(); ++j) {
+    EXPECT_EQ(again.log.joints[j].position_rad, s.log.joints[j].position_rad) << "joint " << j;
+    EXPECT_EQ(again.log.joints[j].goal_rad, s.log.joints[j].goal_rad) << "joint " << j;
   }
 }
 

@@ -18,6 +18,7 @@
 #include "smc/deploy/bus_budget.h"
 #include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
+#include "smc/dxl/transport.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
@@ -73,8 +74,11 @@ class Runtime {
   // limits (smc::InputError naming the option, std::runtime_error for a gain file of another
   // robot); builds the controller, the control loop (control/control_loop.h) and the reference;
   // preallocates the log and the timing buffers for every period. Nothing is opened yet.
+  // With `transport`, start() talks through it (which must outlive the runtime) instead of
+  // opening options.port, and the loop's deadlines are on its clock: a dxl::SimulatedLine
+  // makes the run lockstep with a virtual bus (deterministic, for tests).
   Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
-          const DeployOptions& options);
+          const DeployOptions& options, dxl::Transport* transport = nullptr);
   ~Runtime();
   Runtime(const Runtime&) = delete;
   Runtime& operator=(const Runtime&) = delete;
@@ -107,6 +111,7 @@ class Runtime {
 // of every servo (whatever `on_stop` says). `stop` ends the loop early (Ctrl-C), with torque
 // handled as configured.
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
-                         const DeployOptions& options, const std::atomic<bool>& stop);
+                         const DeployOptions& options, const std::atomic<bool>& stop,
+                         dxl::Transport* transport = nullptr);
 
 }  // namespace smc::deploy

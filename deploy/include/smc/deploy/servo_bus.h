@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,10 @@ class ServoBus {
  public:
   // Opens the port (throws std::runtime_error naming it).
   ServoBus(const std::string& port, int baud, const plant::RobotDescription& robot);
+  // Talks through `transport` (which must outlive it), named `port` in messages: a simulated
+  // line for lockstep runs (dxl/simulated_line.h).
+  ServoBus(dxl::Transport& transport, const std::string& port,
+           const plant::RobotDescription& robot);
 
   // Pings every servo, checks its model and operating mode (3 or 4) and reads its settings
   // (limits, Return Delay Time); throws std::runtime_error naming the servo and joint. Nothing
@@ -66,9 +71,12 @@ class ServoBus {
 
   const std::vector<std::uint8_t>& ids() const { return ids_; }
   int timeouts() const { return bus_.timeouts(); }
+  dxl::Transport& transport() { return *port_; }
   int crc_errors() const { return bus_.crc_errors(); }
 
  private:
+  ServoBus(std::unique_ptr<dxl::SerialPort> owned, const std::string& port,
+           const plant::RobotDescription& robot, dxl::Transport* transport = nullptr);
   std::optional<std::uint32_t> read_item(std::uint8_t id, dxl::xseries::Item item);
   std::optional<std::uint8_t> write_item(std::uint8_t id, dxl::xseries::Item item, std::uint32_t v);
   void must_write(int joint, dxl::xseries::Item item, std::uint32_t v, const char* what);
@@ -76,7 +84,8 @@ class ServoBus {
   const plant::RobotDescription& robot_;
   std::string port_name_;
   int baud_;
-  dxl::SerialPort port_;
+  std::unique_ptr<dxl::SerialPort> owned_port_;  // when the bus opened the port itself
+  dxl::Transport* port_;
   dxl::BusClient bus_;
   std::vector<std::uint8_t> ids_;
   std::vector<std::string> names_;

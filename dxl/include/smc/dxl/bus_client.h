@@ -9,6 +9,7 @@
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/protocol.h"
 #include "smc/dxl/serial_port.h"
+#include "smc/dxl/transport.h"
 
 namespace smc::dxl {
 
@@ -20,7 +21,8 @@ struct SyncReply {
 
 class BusClient {
  public:
-  explicit BusClient(SerialPort& port, double margin_s = 0.003);
+  // Time-outs are measured on the transport's clock.
+  explicit BusClient(Transport& port, double margin_s = 0.003);
 
   // Sends `packet` and waits for the status of servo `id` (time-out from the baud rate, the
   // packet lengths and the margin). nullopt on time-out.
@@ -44,7 +46,7 @@ class BusClient {
   // Waits until `deadline_s` for the status of `id` into `out`; false on time-out.
   bool receive(std::uint8_t id, double deadline_s, Packet& out);
   void discard_stale();
-  SerialPort& port_;
+  Transport& port_;
   // Statuses received, not yet claimed: the first pending_count_ slots of a fixed pool, so
   // that receiving reuses their buffers instead of allocating.
   std::vector<Packet> pending_;

@@ -6,26 +6,29 @@
 #include <span>
 #include <string>
 
+#include "smc/dxl/transport.h"
+
 namespace smc::dxl {
 
-class SerialPort {
+class SerialPort : public Transport {
  public:
   // Opens `path` raw, 8N1, no flow control, at `baud` (57,600 to 4,000,000 and the standard
   // rates below). Requests the driver's low-latency mode where it has one (FTDI adapters
   // otherwise buffer 16 ms). Throws std::runtime_error naming the path and the reason.
   SerialPort(const std::string& path, int baud);
-  ~SerialPort();
+  ~SerialPort() override;
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
 
-  // Writes every byte (throws on failure).
-  void write_all(std::span<const std::uint8_t> bytes);
-  // Waits up to `timeout_s` for bytes and returns how many were read into `buffer` (0: none).
-  size_t read_some(std::span<std::uint8_t> buffer, double timeout_s);
-  // Discards whatever has been received and not read.
-  void drain_input();
-
-  int baud() const { return baud_; }
+  void write_all(std::span<const std::uint8_t> bytes) override;
+  size_t read_some(std::span<std::uint8_t> buffer, double timeout_s) override;
+  void drain_input() override;
+  int baud() const override { return baud_; }
+  // CLOCK_MONOTONIC (std::chrono::steady_clock on Linux) [s].
+  double now_s() const override;
+  // clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME): an absolute deadline, resumed after a
+  // signal.
+  void sleep_until_s(double t_s) override;
 
   // Time the line needs to carry `bytes` at `baud` (10 bits a byte) [s].
   static double transfer_time_s(int baud, size_t bytes) {

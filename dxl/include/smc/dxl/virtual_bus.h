@@ -55,6 +55,9 @@ class VirtualBus {
   std::vector<Bytes> handle(const Packet& instruction);
 
   const plant::Plant& plant() const { return plant_; }
+  // The Return Delay Time of servo `id` (its control table, 2 µs a unit) [s]; 0 for an
+  // unknown ID.
+  double return_delay_s(std::uint8_t id) const;
   int replies_dropped() const { return dropped_; }
   int replies_corrupted() const { return corrupted_; }
 
