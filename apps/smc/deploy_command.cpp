@@ -7,8 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "scenario.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/deploy/realtime.h"
 #include "smc/deploy/recorder.h"
 #include "smc/deploy/runtime.h"
 #include "smc/plant/log.h"
@@ -28,6 +30,13 @@ struct DeployArgs {
   std::string json;
   std::string on_stop = "hold";
   deploy::DeployOptions options;
+  TrajectoryArgs path = [] {
+    TrajectoryArgs t;
+    t.duration_s = 5.0;
+    return t;
+  }();
+  bool realtime = false;
+  deploy::RealtimeRequest rt;
 };
 
 // Runs the runtime or the recorder and turns its failures into what the user sees: exit 3
@@ -65,13 +74,27 @@ int run_deploy_command(const DeployArgs& a) {
   } else {
     throw InputError("--on-stop", "", "'" + a.on_stop + "', expected hold or torque-off");
   }
+  // The built-in multi-sine (its options checked by DeployOptions), or any trajectory of
+  // `smc simulate`'s forms.
+  o.duration_s = a.path.duration_s;
+  o.amplitude_rad = a.path.amplitude_rad;
+  o.frequencies_hz = a.path.frequencies_hz;
+  if (a.path.trajectory != "multisine" || !a.path.move_joints.empty()) {
+    o.trajectory = build_trajectory(a.path, robot);
+  }
   o.validate();
+  if (a.realtime) a.rt.validate();
   check_output_dir("--out", a.out);
   check_output_file("--json", a.json);
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
   std::printf("deploy: %s (%s) on %s via %s at %d bps\n", a.gains.c_str(), gains.controller.c_str(),
               robot.source.c_str(), o.port.c_str(), o.baud);
+  if (a.realtime) {
+    const deploy::RealtimeResult rt = deploy::enter_realtime(a.rt);
+    for (const std::string& r : rt.refusals) std::fprintf(stderr, "smc: warning: %s\n", r.c_str());
+    std::printf("deploy: real time: %s\n", rt.describe(a.rt).c_str());
+  }
   deploy::DeploySummary s;
   if (const int rc = on_the_bus([&] { s = deploy::run_deploy(gains, robot, o, g_deploy_stop); }))
     return rc;
@@ -157,13 +180,14 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_option("--port", args->options.port, "Serial port (or a virtual-bus link)")->required();
   sub->add_option("--robot", args->robot, "Robot (default: the gain file's provenance.robot)");
   sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
-  sub->add_option("--duration", args->options.duration_s,
-                  "Multi-sine duration after the move home [s]")
+  add_trajectory_options(sub, args->path);
+  sub->add_flag("--realtime", args->realtime,
+                "Ask for SCHED_FIFO, locked memory (and --cpu); the run goes on without what the "
+                "system refuses");
+  sub->add_option("--rt-priority", args->rt.priority, "SCHED_FIFO priority with --realtime")
       ->capture_default_str();
-  sub->add_option("--amplitude", args->options.amplitude_rad, "Multi-sine amplitude [rad]")
+  sub->add_option("--cpu", args->rt.cpu, "Pin the loop to this CPU with --realtime (-1: any)")
       ->capture_default_str();
-  sub->add_option("--frequencies", args->options.frequencies_hz, "Multi-sine frequencies [Hz]")
-      ->delimiter(',');
   sub->add_option("--timeout-budget", args->options.timeout_budget,
                   "Consecutive missed replies of one servo before stopping")
       ->capture_default_str();

@@ -10,9 +10,7 @@
 
 namespace smc::app {
 
-void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& payload_default_note) {
-  sub->add_option("--robot", a.robot, "Preset (pendulum1, planar2, cool3, arm6) or robot YAML file")
-      ->capture_default_str();
+void add_trajectory_options(CLI::App* sub, TrajectoryArgs& a) {
   sub->add_option("--trajectory", a.trajectory,
                   "multisine | chirp | steps | quintic | a CSV file (t, q_cmd.<joint>...) [rad]")
       ->capture_default_str();
@@ -28,6 +26,15 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& pay
   sub->add_option("--chirp-end", a.chirp_end_hz, "Chirp end frequency [Hz]")->capture_default_str();
   sub->add_option("--hold", a.hold_s, "Steps and quintic: time per step or segment [s]")
       ->capture_default_str();
+  sub->add_option("--move-joints", a.move_joints,
+                  "Generated trajectories move only these joints; the others hold home")
+      ->delimiter(',');
+}
+
+void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& payload_default_note) {
+  sub->add_option("--robot", a.robot, "Preset (pendulum1, planar2, cool3, arm6) or robot YAML file")
+      ->capture_default_str();
+  add_trajectory_options(sub, a.path);
   sub->add_option("--kp", a.kp, "Firmware Position P Gain for every servo (raw, 0..16383)");
   sub->add_option("--vin", a.vin, "Supply voltage for every servo [V]");
   sub->add_option("--payload-scale", a.payload_scale,
@@ -47,9 +54,6 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& pay
       ->capture_default_str();
   sub->add_option("--seed", a.plant.seed, "Noise seed (same seed, same run)")
       ->capture_default_str();
-  sub->add_option("--move-joints", a.move_joints,
-                  "Generated trajectories move only these joints; the others hold home")
-      ->delimiter(',');
   sub->add_option("--integrator", a.integrator,
                   "heun (2nd order, default) | euler (semi-implicit, Bullet's own scheme)")
       ->capture_default_str();
@@ -57,7 +61,7 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& pay
 
 namespace {
 
-std::unique_ptr<plant::Trajectory> make_trajectory(const ScenarioArgs& a,
+std::unique_ptr<plant::Trajectory> make_trajectory(const TrajectoryArgs& a,
                                                    const plant::RobotDescription& robot) {
   if (!(a.duration_s > 0.0 && a.duration_s <= 3600.0)) {
     throw InputError("--duration", "",
@@ -115,21 +119,27 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
   } catch (const std::invalid_argument& e) {
     throw InputError("options", "", e.what());
   }
-  sc.trajectory = make_trajectory(a, sc.nominal);
-  const int n = sc.nominal.arm.dof();
-  if (sc.trajectory->dof() != n) {
+  sc.trajectory = build_trajectory(a.path, sc.nominal);
+  return sc;
+}
+
+std::unique_ptr<plant::Trajectory> build_trajectory(const TrajectoryArgs& a,
+                                                    const plant::RobotDescription& robot) {
+  std::unique_ptr<plant::Trajectory> trajectory = make_trajectory(a, robot);
+  const int n = robot.arm.dof();
+  if (trajectory->dof() != n) {
     throw InputError("--trajectory", "",
-                     fmt::format("{} joints, the robot has {}", sc.trajectory->dof(), n));
+                     fmt::format("{} joints, the robot has {}", trajectory->dof(), n));
   }
   // A goal or reference beyond the joint limits is refused before anything moves.
-  if (const auto v = plant::find_limit_violation(*sc.trajectory, sc.nominal.arm)) {
-    const auto& joint = sc.nominal.arm.joints[static_cast<size_t>(v->joint)];
+  if (const auto v = plant::find_limit_violation(*trajectory, robot.arm)) {
+    const auto& joint = robot.arm.joints[static_cast<size_t>(v->joint)];
     throw InputError("--trajectory", joint.name,
                      fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
                                  "[{:.3f}, {:.3f}] rad",
                                  v->lowest_rad, v->highest_rad, joint.lower_rad, joint.upper_rad));
   }
-  return sc;
+  return trajectory;
 }
 
 }  // namespace smc::app

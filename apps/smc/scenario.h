@@ -13,8 +13,8 @@
 
 namespace smc::app {
 
-struct ScenarioArgs {
-  std::string robot = "cool3";
+// The trajectory options `smc simulate`, `smc compare` and `smc deploy` share.
+struct TrajectoryArgs {
   std::string trajectory = "multisine";
   double duration_s = 10.0;
   double amplitude_rad = 0.4;
@@ -22,13 +22,18 @@ struct ScenarioArgs {
   double chirp_start_hz = 0.1;
   double chirp_end_hz = 3.0;
   double hold_s = 1.0;
+  std::vector<std::string> move_joints;  // empty: all joints move; else the others hold home
+};
+
+struct ScenarioArgs {
+  std::string robot = "cool3";
+  TrajectoryArgs path;
   std::optional<int> kp;
   std::optional<double> vin;
   std::optional<double> payload_scale;
   std::optional<double> firmware_rate_hz;
   plant::PlantOptions plant;
   std::string integrator = "heun";
-  std::vector<std::string> move_joints;  // empty: all joints move; else the others hold home
 };
 
 // A validated simulation: the robot twice (as described, as simulated), the trajectory and the
@@ -39,6 +44,15 @@ struct SimulationSetup {
   std::unique_ptr<plant::Trajectory> trajectory;
   plant::PlantOptions plant;  // the plant options, integrator included
 };
+
+// Registers --trajectory, --duration, --amplitude, --frequencies, --chirp-start, --chirp-end,
+// --hold and --move-joints (defaults: what `a` holds).
+void add_trajectory_options(CLI::App* sub, TrajectoryArgs& a);
+
+// The trajectory the options describe around the robot's home posture, checked for its joint
+// count and against the joint limits: smc::InputError naming the option.
+std::unique_ptr<plant::Trajectory> build_trajectory(const TrajectoryArgs& a,
+                                                    const plant::RobotDescription& robot);
 
 // Registers the shared options on a subcommand. `default_payload_scale` documents the
 // command's default (closed-loop commands simulate an unmodelled +50% payload).

@@ -82,12 +82,12 @@ int run_open_loop(const SimulateArgs& a) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   log.metadata["source"] = "smc simulate";
-  log.metadata["trajectory"] = a.scenario.trajectory;
+  log.metadata["trajectory"] = a.scenario.path.trajectory;
   plant::write_log_csv(a.out, log);
 
   plant::OpenLoopSummary summary = plant::summarize_open_loop(log, robot);
   summary.robot = robot.source;
-  summary.trajectory = a.scenario.trajectory;
+  summary.trajectory = a.scenario.path.trajectory;
   summary.duration_s = sc.trajectory->duration_s();
   summary.physics_step_s = model.physics_step_s();
   summary.wall_time_s = wall_s;
@@ -95,8 +95,8 @@ int run_open_loop(const SimulateArgs& a) {
   if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");
   if (!a.quiet) {
     std::printf("simulate: %s, %s, %.2f s simulated (physics step %.3g ms) in %.3f s wall\n",
-                robot.source.c_str(), a.scenario.trajectory.c_str(), sc.trajectory->duration_s(),
-                model.physics_step_s() * 1e3, wall_s);
+                robot.source.c_str(), a.scenario.path.trajectory.c_str(),
+                sc.trajectory->duration_s(), model.physics_step_s() * 1e3, wall_s);
     std::printf("  %-14s %14s %14s %12s\n", "joint", "rms q-goal", "max q-goal", "pwm sat");
     for (const plant::OpenLoopJointSummary& jj : summary.joints) {
       std::printf("  %-14s %10.4f rad %10.4f rad %11.1f%%\n", jj.name.c_str(),
@@ -244,7 +244,7 @@ int run_closed_loop_command(const SimulateArgs& a) {
       control::summarize(r),
       sc.nominal.source,
       a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
-      a.scenario.trajectory,
+      a.scenario.path.trajectory,
       setup.control_period_s,
       setup.converter == control::ConverterKind::kStatic ? "static" : "dynamic",
       wall_s,
@@ -263,7 +263,7 @@ int run_closed_loop_command(const SimulateArgs& a) {
     std::printf("simulate: %s closed loop on %s (payload x%.2f), %s, %.2f s in %.2f s wall\n",
                 r.controller.c_str(), sc.nominal.source.c_str(),
                 a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
-                a.scenario.trajectory.c_str(), sc.trajectory->duration_s(), wall_s);
+                a.scenario.path.trajectory.c_str(), sc.trajectory->duration_s(), wall_s);
     print_table_header();
     print_table_row(r);
     std::printf("  log: %s%s%s%s%s\n", a.out.c_str(),
@@ -317,8 +317,8 @@ int run_compare(const CompareArgs& a) {
   check_output_file("--json", a.json);
   std::printf("compare: %s (payload x%.2f), %s, %.2f s, control period %.1f ms, %s converter\n",
               sc.nominal.source.c_str(), a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
-              a.scenario.trajectory.c_str(), sc.trajectory->duration_s(), 1e3 * a.control_period_s,
-              a.converter.c_str());
+              a.scenario.path.trajectory.c_str(), sc.trajectory->duration_s(),
+              1e3 * a.control_period_s, a.converter.c_str());
   print_table_header();
   control::CompareSummary all;
   for (Loop& loop : loops) {
@@ -339,7 +339,7 @@ int run_compare(const CompareArgs& a) {
   }
   all.robot = sc.nominal.source;
   all.payload_scale = a.scenario.payload_scale.value_or(kClosedLoopPayloadScale);
-  all.trajectory = a.scenario.trajectory;
+  all.trajectory = a.scenario.path.trajectory;
   all.duration_s = sc.trajectory->duration_s();
   all.seed = static_cast<long long>(sc.plant.seed);
   all.latency_s = sc.plant.bus_latency_s;

@@ -78,7 +78,7 @@ std::unique_ptr<plant::Trajectory> make_deploy_sine(const plant::RobotDescriptio
   return sine;
 }
 
-constexpr double kMoveS = 2.0;  // the quintic from where the arm is to home [s]
+constexpr double kMoveS = 2.0;  // the quintic from where the arm is to the reference's start [s]
 
 }  // namespace
 
@@ -91,7 +91,8 @@ struct Runtime::Impl {
   std::vector<std::string> names;
   std::unique_ptr<control::Controller> controller;
   std::unique_ptr<control::ControlLoop> loop;
-  std::unique_ptr<plant::Trajectory> sine, move;
+  std::shared_ptr<const plant::Trajectory> path;  // the reference after the move
+  std::unique_ptr<plant::Trajectory> move;
 
   dxl::Transport* transport = nullptr;  // given to the constructor, else the port opened
   std::unique_ptr<ServoBus> servos;
@@ -121,7 +122,7 @@ struct Runtime::Impl {
     if (t < kMoveS) {
       move->sample(t, ref);
     } else {
-      sine->sample(t - kMoveS, ref);
+      path->sample(t - kMoveS, ref);
     }
   }
   // Ends the run with `reason`; the sentence is made in finish(), outside the loop.
@@ -153,8 +154,24 @@ Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& 
   guard_options.max_bad_cycles = m.options.timeout_budget;  // a missed reply is a replaced reading
   m.loop = std::make_unique<control::ControlLoop>(robot.arm, *m.controller, converter, m.period_s,
                                                   guard_options);
-  m.sine = make_deploy_sine(robot, m.options);
-  total_periods_ = static_cast<long>(std::floor((kMoveS + m.sine->duration_s()) / m.period_s));
+  if (m.options.trajectory) {
+    m.path = m.options.trajectory;
+    if (m.path->dof() != m.n) {
+      throw InputError(
+          "--trajectory", "",
+          fmt::format("{} joints, the robot {} has {}", m.path->dof(), robot.name, m.n));
+    }
+    if (const auto v = plant::find_limit_violation(*m.path, robot.arm)) {
+      const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
+      throw InputError("--trajectory", jt.name,
+                       fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
+                                   "[{:.3f}, {:.3f}] rad",
+                                   v->lowest_rad, v->highest_rad, jt.lower_rad, jt.upper_rad));
+    }
+  } else {
+    m.path = make_deploy_sine(robot, m.options);
+  }
+  total_periods_ = static_cast<long>(std::floor((kMoveS + m.path->duration_s()) / m.period_s));
 
   // Everything the loop writes, sized now.
   const auto rows = static_cast<size_t>(total_periods_ + 1);
@@ -196,14 +213,13 @@ void Runtime::start() {
   // the trajectory's extent.
   {
     JointVectord lowest, highest;
-    m.sine->bounds(0.001, lowest, highest);
+    m.path->bounds(0.001, lowest, highest);
     for (int j = 0; j < m.n; ++j) {
       const auto& jt = m.robot.arm.joints[static_cast<size_t>(j)];
-      const double home = m.robot.home_rad[static_cast<size_t>(j)];
       if (std::isfinite(jt.lower_rad) && std::isfinite(jt.upper_rad)) {
         m.servos->check_range(j, jt.lower_rad, jt.upper_rad);
-      } else {
-        m.servos->check_range(j, std::min(lowest[j], home), std::max(highest[j], home));
+      } else {  // the move goes from a reading (inside the range) to the reference's start
+        m.servos->check_range(j, lowest[j], highest[j]);
       }
     }
   }
@@ -219,8 +235,12 @@ void Runtime::start() {
   m.torque_guard = std::make_unique<TorqueGuard>(*m.servos);
   try {
     m.servos->start(q, m.options.watchdog_20ms);
+    plant::TrajectorySample start;
+    m.path->sample(0.0, start);
     m.move = plant::make_quintic(
-        {{std::vector<double>(q.data(), q.data() + q.size()), m.robot.home_rad}, kMoveS});
+        {{std::vector<double>(q.data(), q.data() + q.size()),
+          std::vector<double>(start.position_rad.data(), start.position_rad.data() + m.n)},
+         kMoveS});
     m.loop->reset(q, qd);
     m.reading.position_rad = q;
     m.reading.velocity_rad_s = qd;

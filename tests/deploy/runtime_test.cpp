@@ -14,6 +14,7 @@
 
 #include "smc/common/error.h"
 #include "smc/control/closed_loop.h"
+#include "smc/deploy/reference_stream.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/dxl/simulated_line.h"
@@ -520,6 +521,134 @@ TEST(Deploy, RefusesAPeriodTheBusCannotCarry) {
   }
   bench.halt();
   for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
+}
+
+}  // namespace
+}  // namespace smc::deploy
+
+namespace smc::deploy {
+namespace {
+
+// The loop never sees a half-written sample: the producer pushes samples whose every value is
+// the same number k; whatever the consumer reads has one k throughout, and k never decreases.
+TEST(ReferenceStream, ReadsWholeSamplesInOrderWhileAnotherThreadPushes) {
+  const plant::RobotDescription robot = plant::load_robot("arm6");
+  const int n = robot.arm.dof();
+  ReferenceStream stream(robot.arm, plant::JointVectord::Zero(n), 1.0);
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    plant::TrajectorySample s;
+    s.position_rad = s.velocity_rad_s = s.acceleration_rad_s2 = plant::JointVectord::Zero(n);
+    for (int k = 1; k <= 200000; ++k) {
+      const double v = 1e-6 * k;  // within every joint's limits
+      s.position_rad.setConstant(v);
+      s.velocity_rad_s.setConstant(v);
+      s.acceleration_rad_s2.setConstant(v);
+      stream.push(s);
+    }
+    done = true;
+  });
+  plant::TrajectorySample out;
+  double last = 0.0;
+  long reads = 0;
+  while (!done.load() || reads < 10) {
+    stream.sample(0.0, out);
+    const double v = out.position_rad[0];
+    ASSERT_TRUE((out.position_rad.array() == v).all());
+    ASSERT_TRUE((out.velocity_rad_s.array() == v).all() || v == 0.0);
+    ASSERT_GE(v, last);
+    last = v;
+    ++reads;
+  }
+  producer.join();
+  stream.sample(0.0, out);
+  EXPECT_DOUBLE_EQ(out.position_rad[0], 0.2);  // the last one pushed
+  EXPECT_EQ(stream.pushed(), 200000);
+  // Positions beyond the joint limits are clamped; non-finite ones keep the last value.
+  plant::TrajectorySample far = out;
+  far.position_rad.setConstant(100.0);
+  far.position_rad[1] = NAN;
+  stream.push(far);
+  stream.sample(0.0, out);
+  EXPECT_DOUBLE_EQ(out.position_rad[0], robot.arm.joints[0].upper_rad);
+  EXPECT_DOUBLE_EQ(out.position_rad[1], 0.2);
+}
+
+// A program feeding the runtime every period (lockstep): the arm follows what it pushes.
+TEST(Deploy, FollowsAReferenceStreamFedEveryPeriod) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const plant::PlantModel model(robot, [] {
+    plant::PlantOptions o;
+    o.bus_latency_s = 0.0;
+    return o;
+  }());
+  dxl::VirtualBus bus(model, {});
+  dxl::SimulatedLine line(bus, 1000000);
+  plant::JointVectord home(3);
+  for (int j = 0; j < 3; ++j) home[j] = robot.home_rad[static_cast<size_t>(j)];
+  auto stream = std::make_shared<ReferenceStream>(robot.arm, home, 3.0);
+  DeployOptions o = options("lockstep", 1.0);
+  o.trajectory = stream;
+  Runtime runtime(gains, robot, o, &line);
+  runtime.start();
+  const double t0 = line.now_s() + 2.0;
+  const std::atomic<bool> stop{false};
+  plant::TrajectorySample ref;
+  ref.position_rad = home;
+  ref.velocity_rad_s = ref.acceleration_rad_s2 = plant::JointVectord::Zero(3);
+  const double w = 2.0 * M_PI * 0.5;
+  do {
+    const double t = std::max(0.0, line.now_s() - t0), ramp = std::min(1.0, t);
+    ref.position_rad[1] = home[1] + ramp * 0.3 * std::sin(w * t);
+    ref.velocity_rad_s[1] = ramp * 0.3 * w * std::cos(w * t);
+    stream->push(ref);
+  } while (runtime.step(stop));
+  const DeploySummary s = runtime.finish();
+  std::printf("[ info ] reference stream: %s, RMS %.3f mrad over %d periods\n",
+              s.stop_message.c_str(), 1e3 * s.rms_error_rad, s.periods);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  EXPECT_EQ(s.periods, 2501);
+  EXPECT_LT(s.rms_error_rad, 0.005);  // the shoulder swung 0.3 rad: tracked within 5 mrad
+  EXPECT_GT(bus.plant().position_rad()[1] - home[1], -0.31);
+  EXPECT_EQ(s.clamped_goals, 0);
+}
+
+// `smc deploy --trajectory` forms reach the runtime as a plant::Trajectory: a quintic through
+// the home posture, lockstep, tracked like the simulation runner tracks it.
+TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const plant::PlantModel model(robot, [] {
+    plant::PlantOptions o;
+    o.bus_latency_s = 0.0;
+    return o;
+  }());
+  dxl::VirtualBus bus(model, {});
+  dxl::SimulatedLine line(bus, 1000000);
+  std::vector<double> a = robot.home_rad, b = robot.home_rad;
+  a[0] += 0.3;
+  b[2] -= 0.4;
+  DeployOptions o = options("lockstep", 1.0);
+  o.trajectory = plant::make_quintic({{a, b, a}, 1.0});
+  const std::atomic<bool> stop{false};
+  const DeploySummary s = run_deploy(gains, robot, o, stop, &line);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  EXPECT_EQ(s.periods, 2001);  // 2 s to the start (home + 0.3 rad on the base), 2 s of quintic
+  EXPECT_LT(s.rms_error_rad, 0.005);
+  EXPECT_NEAR(bus.plant().position_rad()[0], a[0], 0.02);  // it ended at the last point
+  // A trajectory beyond the joint limits is refused naming the option, before the bus.
+  DeployOptions bad = options("lockstep", 1.0);
+  std::vector<double> c = robot.home_rad;
+  c[2] = 2.6;  // the elbow's limit is 2.5 rad
+  bad.trajectory = plant::make_quintic({{robot.home_rad, c}, 1.0});
+  try {
+    run_deploy(gains, robot, bad, stop, &line);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--trajectory: elbow: spans"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

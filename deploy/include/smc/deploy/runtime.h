@@ -21,6 +21,7 @@
 #include "smc/dxl/transport.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
+#include "smc/plant/trajectory.h"
 
 namespace smc::deploy {
 
@@ -32,6 +33,10 @@ struct DeployOptions {
   double duration_s = 5.0;     // of the multi-sine, after a 2 s move to home
   double amplitude_rad = 0.4;  // multi-sine around home
   std::vector<double> frequencies_hz{0.25, 0.6, 1.3};
+  // The reference to follow instead of that multi-sine (any plant::Trajectory: a CSV file of
+  // goals, steps, a quintic, or a deploy::ReferenceStream fed by a program every period); the
+  // runtime moves to its start in 2 s first. Checked against the joint limits like the sine.
+  std::shared_ptr<const plant::Trajectory> trajectory;
   int timeout_budget = 5;  // consecutive missing replies of one servo before stopping
   int watchdog_20ms = 25;  // bus watchdog (×20 ms); 0 = off
   OnStop on_stop = OnStop::kHold;
