@@ -110,6 +110,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     plant::ServoLog& log = summary.log;
     for (const auto& j : robot.arm.joints) log.joint_names.push_back(j.name);
     plant::add_identification_metadata(log, robot);
+    add_calibration_metadata(log, robot);
     log.metadata["source"] = "smc record";
     log.metadata["excitation"] = o.excitation;
     std::vector<double> goal(n), pos(n), vel(n), duty(n), vin(n), enable(n, 1.0);

@@ -184,6 +184,7 @@ Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& 
     m.sum.log.metadata["kp." + m.names[static_cast<size_t>(j)]] =
         std::to_string(robot.servos[static_cast<size_t>(j)].servo.firmware.p_gain_raw);
   }
+  add_calibration_metadata(m.sum.log, robot);
   m.sum.log.reserve(rows);
   const auto n = static_cast<size_t>(m.n);
   m.goal_v.assign(n, 0.0);

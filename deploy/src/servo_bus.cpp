@@ -27,6 +27,15 @@ void validate_port_options(const std::string& port, int baud) {
 // 10% more) four attempts left a 0.2^4 chance per transaction, and a set-up has about 40.
 constexpr int kAttempts = 8;
 
+void add_calibration_metadata(plant::ServoLog& log, const plant::RobotDescription& robot) {
+  for (int j = 0; j < robot.arm.dof(); ++j) {
+    const std::string& name = robot.arm.joints[static_cast<size_t>(j)].name;
+    const plant::JointServo& js = robot.servos[static_cast<size_t>(j)];
+    log.metadata["zero_ticks." + name] = std::to_string(js.zero_ticks);
+    log.metadata["direction." + name] = std::to_string(js.direction);
+  }
+}
+
 ServoBus::ServoBus(const std::string& port, int baud, const plant::RobotDescription& robot)
     : ServoBus(std::make_unique<dxl::SerialPort>(port, baud), port, robot) {}
 

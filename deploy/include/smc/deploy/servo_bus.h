@@ -11,6 +11,7 @@
 
 #include "smc/deploy/stopped_error.h"
 #include "smc/dxl/bus_client.h"
+#include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 #include "smc/plant/types.h"
 
@@ -19,6 +20,10 @@ namespace smc::deploy {
 // Checks --port and --baud as the runtime and the recorder take them (smc::InputError naming
 // the option).
 void validate_port_options(const std::string& port, int baud);
+
+// Log metadata of how the logged radians map to each servo's ticks: `zero_ticks.<joint>` and
+// `direction.<joint>` (docs/robot-files.md, "Calibration").
+void add_calibration_metadata(plant::ServoLog& log, const plant::RobotDescription& robot);
 
 // What check() reads from each servo's control table before anything moves.
 struct ServoSettings {
