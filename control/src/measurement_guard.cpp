@@ -37,6 +37,7 @@ void MeasurementGuard::reset(const JointVectord& q, const JointVectord& qd) {
   frozen_ref_start_.setZero(n);
   frozen_time_s_.setZero(n);
   frozen_ref_motion_.setZero(n);
+  frozen_after_motion_s_.setZero(n);
   fault_ = GuardFault{};
 }
 
@@ -114,9 +115,12 @@ MeasurementGuard::Verdict MeasurementGuard::check(JointVectord& q, JointVectord&
       frozen_time_s_[j] += period_s_;
       frozen_ref_motion_[j] =
           std::max(frozen_ref_motion_[j], std::abs(q_ref[j] - frozen_ref_start_[j]));
-      if (frozen_time_s_[j] >= options_.frozen_s &&
-          frozen_ref_motion_[j] >= options_.frozen_motion_rad &&
-          fault_.kind == GuardFaultKind::kNone) {
+      // The clock runs from when the reference has moved far enough: a joint that rested
+      // while its reference rested, then sees a step, has frozen_s to start moving.
+      if (frozen_ref_motion_[j] >= options_.frozen_motion_rad) {
+        frozen_after_motion_s_[j] += period_s_;
+      }
+      if (frozen_after_motion_s_[j] >= options_.frozen_s && fault_.kind == GuardFaultKind::kNone) {
         fault_.kind = GuardFaultKind::kFrozen;
         fault_.joint = j;
         fault_.frozen_s = frozen_time_s_[j];
@@ -128,6 +132,7 @@ MeasurementGuard::Verdict MeasurementGuard::check(JointVectord& q, JointVectord&
       frozen_ref_start_[j] = q_ref[j];
       frozen_time_s_[j] = 0.0;
       frozen_ref_motion_[j] = 0.0;
+      frozen_after_motion_s_[j] = 0.0;
     }
   }
   if (faulted_before || fault_.kind != GuardFaultKind::kNone) verdict = Verdict::kFault;

@@ -17,11 +17,13 @@ using plant::JointVectord;
 struct GuardOptions {
   // |reading − prediction| beyond spike_rad + k·L·max_speed_rad_s is an outlier, k the
   // readings replaced in a row before it (the prediction ages).
-  double spike_rad = 0.25;         // [rad]
-  double max_speed_rad_s = 30.0;   // |q̇| beyond this is not a reading [rad/s]
-  int max_bad_cycles = 5;          // consecutive replaced readings of a joint before a fault
-  double frozen_s = 0.3;           // a reading unchanged (bit for bit) this long [s] ...
-  double frozen_motion_rad = 0.1;  // ... while the reference moved this far is a fault [rad]
+  double spike_rad = 0.25;        // [rad]
+  double max_speed_rad_s = 30.0;  // |q̇| beyond this is not a reading [rad/s]
+  int max_bad_cycles = 5;         // consecutive replaced readings of a joint before a fault
+  // A reading unchanged (bit for bit) for frozen_s after the reference has moved
+  // frozen_motion_rad from where it was when the reading froze is a fault.
+  double frozen_s = 0.3;           // [s]
+  double frozen_motion_rad = 0.1;  // [rad]
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -69,6 +71,7 @@ class MeasurementGuard {
   JointVectord last_q_, last_qd_;
   JointVectori bad_run_;
   JointVectord frozen_value_, frozen_ref_start_, frozen_time_s_, frozen_ref_motion_;
+  JointVectord frozen_after_motion_s_;  // frozen time since the reference moved far enough
   long replaced_ = 0;
   GuardFault fault_;
 };
