@@ -1,2 +1,2 @@
-smc_add_library(dxl SOURCES src/protocol.cpp src/serial_port.cpp src/virtual_bus.cpp src/bus_client.cpp
+smc_add_library(dxl SOURCES src/protocol.cpp src/control_table.cpp src/serial_port.cpp src/virtual_bus.cpp src/bus_client.cpp
   PUBLIC_DEPS smc::plant PRIVATE_DEPS fmt::fmt)

@@ -168,6 +168,48 @@ Bytes reboot(std::uint8_t id) {
   return encode_instruction(id, kReboot);
 }
 
+Bytes reg_write(std::uint8_t id, std::uint16_t address, std::span<const std::uint8_t> data) {
+  Bytes p;
+  append_u16(p, address);
+  p.insert(p.end(), data.begin(), data.end());
+  return encode_instruction(id, kRegWrite, p);
+}
+
+Bytes action(std::uint8_t id) {
+  return encode_instruction(id, kAction);
+}
+
+Bytes factory_reset(std::uint8_t id, std::uint8_t option) {
+  const std::uint8_t p[1] = {option};
+  return encode_instruction(id, kFactoryReset, p);
+}
+
+Bytes clear_multi_turn(std::uint8_t id) {
+  const std::uint8_t p[5] = {0x01, 0x44, 0x58, 0x4C, 0x22};
+  return encode_instruction(id, kClear, p);
+}
+
+Bytes bulk_read(std::span<const BulkReadEntry> entries) {
+  Bytes p;
+  for (const BulkReadEntry& e : entries) {
+    p.push_back(e.id);
+    append_u16(p, e.address);
+    append_u16(p, e.length);
+  }
+  return encode_instruction(kBroadcastId, kBulkRead, p);
+}
+
+Bytes bulk_write(std::span<const BulkWriteEntry> entries) {
+  Bytes p;
+  for (const BulkWriteEntry& e : entries) {
+    p.push_back(e.id);
+    append_u16(p, e.address);
+    append_u16(p, static_cast<std::uint16_t>(e.data.size()));
+    p.insert(p.end(), e.data.begin(), e.data.end());
+  }
+  return encode_instruction(kBroadcastId, kBulkWrite, p);
+}
+
 void sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
                     std::span<const std::uint8_t> ids) {
   p.clear();

@@ -63,12 +63,13 @@ TEST(VirtualBus, EepromIsWritableOnlyWithTorqueOff) {
   const Packet refused =
       parse_one(bus.handle(instruction(write(1, xseries::kOperatingMode.address, Bytes{3})))[0]);
   EXPECT_EQ(refused.error_code(), kAccessError);
-  // Read-only items refuse writes; reads past the table are a range error.
+  // Read-only items refuse writes; reads past the table (its last address is 661) are a range
+  // error.
   EXPECT_EQ(
       parse_one(bus.handle(instruction(write(1, xseries::kPresentPosition.address, u32(5))))[0])
           .error_code(),
       kAccessError);
-  EXPECT_EQ(parse_one(bus.handle(instruction(read(1, 250, 10)))[0]).error_code(), kDataRangeError);
+  EXPECT_EQ(parse_one(bus.handle(instruction(read(1, 655, 10)))[0]).error_code(), kDataRangeError);
   // Broadcast writes get no reply.
   EXPECT_TRUE(
       bus.handle(instruction(write(kBroadcastId, xseries::kLed.address, Bytes{1}))).empty());

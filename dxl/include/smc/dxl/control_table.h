@@ -1,8 +1,16 @@
-// The parts of the Dynamixel X-series control table the toolkit uses (SPEC §8): addresses,
-// sizes, and which items live in EEPROM (writable only with torque off).
+// The Dynamixel X-series control table (SPEC §8), as the XM430-W350 e-manual lists it:
+// addresses, sizes, access (R / RW), EEPROM or RAM, value ranges and factory values.
+//
+// Source: ROBOTIS e-manual, XM430-W350, "Control Table of EEPROM Area" and "Control Table of
+// RAM Area" (https://emanual.robotis.com/docs/en/dxl/x/xm430-w350/, repository
+// ROBOTIS-GIT/emanual docs/en/dxl/x/xm430-w350.md and the _includes/en/dxl/control_table_*.md
+// pages it includes). The virtual bus uses this table for every X-series model it emulates
+// (only the Model Number differs): the XL330's other factory values are not emulated.
 #pragma once
 
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <string>
 
 namespace smc::dxl::xseries {
@@ -12,40 +20,106 @@ struct Item {
   std::uint8_t size;  // bytes, little endian
 };
 
+// EEPROM area (addresses 0..63): writable only with Torque Enable = 0.
 inline constexpr Item kModelNumber{0, 2};
+inline constexpr Item kModelInformation{2, 4};
 inline constexpr Item kFirmwareVersion{6, 1};
 inline constexpr Item kId{7, 1};
 inline constexpr Item kBaudRate{8, 1};
 inline constexpr Item kReturnDelayTime{9, 1};  // ×2 µs
-inline constexpr Item kOperatingMode{11, 1};   // 3 = position
-inline constexpr Item kHomingOffset{20, 4};    // ticks
+inline constexpr Item kDriveMode{10, 1};
+inline constexpr Item kOperatingMode{11, 1};  // 3 = position
+inline constexpr Item kSecondaryId{12, 1};
+inline constexpr Item kProtocolType{13, 1};
+inline constexpr Item kHomingOffset{20, 4};  // ticks
+inline constexpr Item kMovingThreshold{24, 4};
+inline constexpr Item kTemperatureLimit{31, 1};
+inline constexpr Item kMaxVoltageLimit{32, 2};
+inline constexpr Item kMinVoltageLimit{34, 2};
 inline constexpr Item kPwmLimit{36, 2};
+inline constexpr Item kCurrentLimit{38, 2};
+inline constexpr Item kAccelerationLimit{40, 4};
+inline constexpr Item kVelocityLimit{44, 4};
+inline constexpr Item kMaxPositionLimit{48, 4};
+inline constexpr Item kMinPositionLimit{52, 4};
 inline constexpr Item kShutdown{63, 1};
+// RAM area (64..661): back to the factory values at a reboot.
 inline constexpr Item kTorqueEnable{64, 1};
 inline constexpr Item kLed{65, 1};
 inline constexpr Item kStatusReturnLevel{68, 1};
+inline constexpr Item kRegisteredInstruction{69, 1};
 inline constexpr Item kHardwareErrorStatus{70, 1};  // bit 5: overload
+inline constexpr Item kVelocityIGain{76, 2};
+inline constexpr Item kVelocityPGain{78, 2};
 inline constexpr Item kPositionDGain{80, 2};
 inline constexpr Item kPositionIGain{82, 2};
 inline constexpr Item kPositionPGain{84, 2};
+inline constexpr Item kFeedforward2ndGain{88, 2};
+inline constexpr Item kFeedforward1stGain{90, 2};
 inline constexpr Item kBusWatchdog{98, 1};  // ×20 ms, 0 = off; reads −1 (0xFF) once expired
 inline constexpr Item kGoalPwm{100, 2};
+inline constexpr Item kGoalCurrent{102, 2};
+inline constexpr Item kGoalVelocity{104, 4};
+inline constexpr Item kProfileAcceleration{108, 4};
+inline constexpr Item kProfileVelocity{112, 4};
 inline constexpr Item kGoalPosition{116, 4};
+inline constexpr Item kRealtimeTick{120, 2};  // ms, wraps at 32,767
 inline constexpr Item kMoving{122, 1};
+inline constexpr Item kMovingStatus{123, 1};
 inline constexpr Item kPresentPwm{124, 2};
-inline constexpr Item kPresentLoad{126, 2};
-inline constexpr Item kPresentVelocity{128, 4};      // 0.229 rpm
-inline constexpr Item kPresentPosition{132, 4};      // ticks
+inline constexpr Item kPresentLoad{126, 2};      // (XL330 name of the same address)
+inline constexpr Item kPresentCurrent{126, 2};   // about 2.69 mA (XM430-W350)
+inline constexpr Item kPresentVelocity{128, 4};  // 0.229 rpm
+inline constexpr Item kPresentPosition{132, 4};  // ticks
+inline constexpr Item kVelocityTrajectory{136, 4};
+inline constexpr Item kPositionTrajectory{140, 4};
 inline constexpr Item kPresentInputVoltage{144, 2};  // 0.1 V
 inline constexpr Item kPresentTemperature{146, 1};   // °C
+// Indirect Address 1..28 at 168 + 2 (n − 1) (factory 224 + n − 1), Indirect Data 1..28 at
+// 224 + n − 1; Indirect Address 29..56 at 578 + 2 (n − 29) (factory 634 + n − 29), Indirect
+// Data 29..56 at 634 + n − 29. Indirect Data n reads and writes the byte Indirect Address n
+// names.
+inline constexpr std::uint16_t kIndirectAddress1 = 168, kIndirectData1 = 224;
+inline constexpr std::uint16_t kIndirectAddress29 = 578, kIndirectData29 = 634;
+inline constexpr int kIndirectCount = 28;  // per block
 
 inline constexpr std::uint16_t kEepromEnd = 64;   // addresses below are EEPROM
-inline constexpr std::uint16_t kTableSize = 256;  // what the virtual servo implements
+inline constexpr std::uint16_t kTableSize = 662;  // addresses 0..661
 inline constexpr std::uint8_t kPositionMode = 3;
+inline constexpr std::uint8_t kExtendedPositionMode = 4;
+inline constexpr std::int32_t kExtendedPositionRange = 1'048'575;  // ±256 rev (goal position)
 inline constexpr std::uint8_t kOverloadError = 0x20;
+inline constexpr double kCurrentUnitA = 0.00269;  // XM430-W350 Present/Goal Current LSB [A]
+
+enum class Access : std::uint8_t { kRead, kReadWrite };
+
+// One control-table item: where, how wide, who may write it, its value range and factory
+// value (e-manual XM430-W350). `min`/`max` are the Data Range of a write (signed items as
+// signed values); `limit` names a limit item that bounds it further (Data Limit Error).
+struct ItemInfo {
+  const char* name;
+  std::uint16_t address;
+  std::uint8_t size;
+  Access access;
+  std::int64_t min, max;
+  std::int64_t factory;
+  bool is_signed;
+};
+
+// Every item of the table, in address order (indirect items excluded: see above).
+std::span<const ItemInfo> items();
+// The item that contains `address`, if any (indirect addresses and data included as 2-byte
+// and 1-byte items).
+std::optional<ItemInfo> item_at(std::uint16_t address);
 
 // Model Number of a servo model name (XM430-W350 1020, XL330-M288 1200, XL430-W250 1060); 0
 // for an unknown name.
 std::uint16_t model_number(const std::string& model_name);
+
+// Baud Rate (8) index → bps (e-manual control_table_baudrate_2: 0 9,600, 1 57,600 (factory),
+// 2 115,200, 3 1M, 4 2M, 5 3M, 6 4M, 7 4.5M); 0 for an index outside 0..7.
+int baud_of_index(std::uint8_t index);
+// The inverse; nullopt for a speed the X series does not offer.
+std::optional<std::uint8_t> baud_index_of(int bps);
 
 }  // namespace smc::dxl::xseries

@@ -25,11 +25,25 @@ enum Instruction : std::uint8_t {
   kPing = 0x01,
   kRead = 0x02,
   kWrite = 0x03,
+  kRegWrite = 0x04,
+  kAction = 0x05,
+  kFactoryReset = 0x06,
   kReboot = 0x08,
+  kClear = 0x10,
   kStatus = 0x55,
   kSyncRead = 0x82,
   kSyncWrite = 0x83,
+  kFastSyncRead = 0x8A,
   kBulkRead = 0x92,
+  kBulkWrite = 0x93,
+};
+
+// Factory Reset's parameter (e-manual protocol2 "Factory Reset": 0xFF all, 0x01 all but the
+// ID, 0x02 all but the ID and the Baud Rate).
+enum FactoryResetOption : std::uint8_t {
+  kResetAll = 0xFF,
+  kResetAllButId = 0x01,
+  kResetAllButIdAndBaud = 0x02,
 };
 
 // Error field of a status packet: bit 7 Alert (a hardware error is latched), bits 0–6 a code.
@@ -70,6 +84,27 @@ Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std
 // `data` holds one entry of `length` bytes per ID, in the order of `ids`.
 Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                  std::span<const std::uint8_t> data);
+
+// Reg Write (0x04): a Write the servo holds until Action (0x05); Factory Reset (0x06) with
+// its option; Clear (0x10) of the multi-turn position (P1 = 0x01, then the fixed 44 58 4C 22).
+Bytes reg_write(std::uint8_t id, std::uint16_t address, std::span<const std::uint8_t> data);
+Bytes action(std::uint8_t id);
+Bytes factory_reset(std::uint8_t id, std::uint8_t option);
+Bytes clear_multi_turn(std::uint8_t id);
+// Bulk Read (0x92): per servo ID, address, length; each servo answers with its own status.
+struct BulkReadEntry {
+  std::uint8_t id;
+  std::uint16_t address;
+  std::uint16_t length;
+};
+Bytes bulk_read(std::span<const BulkReadEntry> entries);
+// Bulk Write (0x93): per servo ID, address, length, data; no status.
+struct BulkWriteEntry {
+  std::uint8_t id;
+  std::uint16_t address;
+  Bytes data;
+};
+Bytes bulk_write(std::span<const BulkWriteEntry> entries);
 
 // The same packets written into `out` (cleared first, its capacity reused) with `scratch` for
 // the parameters: no allocation once the buffers have grown, for the control loop.

@@ -1,16 +1,22 @@
 // A virtual servo bus: one X-series servo per joint of a simulated arm, answering Protocol
-// 2.0 instructions as the real ones do — control table (EEPROM writable only with torque off),
-// hardware error status with the Alert bit, bus watchdog — while the Bullet plant moves in
-// time. Fault injection for the runtime's tests: dropped replies, corrupted CRCs, a latched
-// overload.
+// 2.0 instructions as strictly as the ROBOTIS e-manual describes them — the whole XM430-W350
+// control table (0..661, indirect items, factory values, R/RW, EEPROM locked with torque on),
+// the status packet's error codes (Data Range, Length, Limit, Access, Instruction), Status
+// Return Level, Bus Watchdog, Reg Write/Action, Bulk Read/Write, Factory Reset, Clear, ID and
+// baud changes — while the Bullet plant moves in time. Fault injection for the runtime's
+// tests: dropped replies, corrupted CRCs, a latched overload. docs/deploy.md, "The virtual
+// bus: what it enforces", lists each rule with its e-manual page and its test.
 //
-// The core is free of I/O (handle() turns an instruction into status packets) so that it can
-// be tested byte by byte; serve() runs it on a pseudo-terminal in real time.
+// The core is free of I/O and of the wall clock (handle() turns an instruction into status
+// packets, advance_to() moves plant time) so that it can be tested byte by byte and driven by
+// a simulated clock; serve() runs it on a pseudo-terminal in real time, with the line timing
+// of line_timing.h.
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -35,6 +41,13 @@ struct VirtualBusOptions {
   double spike_duration_s = 0.002;  // ... for this long [s]
   double spike_rad = 0.5;
   std::uint64_t seed = 1;
+  // How the servos were configured before this run (EEPROM survives power cycles). The
+  // struct's defaults are the deployment's (docs/deploy.md: 1 Mbps, no return delay, set once
+  // in Dynamixel Wizard); `smc virtual-bus` defaults to the factory's (57,600 bps, 500 µs).
+  int baud = 1'000'000;        // Baud Rate [bps], one of the eight X-series speeds
+  int return_delay_us = 0;     // Return Delay Time [µs], even, 0..508 (factory 500)
+  double usb_latency_s = 0.0;  // serve(): replies reach the client on a grid of this [s]
+  bool refuse_goals_outside_limits = true;  // Data Limit Error (0x06); off only to diagnose
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -50,13 +63,39 @@ class VirtualBus {
   void advance_to(double t_s);
   double time_s() const { return plant_.time_s(); }
 
-  // The status packets that answer `instruction` (none for broadcasts, a dropped reply, or an
-  // unknown ID), after fault injection.
+  // The status packets that answer `instruction` (none for broadcasts, a dropped reply, an
+  // unknown ID, or what Status Return Level withholds), after fault injection.
   std::vector<Bytes> handle(const Packet& instruction);
 
+  // The speed [bps] the line runs at (serve(): the pseudo-terminal's termios speed); a servo
+  // whose Baud Rate differs does not hear the instructions (counted). 0: every servo hears.
+  void set_line_baud(int bps) { line_baud_ = bps; }
+
+  // The reply to an instruction with the line time it needs: `servo_index` answers, in order.
+  struct Reply {
+    Bytes bytes;
+    std::uint8_t return_delay_time;  // the servo's Return Delay Time (×2 µs)
+  };
+  // handle() with each reply's return delay (what serve() and a simulated clock schedule).
+  std::vector<Reply> handle_timed(const Packet& instruction);
+
   const plant::Plant& plant() const { return plant_; }
-  int replies_dropped() const { return dropped_; }
-  int replies_corrupted() const { return corrupted_; }
+  int replies_dropped() const { return stats_.replies_dropped; }
+  int replies_corrupted() const { return stats_.replies_corrupted; }
+
+  // What the bus saw (`smc virtual-bus --json`).
+  struct Stats {
+    std::map<std::string, int> packets_by_instruction;  // "ping", "write", ... "unknown"
+    std::map<std::string, int> errors_by_kind;          // "data limit error", ...
+    std::vector<int> refused_goal_writes;               // (n_joints)
+    int replies_dropped = 0, replies_corrupted = 0;
+    int baud_mismatches = 0;      // instructions a servo did not hear (other baud)
+    int inter_byte_timeouts = 0;  // partial packets dropped after a silence (serve())
+    int status_suppressed = 0;    // statuses Status Return Level withheld
+  };
+  const Stats& stats() const { return stats_; }
+  // The stats as JSON text.
+  std::string stats_json() const;
 
   // Runs the bus on the pseudo-terminal master `fd` in real time until `stop` is set.
   void serve(int fd, const std::atomic<bool>& stop);
@@ -65,22 +104,32 @@ class VirtualBus {
   struct Servo {
     std::uint8_t id;
     int joint;
-    std::array<std::uint8_t, 256> table{};
+    std::array<std::uint8_t, 662> table{};
     double last_instruction_s = 0.0;
+    Bytes registered;                    // a Reg Write's address (2) and data, until Action
+    std::int64_t turn_offset_ticks = 0;  // Clear: multi-turn count dropped [ticks]
+    double temperature_c = 25.0;
   };
   Servo* find(std::uint8_t id);
   std::uint32_t get(const Servo& s, std::uint16_t address, std::uint8_t size) const;
   void set(Servo& s, std::uint16_t address, std::uint8_t size, std::uint32_t value);
   std::uint8_t write(Servo& s, std::uint16_t address, std::span<const std::uint8_t> data);
-  Bytes status(const Servo& s, std::uint8_t error, std::span<const std::uint8_t> params);
-  void deliver(Bytes packet, std::vector<Bytes>& out);
+  bool read(const Servo& s, std::uint16_t address, std::uint16_t length, Bytes& out) const;
+  void reset_ram(Servo& s);
+  void factory_reset(Servo& s, std::uint8_t option);
+  bool hears(const Servo& s);
+  std::uint8_t status_return_level(const Servo& s) const;
+  void answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
+              std::span<const std::uint8_t> params, std::vector<Reply>& out);
+  void count_error(std::uint8_t error);
 
   const plant::PlantModel* model_;
   plant::Plant plant_;
   VirtualBusOptions options_;
   std::vector<Servo> servos_;
   std::mt19937_64 rng_;
-  int dropped_ = 0, corrupted_ = 0;
+  int line_baud_ = 0;
+  Stats stats_;
 };
 
 }  // namespace smc::dxl
