@@ -330,7 +330,9 @@ void VirtualBus::count_error(std::uint8_t error) {
 
 // A status packet, if Status Return Level lets it out [SRL]: 0 answers Ping only, 1 Ping and
 // Read (Sync Read and Bulk Read are reads too: the e-manual is silent on them, and answering
-// them is what makes a level-1 bus usable), 2 every instruction. Then fault injection.
+// them is what makes a level-1 bus usable), 2 every instruction. A write that changes the
+// level is answered (or not) by the new one: the e-manual is silent, and silence is what a
+// client must be ready for. Then fault injection.
 void VirtualBus::answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
                         std::span<const std::uint8_t> params, std::vector<Reply>& out) {
   const std::uint8_t level = status_return_level(s);
