@@ -84,7 +84,10 @@ for f in "$out"/tune/*.gains.yaml; do
 done
 [ -n "$gains" ] || gains=tune/gains/cool3-abnftsmc.gains.yaml
 rm -f "$out/virtual-bus"
-"$smc" virtual-bus --robot cool3 --link "$out/virtual-bus" --duration 30 > "$out/virtual-bus.log" &
+# The servos as the deployment uses them: 1 Mbps and no return delay (the factory's 57,600 bps
+# and 500 µs would not fit a 2 ms period); a real arm is configured so once, in Dynamixel Wizard.
+"$smc" virtual-bus --robot cool3 --link "$out/virtual-bus" --duration 30 --baud 1000000 \
+  --return-delay-us 0 > "$out/virtual-bus.log" &
 bus=$!
 trap 'kill $bus 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do [ -e "$out/virtual-bus" ] && break; sleep 0.05; done

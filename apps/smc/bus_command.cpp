@@ -12,7 +12,9 @@
 #include <thread>
 
 #include "commands.h"
+#include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/dxl/virtual_bus.h"
 
@@ -30,6 +32,7 @@ struct BusArgs {
   double duration_s = 0.0;
   dxl::VirtualBusOptions faults;
   std::string overload;  // JOINT:TIME
+  std::string json;      // the bus's counters, written at exit
 };
 
 // A link `smc virtual-bus` made: a symlink to a pseudo-terminal (possibly one that is gone).
@@ -43,6 +46,24 @@ bool is_bus_link(const std::filesystem::path& link) {
 int run_bus(const BusArgs& a) {
   const plant::RobotDescription robot = plant::load_robot(a.robot);
   dxl::VirtualBusOptions options = a.faults;
+  check_output_file("--json", a.json);
+  if (!dxl::xseries::baud_index_of(options.baud)) {
+    throw InputError("--baud", "",
+                     fmt::format("{}, expected an X-series Baud Rate: 9600, 57600, 115200, "
+                                 "1000000, 2000000, 3000000, 4000000 or 4500000",
+                                 options.baud));
+  }
+  if (options.return_delay_us < 0 || options.return_delay_us > 508 ||
+      options.return_delay_us % 2 != 0) {
+    throw InputError("--return-delay-us", "",
+                     fmt::format("{}, expected an even number 0..508 (Return Delay Time is in "
+                                 "2 µs units, 0..254)",
+                                 options.return_delay_us));
+  }
+  if (!(options.usb_latency_s >= 0.0 && options.usb_latency_s < 1.0)) {
+    throw InputError("--usb-latency", "",
+                     fmt::format("{} s, expected 0 <= latency < 1", options.usb_latency_s));
+  }
   if (!(a.duration_s >= 0.0 && std::isfinite(a.duration_s))) {
     throw InputError("--duration", "",
                      fmt::format("{} s, expected > 0 (or 0: until Ctrl-C)", a.duration_s));
@@ -96,7 +117,8 @@ int run_bus(const BusArgs& a) {
   std::signal(SIGTERM, on_signal);
   std::printf("virtual-bus: %s, %d servos (IDs", robot.source.c_str(), robot.arm.dof());
   for (const auto& s : robot.servos) std::printf(" %d", s.bus_id);
-  std::printf(") on %s -> %s; Ctrl-C stops\n", a.link.c_str(), pty.slave_path.c_str());
+  std::printf(") at %d bps, return delay %d us, on %s -> %s; Ctrl-C stops\n", options.baud,
+              options.return_delay_us, a.link.c_str(), pty.slave_path.c_str());
   std::fflush(stdout);
   std::thread stopper;
   if (a.duration_s > 0.0) {
@@ -113,8 +135,14 @@ int run_bus(const BusArgs& a) {
   ::close(pty.master_fd);
   if (std::filesystem::read_symlink(a.link, ec) == pty.slave_path)
     std::filesystem::remove(a.link, ec);
-  std::printf("virtual-bus: stopped at %.2f s; %d replies dropped, %d corrupted\n", bus.time_s(),
-              bus.replies_dropped(), bus.replies_corrupted());
+  int refused = 0;
+  for (const int r : bus.stats().refused_goal_writes) refused += r;
+  std::printf(
+      "virtual-bus: stopped at %.2f s; %d replies dropped, %d corrupted, %d goal writes refused, "
+      "%d instructions at another baud\n",
+      bus.time_s(), bus.replies_dropped(), bus.replies_corrupted(), refused,
+      bus.stats().baud_mismatches);
+  if (!a.json.empty()) write_file_atomic(a.json, bus.stats_json());
   return 0;
 }
 
@@ -141,6 +169,24 @@ Runner add_bus_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--overload", args->overload, "Latch an overload error: JOINT:TIME [s]");
   sub->add_option("--seed", args->faults.seed, "Fault-injection seed")->capture_default_str();
+  // The servos as a user configured them (EEPROM): the factory's values by default.
+  args->faults.baud = 57600;
+  args->faults.return_delay_us = 500;
+  sub->add_option("--baud", args->faults.baud,
+                  "The servos' Baud Rate [bps] (factory 57600); a client at another speed is not "
+                  "answered")
+      ->capture_default_str();
+  sub->add_option("--return-delay-us", args->faults.return_delay_us,
+                  "The servos' Return Delay Time [us], even, 0..508 (factory 500)")
+      ->capture_default_str();
+  sub->add_option("--usb-latency", args->faults.usb_latency_s,
+                  "Emulate a USB adapter's latency timer: replies reach the client in chunks at "
+                  "most every S [s] (FTDI default 0.016; 0: off)")
+      ->capture_default_str();
+  sub->add_option("--json", args->json,
+                  "Write the bus's counters at exit (atomically): packets by instruction, errors "
+                  "by kind, refused goal writes by joint, replies dropped/corrupted, baud "
+                  "mismatches");
   return [args] { return run_bus(*args); };
 }
 

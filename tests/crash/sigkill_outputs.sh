@@ -96,7 +96,8 @@ for d in 0.05 0.2 0.4 0.8; do
     "$smc" report run
 done
 # The deployment and the recorder write their logs at the end of a run on the virtual bus.
-"$smc" virtual-bus --robot cool3 --link bus --duration 40 > bus.log 2>&1 &
+"$smc" virtual-bus --robot cool3 --link bus --duration 40 --baud 1000000 --return-delay-us 0 \
+  > bus.log 2>&1 &
 bus=$!
 trap 'kill $bus 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do [ -e bus ] && break; sleep 0.05; done

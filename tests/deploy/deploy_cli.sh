@@ -4,7 +4,9 @@
 set -euo pipefail
 smc="$1"; gains="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
-"$smc" virtual-bus --robot cool3 --link "$work/bus" --duration 12 > "$work/bus.log" &
+# The servos as the deployment configures them (1 Mbps, no return delay; factory: 57,600, 500 µs).
+"$smc" virtual-bus --robot cool3 --link "$work/bus" --duration 12 --baud 1000000 \
+  --return-delay-us 0 --json "$work/bus.json" > "$work/bus.log" &
 bus=$!
 for _ in $(seq 1 100); do [ -e "$work/bus" ] && break; sleep 0.05; done
 "$smc" deploy --gains "$gains" --port "$work/bus" --duration 5 --timeout-budget 25 --out "$work" --json "$work/deploy.json"
@@ -12,4 +14,5 @@ kill "$bus" 2>/dev/null || true
 wait "$bus" 2>/dev/null || true
 grep -q '"completed": true' "$work/deploy.json"
 grep -q '"goals_outside_limits": 0' "$work/deploy.json"
+grep -q '"baud_mismatches": 0' "$work/bus.json"
 echo "deploy against the virtual bus: 1 passed, 0 failed"
