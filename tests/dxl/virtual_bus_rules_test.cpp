@@ -466,6 +466,41 @@ TEST(VirtualBusLine, RepliesTakeTheirLineTimeAndReturnDelay) {
   EXPECT_LT(elapsed, 0.05);
 }
 
+// --usb-latency: replies reach the client on the latency timer's grid (here 30 ms, so that the
+// wait is much longer than what the machine adds).
+TEST(VirtualBusLine, AUsbLatencyTimerHoldsReplies) {
+  VirtualBusOptions o;
+  o.usb_latency_s = 0.030;
+  Bench b(o);
+  const Pty pty = open_pty();
+  std::atomic<bool> stop{false};
+  std::thread server([&] { b.bus.serve(pty.master_fd, stop); });
+  std::vector<double> at;  // [s] when each reply was complete, on this thread's clock
+  {
+    SerialPort port(pty.slave_path, 1'000'000);
+    StreamParser parser;
+    Bytes buffer(256);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < 3; ++k) {
+      port.write_all(ping(1));
+      bool got = false;
+      for (int i = 0; i < 40 && !got; ++i) {
+        parser.feed(std::span<const std::uint8_t>(buffer.data(), port.read_some(buffer, 0.005)));
+        got = parser.next().has_value();
+      }
+      ASSERT_TRUE(got);
+      at.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  stop = true;
+  server.join();
+  ::close(pty.master_fd);
+  // Back-to-back Pings: each reply waits for the next tick, so they come about 30 ms apart
+  // (without the timer: well under a millisecond each).
+  EXPECT_GT(at[1] - at[0], 0.020);
+  EXPECT_GT(at[2] - at[1], 0.020);
+}
+
 // A header claiming LEN = 4000 does not make the bus deaf: after the silence the partial
 // packet is dropped and the next Ping is answered. A client at another speed is not heard.
 TEST(VirtualBusLine, AnInterByteTimeoutResynchronisesAndAWrongBaudIsNotHeard) {

@@ -39,10 +39,10 @@ inline double usb_delivery_s(double ready_s, double usb_latency_s) {
   return std::ceil(ready_s / usb_latency_s) * usb_latency_s;
 }
 
-// [s] when the status packet of the k-th servo of a Sync Read (or Bulk Read) has arrived
-// completely: each servo starts after the previous one's last byte plus its own return delay.
-// `instruction_end_s` is when the instruction's last byte arrived; `previous_end_s` the end of
-// the previous reply (or `instruction_end_s` for the first).
+// [s] when a status packet of `reply_bytes` has arrived completely: the servo starts its
+// Return Delay Time after `previous_end_s` — the end of the instruction for the first servo
+// that answers, the end of the previous status for the next one of a Sync/Bulk Read (each
+// waits for the line to be free) — and sends at `baud`.
 inline double reply_end_s(int baud, std::size_t reply_bytes, std::uint8_t return_delay_time,
                           double previous_end_s) {
   return previous_end_s + return_delay_s(return_delay_time) + line_time_s(baud, reply_bytes);
