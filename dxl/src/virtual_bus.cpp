@@ -369,10 +369,11 @@ bool VirtualBus::read(const Servo& s, std::uint16_t address, std::uint16_t lengt
   if (length == 0 || address + length > kTableSize) return false;
   for (std::uint16_t a = address; a < address + length; ++a) {
     std::uint16_t target = a;
-    if (const auto item = item_at(a); item && std::string_view(item->name) == "Indirect Data") {
-      const std::uint16_t n = a >= kIndirectData29 ? static_cast<std::uint16_t>(a - kIndirectData29)
-                                                   : static_cast<std::uint16_t>(a - kIndirectData1);
-      const std::uint16_t at = a >= kIndirectData29 ? kIndirectAddress29 : kIndirectAddress1;
+    const bool block29 = a >= kIndirectData29 && a < kIndirectData29 + kIndirectCount;
+    const bool block1 = a >= kIndirectData1 && a < kIndirectData1 + kIndirectCount;
+    if (block1 || block29) {  // Indirect Data n: the byte Indirect Address n names [IND]
+      const auto n = static_cast<std::uint16_t>(a - (block29 ? kIndirectData29 : kIndirectData1));
+      const std::uint16_t at = block29 ? kIndirectAddress29 : kIndirectAddress1;
       target = static_cast<std::uint16_t>(get(s, static_cast<std::uint16_t>(at + 2 * n), 2));
       if (target >= kTableSize) target = a;
     }
@@ -394,7 +395,8 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
                                std::span<const std::uint8_t> data) {
   if (data.empty() || address + data.size() > kTableSize) return kAccessError;
   // Where each byte goes.
-  std::array<std::uint16_t, kTableSize> target{};
+  std::vector<std::uint16_t>& target = write_targets_;
+  target.resize(data.size());
   for (size_t i = 0; i < data.size(); ++i) {
     const auto a = static_cast<std::uint16_t>(address + i);
     target[i] = a;
@@ -410,24 +412,21 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
   }
   const bool torque = s.table[kTorqueEnable.address] != 0;
   // The items touched, each with its new value assembled from the bytes written to it.
-  struct Touched {
-    ItemInfo item;
-    std::array<std::uint8_t, 4> bytes{};
-    std::uint8_t seen = 0;  // bit mask of the item's bytes written
-  };
-  std::array<Touched, kTableSize> touched{};
+  std::vector<TouchedItem>& touched = write_items_;
+  touched.resize(data.size());
   size_t n_touched = 0;
   for (size_t i = 0; i < data.size(); ++i) {
     const auto item = item_at(target[i]);
     if (!item) return kAccessError;  // not defined [P2 "Access Error"]
     if (item->access == Access::kRead) return kAccessError;
     if (item->address < kEepromEnd && torque) return kAccessError;  // ROM lock [XM]
-    Touched* t = nullptr;
+    TouchedItem* t = nullptr;
     for (size_t k = 0; k < n_touched; ++k) {
       if (touched[k].item.address == item->address) t = &touched[k];
     }
     if (!t) {
       t = &touched[n_touched++];
+      *t = TouchedItem{};
       t->item = *item;
     }
     const int byte = target[i] - item->address;
@@ -436,7 +435,7 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
   }
   const std::uint8_t mode = s.table[kOperatingMode.address];
   for (size_t k = 0; k < n_touched; ++k) {
-    const Touched& t = touched[k];
+    const TouchedItem& t = touched[k];
     if (t.seen != (1 << t.item.size) - 1) return kDataLengthError;  // part of an item [P2]
     std::uint32_t raw = 0;
     for (int b = t.item.size - 1; b >= 0; --b) raw = (raw << 8) | t.bytes[static_cast<size_t>(b)];
@@ -497,7 +496,11 @@ std::vector<VirtualBus::Reply> VirtualBus::handle_timed(const Packet& in) {
   auto write_counted = [&](Servo& s, std::uint16_t a, std::span<const std::uint8_t> data) {
     const std::uint8_t err = write(s, a, data);
     count_error(err);
-    if (err != kNoError && a <= kGoalPosition.address + 3 && a + data.size() > kGoalPwm.address)
+    auto overlaps = [&](Item item) {
+      return a < item.address + item.size && a + data.size() > item.address;
+    };
+    if (err != kNoError && (overlaps(kGoalPwm) || overlaps(kGoalCurrent) ||
+                            overlaps(kGoalVelocity) || overlaps(kGoalPosition)))
       ++stats_.refused_goal_writes[static_cast<size_t>(s.joint)];
     return err;
   };
@@ -777,7 +780,10 @@ void VirtualBus::serve(int fd, const std::atomic<bool>& stop) {
     double now = wall();
     termios tio{};
     int baud = options_.baud;
-    if (::tcgetattr(fd, &tio) == 0) baud = bps_of_speed(cfgetospeed(&tio));
+    if (::tcgetattr(fd, &tio) == 0) {
+      baud = bps_of_speed(cfgetospeed(&tio));
+      if (baud == 0) baud = -1;  // a speed no X-series servo runs at: nobody hears
+    }
     set_line_baud(baud);
     const int timing_baud = baud > 0 ? baud : options_.baud;
     if (r > 0 && (p.revents & POLLIN)) {

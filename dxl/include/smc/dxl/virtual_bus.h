@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "smc/dxl/control_table.h"
 #include "smc/dxl/protocol.h"
 #include "smc/plant/plant.h"
 
@@ -68,7 +69,8 @@ class VirtualBus {
   std::vector<Bytes> handle(const Packet& instruction);
 
   // The speed [bps] the line runs at (serve(): the pseudo-terminal's termios speed); a servo
-  // whose Baud Rate differs does not hear the instructions (counted). 0: every servo hears.
+  // whose Baud Rate differs does not hear the instructions (counted). 0: every servo hears;
+  // −1: none (a speed no X-series servo runs at).
   void set_line_baud(int bps) { line_baud_ = bps; }
 
   // The reply to an instruction with the line time it needs: `servo_index` answers, in order.
@@ -122,6 +124,15 @@ class VirtualBus {
   void answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
               std::span<const std::uint8_t> params, std::vector<Reply>& out);
   void count_error(std::uint8_t error);
+
+  // write()'s scratch (capacity reused): where each byte goes, the items it touches.
+  struct TouchedItem {
+    xseries::ItemInfo item;
+    std::array<std::uint8_t, 4> bytes{};
+    std::uint8_t seen = 0;  // bit mask of the item's bytes written
+  };
+  std::vector<std::uint16_t> write_targets_;
+  std::vector<TouchedItem> write_items_;
 
   const plant::PlantModel* model_;
   plant::Plant plant_;
