@@ -768,6 +768,7 @@ void VirtualBus::serve(int fd, const std::atomic<bool>& stop) {
   auto wall = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
+  const int line_baud_before = line_baud_;       // restored at the end: handle() after serve()
   std::deque<std::pair<double, Bytes>> pending;  // due time [s], bytes
   double last_byte_s = 0.0, line_free_s = 0.0;
   Packet packet;
@@ -827,6 +828,7 @@ void VirtualBus::serve(int fd, const std::atomic<bool>& stop) {
       pending.pop_front();
     }
   }
+  line_baud_ = line_baud_before;
 }
 
 }  // namespace smc::dxl
