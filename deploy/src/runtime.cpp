@@ -3,16 +3,15 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <thread>
 
 #include "smc/common/error.h"
 #include "smc/control/control_loop.h"
 #include "smc/control/controller.h"
 #include "smc/control/converter.h"
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/plant/trajectory.h"
 
@@ -94,6 +93,7 @@ struct Runtime::Impl {
   std::unique_ptr<control::ControlLoop> loop;
   std::unique_ptr<plant::Trajectory> sine, move;
 
+  dxl::Transport* transport = nullptr;  // given to the constructor, else the port opened
   std::unique_ptr<ServoBus> servos;
   std::unique_ptr<TorqueGuard> torque_guard;
   ServoBus::State state;
@@ -104,8 +104,8 @@ struct Runtime::Impl {
   plant::TrajectorySample ref;
   std::vector<double> goal_v, pos_v, vel_v, duty_v, vin_v, en_v;  // one log row (n each)
   std::vector<double> periods_ms;                                 // measured loop periods
-  std::chrono::steady_clock::time_point t0, last;
-  long k = 0;  // next period
+  double t0_s = 0.0, last_s = 0.0;                                // on the transport's clock
+  long k = 0;                                                     // next period
   double err_sq = 0.0;
   long err_count = 0;
   int stop_servo = -1;  // index of the servo that missed its budget of replies
@@ -133,9 +133,10 @@ struct Runtime::Impl {
 };
 
 Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
-                 const DeployOptions& options)
+                 const DeployOptions& options, dxl::Transport* transport)
     : impl_(std::make_unique<Impl>(gains, robot, options)) {
   Impl& m = *impl_;
+  m.transport = transport;
   m.options.validate();
   for (const auto& j : robot.arm.joints) m.names.push_back(j.name);
   if (!gains.joint_names.empty() && gains.joint_names != m.names) {
@@ -181,8 +182,31 @@ Runtime::~Runtime() = default;
 
 void Runtime::start() {
   Impl& m = *impl_;
-  m.servos = std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
+  m.servos = m.transport ? std::make_unique<ServoBus>(*m.transport, m.options.port, m.robot)
+                         : std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
   m.servos->check();  // throws before anything moves
+  {                   // the period must fit on the line (docs/deploy.md, "Bus timing")
+    std::vector<int> delays;
+    for (const ServoSettings& st : m.servos->settings()) delays.push_back(st.return_delay_us);
+    m.sum.bus_budget = check_period_fits(m.options.port, m.servos->transport().baud(), delays,
+                                         m.period_s, m.sum.warnings);
+  }
+  // Every goal the loop can write must be one the firmware accepts: the joint limits (the
+  // loop clamps goals to them) inside each servo's goal range, or for a joint without limits
+  // the trajectory's extent.
+  {
+    JointVectord lowest, highest;
+    m.sine->bounds(0.001, lowest, highest);
+    for (int j = 0; j < m.n; ++j) {
+      const auto& jt = m.robot.arm.joints[static_cast<size_t>(j)];
+      const double home = m.robot.home_rad[static_cast<size_t>(j)];
+      if (std::isfinite(jt.lower_rad) && std::isfinite(jt.upper_rad)) {
+        m.servos->check_range(j, jt.lower_rad, jt.upper_rad);
+      } else {
+        m.servos->check_range(j, std::min(lowest[j], home), std::max(highest[j], home));
+      }
+    }
+  }
   m.servos->configure();
   for (int attempt = 0; attempt < 10; ++attempt) {
     m.servos->read(m.state);
@@ -204,7 +228,7 @@ void Runtime::start() {
     m.command.goal_rad = q;
     m.sum.stop_reason = StopReason::kCompleted;
     m.running = true;
-    m.t0 = m.last = std::chrono::steady_clock::now();
+    m.t0_s = m.last_s = m.servos->transport().now_s();
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
     throw StoppedError(e.what());
@@ -217,16 +241,17 @@ bool Runtime::step(const std::atomic<bool>& stop) {
   if (m.k > total_periods_) return m.end(StopReason::kCompleted);
   try {
     const long k = m.k++;
-    std::this_thread::sleep_until(
-        m.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                   std::chrono::duration<double>(static_cast<double>(k) * m.period_s)));
-    const auto now = std::chrono::steady_clock::now();
+    // An absolute deadline (clock_nanosleep TIMER_ABSTIME on a serial port): a late period
+    // does not push the later ones back.
+    dxl::Transport& line = m.servos->transport();
+    line.sleep_until_s(m.t0_s + static_cast<double>(k) * m.period_s);
+    const double now_s = line.now_s();
     if (k > 0) {
-      const double ms = std::chrono::duration<double, std::milli>(now - m.last).count();
+      const double ms = 1e3 * (now_s - m.last_s);
       m.periods_ms.push_back(ms);
       if (ms > 1.5e3 * m.period_s) ++m.sum.overruns;
     }
-    m.last = now;
+    m.last_s = now_s;
     if (stop.load()) return m.end(StopReason::kStoppedByUser);
     const double t = static_cast<double>(k) * m.period_s;
     m.servos->read(m.state);
@@ -325,6 +350,7 @@ DeploySummary Runtime::finish() {
     sum.timeouts = m.servos->timeouts();
     sum.replaced_readings = m.loop->replaced_readings();
     sum.crc_errors = m.servos->crc_errors();
+    sum.clamped_goals = m.servos->clamped_goals();
     return std::move(sum);
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();
@@ -346,6 +372,9 @@ void to_json(nlohmann::json& j, const DeploySummary& s) {
                      {"faults", s.faults},
                      {"replaced_readings", s.replaced_readings},
                      {"goals_outside_limits", s.goals_outside_limits},
+                     {"clamped_goals", s.clamped_goals},
+                     {"bus_period_ms", 1e3 * s.bus_budget.total_s},
+                     {"warnings", s.warnings},
                      {"log", s.log_path}};
 }
 
@@ -369,12 +398,16 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   j.at("faults").get_to(s.faults);
   j.at("replaced_readings").get_to(s.replaced_readings);
   j.at("goals_outside_limits").get_to(s.goals_outside_limits);
+  s.clamped_goals = j.value("clamped_goals", 0L);  // summaries before these lack them
+  s.bus_budget.total_s = 1e-3 * j.value("bus_period_ms", 0.0);
+  s.warnings = j.value("warnings", std::vector<std::string>());
   j.at("log").get_to(s.log_path);
 }
 
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
-                         const DeployOptions& options, const std::atomic<bool>& stop) {
-  Runtime runtime(gains, robot, options);
+                         const DeployOptions& options, const std::atomic<bool>& stop,
+                         dxl::Transport* transport) {
+  Runtime runtime(gains, robot, options, transport);
   runtime.start();
   while (runtime.step(stop)) {
   }

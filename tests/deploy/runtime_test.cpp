@@ -16,6 +16,7 @@
 #include "smc/control/closed_loop.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
+#include "smc/dxl/simulated_line.h"
 #include "smc/dxl/virtual_bus.h"
 
 namespace smc::deploy {
@@ -108,34 +109,43 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
   const double sim_low = simulate(0.0), sim_high = simulate(tick_s);
   EXPECT_LT(sim_low, sim_high);  // latency costs tracking: the bracket is a bracket
 
-  // A shared machine can stall the bus or the runtime for milliseconds, which costs tracking
-  // that no runtime could keep; so up to three runs, and the comparison counts only runs that
-  // kept real time. Every run must complete and stay within the limits.
-  int real_time_runs = 0;
-  bool tracked = false;
-  for (int attempt = 1; attempt <= 3 && !tracked; ++attempt) {
-    Bench bench;
+  // Lockstep: the runtime and the virtual bus on one simulated clock (dxl::SimulatedLine), so
+  // that the run does not depend on the machine's load and repeats exactly.
+  auto lockstep = [&] {
+    const plant::PlantModel model(robot, [] {
+      plant::PlantOptions o;
+      o.bus_latency_s = 0.0;  // the line is the latency
+      return o;
+    }());
+    dxl::VirtualBus bus(model, {});
+    dxl::SimulatedLine line(bus, 1000000);
     const std::atomic<bool> stop{false};
-    const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 5.0), stop);
-    std::printf(
-        "[ info ] deploy run %d: %s, RMS %.2f mrad (simulation runner %.2f mrad with 0 latency, "
-        "%.2f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
-        "periods, %d time-outs, %d CRC errors\n",
-        attempt, s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high,
-        1e3 * tick_s, s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
-        s.crc_errors);
-    EXPECT_TRUE(s.completed) << s.stop_message;
-    EXPECT_EQ(s.goals_outside_limits, 0);
-    EXPECT_GT(s.periods, 3000);
-    const bool real_time = s.overruns < s.periods / 100 && s.period_p99_ms < 2.5;
-    if (!real_time) continue;
-    ++real_time_runs;
-    tracked = s.rms_error_rad >= 0.8 * sim_low && s.rms_error_rad <= 1.2 * sim_high;
-  }
-  if (real_time_runs == 0) {
-    std::printf("[ info ] no run kept real time on this machine: tracking not compared\n");
-  } else {
-    EXPECT_TRUE(tracked) << "no real-time run tracked within 20% of the simulation bracket";
+    return run_deploy(gains, robot, options("lockstep", 5.0), stop, &line);
+  };
+  const DeploySummary s = lockstep();
+  std::printf(
+      "[ info ] lockstep deploy: %s, RMS %.3f mrad (simulation runner %.3f mrad with 0 latency, "
+      "%.3f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
+      "periods, %d time-outs, bus %.2f ms of each period\n",
+      s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high, 1e3 * tick_s,
+      s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
+      1e3 * s.bus_budget.total_s);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  EXPECT_EQ(s.goals_outside_limits, 0);
+  EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
+  EXPECT_EQ(s.periods, 3501);     // 2 s to home and 5 s of multi-sine at 2 ms, every one
+  EXPECT_EQ(s.overruns, 0);
+  EXPECT_EQ(s.timeouts, 0);
+  EXPECT_NEAR(s.period_p99_ms, 2.0, 1e-9);  // simulated time: the period is exact
+  EXPECT_GE(s.rms_error_rad, sim_low);
+  EXPECT_LE(s.rms_error_rad, sim_high);
+  // Deterministic: a second run gives the same log, bit for bit.
+  const DeploySummary again = lockstep();
+  EXPECT_EQ(again.rms_error_rad, s.rms_error_rad);
+  ASSERT_EQ(again.log.size(), s.log.size());
+  for (size_t j = 0; j < s.log.joints.size(); ++j) {
+    EXPECT_EQ(again.log.joints[j].position_rad, s.log.joints[j].position_rad) << "joint " << j;
+    EXPECT_EQ(again.log.joints[j].goal_rad, s.log.joints[j].goal_rad) << "joint " << j;
   }
 }
 
@@ -210,11 +220,47 @@ TEST(Deploy, RefusesBadSetupsBeforeAnyMotion) {
       run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 1.0), stop);
       FAIL();
     } catch (const std::runtime_error& e) {
-      EXPECT_NE(
-          std::string(e.what()).find("servo ID 2 (joint shoulder): operating mode 1, expected 3"),
-          std::string::npos)
+      EXPECT_NE(std::string(e.what()).find(
+                    "servo ID 2 (joint shoulder): Operating Mode (11) = 1, expected 3"),
+                std::string::npos)
           << e.what();
     }
+  }
+  {  // the elbow's Max Position Limit (48) lowered to 2500 ticks: its joint limits ±2.5 rad
+     // are ticks 2048 ± 1630 (2.5 · 4096 / 2π = 1629.7), beyond it; refused before torque on
+    Bench bench(dxl::VirtualBusOptions{}, "cool3", [](dxl::VirtualBus& bus) {
+      dxl::StreamParser parser;
+      parser.feed(dxl::write(3, dxl::xseries::kMaxPositionLimit.address,
+                             dxl::Bytes{0xC4, 0x09, 0x00, 0x00}));  // 2500
+      bus.handle(*parser.next());
+    });
+    try {
+      run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 1.0), stop);
+      FAIL();
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(
+                    "servo ID 3 (joint elbow): the joint's -2.500..2.500 rad are ticks 418..3678 "
+                    "(zero_ticks 2048, direction 1), outside Min/Max Position Limit (52/48) = "
+                    "0..2500 ticks in Operating Mode 3"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(bench.bus.plant().torque_enabled(2));
+  }
+  {  // the same servo in extended position mode (4): the limits do not apply, the run starts
+    Bench bench(dxl::VirtualBusOptions{}, "cool3", [](dxl::VirtualBus& bus) {
+      for (const auto& packet :
+           {dxl::write(3, dxl::xseries::kMaxPositionLimit.address,
+                       dxl::Bytes{0xC4, 0x09, 0x00, 0x00}),
+            dxl::write(3, dxl::xseries::kOperatingMode.address, dxl::Bytes{4})}) {
+        dxl::StreamParser parser;
+        parser.feed(packet);
+        bus.handle(*parser.next());
+      }
+    });
+    const DeploySummary s =
+        run_deploy(gains, plant::load_robot("cool3"), options(bench.pty.slave_path, 0.2), stop);
+    EXPECT_EQ(s.clamped_goals, 0);
   }
   {  // a port that does not exist
     EXPECT_THROW(
@@ -414,6 +460,68 @@ TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {
   EXPECT_THROW(run_record(robot, o, stop), StoppedError);
   bench.halt();
   bench.expect_switched_off();
+}
+
+}  // namespace
+}  // namespace smc::deploy
+
+namespace smc::deploy {
+namespace {
+
+// Bus timing by hand (Protocol 2.0 packets, 10 bits a byte): 3 servos, a Sync Write of 4-byte
+// goals is 10 + 4 + 3 · 5 = 29 bytes, the Sync Read instruction 10 + 4 + 3 = 17, each reply
+// 11 + 12 = 23: 115 bytes, 19.97 ms at 57,600 baud, 1.15 ms at 1,000,000; the factory Return
+// Delay Time (250 × 2 µs = 500 µs) adds 1.5 ms for three servos.
+TEST(BusBudget, PacketBytesAndTimesByHand) {
+  EXPECT_EQ(sync_write_bytes(3, 4), 29);
+  EXPECT_EQ(sync_read_bytes(3), 17);
+  EXPECT_EQ(status_bytes(12), 23);
+  const BusBudget slow = period_budget(57600, {0, 0, 0}, 0.0);
+  EXPECT_EQ(slow.bytes, 115);
+  EXPECT_NEAR(slow.total_s, 115 * 10.0 / 57600, 1e-12);
+  const auto refusal = budget_refusal(slow, 0.002);
+  ASSERT_TRUE(refusal);
+  EXPECT_NE(refusal->find("3 servos at 57600 baud need about 20.0 ms per period"),
+            std::string::npos)
+      << *refusal;
+  EXPECT_NE(refusal->find("the gain file asks 2.0 ms"), std::string::npos) << *refusal;
+  EXPECT_NE(refusal->find("use 1,000,000 baud"), std::string::npos) << *refusal;
+  EXPECT_FALSE(budget_refusal(period_budget(1000000, {0, 0, 0}, 0.0), 0.002));  // 1.15 ms fits
+  const BusBudget factory = period_budget(1000000, {500, 500, 500}, 0.0);
+  EXPECT_NEAR(factory.total_s, 1.15e-3 + 1.5e-3, 1e-12);
+  const auto delay_refusal = budget_refusal(factory, 0.002);
+  ASSERT_TRUE(delay_refusal);
+  EXPECT_NE(delay_refusal->find("set the servos' Return Delay Time (9) to 0"), std::string::npos)
+      << *delay_refusal;
+  // An FTDI adapter's default 16 ms latency timer does not fit a 2 ms period at any baud.
+  const auto ftdi = budget_refusal(period_budget(1000000, {0, 0, 0}, 0.016), 0.002);
+  ASSERT_TRUE(ftdi);
+  EXPECT_NE(ftdi->find("lower the adapter's latency timer to 1 ms"), std::string::npos) << *ftdi;
+  // A pseudo-terminal is no USB adapter.
+  EXPECT_FALSE(usb_latency_timer_s("/dev/ptmx"));
+}
+
+// At 57,600 baud the shipped 2 ms gain file is refused before the arm moves.
+TEST(Deploy, RefusesAPeriodTheBusCannotCarry) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  dxl::VirtualBusOptions at_57600;  // servos at 57,600 too: at another speed they would not answer
+  at_57600.baud = 57600;
+  Bench bench(at_57600);
+  const std::atomic<bool> stop{false};
+  DeployOptions o = options(bench.pty.slave_path, 1.0);
+  o.baud = 57600;
+  try {
+    run_deploy(gains, plant::load_robot("cool3"), o, stop);
+    FAIL();
+  } catch (const StoppedError& e) {
+    FAIL() << "refused only after torque on: " << e.what();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("3 servos at 57600 baud need about 20.0 ms"),
+              std::string::npos)
+        << e.what();
+  }
+  bench.halt();
+  for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
 }
 
 }  // namespace

@@ -15,8 +15,10 @@
 #include <vector>
 
 #include "smc/control/gains_file.h"
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
+#include "smc/dxl/transport.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
@@ -47,10 +49,13 @@ struct DeploySummary {
   double period_p50_ms = 0.0, period_p99_ms = 0.0;  // loop period percentiles [ms]
   int periods = 0, overruns = 0;                    // overrun: a period longer than 1.5 × L
   int timeouts = 0, crc_errors = 0, faults = 0;
-  int goals_outside_limits = 0;  // must stay 0
-  long replaced_readings = 0;    // joint-periods the measurement guard replaced
-  plant::ServoLog log;           // SPEC §7 log of the run (not in the JSON)
-  std::string log_path;          // where the log was written (empty until it is)
+  int goals_outside_limits = 0;       // must stay 0
+  long clamped_goals = 0;             // goals clamped into a servo's goal range (ServoBus): stays 0
+  BusBudget bus_budget;               // what one period needs on the line (bus_budget.h)
+  std::vector<std::string> warnings;  // advice that did not stop the run (a latency timer > 1 ms)
+  long replaced_readings = 0;         // joint-periods the measurement guard replaced
+  plant::ServoLog log;                // SPEC §7 log of the run (not in the JSON)
+  std::string log_path;               // where the log was written (empty until it is)
 };
 
 // `smc deploy --json` (docs/formats.md lists the keys; the log itself is not in it).
@@ -69,8 +74,11 @@ class Runtime {
   // limits (smc::InputError naming the option, std::runtime_error for a gain file of another
   // robot); builds the controller, the control loop (control/control_loop.h) and the reference;
   // preallocates the log and the timing buffers for every period. Nothing is opened yet.
+  // With `transport`, start() talks through it (which must outlive the runtime) instead of
+  // opening options.port, and the loop's deadlines are on its clock: a dxl::SimulatedLine
+  // makes the run lockstep with a virtual bus (deterministic, for tests).
   Runtime(const control::GainFile& gains, const plant::RobotDescription& robot,
-          const DeployOptions& options);
+          const DeployOptions& options, dxl::Transport* transport = nullptr);
   ~Runtime();
   Runtime(const Runtime&) = delete;
   Runtime& operator=(const Runtime&) = delete;
@@ -103,6 +111,7 @@ class Runtime {
 // of every servo (whatever `on_stop` says). `stop` ends the loop early (Ctrl-C), with torque
 // handled as configured.
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
-                         const DeployOptions& options, const std::atomic<bool>& stop);
+                         const DeployOptions& options, const std::atomic<bool>& stop,
+                         dxl::Transport* transport = nullptr);
 
 }  // namespace smc::deploy

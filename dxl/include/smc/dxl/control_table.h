@@ -27,8 +27,8 @@ inline constexpr Item kFirmwareVersion{6, 1};
 inline constexpr Item kId{7, 1};
 inline constexpr Item kBaudRate{8, 1};
 inline constexpr Item kReturnDelayTime{9, 1};  // ×2 µs
-inline constexpr Item kDriveMode{10, 1};
-inline constexpr Item kOperatingMode{11, 1};  // 3 = position
+inline constexpr Item kDriveMode{10, 1};       // bit 0: reverse mode
+inline constexpr Item kOperatingMode{11, 1};   // 3 = position, 4 = extended position
 inline constexpr Item kSecondaryId{12, 1};
 inline constexpr Item kProtocolType{13, 1};
 inline constexpr Item kHomingOffset{20, 4};  // ticks
@@ -40,6 +40,7 @@ inline constexpr Item kPwmLimit{36, 2};
 inline constexpr Item kCurrentLimit{38, 2};
 inline constexpr Item kAccelerationLimit{40, 4};
 inline constexpr Item kVelocityLimit{44, 4};
+// Position mode's goal range [ticks], factory 4095 and 0; not used in extended position mode.
 inline constexpr Item kMaxPositionLimit{48, 4};
 inline constexpr Item kMinPositionLimit{52, 4};
 inline constexpr Item kShutdown{63, 1};
@@ -95,7 +96,8 @@ enum class Access : std::uint8_t { kRead, kReadWrite };
 
 // One control-table item: where, how wide, who may write it, its value range and factory
 // value (e-manual XM430-W350). `min`/`max` are the Data Range of a write (signed items as
-// signed values); `limit` names a limit item that bounds it further (Data Limit Error).
+// signed values); the limit items that bound goals further (Data Limit Error) are checked in
+// the virtual bus's write().
 struct ItemInfo {
   const char* name;
   std::uint16_t address;
