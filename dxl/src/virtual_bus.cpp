@@ -809,11 +809,13 @@ void VirtualBus::serve(int fd, const std::atomic<bool>& stop) {
       const double latency =
           options_.extra_latency_s +
           (t >= options_.burst_from_s && t < options_.burst_to_s ? options_.burst_latency_s : 0.0);
+      // The injected latency holds a reply before the client sees it; it does not occupy the
+      // line (which would pile every later reply up behind it).
       double end = std::max(now + line_time_s(timing_baud, 10 + packet.params.size()), line_free_s);
-      end += latency;
       for (Reply& reply : replies) {
         end = reply_end_s(timing_baud, reply.bytes.size(), reply.return_delay_time, end);
-        pending.emplace_back(usb_delivery_s(end, options_.usb_latency_s), std::move(reply.bytes));
+        pending.emplace_back(usb_delivery_s(end + latency, options_.usb_latency_s),
+                             std::move(reply.bytes));
       }
       line_free_s = end;
     }
