@@ -464,8 +464,7 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
       return static_cast<std::int64_t>(static_cast<std::int32_t>(get(s, item.address, item.size)));
     };
     if (a == kGoalPosition.address) {
-      if (mode == kPositionMode && options_.refuse_goals_outside_limits &&
-          (v < limit(kMinPositionLimit) || v > limit(kMaxPositionLimit)))
+      if (mode == kPositionMode && (v < limit(kMinPositionLimit) || v > limit(kMaxPositionLimit)))
         return kDataLimitError;
       // Extended (4) and current-based (5) position: −1,048,575 ~ 1,048,575 [GP], the item's
       // Data Range above.

@@ -48,7 +48,6 @@ struct VirtualBusOptions {
   int baud = 1'000'000;        // Baud Rate [bps], one of the eight X-series speeds
   int return_delay_us = 0;     // Return Delay Time [µs], even, 0..508 (factory 500)
   double usb_latency_s = 0.0;  // serve(): replies reach the client on a grid of this [s]
-  bool refuse_goals_outside_limits = true;  // Data Limit Error (0x06); off only to diagnose
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -73,7 +72,7 @@ class VirtualBus {
   // −1: none (a speed no X-series servo runs at).
   void set_line_baud(int bps) { line_baud_ = bps; }
 
-  // The reply to an instruction with the line time it needs: `servo_index` answers, in order.
+  // One status packet and what its timing depends on, in the order the servos answer.
   struct Reply {
     Bytes bytes;
     std::uint8_t return_delay_time;  // the servo's Return Delay Time (×2 µs)
@@ -109,7 +108,7 @@ class VirtualBus {
   struct Servo {
     std::uint8_t id;
     int joint;
-    std::array<std::uint8_t, 662> table{};
+    std::array<std::uint8_t, xseries::kTableSize> table{};
     double last_instruction_s = 0.0;
     Bytes registered;                    // a Reg Write's address (2) and data, until Action
     std::int64_t turn_offset_ticks = 0;  // Clear: multi-turn count dropped [ticks]
