@@ -159,6 +159,7 @@ VirtualBus::VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& 
     set(s, kBaudRate.address, 1, *baud_index_of(options_.baud));
     set(s, kReturnDelayTime.address, 1, static_cast<std::uint32_t>(options_.return_delay_us / 2));
     set(s, kPwmLimit.address, 2, static_cast<std::uint32_t>(js.servo.firmware.pwm_limit_raw));
+    reset_for_mode(s);  // Goal PWM at that PWM Limit
     set(s, kPositionPGain.address, 2, static_cast<std::uint32_t>(js.servo.firmware.p_gain_raw));
     set(s, kPositionIGain.address, 2, static_cast<std::uint32_t>(js.servo.firmware.i_gain_raw));
     set(s, kPositionDGain.address, 2, static_cast<std::uint32_t>(js.servo.firmware.d_gain_raw));
@@ -203,6 +204,16 @@ void VirtualBus::factory_reset(Servo& s, std::uint8_t option) {
   s.id = s.table[kId.address];
 }
 
+// What an Operating Mode change resets [XM control_table_opmode_six_2]: Profile Velocity and
+// Acceleration to 0, Goal PWM and Goal Current to PWM Limit and Current Limit (the power-up
+// values too: the e-manual's Initial Value column leaves them "-").
+void VirtualBus::reset_for_mode(Servo& s) {
+  set(s, kProfileVelocity.address, 4, 0);
+  set(s, kProfileAcceleration.address, 4, 0);
+  set(s, kGoalPwm.address, 2, get(s, kPwmLimit.address, 2));
+  set(s, kGoalCurrent.address, 2, get(s, kCurrentLimit.address, 2));
+}
+
 // Reboot: RAM (64..661) back to its Initial Value [XM], EEPROM kept; the goal is where the
 // arm is (the servo restarts holding still); a latched hardware error is cleared.
 void VirtualBus::reset_ram(Servo& s) {
@@ -215,6 +226,7 @@ void VirtualBus::reset_ram(Servo& s) {
     set(s, static_cast<std::uint16_t>(kIndirectAddress29 + 2 * n), 2,
         static_cast<std::uint32_t>(kIndirectData29 + n));
   }
+  reset_for_mode(s);
   s.registered.clear();
   s.turn_offset_ticks = 0;
   {
@@ -473,7 +485,9 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
     if (a == kGoalCurrent.address && std::abs(v) > limit(kCurrentLimit)) return kDataLimitError;
     if (a == kGoalVelocity.address && std::abs(v) > limit(kVelocityLimit)) return kDataLimitError;
   }
+  const std::uint8_t mode_before = s.table[kOperatingMode.address];
   for (size_t i = 0; i < data.size(); ++i) s.table[target[i]] = data[i];
+  if (s.table[kOperatingMode.address] != mode_before) reset_for_mode(s);
   // An ID change takes effect at once: the servo answers on the new ID from the next packet.
   s.id = s.table[kId.address];
   return kNoError;

@@ -316,6 +316,21 @@ TEST(VirtualBusRules, RebootResetsRamAndKeepsEeprom) {
   EXPECT_EQ(b.read(1, 168, 2), 224);
   EXPECT_EQ(b.read(1, x::kReturnDelayTime), 10);  // EEPROM kept
   EXPECT_EQ(b.read(1, x::kGoalPosition), b.read(1, x::kPresentPosition));
+  // Goal PWM and Goal Current come up at PWM Limit and Current Limit.
+  EXPECT_EQ(b.read(1, x::kGoalPwm), b.read(1, x::kPwmLimit));
+  EXPECT_EQ(b.read(1, x::kGoalCurrent), 1193);
+}
+
+TEST(VirtualBusRules, AnOperatingModeChangeResetsProfilesAndGoalLimits) {
+  Bench b;
+  ASSERT_EQ(b.write(1, x::kPwmLimit, 500), kNoError);
+  ASSERT_EQ(b.write(1, x::kProfileVelocity, 100), kNoError);
+  ASSERT_EQ(b.write(1, x::kGoalPwm, 20), kNoError);
+  ASSERT_EQ(b.write(1, x::kOperatingMode, 4), kNoError);
+  // [Operating Mode] note: Profile Velocity/Acceleration to 0, Goal PWM/Current to the limits.
+  EXPECT_EQ(b.read(1, x::kProfileVelocity), 0);
+  EXPECT_EQ(b.read(1, x::kGoalPwm), 500);
+  EXPECT_EQ(b.read(1, x::kGoalCurrent), 1193);
 }
 
 TEST(VirtualBusRules, FactoryResetHonoursItsOption) {

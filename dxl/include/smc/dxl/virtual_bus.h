@@ -120,6 +120,7 @@ class VirtualBus {
   std::uint8_t write(Servo& s, std::uint16_t address, std::span<const std::uint8_t> data);
   bool read(const Servo& s, std::uint16_t address, std::uint16_t length, Bytes& out) const;
   void reset_ram(Servo& s);
+  void reset_for_mode(Servo& s);
   void factory_reset(Servo& s, std::uint8_t option);
   bool hears(const Servo& s);
   std::uint8_t status_return_level(const Servo& s) const;
