@@ -505,7 +505,9 @@ TEST(BusBudget, PacketBytesAndTimesByHand) {
 // At 57,600 baud the shipped 2 ms gain file is refused before the arm moves.
 TEST(Deploy, RefusesAPeriodTheBusCannotCarry) {
   const control::GainFile gains = control::load_gain_file(kGains);
-  Bench bench;
+  dxl::VirtualBusOptions at_57600;  // servos at 57,600 too: at another speed they would not answer
+  at_57600.baud = 57600;
+  Bench bench(at_57600);
   const std::atomic<bool> stop{false};
   DeployOptions o = options(bench.pty.slave_path, 1.0);
   o.baud = 57600;
