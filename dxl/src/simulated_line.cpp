@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cstring>
 
+#include "smc/dxl/line_timing.h"
+
 namespace smc::dxl {
 
 SimulatedLine::SimulatedLine(VirtualBus& bus, int baud)
     : bus_(bus), baud_(baud), now_s_(bus.time_s()), line_free_s_(bus.time_s()) {
   instruction_.params.reserve(256);
+  bus_.set_line_baud(baud);  // a servo at another Baud Rate does not hear the line
 }
 
 void SimulatedLine::advance_to(double t_s) {
@@ -17,8 +20,7 @@ void SimulatedLine::advance_to(double t_s) {
 
 void SimulatedLine::write_all(std::span<const std::uint8_t> bytes) {
   // The packet goes out once the line is idle and arrives after its transfer time.
-  const double end =
-      std::max(now_s_, line_free_s_) + static_cast<double>(bytes.size()) * byte_time_s();
+  const double end = std::max(now_s_, line_free_s_) + line_time_s(baud_, bytes.size());
   line_free_s_ = end;
   bytes_to_bus_ += static_cast<long>(bytes.size());
   parser_.feed(bytes);
@@ -27,11 +29,10 @@ void SimulatedLine::write_all(std::span<const std::uint8_t> bytes) {
     // after its Return Delay Time and the previous answer.
     if (end > bus_.time_s()) bus_.advance_to(end);
     double t = end;
-    for (Bytes& reply : bus_.handle(instruction_)) {
-      const std::uint8_t id = reply.size() > 4 ? reply[4] : 0;
-      t += bus_.return_delay_s(id) + static_cast<double>(reply.size()) * byte_time_s();
-      bytes_from_bus_ += static_cast<long>(reply.size());
-      pending_.push_back({t, std::move(reply)});
+    for (VirtualBus::Reply& reply : bus_.handle_timed(instruction_)) {
+      t = reply_end_s(baud_, reply.bytes.size(), reply.return_delay_time, t);
+      bytes_from_bus_ += static_cast<long>(reply.bytes.size());
+      pending_.push_back({t, std::move(reply.bytes)});
     }
     line_free_s_ = std::max(line_free_s_, t);
   }

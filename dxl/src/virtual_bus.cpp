@@ -239,13 +239,6 @@ void VirtualBus::reset_ram(Servo& s) {
   }
 }
 
-double VirtualBus::return_delay_s(std::uint8_t id) const {
-  for (const Servo& s : servos_) {
-    if (s.id == id) return 2e-6 * s.table[kReturnDelayTime.address];
-  }
-  return 0.0;
-}
-
 void VirtualBus::advance_to(double t) {
   plant::JointVectord goal = plant_.goal_rad();
   for (Servo& s : servos_) {

@@ -16,7 +16,8 @@ namespace smc::dxl {
 
 class SimulatedLine : public Transport {
  public:
-  // The bus must outlive the line. The simulated clock starts at the bus's plant time.
+  // The bus must outlive the line. The simulated clock starts at the bus's plant time; the
+  // servos hear the line only if their Baud Rate is `baud` (as on a real bus).
   SimulatedLine(VirtualBus& bus, int baud);
 
   void write_all(std::span<const std::uint8_t> bytes) override;
@@ -36,7 +37,6 @@ class SimulatedLine : public Transport {
     Bytes bytes;
   };
   void advance_to(double t_s);
-  double byte_time_s() const { return 10.0 / baud_; }
 
   VirtualBus& bus_;
   int baud_;

@@ -81,9 +81,6 @@ class VirtualBus {
   std::vector<Reply> handle_timed(const Packet& instruction);
 
   const plant::Plant& plant() const { return plant_; }
-  // The Return Delay Time of servo `id` (its control table, 2 µs a unit) [s]; 0 for an
-  // unknown ID.
-  double return_delay_s(std::uint8_t id) const;
   int replies_dropped() const { return stats_.replies_dropped; }
   int replies_corrupted() const { return stats_.replies_corrupted; }
 
