@@ -1,4 +1,4 @@
 smc_add_library(deploy
-  SOURCES src/runtime.cpp src/servo_bus.cpp src/recorder.cpp
+  SOURCES src/runtime.cpp src/servo_bus.cpp src/recorder.cpp src/calibrate.cpp
   PUBLIC_DEPS smc::control smc::dxl nlohmann_json::nlohmann_json
-  PRIVATE_DEPS fmt::fmt)
+  PRIVATE_DEPS fmt::fmt yaml-cpp)

@@ -129,7 +129,7 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
 
 # Tuning.
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp DEPS smc::tune)
-smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp DEPS smc::deploy smc::identify SERIAL)
+smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp DEPS smc::deploy smc::identify SERIAL)
 # The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
 smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/alloc_counter.cpp
              DEPS smc::deploy SERIAL)
@@ -173,6 +173,32 @@ add_test(NAME cli.deploy_missing_port
                  --port /dev/no-such-port --out ${_out}/deploy-missing)
 set_tests_properties(cli.deploy_missing_port PROPERTIES
   PASS_REGULAR_EXPRESSION "/dev/no-such-port: cannot open the serial port.*nothing was moved")
+# Calibration: against the virtual bus end to end, and what is refused before the bus.
+add_test(NAME deploy.calibrate_against_virtual_bus
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/calibrate_cli.sh $<TARGET_FILE:smc>
+                 ${PROJECT_SOURCE_DIR} ${_out}/calibrate-cli)
+set_tests_properties(deploy.calibrate_against_virtual_bus PROPERTIES RUN_SERIAL TRUE)
+add_test(NAME cli.calibrate_preset
+         COMMAND smc calibrate --port /dev/no-such-port --robot cool3 --out ${_out}/cal.yaml --yes)
+set_tests_properties(cli.calibrate_preset PROPERTIES
+  PASS_REGULAR_EXPRESSION "--robot: 'cool3' is a preset: it has no file to rewrite. Copy its two files")
+add_test(NAME cli.calibrate_preset_exit
+         COMMAND smc calibrate --port /dev/no-such-port --robot cool3 --out ${_out}/cal.yaml --yes)
+set_tests_properties(cli.calibrate_preset_exit PROPERTIES WILL_FAIL TRUE)
+# A robot file of our own (planar2 with its URDF by absolute path).
+file(READ ${PROJECT_SOURCE_DIR}/plant/robots/planar2.yaml _planar2)
+string(REGEX REPLACE "urdf: [^\n]*" "urdf: ${PROJECT_SOURCE_DIR}/plant/robots/planar2.urdf"
+       _planar2 "${_planar2}")
+file(WRITE ${_out}/cal-robot.yaml "${_planar2}")
+add_test(NAME cli.calibrate_out_is_a_directory
+         COMMAND smc calibrate --port /dev/no-such-port --robot ${_out}/cal-robot.yaml --out ${_out} --yes)
+set_tests_properties(cli.calibrate_out_is_a_directory PROPERTIES
+  PASS_REGULAR_EXPRESSION "--out: .* is a directory, expected a file name")
+add_test(NAME cli.calibrate_missing_port
+         COMMAND smc calibrate --port /dev/no-such-port --robot ${_out}/cal-robot.yaml
+                 --out ${_out}/cal-out.yaml --yes)
+set_tests_properties(cli.calibrate_missing_port PROPERTIES
+  PASS_REGULAR_EXPRESSION "/dev/no-such-port: cannot open the serial port")
 add_test(NAME cli.record_missing_port COMMAND smc record --robot pendulum1 --port /dev/no-such-port)
 set_tests_properties(cli.record_missing_port PROPERTIES
   PASS_REGULAR_EXPRESSION "/dev/no-such-port: cannot open the serial port.*nothing was moved")

@@ -23,6 +23,7 @@ Runner add_gains_command(CLI::App& app);
 Runner add_bus_command(CLI::App& app);
 Runner add_deploy_command(CLI::App& app);
 Runner add_record_command(CLI::App& app);
+Runner add_calibrate_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
 
 // Output paths checked before a command computes or writes anything: `path` (named by
