@@ -42,8 +42,8 @@ int run_calibrate_command(const CalibrateArgs& a) {
     throw InputError("--robot", "",
                      fmt::format("'{0}' is a preset: it has no file to rewrite. Copy its two "
                                  "files (plant/robots/{0}.yaml and {0}.urdf in the source "
-                                 "tree) beside each other, then calibrate the copy: smc "
-                                 "calibrate --robot my_{0}.yaml --out my_{0}.yaml",
+                                 "tree) into a directory of your own and calibrate the copy: "
+                                 "smc calibrate --robot DIR/{0}.yaml --out DIR/{0}.yaml ...",
                                  a.robot));
   }
   if (!fs::is_regular_file(a.robot)) {
@@ -129,7 +129,8 @@ Runner add_calibrate_command(CLI::App& app) {
       "the present positions are read, and --out gets the robot file with "
       "zero_ticks = present - direction * home / rad_per_tick per joint (comments and every "
       "other field unchanged). direction comes from the robot file: set `direction: -1` for a "
-      "servo mounted mirrored before calibrating. Torque is never switched on.");
+      "servo mounted mirrored before calibrating. Torque is never switched on. See "
+      "docs/robot-files.md, \"Calibrating\".");
   sub->add_option("--port", args->port, "Serial port (or a virtual-bus link)")->required();
   sub->add_option("--baud", args->baud, "Baud rate")->capture_default_str();
   sub->add_option("--robot", args->robot, "Robot YAML file to calibrate (not a preset)")
