@@ -4,6 +4,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -110,6 +111,26 @@ int run_calibrate_command(const CalibrateArgs& a) {
     std::printf("%-12s %4d %13d %7d %8d → %-7d %10.4f rad %6.4f rad%s\n", c.joint.c_str(), c.bus_id,
                 c.present_ticks, c.spread_ticks, c.old_zero_ticks, c.zero_ticks, c.old_reading_rad,
                 c.home_rad, c.direction < 0 ? "  (direction -1)" : "");
+  }
+  // In position mode (Operating Mode 3) the firmware keeps goals within Min/Max Position Limit,
+  // factory 0..ticks_per_turn-1: a joint range that maps beyond is worth knowing about.
+  for (int j = 0; j < robot.arm.dof(); ++j) {
+    const plant::ArmJoint& joint = robot.arm.joints[j];
+    if (!std::isfinite(joint.lower_rad) || !std::isfinite(joint.upper_rad)) continue;
+    plant::JointServo calibrated = robot.servos[j];
+    calibrated.zero_ticks = reading.joints[j].zero_ticks;
+    const auto lo =
+        std::min(calibrated.ticks_of(joint.lower_rad), calibrated.ticks_of(joint.upper_rad));
+    const auto hi =
+        std::max(calibrated.ticks_of(joint.lower_rad), calibrated.ticks_of(joint.upper_rad));
+    if (lo < 0 || hi >= calibrated.servo.ticks_per_turn) {
+      std::printf(
+          "note: %s's limits [%g, %g] rad are ticks %lld..%lld, beyond 0..%d: in position mode "
+          "the firmware's Min/Max Position Limit (factory 0..%d) clamps goals there\n",
+          joint.name.c_str(), joint.lower_rad, joint.upper_rad, static_cast<long long>(lo),
+          static_cast<long long>(hi), calibrated.servo.ticks_per_turn - 1,
+          calibrated.servo.ticks_per_turn - 1);
+    }
   }
   const std::string edited = deploy::set_zero_ticks(text, a.robot, reading.zero_ticks_by_joint());
   write_file_atomic(a.out, edited);

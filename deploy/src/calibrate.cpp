@@ -272,6 +272,14 @@ std::string set_zero_ticks(const std::string& yaml_text, const std::string& sour
   };
 
   std::vector<Edit> edits;
+  for (size_t i = 0; i < zero_ticks_by_joint.size(); ++i) {
+    for (size_t k = 0; k < i; ++k) {
+      if (zero_ticks_by_joint[k].first == zero_ticks_by_joint[i].first) {
+        throw std::invalid_argument("set_zero_ticks: joint " + zero_ticks_by_joint[i].first +
+                                    " given twice");
+      }
+    }
+  }
   for (const auto& [name, zero] : zero_ticks_by_joint) {
     const std::string field = "joints." + name;
     YAML::Node key, entry;
@@ -305,9 +313,8 @@ std::string set_zero_ticks(const std::string& yaml_text, const std::string& sour
           yaml_text.compare(at, s.size(), s) != 0 ||
           (end < yaml_text.size() && !ends_scalar(yaml_text[end]))) {
         throw InputError(source, z.Mark().line + 1, field + ".zero_ticks",
-                         "not a plain number (quoted, tagged or a collection): write it as a "
-                         "whole number, or set it by hand to " +
-                             value);
+                         "not a plain number (quoted, tagged or a collection): write it as a plain "
+                         "whole number (e.g. zero_ticks: 2048) and run again");
       }
       edits.push_back({at, s.size(), value});
     } else if (entry.Style() == YAML::EmitterStyle::Flow) {
@@ -353,8 +360,7 @@ std::string set_zero_ticks(const std::string& yaml_text, const std::string& sour
   // The result must differ from the input in those zero_ticks only.
   auto refuse = [&](const std::string& why) {
     throw InputError(source, joints_line, "joints",
-                     "cannot edit the file safely (" + why +
-                         "): set the zero_ticks by hand (see the table above)");
+                     "cannot edit the file safely (" + why + "): set zero_ticks by hand");
   };
   YAML::Node edited;
   try {
