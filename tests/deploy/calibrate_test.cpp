@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <functional>
+#include <random>
 #include <thread>
 
 #include "smc/common/error.h"
@@ -318,6 +319,100 @@ TEST(SetZeroTicks, ABlockEntryAtTheEndOfAFileWithoutANewline) {
   EXPECT_EQ(after, before + "\n    zero_ticks: 1799");
   EXPECT_EQ(load(after).servos[2].zero_ticks, 1799);
   EXPECT_EQ(load(after).servos[1].zero_ticks, 2048);
+}
+
+// A seeded sweep over layouts a person could write: each joint flow or block (keys in any
+// order, a nested firmware override, comments on lines and between them, blank lines, other
+// indentations, a flow entry broken over two lines), with or without a zero_ticks already, LF
+// or CRLF. Every one is edited (none refused), loads with the new zero_ticks and everything
+// else the same, and keeps every comment.
+TEST(SetZeroTicks, RandomLayoutsAreEditedAndNothingElseChanges) {
+  std::mt19937 rng(20261217);
+  auto coin = [&](double p) { return std::uniform_real_distribution<double>(0, 1)(rng) < p; };
+  auto pick = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  auto spaces = [&](int lo, int hi) { return std::string(static_cast<size_t>(pick(lo, hi)), ' '); };
+  const std::vector<std::string> names = {"base_yaw", "shoulder", "elbow"};
+  int edited = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    std::string joints;
+    std::vector<int> old_zero(3, 2048);
+    for (int j = 0; j < 3; ++j) {
+      if (coin(0.3)) joints += spaces(0, 4) + "# about " + names[j] + "\n";
+      if (coin(0.2)) joints += "\n";
+      std::vector<std::pair<std::string, std::string>> fields = {{"servo", "XM430-W350"},
+                                                                 {"id", std::to_string(j + 1)}};
+      if (coin(0.5)) {
+        old_zero[j] = pick(-3000, 6000);
+        fields.emplace_back("zero_ticks", std::to_string(old_zero[j]));
+      }
+      if (coin(0.4)) fields.emplace_back("direction", coin(0.5) ? "-1" : "1");
+      const bool firmware = coin(0.3);
+      std::shuffle(fields.begin(), fields.end(), rng);
+      if (coin(0.5)) {  // flow
+        std::string entry = "  " + names[j] + ":" + spaces(1, 2) + "{" + spaces(0, 1);
+        for (size_t f = 0; f < fields.size(); ++f) {
+          if (f > 0) entry += "," + (coin(0.15) ? "\n" + spaces(4, 8) : spaces(1, 2));
+          entry += fields[f].first + ":" + spaces(1, 2) + fields[f].second;
+        }
+        if (firmware) entry += ", firmware: {p_gain_raw: " + std::to_string(pick(100, 900)) + "}";
+        entry += spaces(0, 1) + "}" + (coin(0.3) ? spaces(1, 3) + "# {not: a, field}" : "");
+        joints += entry + "\n";
+      } else {  // block
+        const std::string indent = std::string(static_cast<size_t>(pick(3, 6)), ' ');
+        joints += "  " + names[j] + ":" + (coin(0.2) ? "  # block" : "") + "\n";
+        for (const auto& [key, value] : fields) {
+          if (coin(0.15)) joints += spaces(0, 6) + "# between\n";
+          joints += indent + key + ":" + spaces(1, 2) + value +
+                    (coin(0.3) ? spaces(1, 3) + "# " + key : "") + "\n";
+        }
+        if (firmware) {
+          joints += indent + "firmware:\n" + indent +
+                    "  p_gain_raw: " + std::to_string(pick(100, 900)) + "\n";
+        }
+        if (coin(0.2)) joints += "\n";
+      }
+    }
+    if (coin(0.3)) joints += "# after the joints\n";
+    std::string before = cool3_yaml(joints);
+    if (coin(0.1) && before.back() == '\n') before.pop_back();
+    if (coin(0.2)) {  // CRLF line ends
+      std::string crlf;
+      for (const char c : before) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+      before = crlf;
+    }
+    std::vector<std::pair<std::string, int>> zeros;
+    std::vector<int> expected = old_zero;
+    for (int j = 0; j < 3; ++j) {
+      if (coin(0.7) || (j == 2 && zeros.empty())) {
+        expected[j] = pick(-5000, 9000);
+        zeros.emplace_back(names[j], expected[j]);
+      }
+    }
+    SCOPED_TRACE("layout:\n" + before);
+    plant::RobotDescription a;
+    try {
+      a = load(before);
+    } catch (const InputError& e) {
+      ADD_FAILURE() << "test setup: the layout does not load: " << e.what();
+      break;
+    }
+    std::string after;
+    try {
+      after = set_zero_ticks(before, "r.yaml", zeros);
+    } catch (const InputError& e) {
+      ADD_FAILURE() << "refused: " << e.what();
+      continue;
+    }
+    SCOPED_TRACE("edited:\n" + after);
+    const plant::RobotDescription b = load(after);
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(b.servos[j].zero_ticks, expected[j]) << names[j];
+    expect_same_but_zero_ticks(a, b);
+    EXPECT_EQ(std::count(before.begin(), before.end(), '#'),
+              std::count(after.begin(), after.end(), '#'));
+    ++edited;
+    if (HasFailure()) break;  // one layout's messages are enough
+  }
+  EXPECT_EQ(edited, 400);
 }
 
 // Line and field of the refusal ("" when not expected to fail).
