@@ -47,8 +47,11 @@ int run_calibrate_command(const CalibrateArgs& a) {
                                  "smc calibrate --robot DIR/{0}.yaml --out DIR/{0}.yaml ...",
                                  a.robot));
   }
+  if (!fs::exists(a.robot)) {
+    throw InputError("--robot", "", "'" + a.robot + "': no such robot YAML file");
+  }
   if (!fs::is_regular_file(a.robot)) {
-    throw InputError("--robot", "", "'" + a.robot + "' is not a robot YAML file");
+    throw InputError("--robot", "", "'" + a.robot + "' is not a file (expected a robot YAML)");
   }
   if (a.out.empty()) throw InputError("--out", "", "no output file");
   check_output_file("--out", a.out);
