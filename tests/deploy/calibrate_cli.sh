@@ -14,7 +14,7 @@ sed -e 's/^gravity_m_s2: .*/gravity_m_s2: [0, 0, 0]/' \
 sed -i 's/  shoulder: {servo: XM430-W350, id: 2}/  shoulder: {servo: XM430-W350, id: 2, direction: -1}  # mirrored/' "$work/mine.yaml"
 sed -e 's/id: 1}/id: 1, zero_ticks: 2500}/' -e 's/id: 2, direction: -1}/id: 2, direction: -1, zero_ticks: 2300}/' \
     -e 's/id: 3}/id: 3, zero_ticks: 1800}/' "$work/mine.yaml" > "$work/truth.yaml"
-"$smc" virtual-bus --robot "$work/truth.yaml" --link "$work/bus" --duration 20 > "$work/bus.log" &
+"$smc" virtual-bus --robot "$work/truth.yaml" --link "$work/bus" --duration 20 --baud 1000000 > "$work/bus.log" &
 bus=$!
 trap 'kill "$bus" 2>/dev/null || true; wait "$bus" 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do [ -e "$work/bus" ] && break; sleep 0.05; done
