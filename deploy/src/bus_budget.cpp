@@ -41,21 +41,32 @@ std::optional<std::string> budget_refusal(const BusBudget& b, double period_s) {
   if (b.usb_latency_s > 0.0) {
     parts += fmt::format(", the adapter's latency timer: {:.1f} ms", 1e3 * b.usb_latency_s);
   }
-  std::string advice;
-  const double line_at_1m = b.bytes * 10.0 / 1e6;
-  if (b.baud < 1000000 &&
-      line_at_1m + b.return_delays_s + b.usb_latency_s <= kBusShareOfPeriod * period_s) {
-    advice = "use 1,000,000 baud (set the servos' Baud Rate (8) to 3 with torque off)";
-  } else if (b.return_delays_s > 0.0) {
-    advice = "set the servos' Return Delay Time (9) to 0 with torque off";
-  } else if (b.usb_latency_s > 0.001) {
-    advice = "lower the adapter's latency timer to 1 ms";
-  } else {
-    advice = "use a higher baud rate";
+  // The changes that make it fit, tried in this order until it does.
+  std::vector<std::string> fixes;
+  double line_s = b.line_s, delays_s = b.return_delays_s, usb_s = b.usb_latency_s;
+  const double budget_s = kBusShareOfPeriod * period_s;
+  if (b.baud < 1000000 && line_s + delays_s + usb_s > budget_s) {
+    line_s = b.bytes * 10.0 / 1e6;
+    fixes.push_back("use 1,000,000 baud (the servos' Baud Rate (8) = 3, set with torque off)");
   }
+  if (delays_s > 0.0 && line_s + delays_s + usb_s > budget_s) {
+    delays_s = 0.0;
+    fixes.push_back("set the servos' Return Delay Time (9) to 0 with torque off");
+  }
+  if (usb_s > 0.001 && line_s + delays_s + usb_s > budget_s) {
+    usb_s = 0.001;
+    fixes.push_back("lower the adapter's latency timer to 1 ms");
+  }
+  std::string advice;
+  for (size_t k = 0; k < fixes.size(); ++k) {
+    advice += (k == 0 ? "" : (k + 1 == fixes.size() ? " and " : ", ")) + fixes[k];
+  }
+  advice = line_s + delays_s + usb_s <= budget_s
+               ? advice + ", or use a longer control period"
+               : (advice.empty() ? "" : advice + ", and ") + "use a longer control period";
   return fmt::format(
       "{} servos at {} baud need about {:.1f} ms per period ({}); the gain file asks {:.1f} ms "
-      "and the bus may take {:.0f}% of it: {} or a longer control period",
+      "and the bus may take {:.0f}% of it: {}",
       b.servos, b.baud, 1e3 * b.total_s, parts, 1e3 * period_s, 100 * kBusShareOfPeriod, advice);
 }
 

@@ -487,6 +487,18 @@ TEST(BusBudget, PacketBytesAndTimesByHand) {
       << *refusal;
   EXPECT_NE(refusal->find("the gain file asks 2.0 ms"), std::string::npos) << *refusal;
   EXPECT_NE(refusal->find("use 1,000,000 baud"), std::string::npos) << *refusal;
+  // The factory configuration needs both changes, and says so.
+  const auto factory_refusal = budget_refusal(period_budget(57600, {500, 500, 500}, 0.0), 0.002);
+  ASSERT_TRUE(factory_refusal);
+  EXPECT_NE(factory_refusal->find("need about 21.5 ms per period (115 bytes on the line: 19.97 "
+                                  "ms, Return Delay Times: 1.50 ms)"),
+            std::string::npos)
+      << *factory_refusal;
+  EXPECT_NE(factory_refusal->find("use 1,000,000 baud (the servos' Baud Rate (8) = 3, set with "
+                                  "torque off) and set the servos' Return Delay Time (9) to 0 "
+                                  "with torque off, or use a longer control period"),
+            std::string::npos)
+      << *factory_refusal;
   EXPECT_FALSE(budget_refusal(period_budget(1000000, {0, 0, 0}, 0.0), 0.002));  // 1.15 ms fits
   const BusBudget factory = period_budget(1000000, {500, 500, 500}, 0.0);
   EXPECT_NEAR(factory.total_s, 1.15e-3 + 1.5e-3, 1e-12);

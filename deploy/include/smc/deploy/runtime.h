@@ -54,9 +54,9 @@ struct DeploySummary {
   double period_p50_ms = 0.0, period_p99_ms = 0.0;  // loop period percentiles [ms]
   int periods = 0, overruns = 0;                    // overrun: a period longer than 1.5 × L
   int timeouts = 0, crc_errors = 0, faults = 0;
-  int goals_outside_limits = 0;       // must stay 0
-  long clamped_goals = 0;             // goals clamped into a servo's goal range (ServoBus): stays 0
-  BusBudget bus_budget;               // what one period needs on the line (bus_budget.h)
+  int goals_outside_limits = 0;  // must stay 0
+  long clamped_goals = 0;  // goals clamped into a servo's goal range (ServoBus); the loop's stay 0
+  BusBudget bus_budget;    // what one period needs on the line (bus_budget.h)
   std::vector<std::string> warnings;  // advice that did not stop the run (a latency timer > 1 ms)
   long replaced_readings = 0;         // joint-periods the measurement guard replaced
   plant::ServoLog log;                // SPEC §7 log of the run (not in the JSON)
