@@ -181,13 +181,16 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_option("--robot", args->robot, "Robot (default: the gain file's provenance.robot)");
   sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
   add_trajectory_options(sub, args->path);
-  sub->add_flag("--realtime", args->realtime,
-                "Ask for SCHED_FIFO, locked memory (and --cpu); the run goes on without what the "
-                "system refuses");
+  CLI::Option* realtime = sub->add_flag(
+      "--realtime", args->realtime,
+      "Ask for SCHED_FIFO, locked memory (and --cpu); the run goes on without what the "
+      "system refuses");
   sub->add_option("--rt-priority", args->rt.priority, "SCHED_FIFO priority with --realtime")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->needs(realtime);
   sub->add_option("--cpu", args->rt.cpu, "Pin the loop to this CPU with --realtime (-1: any)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->needs(realtime);
   sub->add_option("--timeout-budget", args->options.timeout_budget,
                   "Consecutive missed replies of one servo before stopping")
       ->capture_default_str();
