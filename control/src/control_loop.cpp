@@ -20,7 +20,6 @@ ControlLoop::ControlLoop(const plant::ArmModel& arm, Controller& controller,
     : n_(arm.dof()),
       controller_(controller),
       converter_(std::move(converter)),
-      period_s_(control_period_s),
       guard_(joint_names(arm), control_period_s, guard) {
   if (n_ < 1 || n_ > plant::kMaxJoints) {
     throw std::invalid_argument(

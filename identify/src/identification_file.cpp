@@ -15,6 +15,37 @@
 namespace smc::identify {
 namespace {
 
+// Text that writes back as it was read: valid UTF-8 without control characters (tab allowed).
+// yaml-cpp's emitter escapes other bytes, so the file would not read back the same.
+bool printable_utf8(const std::string& s) {
+  size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t') || c == 0x7F) return false;
+      ++i;
+      continue;
+    }
+    // A lead byte and its continuation bytes (no overlong two-byte forms, nothing past U+10FFFF).
+    size_t more = 0;
+    if (c >= 0xC2 && c <= 0xDF) {
+      more = 1;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      more = 2;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      more = 3;
+    } else {
+      return false;
+    }
+    if (i + more >= s.size()) return false;  // cut off at the end
+    for (size_t k = 1; k <= more; ++k) {
+      if ((static_cast<unsigned char>(s[i + k]) & 0xC0) != 0x80) return false;
+    }
+    i += more + 1;
+  }
+  return true;
+}
+
 const char* const kFrictionEquation = "|tau_f| <= v0 + v1 |q| + v2 qd^2 (SPEC eq. 2)";
 
 // Checked access to a parsed document: every refusal names file, line and field.
@@ -43,6 +74,10 @@ struct Reader {
   // yaml-cpp's "bad conversion".
   std::string text(const YAML::Node& n, const std::string& field) const {
     if (!n.IsScalar()) fail(n, field, "expected a string");
+    if (!printable_utf8(n.Scalar())) {
+      fail(n, field,
+           "expected printable UTF-8 text (a control character or a broken byte sequence)");
+    }
     return n.Scalar();
   }
   int integer(const YAML::Node& n, const std::string& field) const {

@@ -131,6 +131,13 @@ TEST(IdentificationFile, RefusesBadFilesNamingFileLineAndField) {
   expect_refused(head + "metrics: {iterations: 1.5}\n",
                  "id.yaml:3: metrics.iterations: expected a whole number >= 0");
   expect_refused(head + "logs: {a: 1}\n", "id.yaml:3: logs: expected a list");
+  // Bytes that would not write back as they were read (found by fuzz_identification_yaml).
+  expect_refused(head + "provenance: {tool: \"smc \\x12\"}\n",
+                 "id.yaml:3: provenance.tool: expected printable UTF-8 text (a control "
+                 "character or a broken byte sequence)");
+  expect_refused(head + "provenance: {tool: smc \xff}\n",
+                 "id.yaml:3: provenance.tool: expected printable UTF-8 text (a control "
+                 "character or a broken byte sequence)");
 }
 
 // The parts of a refusal, for callers that point an editor at the line.

@@ -79,7 +79,6 @@ class ControlLoop {
   int n_;
   Controller& controller_;
   ConverterParams converter_;
-  double period_s_;
   JointVectord lower_rad_, upper_rad_;  // joint limits (n)
   MeasurementGuard guard_;
   ControlInput in_;
