@@ -52,7 +52,8 @@ std::optional<Packet> BusClient::transact(const Bytes& packet, std::uint8_t id,
   port_.write_all(packet);
   const double t = SerialPort::transfer_time_s(port_.baud(), packet.size() + 11 + reply_params);
   Packet p;
-  if (!receive(id, port_.now_s() + t + margin_s_, p)) return std::nullopt;
+  if (!receive(id, port_.now_s() + t + return_delay_s_ + usb_latency_s_ + margin_s_, p))
+    return std::nullopt;
   return p;
 }
 
@@ -81,7 +82,8 @@ void BusClient::sync_read(std::uint16_t address, std::uint16_t length,
   port_.write_all(packet_);
   const double t =
       SerialPort::transfer_time_s(port_.baud(), packet_.size() + ids.size() * (11 + length));
-  const double deadline = port_.now_s() + t + margin_s_;
+  const double deadline = port_.now_s() + t + static_cast<double>(ids.size()) * return_delay_s_ +
+                          usb_latency_s_ + margin_s_;
   replies.resize(ids.size());
   for (size_t i = 0; i < ids.size(); ++i) {
     replies[i].received = receive(ids[i], deadline, replies[i].packet);

@@ -26,7 +26,7 @@ bool printable_utf8(const std::string& s) {
       ++i;
       continue;
     }
-    // A lead byte and its continuation bytes (no overlong two-byte forms, nothing past U+10FFFF).
+    // A lead byte and its continuation bytes.
     size_t more = 0;
     if (c >= 0xC2 && c <= 0xDF) {
       more = 1;
@@ -38,6 +38,14 @@ bool printable_utf8(const std::string& s) {
       return false;
     }
     if (i + more >= s.size()) return false;  // cut off at the end
+    // The second byte's range excludes overlong forms, UTF-16 surrogates and > U+10FFFF.
+    const auto c1 = static_cast<unsigned char>(s[i + 1]);
+    if ((c == 0xE0 && c1 < 0xA0) || (c == 0xED && c1 > 0x9F) || (c == 0xF0 && c1 < 0x90) ||
+        (c == 0xF4 && c1 > 0x8F)) {
+      return false;
+    }
+    // C1 controls (U+0080..U+009F) are control characters too.
+    if (c == 0xC2 && c1 < 0xA0) return false;
     for (size_t k = 1; k <= more; ++k) {
       if ((static_cast<unsigned char>(s[i + k]) & 0xC0) != 0x80) return false;
     }

@@ -15,6 +15,7 @@
 #include "smc/common/error.h"
 #include "smc/control/closed_loop.h"
 #include "smc/deploy/reference_stream.h"
+#include "smc/deploy/servo_bus.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/dxl/simulated_line.h"
@@ -663,6 +664,39 @@ TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
     EXPECT_NE(std::string(e.what()).find("--trajectory: elbow: spans"), std::string::npos)
         << e.what();
   }
+}
+
+}  // namespace
+}  // namespace smc::deploy
+
+namespace smc::deploy {
+namespace {
+
+// The time-outs wait for the servos' Return Delay Times: six servos at the largest, 508 µs
+// (254 × 2 µs), add 3.05 ms to a Sync Read, more than the client's fixed 3 ms margin; every
+// reply still arrives in time (lockstep, so the line's timing is exact: without the delays in
+// the deadline the last servo's reply missed it every time).
+TEST(ServoBus, SyncReadWaitsForEveryServosReturnDelay) {
+  const plant::RobotDescription robot = plant::load_robot("arm6");
+  const plant::PlantModel model(robot, [] {
+    plant::PlantOptions o;
+    o.bus_latency_s = 0.0;
+    return o;
+  }());
+  dxl::VirtualBusOptions slow_servos;
+  slow_servos.return_delay_us = 508;
+  dxl::VirtualBus bus(model, slow_servos);
+  dxl::SimulatedLine line(bus, 1000000);
+  ServoBus servos(line, "lockstep", robot);
+  servos.check();
+  for (const ServoSettings& st : servos.settings()) EXPECT_EQ(st.return_delay_us, 508);
+  ServoBus::State state;
+  for (int k = 0; k < 50; ++k) {
+    servos.read(state);
+    line.sleep_until_s(line.now_s() + 0.01);
+  }
+  EXPECT_EQ(servos.timeouts(), 0);
+  for (const int missing : state.missing) EXPECT_EQ(missing, 0);
 }
 
 }  // namespace

@@ -39,6 +39,15 @@ class BusClient {
   void sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                   std::span<const std::uint8_t> data);
 
+  // What the servos and the adapter add to a reply's time on the line, so that the time-outs
+  // wait for it: the longest Return Delay Time of one servo and the adapter's latency timer
+  // (added once to a transaction), and each servo's Return Delay Time in a Sync Read [s].
+  // Default: the largest Return Delay Time an X-series servo takes (254 × 2 µs) and no adapter
+  // delay, until the caller knows better.
+  void set_reply_delays(double return_delay_s, double usb_latency_s) {
+    return_delay_s_ = return_delay_s;
+    usb_latency_s_ = usb_latency_s;
+  }
   int timeouts() const { return timeouts_; }
   int crc_errors() const { return parser_.crc_errors(); }
 
@@ -54,6 +63,8 @@ class BusClient {
   Packet scratch_;         // where a status goes when the pool is full (it is dropped)
   Bytes packet_, params_;  // instruction being built, and its parameters
   double margin_s_;
+  double return_delay_s_ = 508e-6;
+  double usb_latency_s_ = 0.0;
   StreamParser parser_;
   int timeouts_ = 0;
 };
