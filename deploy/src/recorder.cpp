@@ -3,10 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
-#include <thread>
 
 #include "smc/common/error.h"
 #include "smc/deploy/bus_budget.h"
@@ -52,7 +51,7 @@ void RecorderOptions::validate() const {
 }
 
 RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& o,
-                         const std::atomic<bool>& stop) {
+                         const std::atomic<bool>& stop, dxl::Transport* transport) {
   o.validate();
   const int n = robot.arm.dof();
   plant::ExcitationSpec spec;
@@ -78,13 +77,15 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
                                  v->lowest_rad, v->highest_rad, jt.lower_rad, jt.upper_rad));
   }
 
-  ServoBus servos(o.port, o.baud, robot);
+  std::unique_ptr<ServoBus> bus = transport ? std::make_unique<ServoBus>(*transport, o.port, robot)
+                                            : std::make_unique<ServoBus>(o.port, o.baud, robot);
+  ServoBus& servos = *bus;
   servos.check();
   std::vector<std::string> warnings;
   {  // one sample period must fit on the line (bus_budget.h)
     std::vector<int> delays;
     for (const ServoSettings& st : servos.settings()) delays.push_back(st.return_delay_us);
-    check_period_fits(o.port, o.baud, delays, o.sample_period_s, warnings);
+    check_period_fits(o.port, servos.transport().baud(), delays, o.sample_period_s, warnings);
   }
   {  // every goal written is the excitation (or the move to home): inside the servos' range
     plant::JointVectord lowest, highest;
@@ -117,12 +118,11 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     for (int j = 0; j < n; ++j) vin[j] = robot.servos[j].servo.supply_voltage_v;
     plant::TrajectorySample ref;
     const double move_s = 2.0, total = move_s + excitation->duration_s();
-    const auto t0 = std::chrono::steady_clock::now();
+    dxl::Transport& line = servos.transport();
+    const double t0 = line.now_s();
     for (long k = 0; static_cast<double>(k) * o.sample_period_s <= total + 1e-9; ++k) {
       const double t = static_cast<double>(k) * o.sample_period_s;
-      std::this_thread::sleep_until(t0 +
-                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                        std::chrono::duration<double>(t)));
+      line.sleep_until_s(t0 + t);  // an absolute deadline on the transport's clock
       if (stop.load()) {
         summary.stop_reason = StopReason::kStoppedByUser;
         summary.stop_message = "stopped by the user";

@@ -409,15 +409,23 @@ TEST(DeployFaults, ALatencyBurstIsRiddenThroughOrStopsSafely) {
 TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
   const plant::RobotDescription robot = plant::load_robot("pendulum1");
   std::vector<identify::FitLog> logs;
+  // Lockstep (the recorder on the virtual bus's simulated clock): it failed once on a machine at
+  // load 7 when it ran on the wall clock, whose stalls are not the servo's behaviour.
   for (const char* excitation : {"multisine", "steps"}) {
-    Bench bench(dxl::VirtualBusOptions{}, "pendulum1");
+    const plant::PlantModel model(robot, [] {
+      plant::PlantOptions po;
+      po.bus_latency_s = 0.0;
+      return po;
+    }());
+    dxl::VirtualBus bus(model, {});
+    dxl::SimulatedLine line(bus, 1000000);
     RecorderOptions o;
-    o.port = bench.pty.slave_path;
+    o.port = "lockstep";
     o.excitation = excitation;
     o.duration_s = 4.0;
     o.amplitude_rad = 0.6;
     const std::atomic<bool> stop{false};
-    const plant::ServoLog log = run_record(robot, o, stop).log;
+    const plant::ServoLog log = run_record(robot, o, stop, &line).log;
     ASSERT_GT(log.size(), 700u);
     EXPECT_EQ(log.metadata.at("kp.pendulum"), "400");
     logs.push_back(identify::make_fit_log(identify::resample(log, 0.005), excitation, "pendulum"));
@@ -431,9 +439,12 @@ TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
   std::printf("[ info ] record -> identify: %s; k_t/R %.4f (true %.4f), J_a %.5f (true %.5f)\n",
               r.brief().c_str(), alpha, truth.torque_constant_nm_per_a / truth.resistance_ohm,
               r.parameter("armature_kg_m2").value, truth.armature_kg_m2);
-  EXPECT_LT(r.train_mae_rad, 0.02);
+  // Lockstep makes the run exact, so the known truth can be asked for closely.
+  EXPECT_LT(r.train_mae_rad, 0.002);
   EXPECT_NEAR(alpha, truth.torque_constant_nm_per_a / truth.resistance_ohm,
-              0.1 * truth.torque_constant_nm_per_a / truth.resistance_ohm);
+              0.02 * truth.torque_constant_nm_per_a / truth.resistance_ohm);
+  EXPECT_NEAR(r.parameter("armature_kg_m2").value, truth.armature_kg_m2,
+              0.05 * truth.armature_kg_m2);
 }
 
 TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {

@@ -9,6 +9,7 @@
 
 #include "smc/deploy/stop_reason.h"
 #include "smc/deploy/stopped_error.h"
+#include "smc/dxl/transport.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
@@ -44,8 +45,10 @@ struct RecordSummary {
 // excitation's start). The options and the excitation they make (joints, limits) are checked
 // before the port is opened: smc::InputError naming the option. Errors before any motion
 // throw std::runtime_error naming the servo; an error once torque is being switched on throws
-// StoppedError after turning torque off and disarming the watchdog of every servo.
+// StoppedError after turning torque off and disarming the watchdog of every servo. With
+// `transport` (which must outlive the call) it talks through that instead of opening the
+// port, on its clock: a dxl::SimulatedLine makes the recording lockstep (tests).
 RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& options,
-                         const std::atomic<bool>& stop);
+                         const std::atomic<bool>& stop, dxl::Transport* transport = nullptr);
 
 }  // namespace smc::deploy
