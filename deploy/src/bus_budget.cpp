@@ -95,16 +95,15 @@ std::string latency_timer_advice(const std::string& port, double latency_s) {
 }
 
 BusBudget check_period_fits(const std::string& port, int baud,
-                            const std::vector<int>& return_delay_us, double period_s,
-                            std::vector<std::string>& warnings) {
-  const std::optional<double> latency = usb_latency_timer_s(port);
-  const BusBudget budget = period_budget(baud, return_delay_us, latency.value_or(0.0));
-  const bool slow_adapter = latency && *latency > 0.001;
+                            const std::vector<int>& return_delay_us, double usb_latency_s,
+                            double period_s, std::vector<std::string>& warnings) {
+  const BusBudget budget = period_budget(baud, return_delay_us, usb_latency_s);
+  const bool slow_adapter = usb_latency_s > 0.001;
   if (const auto refusal = budget_refusal(budget, period_s)) {
-    throw std::runtime_error(*refusal +
-                             (slow_adapter ? ". " + latency_timer_advice(port, *latency) : ""));
+    throw std::runtime_error(
+        *refusal + (slow_adapter ? ". " + latency_timer_advice(port, usb_latency_s) : ""));
   }
-  if (slow_adapter) warnings.push_back(latency_timer_advice(port, *latency));
+  if (slow_adapter) warnings.push_back(latency_timer_advice(port, usb_latency_s));
   return budget;
 }
 

@@ -8,7 +8,6 @@
 #include <stdexcept>
 
 #include "smc/common/error.h"
-#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/plant/recorder.h"
@@ -82,11 +81,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   ServoBus& servos = *bus;
   servos.check();
   std::vector<std::string> warnings;
-  {  // one sample period must fit on the line (bus_budget.h)
-    std::vector<int> delays;
-    for (const ServoSettings& st : servos.settings()) delays.push_back(st.return_delay_us);
-    check_period_fits(o.port, servos.transport().baud(), delays, o.sample_period_s, warnings);
-  }
+  servos.check_period_fits(o.sample_period_s, warnings);  // one sample period on the line
   {  // every goal written is the excitation (or the move to home): inside the servos' range
     plant::JointVectord lowest, highest;
     excitation->bounds(0.001, lowest, highest);

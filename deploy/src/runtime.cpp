@@ -11,7 +11,6 @@
 #include "smc/control/control_loop.h"
 #include "smc/control/controller.h"
 #include "smc/control/converter.h"
-#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/servo_bus.h"
 #include "smc/plant/trajectory.h"
 
@@ -203,12 +202,8 @@ void Runtime::start() {
   m.servos = m.transport ? std::make_unique<ServoBus>(*m.transport, m.options.port, m.robot)
                          : std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
   m.servos->check();  // throws before anything moves
-  {                   // the period must fit on the line (docs/deploy.md, "Bus timing")
-    std::vector<int> delays;
-    for (const ServoSettings& st : m.servos->settings()) delays.push_back(st.return_delay_us);
-    m.sum.bus_budget = check_period_fits(m.options.port, m.servos->transport().baud(), delays,
-                                         m.period_s, m.sum.warnings);
-  }
+  // The period must fit on the line (docs/deploy.md, "Bus timing").
+  m.sum.bus_budget = m.servos->check_period_fits(m.period_s, m.sum.warnings);
   // Every goal the loop can write must be one the firmware accepts: the joint limits (the
   // loop clamps goals to them) inside each servo's goal range, or for a joint without limits
   // the trajectory's extent.

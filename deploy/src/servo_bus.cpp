@@ -8,7 +8,6 @@
 #include <stdexcept>
 
 #include "smc/common/error.h"
-#include "smc/deploy/bus_budget.h"
 #include "smc/dxl/serial_port.h"
 
 namespace smc::deploy {
@@ -54,7 +53,8 @@ ServoBus::ServoBus(std::unique_ptr<dxl::SerialPort> owned, const std::string& po
   baud_ = port_->baud();
   // An adapter that holds replies for its latency timer: the time-outs wait for it (the bus
   // budget refuses a period it does not leave room for).
-  bus_.set_reply_delays(508e-6, usb_latency_timer_s(port).value_or(0.0));
+  usb_latency_s_ = usb_latency_timer_s(port).value_or(0.0);
+  bus_.set_reply_delays(508e-6, usb_latency_s_);
   for (int j = 0; j < robot.arm.dof(); ++j) {
     ids_.push_back(static_cast<std::uint8_t>(robot.servos[j].bus_id));
     names_.push_back(robot.arm.joints[j].name);
@@ -143,7 +143,13 @@ void ServoBus::check() {
   // From now on the time-outs wait for the Return Delay Times the servos actually have.
   int longest_us = 0;
   for (const ServoSettings& st : settings_) longest_us = std::max(longest_us, st.return_delay_us);
-  bus_.set_reply_delays(1e-6 * longest_us, usb_latency_timer_s(port_name_).value_or(0.0));
+  bus_.set_reply_delays(1e-6 * longest_us, usb_latency_s_);
+}
+
+BusBudget ServoBus::check_period_fits(double period_s, std::vector<std::string>& warnings) const {
+  std::vector<int> delays;
+  for (const ServoSettings& st : settings_) delays.push_back(st.return_delay_us);
+  return deploy::check_period_fits(port_name_, baud_, delays, usb_latency_s_, period_s, warnings);
 }
 
 void ServoBus::check_range(int j, double lowest_rad, double highest_rad) const {

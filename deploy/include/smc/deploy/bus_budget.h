@@ -53,13 +53,13 @@ std::optional<double> usb_latency_timer_s(const std::string& port);
 // What to tell a user whose adapter's latency timer is above 1 ms: the command that sets it.
 std::string latency_timer_advice(const std::string& port, double latency_s);
 
-// The check the runtime and the recorder make after reading the servos' settings: the budget
-// of a period on `port` at `baud` (the adapter's latency timer read from sysfs); throws
-// std::runtime_error with budget_refusal's sentence (and the latency advice) when it does not
-// fit `period_s`; otherwise returns it, appending the latency advice to `warnings` when the
-// timer is above 1 ms.
+// The check made after reading the servos' settings (ServoBus::check_period_fits): the budget
+// of a period on `port` at `baud` with the adapter's latency timer `usb_latency_s` (0: none);
+// throws std::runtime_error with budget_refusal's sentence (and the latency advice) when it
+// does not fit `period_s`; otherwise returns it, appending the latency advice to `warnings`
+// when the timer is above 1 ms.
 BusBudget check_period_fits(const std::string& port, int baud,
-                            const std::vector<int>& return_delay_us, double period_s,
-                            std::vector<std::string>& warnings);
+                            const std::vector<int>& return_delay_us, double usb_latency_s,
+                            double period_s, std::vector<std::string>& warnings);
 
 }  // namespace smc::deploy

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "smc/deploy/bus_budget.h"
 #include "smc/deploy/stopped_error.h"
 #include "smc/dxl/bus_client.h"
 #include "smc/plant/log.h"
@@ -51,6 +52,10 @@ class ServoBus {
   // values) a joint whose positions lowest_rad..highest_rad map outside its servo's goal range.
   void check_range(int joint, double lowest_rad, double highest_rad) const;
   const std::vector<ServoSettings>& settings() const { return settings_; }
+  // After check(): the bus budget of one period of `period_s` with these servos' Return Delay
+  // Times and the adapter's latency timer (bus_budget.h: check_period_fits, which throws
+  // std::runtime_error when it does not fit and appends advice to `warnings`).
+  BusBudget check_period_fits(double period_s, std::vector<std::string>& warnings) const;
   // Torque off, firmware P/I/D gains from the robot file, watchdog off.
   void configure();
   // Goal = present position, torque on, watchdog armed (×20 ms, 0 = off).
@@ -95,6 +100,7 @@ class ServoBus {
   std::vector<std::uint8_t> ids_;
   std::vector<std::string> names_;
   std::vector<ServoSettings> settings_;  // per servo, read by check()
+  double usb_latency_s_ = 0.0;  // the adapter's latency timer (sysfs), read once at opening
   long clamped_goals_ = 0;
   std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
   dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
