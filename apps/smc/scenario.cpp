@@ -126,19 +126,7 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
 std::unique_ptr<plant::Trajectory> build_trajectory(const TrajectoryArgs& a,
                                                     const plant::RobotDescription& robot) {
   std::unique_ptr<plant::Trajectory> trajectory = make_trajectory(a, robot);
-  const int n = robot.arm.dof();
-  if (trajectory->dof() != n) {
-    throw InputError("--trajectory", "",
-                     fmt::format("{} joints, the robot has {}", trajectory->dof(), n));
-  }
-  // A goal or reference beyond the joint limits is refused before anything moves.
-  if (const auto v = plant::find_limit_violation(*trajectory, robot.arm)) {
-    const auto& joint = robot.arm.joints[static_cast<size_t>(v->joint)];
-    throw InputError("--trajectory", joint.name,
-                     fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
-                                 "[{:.3f}, {:.3f}] rad",
-                                 v->lowest_rad, v->highest_rad, joint.lower_rad, joint.upper_rad));
-  }
+  plant::check_trajectory_fits(*trajectory, robot.arm, "--trajectory");
   return trajectory;
 }
 

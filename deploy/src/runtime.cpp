@@ -155,18 +155,7 @@ Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& 
                                                   guard_options);
   if (m.options.trajectory) {
     m.path = m.options.trajectory;
-    if (m.path->dof() != m.n) {
-      throw InputError(
-          "--trajectory", "",
-          fmt::format("{} joints, the robot {} has {}", m.path->dof(), robot.name, m.n));
-    }
-    if (const auto v = plant::find_limit_violation(*m.path, robot.arm)) {
-      const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
-      throw InputError("--trajectory", jt.name,
-                       fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
-                                   "[{:.3f}, {:.3f}] rad",
-                                   v->lowest_rad, v->highest_rad, jt.lower_rad, jt.upper_rad));
-    }
+    plant::check_trajectory_fits(*m.path, robot.arm, "--trajectory");
   } else {
     m.path = make_deploy_sine(robot, m.options);
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "smc/common/error.h"
 #include "smc/plant/trajectory.h"
 
 namespace smc::plant {
@@ -59,6 +60,21 @@ std::vector<double> excitation_amplitudes(const ArmModel& arm, double amplitude_
     }
   }
   return amplitude;
+}
+
+void check_trajectory_fits(const Trajectory& trajectory, const ArmModel& arm,
+                           const std::string& option) {
+  if (trajectory.dof() != arm.dof()) {
+    throw InputError(option, "",
+                     fmt::format("{} joints, the robot has {}", trajectory.dof(), arm.dof()));
+  }
+  if (const auto v = find_limit_violation(trajectory, arm)) {
+    const ArmJoint& joint = arm.joints[static_cast<size_t>(v->joint)];
+    throw InputError(option, joint.name,
+                     fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
+                                 "[{:.3f}, {:.3f}] rad",
+                                 v->lowest_rad, v->highest_rad, joint.lower_rad, joint.upper_rad));
+  }
 }
 
 std::optional<LimitViolation> find_limit_violation(const Trajectory& trajectory,

@@ -112,4 +112,10 @@ struct LimitViolation {
 std::optional<LimitViolation> find_limit_violation(const Trajectory& trajectory,
                                                    const ArmModel& arm, double dt_s = 0.001);
 
+// Refuses a reference that does not fit the arm, before anything moves: smc::InputError naming
+// `option` ("--trajectory: 2 joints, the robot has 3"; "--trajectory: elbow: spans [0.000,
+// 2.600] rad, beyond the joint limits [-2.500, 2.500] rad").
+void check_trajectory_fits(const Trajectory& trajectory, const ArmModel& arm,
+                           const std::string& option);
+
 }  // namespace smc::plant
