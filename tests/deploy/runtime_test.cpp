@@ -78,6 +78,25 @@ struct Bench {
   std::thread server;
 };
 
+// Lockstep: a virtual bus and the runtime (or the recorder) on one simulated clock
+// (dxl::SimulatedLine at 1 Mbps): deterministic, independent of the machine's load. The
+// plant has no bus latency of its own: the line is the latency.
+struct LockstepBench {
+  explicit LockstepBench(const plant::RobotDescription& robot,
+                         dxl::VirtualBusOptions bus_options = {})
+      : model(robot,
+              [] {
+                plant::PlantOptions o;
+                o.bus_latency_s = 0.0;
+                return o;
+              }()),
+        bus(model, bus_options),
+        line(bus, 1000000) {}
+  plant::PlantModel model;
+  dxl::VirtualBus bus;
+  dxl::SimulatedLine line;
+};
+
 // A shared machine can miss a few real-time deadlines in a row; the tests that are not about
 // faults give the runtime a wide budget so that scheduling does not stop them.
 DeployOptions options(const std::string& port, double duration, int timeout_budget = 25) {
@@ -114,13 +133,8 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
   // Lockstep: the runtime and the virtual bus on one simulated clock (dxl::SimulatedLine), so
   // that the run does not depend on the machine's load and repeats exactly.
   auto lockstep = [&] {
-    const plant::PlantModel model(robot, [] {
-      plant::PlantOptions o;
-      o.bus_latency_s = 0.0;  // the line is the latency
-      return o;
-    }());
-    dxl::VirtualBus bus(model, {});
-    dxl::SimulatedLine line(bus, 1000000);
+    LockstepBench bench(robot);
+    dxl::SimulatedLine& line = bench.line;
     const std::atomic<bool> stop{false};
     return run_deploy(gains, robot, options("lockstep", 5.0), stop, &line);
   };
@@ -412,13 +426,8 @@ TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
   // Lockstep (the recorder on the virtual bus's simulated clock): it failed once on a machine at
   // load 7 when it ran on the wall clock, whose stalls are not the servo's behaviour.
   for (const char* excitation : {"multisine", "steps"}) {
-    const plant::PlantModel model(robot, [] {
-      plant::PlantOptions po;
-      po.bus_latency_s = 0.0;
-      return po;
-    }());
-    dxl::VirtualBus bus(model, {});
-    dxl::SimulatedLine line(bus, 1000000);
+    LockstepBench bench(robot);
+    dxl::SimulatedLine& line = bench.line;
     RecorderOptions o;
     o.port = "lockstep";
     o.excitation = excitation;
@@ -604,13 +613,9 @@ TEST(ReferenceStream, ReadsWholeSamplesInOrderWhileAnotherThreadPushes) {
 TEST(Deploy, FollowsAReferenceStreamFedEveryPeriod) {
   const control::GainFile gains = control::load_gain_file(kGains);
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  const plant::PlantModel model(robot, [] {
-    plant::PlantOptions o;
-    o.bus_latency_s = 0.0;
-    return o;
-  }());
-  dxl::VirtualBus bus(model, {});
-  dxl::SimulatedLine line(bus, 1000000);
+  LockstepBench bench(robot);
+  dxl::VirtualBus& bus = bench.bus;
+  dxl::SimulatedLine& line = bench.line;
   plant::JointVectord home(3);
   for (int j = 0; j < 3; ++j) home[j] = robot.home_rad[static_cast<size_t>(j)];
   auto stream = std::make_shared<ReferenceStream>(robot.arm, home, 3.0);
@@ -645,13 +650,9 @@ TEST(Deploy, FollowsAReferenceStreamFedEveryPeriod) {
 TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
   const control::GainFile gains = control::load_gain_file(kGains);
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  const plant::PlantModel model(robot, [] {
-    plant::PlantOptions o;
-    o.bus_latency_s = 0.0;
-    return o;
-  }());
-  dxl::VirtualBus bus(model, {});
-  dxl::SimulatedLine line(bus, 1000000);
+  LockstepBench bench(robot);
+  dxl::VirtualBus& bus = bench.bus;
+  dxl::SimulatedLine& line = bench.line;
   std::vector<double> a = robot.home_rad, b = robot.home_rad;
   a[0] += 0.3;
   b[2] -= 0.4;
@@ -689,15 +690,10 @@ namespace {
 // the deadline the last servo's reply missed it every time).
 TEST(ServoBus, SyncReadWaitsForEveryServosReturnDelay) {
   const plant::RobotDescription robot = plant::load_robot("arm6");
-  const plant::PlantModel model(robot, [] {
-    plant::PlantOptions o;
-    o.bus_latency_s = 0.0;
-    return o;
-  }());
   dxl::VirtualBusOptions slow_servos;
   slow_servos.return_delay_us = 508;
-  dxl::VirtualBus bus(model, slow_servos);
-  dxl::SimulatedLine line(bus, 1000000);
+  LockstepBench bench(robot, slow_servos);
+  dxl::SimulatedLine& line = bench.line;
   ServoBus servos(line, "lockstep", robot);
   servos.check();
   for (const ServoSettings& st : servos.settings()) EXPECT_EQ(st.return_delay_us, 508);
