@@ -13,6 +13,7 @@
 #include <random>
 #include <thread>
 
+#include "benches.h"
 #include "smc/common/error.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
@@ -58,33 +59,10 @@ const std::string kUncalibratedJoints =
     "  elbow: {servo: XM430-W350, id: 3}\n";
 
 // The virtual bus on a pseudo-terminal, serving `robot` in real time.
-struct Bench {
+struct Bench : test::PtyBench {
   explicit Bench(const plant::RobotDescription& robot,
                  const std::function<void(dxl::VirtualBus&)>& prepare = {})
-      : model(robot,
-              [] {
-                plant::PlantOptions o;
-                o.bus_latency_s = 0.0;
-                return o;
-              }()),
-        bus(model, {}),
-        pty(dxl::open_pty()) {
-    if (prepare) prepare(bus);
-    server = std::thread([this] { bus.serve(pty.master_fd, stop); });
-  }
-  ~Bench() {
-    halt();
-    ::close(pty.master_fd);
-  }
-  void halt() {
-    stop = true;
-    if (server.joinable()) server.join();
-  }
-  plant::PlantModel model;
-  dxl::VirtualBus bus;
-  dxl::Pty pty;
-  std::atomic<bool> stop{false};
-  std::thread server;
+      : PtyBench(robot, {}, prepare) {}
 };
 
 void send(dxl::VirtualBus& bus, const dxl::Bytes& instruction) {
