@@ -77,6 +77,34 @@ std::unique_ptr<plant::Trajectory> make_deploy_sine(const plant::RobotDescriptio
   return sine;
 }
 
+}  // namespace
+
+JointVectord check_start_posture(const plant::RobotDescription& robot, const JointVectord& q) {
+  std::string problems;
+  JointVectord hold = q;
+  for (int j = 0; j < q.size(); ++j) {
+    const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
+    const double beyond = std::max(q[j] - jt.upper_rad, jt.lower_rad - q[j]);
+    if (beyond > kStartBeyondLimitRad) {
+      problems += fmt::format(
+          "\n  joint {} (servo ID {}) reads {:.3f} rad, {:.3f} rad beyond its "
+          "limits {:.3f}..{:.3f} rad",
+          jt.name, robot.servos[static_cast<size_t>(j)].bus_id, q[j], beyond, jt.lower_rad,
+          jt.upper_rad);
+    }
+    hold[j] = std::clamp(q[j], jt.lower_rad, jt.upper_rad);
+  }
+  if (!problems.empty()) {
+    throw std::runtime_error(
+        "the arm stands outside its joint limits (torque is off, nothing moved):" + problems +
+        "\nmove it inside them by hand and start again (or, if the robot file's limits are "
+        "wrong, correct them: docs/robot-files.md)");
+  }
+  return hold;
+}
+
+namespace {
+
 constexpr double kMoveS = 2.0;  // the quintic from where the arm is to the reference's start [s]
 
 }  // namespace
@@ -217,20 +245,25 @@ void Runtime::start() {
     if (attempt == 9) throw std::runtime_error("a servo does not report its position");
   }
   const JointVectord q = m.state.position_rad, qd = m.state.velocity_rad_s;
+  // The arm must stand within its joint limits before torque goes on: the loop clamps every
+  // goal into them, so an arm further out would be pulled in by a step. Within
+  // kStartBeyondLimitRad (a few ticks: resting on an end stop at the limit, read in whole
+  // ticks) the hold goal and the move start from the nearest posture inside.
+  const JointVectord hold = check_start_posture(m.robot, q);
   m.torque_guard = std::make_unique<TorqueGuard>(*m.servos);
   try {
-    m.servos->start(q, m.options.watchdog_20ms);
+    m.servos->start(hold, m.options.watchdog_20ms);
     plant::TrajectorySample start;
     m.path->sample(0.0, start);
     m.move = plant::make_quintic(
-        {{std::vector<double>(q.data(), q.data() + q.size()),
+        {{std::vector<double>(hold.data(), hold.data() + hold.size()),
           std::vector<double>(start.position_rad.data(), start.position_rad.data() + m.n)},
          kMoveS});
     m.loop->reset(q, qd);
     m.reading.position_rad = q;
     m.reading.velocity_rad_s = qd;
     m.sample_reference(0.0);
-    m.command.goal_rad = q;
+    m.command.goal_rad = hold;
     m.sum.stop_reason = StopReason::kCompleted;
     m.running = true;
     m.t0_s = m.last_s = m.servos->transport().now_s();

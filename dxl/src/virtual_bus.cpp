@@ -130,7 +130,16 @@ void VirtualBusOptions::validate() const {
 }
 
 VirtualBus::VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& options)
-    : model_(&model), plant_(model), options_(options), rng_(options.seed) {
+    : model_(model.robot(),
+             [&model] {
+               plant::PlantOptions o = model.options();
+               o.end_stops = true;
+               o.bus_latency_s = 0.0;
+               return o;
+             }()),
+      plant_(model_),
+      options_(options),
+      rng_(options.seed) {
   options_.validate();
   const auto& robot = model.robot();
   if (options_.overload_joint >= robot.arm.dof()) {
@@ -142,6 +151,26 @@ VirtualBus::VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& 
   }
   if (options_.silent_joint >= robot.arm.dof()) {
     throw std::invalid_argument("virtual bus: silent_joint beyond the arm's joints");
+  }
+  if (!options_.initial_position_rad.empty()) {
+    const int n = robot.arm.dof();
+    if (static_cast<int>(options_.initial_position_rad.size()) != n) {
+      throw std::invalid_argument(
+          fmt::format("virtual bus: initial_position_rad has {} values for {} joints",
+                      options_.initial_position_rad.size(), n));
+    }
+    plant::JointVectord q0(n);
+    for (int j = 0; j < n; ++j) {
+      const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
+      q0[j] = options_.initial_position_rad[static_cast<size_t>(j)];
+      if (!(q0[j] >= jt.lower_rad && q0[j] <= jt.upper_rad)) {
+        throw std::invalid_argument(fmt::format(
+            "virtual bus: initial_position_rad[{}] = {} rad is outside joint {}'s limits "
+            "{}..{} rad (its end stops)",
+            j, q0[j], jt.name, jt.lower_rad, jt.upper_rad));
+      }
+    }
+    plant_.reset(q0, plant::JointVectord::Zero(n));
   }
   stats_.refused_goal_writes.assign(static_cast<size_t>(robot.arm.dof()), 0);
   for (int j = 0; j < robot.arm.dof(); ++j) {
@@ -230,7 +259,7 @@ void VirtualBus::reset_ram(Servo& s) {
   s.registered.clear();
   s.turn_offset_ticks = 0;
   {
-    const plant::JointServo& js = model_->robot().servos[static_cast<size_t>(s.joint)];
+    const plant::JointServo& js = model_.robot().servos[static_cast<size_t>(s.joint)];
     const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
     const auto present =
         static_cast<std::int32_t>(js.ticks_of(plant_.measurement().position_rad[s.joint]) + homing);
@@ -242,7 +271,7 @@ void VirtualBus::reset_ram(Servo& s) {
 void VirtualBus::advance_to(double t) {
   plant::JointVectord goal = plant_.goal_rad();
   for (Servo& s : servos_) {
-    const plant::JointServo& js = model_->robot().servos[s.joint];
+    const plant::JointServo& js = model_.robot().servos[s.joint];
     const bool torque = s.table[kTorqueEnable.address] != 0;
     const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
     const auto ticks = static_cast<std::int32_t>(get(s, kGoalPosition.address, 4));
@@ -256,7 +285,7 @@ void VirtualBus::advance_to(double t) {
   const plant::Measurement& m = plant_.measurement();
   for (Servo& s : servos_) {
     const int j = s.joint;
-    const plant::JointServo& js = model_->robot().servos[j];
+    const plant::JointServo& js = model_.robot().servos[j];
     const plant::ServoModel& sm = js.servo;
     // The overload the options inject: latched, torque off, until a reboot.
     if (j == options_.overload_joint && plant_.time_s() >= options_.overload_at_s &&
@@ -754,7 +783,7 @@ std::string VirtualBus::stats_json() const {
   j["packets_by_instruction"] = stats_.packets_by_instruction;
   j["errors_by_kind"] = stats_.errors_by_kind;
   nlohmann::json refused = nlohmann::json::object();
-  const auto& robot = model_->robot();
+  const auto& robot = model_.robot();
   for (size_t k = 0; k < stats_.refused_goal_writes.size(); ++k)
     refused[robot.arm.joints[k].name] = stats_.refused_goal_writes[k];
   j["refused_goal_writes"] = refused;

@@ -4,9 +4,12 @@
 #include <LinearMath/btAlignedObjectArray.h>
 #include <fmt/format.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -283,6 +286,89 @@ void Plant::refresh_inverse_mass(const JointVectord& q) noexcept {
   inverse_mass_q_ = q;
 }
 
+// A joint past one of its limits and still moving outwards hits the end stop: the joint-space
+// impulse p on the set S of such joints that leaves them at rest, A_SS p = −v_S (A the inverse
+// mass matrix, so the other joints feel the reaction through A_{·S} p), and the joint is put
+// back on its limit (so is one that crossed it within the step and turned back). A stop only
+// pushes: a joint whose impulse would pull it onto its stop leaves S, and joints the reaction
+// drives into a stop join it; the impulse is solved again (at most 2n rounds). An inelastic impact
+// takes kinetic energy away and adds none.
+void Plant::apply_end_stops(const JointVectord& q0, JointVectord& q, JointVectord& v) noexcept {
+  const int n = model_->dof();
+  const auto& joints = model_->arm().joints;
+  // On a stop: beyond it now, or resting on it at the start of the step (end_stop_contact).
+  auto at_upper = [&](int i) {
+    return q[i] >= joints[static_cast<size_t>(i)].upper_rad ||
+           q0[i] >= joints[static_cast<size_t>(i)].upper_rad;
+  };
+  auto at_lower = [&](int i) {
+    return q[i] <= joints[static_cast<size_t>(i)].lower_rad ||
+           q0[i] <= joints[static_cast<size_t>(i)].lower_rad;
+  };
+  auto outwards = [&](int i, const JointVectord& vel) {
+    return (at_upper(i) && vel[i] > 0.0) || (at_lower(i) && vel[i] < 0.0);
+  };
+  auto clamp_to_limits = [&](JointVectord& x) {
+    for (int i = 0; i < n; ++i) {
+      const auto& jt = joints[static_cast<size_t>(i)];
+      x[i] = std::clamp(x[i], jt.lower_rad, jt.upper_rad);
+    }
+  };
+  Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxJoints, 1> stopped(n);
+  bool any = false;
+  for (int i = 0; i < n; ++i) any |= stopped[i] = outwards(i, v);
+  if (!any) {
+    clamp_to_limits(q);  // a joint that crossed its limit within the step and turned back
+    return;
+  }
+  if ((q - inverse_mass_q_).cwiseAbs().maxCoeff() > kInverseMassRefreshRad) {
+    JointVectord acc;
+    bullet_acceleration(q, v, nullptr, acc);  // Bullet's factorisation at q
+    refresh_inverse_mass(q);
+  }
+  const JointMatrixd& a = bullet_->inverse_mass;
+  const JointVectord v_free = v;
+  JointVectord impulse = JointVectord::Zero(n);
+  for (int round = 0; round < 2 * n; ++round) {
+    std::array<int, kMaxJoints> idx{};
+    int k = 0;
+    for (int i = 0; i < n; ++i)
+      if (stopped[i]) idx[static_cast<size_t>(k++)] = i;
+    v = v_free;
+    impulse.setZero();
+    if (k > 0) {
+      JointMatrixd a_ss(k, k);
+      JointVectord rhs(k);
+      for (int r = 0; r < k; ++r) {
+        rhs[r] = -v_free[idx[static_cast<size_t>(r)]];
+        for (int c = 0; c < k; ++c)
+          a_ss(r, c) = a(idx[static_cast<size_t>(r)], idx[static_cast<size_t>(c)]);
+      }
+      const JointVectord p = a_ss.ldlt().solve(rhs);
+      for (int c = 0; c < k; ++c) impulse[idx[static_cast<size_t>(c)]] = p[c];
+      v += a * impulse;
+      for (int c = 0; c < k; ++c) v[idx[static_cast<size_t>(c)]] = 0.0;  // exactly at rest
+    }
+    bool changed = false;
+    for (int i = 0; i < n; ++i) {
+      if (stopped[i] && ((at_upper(i) && impulse[i] > 0.0) || (at_lower(i) && impulse[i] < 0.0))) {
+        stopped[i] = false;  // the stop would have to pull
+        changed = true;
+      } else if (!stopped[i] && outwards(i, v)) {
+        stopped[i] = true;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  for (int i = 0; i < n; ++i) {  // held on the stop it pushes against
+    if (!stopped[i]) continue;
+    const auto& jt = joints[static_cast<size_t>(i)];
+    q[i] = at_upper(i) ? jt.upper_rad : jt.lower_rad;
+  }
+  clamp_to_limits(q);
+}
+
 void Plant::set_bullet_state(const JointVectord& q, const JointVectord& qd) noexcept {
   btMultiBody& body = *bullet_->body;
   for (int i = 0; i < model_->dof(); ++i) {
@@ -372,19 +458,39 @@ void Plant::step() noexcept {
   if (implicit) {
     JointVectord impulse;
     Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxJoints, 1> stuck;
-    solve_dry_friction(b.inverse_mass, v, limit, impulse, stuck);
+    // A joint driven into its end stop is held there in the same solve (an unbounded impulse
+    // at rest), so that stiction elsewhere sees the stop's reaction; its friction share is
+    // what its bound allows.
+    JointVectord solve_limit = limit;
+    std::array<double, kMaxJoints> stop_rad;  // the stop a joint is held on, NaN: none
+    stop_rad.fill(std::numeric_limits<double>::quiet_NaN());
+    if (m.options().end_stops) {
+      const auto& joints = m.arm().joints;
+      for (int i = 0; i < n; ++i) {
+        const auto& jt = joints[static_cast<size_t>(i)];
+        if (std::max(q[i], q0[i]) >= jt.upper_rad && v[i] > 0.0)
+          stop_rad[static_cast<size_t>(i)] = jt.upper_rad;
+        if (std::min(q[i], q0[i]) <= jt.lower_rad && v[i] < 0.0)
+          stop_rad[static_cast<size_t>(i)] = jt.lower_rad;
+        if (!std::isnan(stop_rad[static_cast<size_t>(i)]))
+          solve_limit[i] = std::numeric_limits<double>::infinity();
+      }
+    }
+    solve_dry_friction(b.inverse_mass, v, solve_limit, impulse, stuck);
     const JointVectord dv = b.inverse_mass * impulse;
     v += dv;
     // Heun: the impulse acts uniformly over the step; Euler: positions follow the new velocity.
     q += (m.options().integrator == Integrator::kHeun ? 0.5 : 1.0) * dt * dv;
     for (int i = 0; i < n; ++i) {
-      friction_torque_[i] += impulse[i] / dt;
-      if (stuck[i]) {  // held by stiction: exactly at rest, no creep
+      friction_torque_[i] += std::clamp(impulse[i], -limit[i], limit[i]) / dt;
+      if (stuck[i]) {  // held by stiction (or its end stop): exactly at rest, no creep
         v[i] = 0.0;
-        q[i] = q0[i];
+        q[i] =
+            std::isnan(stop_rad[static_cast<size_t>(i)]) ? q0[i] : stop_rad[static_cast<size_t>(i)];
       }
     }
   }
+  if (m.options().end_stops) apply_end_stops(q0, q, v);
   for (int i = 0; i < n; ++i) {
     const ServoModel& s = m.robot().servos[i].servo;
     motor_torque_[i] =

@@ -616,6 +616,48 @@ TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
   }
 }
 
+// An arm left beyond its joint limits (the robot file's limits tighter than the arm's end
+// stops) is refused before torque goes on, naming the joint; within a few ticks of a limit it
+// starts from the nearest posture inside, and no goal is clamped.
+TEST(Deploy, RefusesToStartWithTheArmOutsideItsLimits) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription bus_robot = plant::load_robot("cool3");
+  plant::RobotDescription robot = bus_robot;  // what the runtime is told: the shoulder ±0.5
+  auto& shoulder = robot.arm.joints[1];
+  shoulder.lower_rad = robot.home_rad[1] - 0.5;
+  shoulder.upper_rad = robot.home_rad[1] + 0.5;
+  const std::atomic<bool> stop{false};
+  {
+    dxl::VirtualBusOptions o;
+    o.initial_position_rad = bus_robot.home_rad;
+    o.initial_position_rad[1] += 1.0;  // 0.5 rad beyond the runtime's limit
+    LockstepBench bench(bus_robot, o);
+    try {
+      run_deploy(gains, robot, options("lockstep", 1.0), stop, &bench.line);
+      FAIL();
+    } catch (const std::runtime_error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("outside its joint limits (torque is off, nothing moved)"),
+                std::string::npos)
+          << m;
+      EXPECT_NE(m.find("joint shoulder (servo ID 2) reads"), std::string::npos) << m;
+      EXPECT_EQ(m.find("base_yaw"), std::string::npos) << m;  // only the joint outside
+    }
+    bench.bus.advance_to(bench.bus.time_s() + 0.002);
+    for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
+  }
+  {  // resting on the limit, read a tick beyond: accepted, started from the limit
+    plant::JointVectord q(3);
+    for (int j = 0; j < 3; ++j) q[j] = robot.home_rad[j];
+    q[1] = shoulder.upper_rad + 0.0015;
+    const plant::JointVectord hold = check_start_posture(robot, q);
+    EXPECT_EQ(hold[1], shoulder.upper_rad);
+    EXPECT_EQ(hold[0], q[0]);
+    q[1] = shoulder.lower_rad - (kStartBeyondLimitRad + 1e-6);
+    EXPECT_THROW(check_start_posture(robot, q), std::runtime_error);
+  }
+}
+
 }  // namespace
 }  // namespace smc::deploy
 

@@ -248,3 +248,138 @@ INSTANTIATE_TEST_SUITE_P(Presets, FrictionDissipation,
 
 }  // namespace
 }  // namespace smc::plant
+
+namespace smc::plant {
+namespace {
+
+// The arm with torque off and narrow joint limits (±0.4 rad around home): gravity drives the
+// loaded joints onto their end stops.
+RobotDescription with_narrow_limits(const char* preset) {
+  RobotDescription robot = load_robot(preset);
+  for (int i = 0; i < robot.arm.dof(); ++i) {
+    auto& j = robot.arm.joints[static_cast<size_t>(i)];
+    j.lower_rad = robot.home_rad[i] - 0.4;
+    j.upper_rad = robot.home_rad[i] + 0.4;
+  }
+  return robot;
+}
+
+class EndStops : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(EndStops, AFallingArmStopsOnItsLimitsWithoutGainingEnergy) {
+  // Servos off, friction off: between impacts energy is conserved up to the integrator's
+  // error, each impact takes energy away, and the arm never passes a limit. The reference for
+  // the integrator's error is the same arm without stops (limits open).
+  PlantOptions o;
+  o.servos_enabled = false;
+  o.friction_enabled = false;
+  o.quantize = false;
+  o.end_stops = true;
+  const RobotDescription robot = with_narrow_limits(GetParam());
+  RobotDescription open_robot = robot;
+  for (auto& j : open_robot.arm.joints) {
+    j.lower_rad = -1e9;
+    j.upper_rad = 1e9;
+  }
+  std::mt19937_64 rng(7);
+  const JointVectord qd0 = test::random_vector(robot.arm.dof(), rng, 3.0);
+  struct Run {
+    double e0, e_end, worst_rise, worst_excess;
+    int impacts;
+  };
+  auto run = [&](const RobotDescription& r) {
+    const PlantModel model(r, o);
+    Plant plant(model);
+    JointVectord q0 = JointVectord::Zero(model.dof());
+    for (int i = 0; i < model.dof(); ++i) q0[i] = r.home_rad[i];
+    plant.reset(q0, qd0);
+    auto energy = [&] {
+      return kinetic_energy_j(model.arm(), plant.position_rad(), plant.velocity_rad_s()) +
+             potential_energy_j(model.arm(), plant.position_rad());
+    };
+    Run out{energy(), 0.0, 0.0, 0.0, 0};
+    while (plant.time_s() < 3.0) {
+      plant.step();
+      out.worst_rise = std::max(out.worst_rise, energy() - out.e0);
+      for (int i = 0; i < model.dof(); ++i) {
+        const auto& j = r.arm.joints[static_cast<size_t>(i)];
+        const double qi = plant.position_rad()[i];
+        out.worst_excess = std::max({out.worst_excess, qi - j.upper_rad, j.lower_rad - qi});
+        out.impacts += qi == j.upper_rad || qi == j.lower_rad;
+      }
+    }
+    out.e_end = energy();
+    return out;
+  };
+  const Run stops = run(robot), free = run(open_robot);
+  EXPECT_EQ(free.impacts, 0);
+  EXPECT_EQ(stops.worst_excess, 0.0);  // never beyond a limit
+  EXPECT_GT(stops.impacts, 0);
+  EXPECT_LT(stops.e_end, stops.e0 - 1e-3);  // the impacts took energy away [J]
+  // The energy never rises above its start by more than twice the free arm's integration
+  // error (or 0.1% of the start energy).
+  EXPECT_LT(stops.worst_rise, std::max(2.0 * free.worst_rise, 1e-3 * std::abs(stops.e0)))
+      << "free arm's worst rise " << free.worst_rise;
+}
+
+TEST_P(EndStops, MakeNoDifferenceInsideTheLimits) {
+  // The default posture, servos holding it: no joint reaches a limit (±3 rad around home), so
+  // the runs with and without end stops are identical bit for bit.
+  RobotDescription robot = load_robot(GetParam());
+  for (int i = 0; i < robot.arm.dof(); ++i) {
+    robot.arm.joints[static_cast<size_t>(i)].lower_rad = robot.home_rad[i] - 3.0;
+    robot.arm.joints[static_cast<size_t>(i)].upper_rad = robot.home_rad[i] + 3.0;
+  }
+  PlantOptions with, without;
+  with.end_stops = true;
+  const PlantModel m1(robot, with), m2(robot, without);
+  Plant a(m1), b(m2);
+  JointVectord goal = JointVectord::Zero(m1.dof());
+  for (int i = 0; i < m1.dof(); ++i) goal[i] = robot.home_rad[i] + 0.3;
+  a.set_goal_positions(goal);
+  b.set_goal_positions(goal);
+  a.advance_to(1.0);
+  b.advance_to(1.0);
+  EXPECT_EQ(a.position_rad(), b.position_rad());
+  EXPECT_EQ(a.velocity_rad_s(), b.velocity_rad_s());
+}
+
+class EndStopsUnderGravity : public EndStops {};
+
+TEST_P(EndStopsUnderGravity, AJointHeldAgainstItsStopRestsThere) {
+  // Torque off with friction: the arm falls and settles on its stops (or by stiction inside
+  // them). A joint pushed onto a stop is held exactly on it, at rest. The stops are solved as
+  // bilateral holds together with stiction, so the reaction they pass to joints without a
+  // gravity load (arm6's vertical axes) can leave those creeping at ~1e-5 rad/s — far below
+  // one tick (1.5 mrad) over the seconds an arm waits for the runtime; asserted here.
+  PlantOptions o;
+  o.end_stops = true;
+  const RobotDescription robot = with_narrow_limits(GetParam());
+  const PlantModel model(robot, o);
+  Plant plant(model);
+  for (int i = 0; i < model.dof(); ++i) plant.set_torque_enabled(i, false);
+  plant.advance_to(3.0);
+  const JointVectord q = plant.position_rad();
+  plant.advance_to(4.0);
+  int on_stop = 0;
+  for (int i = 0; i < model.dof(); ++i) {
+    const auto& j = robot.arm.joints[static_cast<size_t>(i)];
+    EXPECT_GE(q[i], j.lower_rad);
+    EXPECT_LE(q[i], j.upper_rad);
+    if (q[i] == j.lower_rad || q[i] == j.upper_rad) {
+      ++on_stop;
+      EXPECT_EQ(plant.position_rad()[i], q[i]) << "joint " << i << " left its stop";
+      EXPECT_EQ(plant.velocity_rad_s()[i], 0.0) << "joint " << i;
+    }
+    EXPECT_LT(std::abs(plant.position_rad()[i] - q[i]), 1e-4) << "joint " << i;
+    EXPECT_LT(std::abs(plant.velocity_rad_s()[i]), 1e-4) << "joint " << i;
+  }
+  EXPECT_GT(on_stop, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, EndStops, ::testing::Values("planar2", "cool3", "arm6"));
+// planar2 moves in a horizontal plane: nothing pushes it onto a stop.
+INSTANTIATE_TEST_SUITE_P(Presets, EndStopsUnderGravity, ::testing::Values("cool3", "arm6"));
+
+}  // namespace
+}  // namespace smc::plant

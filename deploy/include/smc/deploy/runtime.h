@@ -27,6 +27,15 @@ namespace smc::deploy {
 
 enum class OnStop { kHold, kTorqueOff };
 
+// How far beyond a joint limit a start-up reading may be [rad]: a few ticks (an arm resting on
+// an end stop at its limit, read in whole ticks).
+inline constexpr double kStartBeyondLimitRad = 0.02;
+// The posture to hold and move from at start-up: `q` (the servos' readings) clamped into the
+// joint limits; throws std::runtime_error naming every joint (and its servo) that reads more
+// than kStartBeyondLimitRad beyond its limits, before torque goes on.
+plant::JointVectord check_start_posture(const plant::RobotDescription& robot,
+                                        const plant::JointVectord& q);
+
 struct DeployOptions {
   std::string port;  // serial device (or the virtual bus link)
   int baud = 1000000;

@@ -42,6 +42,9 @@ struct VirtualBusOptions {
   double spike_duration_s = 0.002;  // ... for this long [s]
   double spike_rad = 0.5;
   std::uint64_t seed = 1;
+  // Where the arm is at power-up [rad] (one per joint, inside the joint limits); empty: the
+  // robot's home posture. It starts at rest with torque off.
+  std::vector<double> initial_position_rad;
   // How the servos were configured before this run (EEPROM survives power cycles). The
   // struct's defaults are the deployment's (docs/deploy.md: 1 Mbps, no return delay, set once
   // in Dynamixel Wizard); `smc virtual-bus` defaults to the factory's (57,600 bps, 500 µs).
@@ -54,8 +57,11 @@ struct VirtualBusOptions {
 
 class VirtualBus {
  public:
-  // The plant model must outlive the bus; its servos are the bus's, IDs from the robot file.
-  // Give the model bus_latency_s = 0: the serial line itself is the latency.
+  // The bus's arm is `model`'s robot and options (its servos are the bus's, IDs from the robot
+  // file) with two changes that make it stand for a real arm on a real line: mechanical end
+  // stops at the joint limits (PlantOptions::end_stops: with torque off the arm rests on them
+  // instead of swinging through), and no bus latency of the plant's own (the serial line is
+  // the latency).
   VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& options);
 
   // Moves the arm to plant time `t_s`, applying the goals and torque-enable written so far,
@@ -134,7 +140,7 @@ class VirtualBus {
   std::vector<std::uint16_t> write_targets_;
   std::vector<TouchedItem> write_items_;
 
-  const plant::PlantModel* model_;
+  const plant::PlantModel model_;  // (before plant_, which refers to it)
   plant::Plant plant_;
   VirtualBusOptions options_;
   std::vector<Servo> servos_;

@@ -35,6 +35,11 @@ struct PlantOptions {
   bool servos_enabled = true;         // false: no motor torque at all (bare dynamics, tests)
   bool friction_enabled = true;       // false: no joint friction (energy tests)
   bool quantize = true;               // firmware and host see whole ticks and velocity units
+  // Mechanical end stops at the robot file's joint limits: a joint that reaches one stops
+  // there (a perfectly inelastic impact) and rests against it while pushed. Off for the
+  // simulation runs (a reference stays inside the limits, find_limit_violation says when not);
+  // on for the virtual bus, whose arm stands for a real one with torque off (docs/plant.md).
+  bool end_stops = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -116,6 +121,7 @@ class Plant {
   void record_sample() noexcept;
   void set_bullet_state(const JointVectord& q, const JointVectord& qd) noexcept;
   void refresh_inverse_mass(const JointVectord& q) noexcept;
+  void apply_end_stops(const JointVectord& q0, JointVectord& q, JointVectord& v) noexcept;
   void bullet_acceleration(const JointVectord& q, const JointVectord& qd,
                            const JointVectord* dry_torque, JointVectord& acc) noexcept;
 
