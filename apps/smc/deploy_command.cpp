@@ -197,6 +197,9 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_option("--watchdog", args->options.watchdog_20ms, "Bus watchdog [×20 ms], 0 = off")
       ->capture_default_str();
   sub->add_option("--on-stop", args->on_stop, "hold | torque-off")->capture_default_str();
+  sub->add_flag("--fast-sync-read", args->options.fast_sync_read,
+                "Read the servos with Fast Sync Read (0x8A): one reply for all, shorter on the "
+                "line; needs firmware that has it (docs/deploy.md)");
   sub->add_option("--out", args->out, "Output directory")->capture_default_str();
   sub->add_option("--json", args->json, "Also write a JSON summary to this file");
   return [args] { return run_deploy_command(*args); };

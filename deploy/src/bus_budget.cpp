@@ -20,13 +20,20 @@ int status_bytes(int data_bytes) {
   return 11 + data_bytes;
 }
 
-BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s) {
+BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s,
+                        bool fast_sync_read) {
   BusBudget b;
   b.baud = baud;
   b.servos = static_cast<int>(return_delay_us.size());
-  b.bytes = sync_write_bytes(b.servos, 4) + sync_read_bytes(b.servos) + b.servos * status_bytes(12);
+  b.fast_sync_read = fast_sync_read;
+  const int replies = fast_sync_read ? 8 + b.servos * (12 + 4) : b.servos * status_bytes(12);
+  b.bytes = sync_write_bytes(b.servos, 4) + sync_read_bytes(b.servos) + replies;
   b.line_s = b.bytes * 10.0 / baud;
-  for (const int us : return_delay_us) b.return_delays_s += us * 1e-6;
+  if (fast_sync_read) {
+    if (!return_delay_us.empty()) b.return_delays_s = return_delay_us.front() * 1e-6;
+  } else {
+    for (const int us : return_delay_us) b.return_delays_s += us * 1e-6;
+  }
   b.usb_latency_s = usb_latency_s;
   b.total_s = b.line_s + b.return_delays_s + b.usb_latency_s;
   return b;
@@ -96,8 +103,9 @@ std::string latency_timer_advice(const std::string& port, double latency_s) {
 
 BusBudget check_period_fits(const std::string& port, int baud,
                             const std::vector<int>& return_delay_us, double usb_latency_s,
-                            double period_s, std::vector<std::string>& warnings) {
-  const BusBudget budget = period_budget(baud, return_delay_us, usb_latency_s);
+                            double period_s, std::vector<std::string>& warnings,
+                            bool fast_sync_read) {
+  const BusBudget budget = period_budget(baud, return_delay_us, usb_latency_s, fast_sync_read);
   const bool slow_adapter = usb_latency_s > 0.001;
   if (const auto refusal = budget_refusal(budget, period_s)) {
     throw std::runtime_error(

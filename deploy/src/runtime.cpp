@@ -218,6 +218,7 @@ void Runtime::start() {
   Impl& m = *impl_;
   m.servos = m.transport ? std::make_unique<ServoBus>(*m.transport, m.options.port, m.robot)
                          : std::make_unique<ServoBus>(m.options.port, m.options.baud, m.robot);
+  m.servos->set_fast_sync_read(m.options.fast_sync_read);
   m.servos->check();  // throws before anything moves
   // The period must fit on the line (docs/deploy.md, "Bus timing").
   m.sum.bus_budget = m.servos->check_period_fits(m.period_s, m.sum.warnings);
@@ -412,6 +413,7 @@ void to_json(nlohmann::json& j, const DeploySummary& s) {
                      {"goals_outside_limits", s.goals_outside_limits},
                      {"clamped_goals", s.clamped_goals},
                      {"bus_period_ms", 1e3 * s.bus_budget.total_s},
+                     {"fast_sync_read", s.bus_budget.fast_sync_read},
                      {"warnings", s.warnings},
                      {"log", s.log_path}};
 }
@@ -438,6 +440,7 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   j.at("goals_outside_limits").get_to(s.goals_outside_limits);
   s.clamped_goals = j.value("clamped_goals", 0L);  // summaries before these lack them
   s.bus_budget.total_s = 1e-3 * j.value("bus_period_ms", 0.0);
+  s.bus_budget.fast_sync_read = j.value("fast_sync_read", false);
   s.warnings = j.value("warnings", std::vector<std::string>());
   j.at("log").get_to(s.log_path);
 }

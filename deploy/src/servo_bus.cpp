@@ -149,7 +149,8 @@ void ServoBus::check() {
 BusBudget ServoBus::check_period_fits(double period_s, std::vector<std::string>& warnings) const {
   std::vector<int> delays;
   for (const ServoSettings& st : settings_) delays.push_back(st.return_delay_us);
-  return deploy::check_period_fits(port_name_, baud_, delays, usb_latency_s_, period_s, warnings);
+  return deploy::check_period_fits(port_name_, baud_, delays, usb_latency_s_, period_s, warnings,
+                                   fast_sync_read_);
 }
 
 void ServoBus::check_range(int j, double lowest_rad, double highest_rad) const {
@@ -222,7 +223,11 @@ void ServoBus::read(State& s) {
     s.position_rad = s.velocity_rad_s = s.duty = plant::JointVectord::Zero(n);
     s.missing.assign(n, 0);
   }
-  bus_.sync_read(x::kPresentPwm.address, 12, ids_, replies_);
+  if (fast_sync_read_) {
+    bus_.fast_sync_read(x::kPresentPwm.address, 12, ids_, replies_);
+  } else {
+    bus_.sync_read(x::kPresentPwm.address, 12, ids_, replies_);
+  }
   s.alert = false;
   for (int j = 0; j < n; ++j) {
     const dxl::SyncReply& reply = replies_[static_cast<size_t>(j)];

@@ -13,6 +13,7 @@ BusClient::BusClient(Transport& port, double margin_s)
     : port_(port), pending_(kPendingSlots), margin_s_(margin_s) {
   for (Packet& p : pending_) p.params.reserve(kParamsCapacity);
   scratch_.params.reserve(kParamsCapacity);
+  combined_.params.reserve(kMaxPacketLength);
   packet_.reserve(256);
   params_.reserve(256);
 }
@@ -88,6 +89,39 @@ void BusClient::sync_read(std::uint16_t address, std::uint16_t length,
   for (size_t i = 0; i < ids.size(); ++i) {
     replies[i].received = receive(ids[i], deadline, replies[i].packet);
   }
+}
+
+void BusClient::fast_sync_read(std::uint16_t address, std::uint16_t length,
+                               std::span<const std::uint8_t> ids, std::vector<SyncReply>& replies) {
+  fast_sync_read_into(packet_, params_, address, length, ids);
+  discard_stale();
+  port_.write_all(packet_);
+  const size_t reply_bytes = fast_sync_read_status_bytes(ids.size(), length);
+  const double t = SerialPort::transfer_time_s(port_.baud(), packet_.size() + reply_bytes);
+  // One Return Delay Time: the first servo's; the others append their slots to its packet.
+  const double deadline = port_.now_s() + t + return_delay_s_ + usb_latency_s_ + margin_s_;
+  replies.resize(ids.size());
+  for (SyncReply& r : replies) r.received = false;
+  parser_.set_unstuffing(false);  // the slots are not stuffed
+  const bool got = receive(kBroadcastId, deadline, combined_);
+  parser_.set_unstuffing(true);
+  // The status's error byte is the first slot's; its parameters hold the first slot's ID and
+  // data, then for each further servo 2 CRC bytes, error, ID and data (the last CRC is the
+  // packet's, checked by the parser): N (length + 4) − 3 bytes.
+  const size_t slot = static_cast<size_t>(length) + 4;
+  if (!got || combined_.params.size() + 3 != ids.size() * slot) return;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const size_t at = i * slot;  // the slot's ID in params (its error byte is 1 before)
+    const std::uint8_t error = i == 0 ? combined_.error : combined_.params[at - 1];
+    if (combined_.params[at] != ids[i]) return;  // out of order: trust none of it
+    SyncReply& r = replies[i];
+    r.packet.id = ids[i];
+    r.packet.instruction = kStatus;
+    r.packet.error = error;
+    r.packet.params.assign(combined_.params.begin() + static_cast<long>(at + 1),
+                           combined_.params.begin() + static_cast<long>(at + 1 + length));
+  }
+  for (SyncReply& r : replies) r.received = true;
 }
 
 void BusClient::discard_stale() {

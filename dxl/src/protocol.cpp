@@ -9,7 +9,7 @@ namespace smc::dxl {
 namespace {
 
 constexpr std::array<std::uint8_t, 4> kHeader = {0xFF, 0xFF, 0xFD, 0x00};
-constexpr size_t kMaxPacket = 4096;  // larger LEN values are treated as corruption
+constexpr size_t kMaxPacket = kMaxPacketLength;
 
 // Table-driven CRC-16/BUYPASS (poly 0x8005, MSB first, init 0).
 constexpr std::array<std::uint16_t, 256> make_table() {
@@ -219,6 +219,22 @@ void sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t l
   encode_instruction_into(out, kBroadcastId, kSyncRead, p);
 }
 
+void fast_sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
+                         std::span<const std::uint8_t> ids) {
+  p.clear();
+  append_u16(p, address);
+  append_u16(p, length);
+  p.insert(p.end(), ids.begin(), ids.end());
+  encode_instruction_into(out, kBroadcastId, kFastSyncRead, p);
+}
+
+Bytes fast_sync_read(std::uint16_t address, std::uint16_t length,
+                     std::span<const std::uint8_t> ids) {
+  Bytes out, scratch;
+  fast_sync_read_into(out, scratch, address, length, ids);
+  return out;
+}
+
 Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids) {
   Bytes out, scratch;
   sync_read_into(out, scratch, address, length, ids);
@@ -309,8 +325,8 @@ bool StreamParser::next(Packet& p) {
       } else {
         p.params.push_back(b);
       }
-      if (i >= begin + 2 && b == 0xFD && buffer_[i - 1] == 0xFF && buffer_[i - 2] == 0xFF &&
-          i + 1 < end && buffer_[i + 1] == 0xFD) {
+      if (unstuffing_ && i >= begin + 2 && b == 0xFD && buffer_[i - 1] == 0xFF &&
+          buffer_[i - 2] == 0xFF && i + 1 < end && buffer_[i + 1] == 0xFD) {
         ++i;  // drop the stuffing byte
       }
     }

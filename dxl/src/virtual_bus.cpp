@@ -24,6 +24,10 @@
 //   [GP]  _includes/en/dxl/control_table_goal_position_2.md    (XM430 page, Goal Position)
 //   [IND] _includes/en/dxl/control_table_indirect_data.md      (XM430 page, Indirect Address)
 //   [BR]  _includes/en/dxl/control_table_baudrate_2.md         (XM430 page, Baud Rate)
+//   [FSR] Fast Sync Read (0x8A): the e-manual's protocol page as stored here has no section
+//         for it; the layout follows ROBOTIS's own clients, which read its slots by position
+//         and check the final CRC (DynamixelSDK c++/src/dynamixel_sdk/group_fast_sync_read.cpp,
+//         Dynamixel2Arduino's fast_parse_dxl2_0_packet): docs/deploy.md, "Fast Sync Read".
 
 namespace smc::dxl {
 
@@ -374,30 +378,43 @@ void VirtualBus::count_error(std::uint8_t error) {
 // them is what makes a level-1 bus usable), 2 every instruction. A write that changes the
 // level is answered (or not) by the new one: the e-manual is silent, and silence is what a
 // client must be ready for. Then fault injection.
-void VirtualBus::answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
-                        std::span<const std::uint8_t> params, std::vector<Reply>& out) {
+bool VirtualBus::lets_out(const Servo& s, std::uint8_t instruction) {
   const std::uint8_t level = status_return_level(s);
-  const bool is_read = instruction == kRead || instruction == kSyncRead || instruction == kBulkRead;
+  const bool is_read = instruction == kRead || instruction == kSyncRead ||
+                       instruction == kBulkRead || instruction == kFastSyncRead;
   if (instruction != kPing && (level == 0 || (level == 1 && !is_read))) {
     ++stats_.status_suppressed;
-    return;
+    return false;
   }
-  const bool alert = s.table[kHardwareErrorStatus.address] != 0;
-  Bytes packet =
-      encode_status(s.id, static_cast<std::uint8_t>(error | (alert ? kAlertBit : 0)), params);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   if (s.joint == options_.silent_joint && plant_.time_s() >= options_.silent_from_s) {
     ++stats_.replies_dropped;
-    return;
+    return false;
   }
+  std::uniform_real_distribution<double> u(0.0, 1.0);
   if (options_.drop_reply_probability > 0.0 && u(rng_) < options_.drop_reply_probability) {
     ++stats_.replies_dropped;
-    return;
+    return false;
   }
+  return true;
+}
+
+std::uint8_t VirtualBus::alert_bit(const Servo& s) const {
+  return s.table[kHardwareErrorStatus.address] != 0 ? kAlertBit : 0;
+}
+
+void VirtualBus::corrupt_maybe(Bytes& packet) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
   if (options_.corrupt_probability > 0.0 && u(rng_) < options_.corrupt_probability) {
     packet[packet.size() - 1] ^= 0x5A;
     ++stats_.replies_corrupted;
   }
+}
+
+void VirtualBus::answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
+                        std::span<const std::uint8_t> params, std::vector<Reply>& out) {
+  if (!lets_out(s, instruction)) return;
+  Bytes packet = encode_status(s.id, static_cast<std::uint8_t>(error | alert_bit(s)), params);
+  corrupt_maybe(packet);
   out.push_back(Reply{std::move(packet), s.table[kReturnDelayTime.address]});
 }
 
@@ -764,10 +781,55 @@ std::vector<VirtualBus::Reply> VirtualBus::handle_timed(const Packet& in) {
       }
       break;
     }
+    case kFastSyncRead: {
+      // Fast Sync Read [FSR]: the Sync Read's parameters, and one status packet for all the
+      // listed servos: FF FF FD 00, ID 0xFE, LEN = 1 + N(L + 4), INST 0x55, then per servo in
+      // the packet's order its error, ID, L data bytes and 2 CRC bytes — the last servo's CRC
+      // is the packet's (each CRC here is the CRC of the packet up to that slot). No byte
+      // stuffing: the slots are read by position. Each servo appends its slot to the previous
+      // one's; a servo that does not answer (absent, silent, Status Return Level 0) breaks the
+      // chain: the packet ends there, short of its LEN, and the client's time-out drops it.
+      // A servo that cannot read the range answers Data Range Error with L zero bytes.
+      if (!broadcast || in.params.size() < 5) break;
+      const std::uint16_t a = u16_at(in.params, 0), len = u16_at(in.params, 2);
+      const size_t n = in.params.size() - 4;
+      const size_t total_len = 1 + n * (len + 4u);
+      if (len == 0 || total_len > kMaxPacketLength) break;
+      Bytes packet{0xFF,
+                   0xFF,
+                   0xFD,
+                   0x00,
+                   kBroadcastId,
+                   static_cast<std::uint8_t>(total_len & 0xFF),
+                   static_cast<std::uint8_t>(total_len >> 8),
+                   kStatus};
+      std::uint8_t first_delay = 0;
+      size_t answered = 0;
+      Bytes data;
+      for (size_t k = 4; k < in.params.size(); ++k) {
+        Servo* s = addressed(in.params[k]);
+        if (!s || !lets_out(*s, kFastSyncRead)) break;
+        std::uint8_t err = kNoError;
+        if (!read(*s, a, len, data)) {
+          count_error(kDataRangeError);
+          err = kDataRangeError;
+          data.assign(len, 0);
+        }
+        packet.push_back(static_cast<std::uint8_t>(err | alert_bit(*s)));
+        packet.push_back(s->id);
+        packet.insert(packet.end(), data.begin(), data.end());
+        const std::uint16_t crc = crc16(packet);
+        packet.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+        packet.push_back(static_cast<std::uint8_t>(crc >> 8));
+        if (answered++ == 0) first_delay = s->table[kReturnDelayTime.address];
+      }
+      if (answered == 0) break;
+      if (answered == n) corrupt_maybe(packet);
+      out.push_back(Reply{std::move(packet), first_delay});
+      break;
+    }
     default: {
-      // Undefined here: Instruction Error (0x02) [P2 "Error"]. Fast Sync Read (0x8A) is one:
-      // the stored e-manual protocol page has no section for it, so its combined status
-      // format is not emulated (a broadcast gets no answer, like every broadcast but Ping).
+      // Undefined here: Instruction Error (0x02) [P2 "Error"].
       Servo* s = broadcast ? nullptr : addressed(in.id);
       if (s) {
         count_error(kInstructionError);

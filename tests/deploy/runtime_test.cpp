@@ -616,6 +616,60 @@ TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
   }
 }
 
+// Fast Sync Read: the same run with one reply per period for the three servos; fewer bytes,
+// one Return Delay Time instead of three, and the same tracking.
+TEST(Deploy, FastSyncReadTracksLikeSyncReadOnAShorterBus) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  dxl::VirtualBusOptions slow;
+  slow.return_delay_us = 100;
+  auto run = [&](bool fast) {
+    LockstepBench bench(robot, slow);
+    DeployOptions o = options("lockstep", 2.0);
+    o.fast_sync_read = fast;
+    const std::atomic<bool> stop{false};
+    const DeploySummary s = run_deploy(gains, robot, o, stop, &bench.line);
+    EXPECT_EQ(bench.bus.stats().packets_by_instruction.count(fast ? "sync_read" : "fast_sync_read"),
+              0u);
+    EXPECT_GT(bench.bus.stats().packets_by_instruction.at(fast ? "fast_sync_read" : "sync_read"),
+              2000);
+    return s;
+  };
+  const DeploySummary sync = run(false), fast = run(true);
+  std::printf(
+      "[ info ] Sync Read: RMS %.3f mrad, bus %.3f ms (%d bytes); Fast Sync Read: RMS %.3f "
+      "mrad, bus %.3f ms (%d bytes)\n",
+      1e3 * sync.rms_error_rad, 1e3 * sync.bus_budget.total_s, sync.bus_budget.bytes,
+      1e3 * fast.rms_error_rad, 1e3 * fast.bus_budget.total_s, fast.bus_budget.bytes);
+  for (const DeploySummary* s : {&sync, &fast}) {
+    EXPECT_TRUE(s->completed) << s->stop_message;
+    EXPECT_EQ(s->timeouts, 0);
+    EXPECT_EQ(s->faults, 0);
+  }
+  EXPECT_TRUE(fast.bus_budget.fast_sync_read);
+  // 3 servos, 12 bytes each: 3 × 23 status bytes → 8 + 3 × 16; 3 × 100 µs → 100 µs.
+  EXPECT_EQ(sync.bus_budget.bytes - fast.bus_budget.bytes, 3 * 23 - (8 + 3 * 16));
+  EXPECT_NEAR(sync.bus_budget.return_delays_s - fast.bus_budget.return_delays_s, 200e-6, 1e-12);
+  EXPECT_NEAR(fast.rms_error_rad, sync.rms_error_rad, 0.05 * sync.rms_error_rad);
+}
+
+// A servo that goes silent loses the Fast Sync Read of every servo (the chain breaks): the
+// runtime stops on missed replies, holding, instead of flying on stale readings.
+TEST(DeployFaults, ASilentServoStopsAFastSyncReadRun) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  dxl::VirtualBusOptions o;
+  o.silent_joint = 2;
+  o.silent_from_s = 1.0;
+  LockstepBench bench(robot, o);
+  DeployOptions d = options("lockstep", 2.0, 5);
+  d.fast_sync_read = true;
+  const std::atomic<bool> stop{false};
+  const DeploySummary s = run_deploy(gains, robot, d, stop, &bench.line);
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.stop_reason, StopReason::kMissedReplies) << s.stop_message;
+}
+
 // An arm left beyond its joint limits (the robot file's limits tighter than the arm's end
 // stops) is refused before torque goes on, naming the joint; within a few ticks of a limit it
 // starts from the nearest posture inside, and no goal is clamped.

@@ -420,6 +420,84 @@ TEST(VirtualBusRules, BulkReadAndBulkWriteAsTheProtocolPageShows) {
   EXPECT_TRUE(b.send(bulk_read(twice)).empty());
 }
 
+// Fast Sync Read (0x8A): the byte positions ROBOTIS's own clients read — DynamixelSDK's
+// GroupFastSyncRead::rxPacket takes servo i's error at 8 + i(L + 4) and its data from
+// 10 + i(L + 4); Dynamixel2Arduino expects N(L + 4) − 3 parameter bytes and checks one CRC
+// over the whole packet — typed in here, not taken from the bus's code.
+TEST(VirtualBusRules, FastSyncReadAnswersWithOnePacketOfSlots) {
+  Bench b;
+  const std::uint8_t ids[] = {1, 2, 3};
+  const Bytes instruction = fast_sync_read(132, 4, ids);  // Present Position of IDs 1..3
+  // The instruction is Sync Read's with INST 0x8A: LEN = 3 + 4 + 3.
+  EXPECT_EQ(hex(Bytes(instruction.begin(), instruction.begin() + 8)), "FF FF FD 00 FE 0A 00 8A");
+  const auto r = b.send(instruction);
+  ASSERT_EQ(r.size(), 1u);
+  const Bytes& p = r[0];
+  const size_t n = 3, len = 4;
+  ASSERT_EQ(p.size(), 8 + n * (len + 4));
+  EXPECT_EQ(hex(Bytes(p.begin(), p.begin() + 8)), "FF FF FD 00 FE 19 00 55");  // LEN 25
+  for (size_t i = 0; i < n; ++i) {
+    const size_t at = 8 + i * (len + 4);
+    EXPECT_EQ(p[at], 0) << "error of servo " << i;
+    EXPECT_EQ(p[at + 1], ids[i]);
+    std::int64_t v = 0;
+    for (int k = 3; k >= 0; --k) v = (v << 8) | p[at + 2 + static_cast<size_t>(k)];
+    EXPECT_EQ(v, b.read(ids[i], x::kPresentPosition)) << "servo " << i;  // the same reading
+  }
+  // One CRC over the whole packet (the last slot's CRC bytes are the packet's).
+  const std::uint16_t crc = crc16(std::span<const std::uint8_t>(p.data(), p.size() - 2));
+  EXPECT_EQ(p[p.size() - 2], crc & 0xFF);
+  EXPECT_EQ(p[p.size() - 1], crc >> 8);
+  // The parser takes it as one status of ID 0xFE with N(L + 4) − 3 parameter bytes.
+  StreamParser parser;
+  parser.set_unstuffing(false);
+  parser.feed(p);
+  const auto status = parser.next();
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->id, kBroadcastId);
+  EXPECT_EQ(status->params.size(), n * (len + 4) - 3);
+  // A servo that cannot read the range answers Data Range Error in its slot.
+  const auto beyond = b.send(fast_sync_read(660, 4, ids));
+  ASSERT_EQ(beyond.size(), 1u);
+  EXPECT_EQ(beyond[0][8], kDataRangeError);
+}
+
+TEST(VirtualBusRules, AServoMissingFromAFastSyncReadBreaksTheChain) {
+  Bench b;
+  // ID 9 is not on the bus: servo 1 sends the header and its slot, nothing follows; the
+  // packet is shorter than its LEN and never parses.
+  const std::uint8_t with_gap[] = {1, 9, 3};
+  const auto r = b.send(fast_sync_read(132, 4, with_gap));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].size(), 8u + 8u);
+  StreamParser parser;
+  parser.set_unstuffing(false);
+  parser.feed(r[0]);
+  EXPECT_FALSE(parser.next());
+  // The first servo silent (Status Return Level 0): no byte at all.
+  ASSERT_EQ(b.write(1, x::kStatusReturnLevel, 0), 0xEE);  // level 0 does not answer a write
+  const std::uint8_t ids[] = {1, 2, 3};
+  EXPECT_TRUE(b.send(fast_sync_read(132, 4, ids)).empty());
+}
+
+TEST(StreamParser, WithoutUnstuffingKeepsTheBytesAsSent) {
+  // A Fast Sync Read slot whose data happen to read FF FF FD FD keeps all four bytes.
+  Bytes p{0xFF, 0xFF, 0xFD, 0x00, 0xFE, 0x00, 0x00, 0x55, 0x00, 0x01, 0xFF, 0xFF, 0xFD, 0xFD};
+  const size_t len = p.size() - 7 + 2;
+  p[5] = static_cast<std::uint8_t>(len);
+  const std::uint16_t crc = crc16(p);
+  p.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  p.push_back(static_cast<std::uint8_t>(crc >> 8));
+  StreamParser raw, stuffed;
+  raw.set_unstuffing(false);
+  raw.feed(p);
+  stuffed.feed(p);
+  const auto a = raw.next(), b = stuffed.next();
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(hex(a->params), "01 FF FF FD FD");
+  EXPECT_EQ(hex(b->params), "01 FF FF FD");  // what unstuffing would have made of it
+}
+
 TEST(VirtualBusRules, PresentCurrentIsTheMotorModelsInTheXm430Unit) {
   Bench b;
   ASSERT_EQ(b.write(2, x::kTorqueEnable, 1), kNoError);

@@ -20,6 +20,7 @@ struct BusBudget {
   double return_delays_s = 0.0;  // Σ Return Delay Time of the servos [s]
   double usb_latency_s = 0.0;    // an adapter's latency timer, once per Sync Read [s]
   double total_s = 0.0;          // the sum [s]
+  bool fast_sync_read = false;   // read with Fast Sync Read (one status for all the servos)
 };
 
 // Bytes of a Sync Write of `data_bytes` to each of `servos` servos: header, ID, length,
@@ -33,8 +34,10 @@ int status_bytes(int data_bytes);
 
 // The budget of one period of the runtime: goals (4 bytes a servo) written, 12 bytes a servo
 // read (docs/deploy.md), at `baud`, with each servo's Return Delay Time [µs] and an adapter
-// latency timer [s] (0 for none).
-BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s);
+// latency timer [s] (0 for none). With `fast_sync_read` the read is one Fast Sync Read status
+// (8 + N · 16 bytes) after the first servo's Return Delay Time only.
+BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s,
+                        bool fast_sync_read = false);
 
 // The fraction of the control period the bus may take; the rest is the computation's and the
 // scheduler's.
@@ -60,6 +63,7 @@ std::string latency_timer_advice(const std::string& port, double latency_s);
 // when the timer is above 1 ms.
 BusBudget check_period_fits(const std::string& port, int baud,
                             const std::vector<int>& return_delay_us, double usb_latency_s,
-                            double period_s, std::vector<std::string>& warnings);
+                            double period_s, std::vector<std::string>& warnings,
+                            bool fast_sync_read = false);
 
 }  // namespace smc::deploy

@@ -46,8 +46,9 @@ struct DeployOptions {
   // goals, steps, a quintic, or a deploy::ReferenceStream fed by a program every period); the
   // runtime moves to its start in 2 s first. Checked against the joint limits like the sine.
   std::shared_ptr<const plant::Trajectory> trajectory;
-  int timeout_budget = 5;  // consecutive missing replies of one servo before stopping
-  int watchdog_20ms = 25;  // bus watchdog (×20 ms); 0 = off
+  int timeout_budget = 5;       // consecutive missing replies of one servo before stopping
+  int watchdog_20ms = 25;       // bus watchdog (×20 ms); 0 = off
+  bool fast_sync_read = false;  // read with Fast Sync Read (0x8A) instead of Sync Read
   OnStop on_stop = OnStop::kHold;
 
   // Throws smc::InputError naming the command-line option (`--frequencies: -1 Hz, expected

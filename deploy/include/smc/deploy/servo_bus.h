@@ -71,6 +71,11 @@ class ServoBus {
   // Sync Read of present PWM, load, velocity and position; missing replies keep the previous
   // values and count in `missing`. Allocation free once `state` has been read into.
   void read(State& state);
+  // Read with Fast Sync Read (0x8A) instead: one status for all the servos (X-series firmware
+  // that supports it: docs/deploy.md, "Fast Sync Read"); a servo that misses its slot loses
+  // the period's reading of every servo. Also changes check_period_fits' budget.
+  void set_fast_sync_read(bool on) { fast_sync_read_ = on; }
+  bool fast_sync_read() const { return fast_sync_read_; }
   // Sync Write of goal positions [rad] (rounded to ticks, clamped into each servo's goal range
   // so that the firmware never refuses one silently: clamped_goals() counts those, which the
   // checks before the run keep at 0). Allocation free.
@@ -102,6 +107,7 @@ class ServoBus {
   std::vector<ServoSettings> settings_;  // per servo, read by check()
   double usb_latency_s_ = 0.0;  // the adapter's latency timer (sysfs), read once at opening
   long clamped_goals_ = 0;
+  bool fast_sync_read_ = false;
   std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
   dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
 };

@@ -35,6 +35,12 @@ class BusClient {
   // a servo did not answer in time; its buffers reused): allocation free once they have grown.
   void sync_read(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                  std::vector<SyncReply>& replies);
+  // The same with Fast Sync Read (0x8A): one status packet for all the servos, shorter on the
+  // line (8 + N(length + 4) bytes instead of N(11 + length)) and one Return Delay Time
+  // instead of N; but one servo that does not answer loses the whole reply (every `received`
+  // false). Allocation free once the buffers have grown.
+  void fast_sync_read(std::uint16_t address, std::uint16_t length,
+                      std::span<const std::uint8_t> ids, std::vector<SyncReply>& replies);
   // Allocation free once its buffers have grown.
   void sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                   std::span<const std::uint8_t> data);
@@ -61,6 +67,7 @@ class BusClient {
   std::vector<Packet> pending_;
   size_t pending_count_ = 0;
   Packet scratch_;         // where a status goes when the pool is full (it is dropped)
+  Packet combined_;        // a Fast Sync Read status, before it is split into the replies
   Bytes packet_, params_;  // instruction being built, and its parameters
   double margin_s_;
   double return_delay_s_ = 508e-6;

@@ -8,6 +8,7 @@
 // INST to the last parameter, an extra FD follows; LEN and CRC are computed after stuffing.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -20,6 +21,8 @@ using Bytes = std::vector<std::uint8_t>;
 
 inline constexpr std::uint8_t kBroadcastId = 0xFE;
 inline constexpr std::uint8_t kMaxId = 252;
+// The largest LEN the parser accepts; larger values are treated as corruption.
+inline constexpr std::size_t kMaxPacketLength = 4096;
 
 enum Instruction : std::uint8_t {
   kPing = 0x01,
@@ -85,6 +88,18 @@ Bytes sync_read(std::uint16_t address, std::uint16_t length, std::span<const std
 Bytes sync_write(std::uint16_t address, std::uint16_t length, std::span<const std::uint8_t> ids,
                  std::span<const std::uint8_t> data);
 
+// Fast Sync Read (0x8A): Sync Read's parameters; the listed servos answer with one status
+// packet (ID 0xFE) that holds a slot per servo: error, ID, `length` data bytes, CRC (2).
+Bytes fast_sync_read(std::uint16_t address, std::uint16_t length,
+                     std::span<const std::uint8_t> ids);
+void fast_sync_read_into(Bytes& out, Bytes& scratch, std::uint16_t address, std::uint16_t length,
+                         std::span<const std::uint8_t> ids);
+// Bytes of the Fast Sync Read status for `servos` servos of `length` bytes each:
+// 8 + servos · (length + 4).
+inline std::size_t fast_sync_read_status_bytes(std::size_t servos, std::size_t length) {
+  return 8 + servos * (length + 4);
+}
+
 // Reg Write (0x04): a Write the servo holds until Action (0x05); Factory Reset (0x06) with
 // its option; Clear (0x10) of the multi-turn position (P1 = 0x01, then the fixed 44 58 4C 22).
 Bytes reg_write(std::uint8_t id, std::uint16_t address, std::span<const std::uint8_t> data);
@@ -145,6 +160,9 @@ class StreamParser {
   // The same into `out` (its parameter buffer reused: no allocation once it has grown);
   // false when no complete packet is buffered (`out` is then unspecified).
   bool next(Packet& out);
+  // Whether the parameters are unstuffed (the default). A Fast Sync Read status is not
+  // stuffed (its slots are read by position): the client switches unstuffing off for it.
+  void set_unstuffing(bool on) { unstuffing_ = on; }
   // Forgets buffered bytes (a time-out on a partial packet).
   void reset() { buffer_.clear(); }
   bool has_partial() const { return !buffer_.empty(); }
@@ -153,6 +171,7 @@ class StreamParser {
 
  private:
   Bytes buffer_;
+  bool unstuffing_ = true;
   int crc_errors_ = 0;
   int skipped_bytes_ = 0;
 };

@@ -127,6 +127,11 @@ class VirtualBus {
   void factory_reset(Servo& s, std::uint8_t option);
   bool hears(const Servo& s);
   std::uint8_t status_return_level(const Servo& s) const;
+  // Whether `s` sends a status for `instruction`: Status Return Level, then the faults
+  // (silent servo, dropped reply); counts what it withholds.
+  bool lets_out(const Servo& s, std::uint8_t instruction);
+  std::uint8_t alert_bit(const Servo& s) const;
+  void corrupt_maybe(Bytes& packet);  // fault injection: a bad CRC
   void answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
               std::span<const std::uint8_t> params, std::vector<Reply>& out);
   void count_error(std::uint8_t error);
