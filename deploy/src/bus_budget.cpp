@@ -29,8 +29,9 @@ BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, doubl
   const int replies = fast_sync_read ? 8 + b.servos * (12 + 4) : b.servos * status_bytes(12);
   b.bytes = sync_write_bytes(b.servos, 4) + sync_read_bytes(b.servos) + replies;
   b.line_s = b.bytes * 10.0 / baud;
+  if (!return_delay_us.empty()) b.first_return_delay_s = return_delay_us.front() * 1e-6;
   if (fast_sync_read) {
-    if (!return_delay_us.empty()) b.return_delays_s = return_delay_us.front() * 1e-6;
+    b.return_delays_s = b.first_return_delay_s;
   } else {
     for (const int us : return_delay_us) b.return_delays_s += us * 1e-6;
   }
@@ -71,6 +72,16 @@ std::optional<std::string> budget_refusal(const BusBudget& b, double period_s) {
   advice = line_s + delays_s + usb_s <= budget_s
                ? advice + ", or use a longer control period"
                : (advice.empty() ? "" : advice + ", and ") + "use a longer control period";
+  if (!b.fast_sync_read) {  // the same bus read with Fast Sync Read
+    const int fast_bytes = b.bytes - b.servos * status_bytes(12) + 8 + b.servos * (12 + 4);
+    const double fast_s = fast_bytes * 10.0 / b.baud + b.first_return_delay_s + b.usb_latency_s;
+    if (fast_s <= budget_s) {
+      advice += fmt::format(
+          "; or read with --fast-sync-read ({:.1f} ms: one reply, one Return Delay Time; "
+          "servo firmware that has Fast Sync Read)",
+          1e3 * fast_s);
+    }
+  }
   return fmt::format(
       "{} servos at {} baud need about {:.1f} ms per period ({}); the gain file asks {:.1f} ms "
       "and the bus may take {:.0f}% of it: {}",

@@ -465,10 +465,18 @@ TEST(BusBudget, PacketBytesAndTimesByHand) {
   ASSERT_TRUE(delay_refusal);
   EXPECT_NE(delay_refusal->find("set the servos' Return Delay Time (9) to 0"), std::string::npos)
       << *delay_refusal;
+  // Fast Sync Read would fit as it is: 102 bytes (1.02 ms) and one 500 µs delay = 1.52 ms.
+  EXPECT_NE(delay_refusal->find("or read with --fast-sync-read (1.5 ms"), std::string::npos)
+      << *delay_refusal;
+  const BusBudget fast = period_budget(1000000, {500, 500, 500}, 0.0, true);
+  EXPECT_EQ(fast.bytes, 29 + 17 + 8 + 3 * 16);
+  EXPECT_NEAR(fast.total_s, 102 * 10.0 / 1e6 + 500e-6, 1e-12);
+  EXPECT_FALSE(budget_refusal(fast, 0.002));
   // An FTDI adapter's default 16 ms latency timer does not fit a 2 ms period at any baud.
   const auto ftdi = budget_refusal(period_budget(1000000, {0, 0, 0}, 0.016), 0.002);
   ASSERT_TRUE(ftdi);
   EXPECT_NE(ftdi->find("lower the adapter's latency timer to 1 ms"), std::string::npos) << *ftdi;
+  EXPECT_EQ(ftdi->find("--fast-sync-read"), std::string::npos) << *ftdi;  // it would not fit
   // A pseudo-terminal is no USB adapter.
   EXPECT_FALSE(usb_latency_timer_s("/dev/ptmx"));
 }

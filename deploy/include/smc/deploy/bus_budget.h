@@ -21,6 +21,7 @@ struct BusBudget {
   double usb_latency_s = 0.0;    // an adapter's latency timer, once per Sync Read [s]
   double total_s = 0.0;          // the sum [s]
   bool fast_sync_read = false;   // read with Fast Sync Read (one status for all the servos)
+  double first_return_delay_s = 0.0;  // the first servo's Return Delay Time [s]
 };
 
 // Bytes of a Sync Write of `data_bytes` to each of `servos` servos: header, ID, length,
@@ -44,8 +45,8 @@ BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, doubl
 inline constexpr double kBusShareOfPeriod = 0.8;
 
 // The refusal when `budget` does not fit in kBusShareOfPeriod of `period_s` ("3 servos at
-// 57,600 baud need about 20.0 ms per period (...); the gain file asks 2.0 ms: ..."), or
-// nullopt when it fits.
+// 57,600 baud need about 20.0 ms per period (...); the gain file asks 2.0 ms: ..."), saying
+// when Fast Sync Read would make it fit as it is, or nullopt when it fits.
 std::optional<std::string> budget_refusal(const BusBudget& budget, double period_s);
 
 // The latency timer of a USB serial adapter behind `port` (Linux sysfs
