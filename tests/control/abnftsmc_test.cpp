@@ -172,13 +172,59 @@ TEST(Tde, ExactAfterOnePeriodWhenTheLumpedTermIsConstant) {
   double tau_prev = 0.9;
   v += period * (tau_prev - lumped) / m;  // the plant moved under τ(t − L)
   Vec<1> n_hat;
-  tde_update<1>(m_bar, 1.0, period, Vec<1>::Constant(v), Vec<1>::Constant(tau_prev), tde, n_hat);
+  tde_update<1>(m_bar, 1.0, period, 0.0, Vec<1>::Zero(), Vec<1>::Constant(v),
+                Vec<1>::Constant(tau_prev), tde, n_hat);
   EXPECT_NEAR(n_hat[0], lumped, 1e-12);
   for (int k = 0; k < 20; ++k) {  // and stays exact whatever the torque does
     tau_prev = std::sin(0.3 * k);
     v += period * (tau_prev - lumped) / m;
-    tde_update<1>(m_bar, 1.0, period, Vec<1>::Constant(v), Vec<1>::Constant(tau_prev), tde, n_hat);
+    tde_update<1>(m_bar, 1.0, period, 0.0, Vec<1>::Zero(), Vec<1>::Constant(v),
+                  Vec<1>::Constant(tau_prev), tde, n_hat);
     EXPECT_NEAR(n_hat[0], lumped, 1e-10);
+  }
+}
+
+// The loop delay: the reading the estimator gets is `delay` periods old (v piecewise linear
+// in time, each period's torque constant), so the acceleration it differences was produced by
+// the torque 1 + delay periods back. Paired over the right delay — whole or fractional — the
+// estimate is exact whatever the torque does; paired with the last period's torque (delay 0,
+// the estimator before this fix) it is off by M̄ times the torque's change over the delay.
+TEST(Tde, PairsEachAccelerationWithTheTorqueThatProducedItOverTheLoopDelay) {
+  const double m = 0.05, lumped = 0.37, period = 0.002;
+  const Vec<1> m_bar = Vec<1>::Constant(m);
+  for (const double delay : {1.0, 2.0, 1.5, 2.25}) {
+    std::vector<double> v{0.2}, tau;  // v[j]: velocity at t_j; tau[j]: torque over [t_j, t_j+1)
+    auto velocity_at = [&](double t_periods) {  // linear between periods, v[0] before t_0
+      if (t_periods <= 0.0) return v[0];
+      const int j = static_cast<int>(t_periods);
+      const double f = t_periods - j;
+      return j + 1 < static_cast<int>(v.size()) ? (1.0 - f) * v[j] + f * v[j + 1] : v[j];
+    };
+    TdeState<1> aligned, unaligned, predicted;
+    aligned.reset(Vec<1>::Constant(v[0]));
+    unaligned.reset(Vec<1>::Constant(v[0]));
+    predicted.reset(Vec<1>::Constant(v[0]));
+    double worst_aligned = 0.0, worst_unaligned = 0.0, worst_predicted = 0.0;
+    for (int k = 1; k < 60; ++k) {
+      tau.push_back(std::sin(0.3 * k) + 0.2 * std::cos(1.1 * k));  // τ_{k−1}
+      v.push_back(v.back() + period * (tau.back() - lumped) / m);  // v_k
+      const Vec<1> reading = Vec<1>::Constant(velocity_at(k - delay));
+      Vec<1> n_a, n_u, n_p;
+      const Vec<1> torque = Vec<1>::Constant(tau.back());
+      // M̄ = M here, so β = 1 − M̄/M = 0: the aligned pairing alone.
+      tde_update<1>(m_bar, 1.0, period, delay, Vec<1>::Zero(), reading, torque, aligned, n_a);
+      tde_update<1>(m_bar, 1.0, period, 0.0, Vec<1>::Zero(), reading, torque, unaligned, n_u);
+      // β = 1 gives back the textbook pairing with the last torque, whatever the delay.
+      tde_update<1>(m_bar, 1.0, period, delay, Vec<1>::Ones(), reading, torque, predicted, n_p);
+      if (k > delay + 3) {  // once the history covers the delay
+        worst_aligned = std::max(worst_aligned, std::abs(n_a[0] - lumped));
+        worst_unaligned = std::max(worst_unaligned, std::abs(n_u[0] - lumped));
+        worst_predicted = std::max(worst_predicted, std::abs(n_p[0] - n_u[0]));
+      }
+    }
+    EXPECT_LT(worst_aligned, 1e-9) << "delay " << delay;
+    EXPECT_GT(worst_unaligned, 0.1) << "delay " << delay;  // the defect this replaces
+    EXPECT_LT(worst_predicted, 1e-12) << "delay " << delay;
   }
 }
 

@@ -15,7 +15,7 @@ namespace {
 
 // The default scenario of `smc simulate --robot cool3 --controller NAME`: +50% payload the
 // controllers do not know, multi-sine of 0.4 rad at 0.25, 0.6 and 1.3 Hz for 10 s.
-ClosedLoopMetrics run_default(const std::string& name) {
+ClosedLoopMetrics run_default(const std::string& name, const GainSet& gains = {}) {
   const plant::RobotDescription nominal = plant::load_robot("cool3");
   plant::RobotDescription actual = nominal;
   plant::RobotOverrides scale;
@@ -24,7 +24,7 @@ ClosedLoopMetrics run_default(const std::string& name) {
   const plant::PlantModel model(actual);
   const auto traj = plant::make_multisine(
       {nominal.home_rad, std::vector<double>(3, 0.4), {0.25, 0.6, 1.3}, 10.0, 0.5});
-  auto controller = make_controller(name, nominal, {}, 0.002);
+  auto controller = make_controller(name, nominal, gains, 0.002);
   const ConverterParams conv = make_converter(nominal, ConverterKind::kDynamic, 0.003);
   return run_closed_loop(model, *controller, conv, *traj, {}).metrics;
 }
@@ -44,6 +44,44 @@ TEST(ClosedLoop, SeedClaimAbnftsmcBeatsKinematicTdcAndSmcOnCool3) {
   EXPECT_LE(m["abnftsmc"].rms_error_rad, 0.5 * m["kinematic"].rms_error_rad);
   EXPECT_LT(m["abnftsmc"].rms_error_rad, m["tdc"].rms_error_rad);
   EXPECT_LT(m["abnftsmc"].rms_error_rad, m["smc"].rms_error_rad);
+}
+
+// TDE alignment (docs/control.md, "TDE alignment"): with M̄ = 0.02 kg·m² on every joint —
+// 0.4 to 0.9 × the nominal M_ii at home, where the textbook pairing chatters — TDC and
+// ABNFTSMC with their default gains track within 6 mrad RMS with a goal total variation under
+// 4 rad/s at the default loop delay (2 ms assumed bus latency + one 1 ms firmware tick), and
+// 1 ms more stated delay keeps them there; pairing with the last period's torque
+// (tde_delay_s = 0) chatters. TDC with M̄ at the nominal M_ii itself (q̈ filter 10 Hz) too.
+TEST(TdeAlignment, LargeMBarTracksWithoutChattering) {
+  const std::vector<double> nominal_mii{0.0494, 0.0763, 0.0231};  // mass_matrix at home, cool3
+  struct Case {
+    const char* controller;
+    GainSet gains;
+    bool chatter_expected;
+  };
+  const std::vector<Case> cases = {
+      {"tdc", {{"m_bar", {0.02}}}, false},
+      {"abnftsmc", {{"m_bar", {0.02}}}, false},
+      {"tdc", {{"m_bar", {0.02}}, {"tde_delay_s", {0.004}}}, false},
+      {"abnftsmc", {{"m_bar", {0.02}}, {"tde_delay_s", {0.004}}}, false},
+      {"tdc", {{"m_bar", nominal_mii}, {"accel_filter_hz", {10.0}}}, false},
+      {"tdc", {{"m_bar", {0.02}}, {"tde_delay_s", {0.0}}}, true},
+      {"abnftsmc", {{"m_bar", {0.02}}, {"tde_delay_s", {0.0}}}, true},
+  };
+  for (const Case& c : cases) {
+    const ClosedLoopMetrics m = run_default(c.controller, c.gains);
+    std::string what = c.controller;
+    for (const auto& [k, v] : c.gains) what += " " + k + "=" + std::to_string(v[0]);
+    std::printf("[ info ] %-60s rms %6.2f mrad  TV %6.2f rad/s\n", what.c_str(),
+                1e3 * m.rms_error_rad, m.tv_cmd_rad_per_s);
+    EXPECT_FALSE(m.diverged) << what;
+    if (c.chatter_expected) {
+      EXPECT_GT(m.tv_cmd_rad_per_s, 15.0) << what;
+    } else {
+      EXPECT_LE(m.rms_error_rad, 0.006) << what;
+      EXPECT_LE(m.tv_cmd_rad_per_s, 4.0) << what;
+    }
+  }
 }
 
 TEST(Metrics, KnownSignals) {

@@ -46,7 +46,8 @@ TEST(ControllerRegistry, GainTablesMatchTheDefaultGainsOfEveryPreset) {
         EXPECT_FALSE(g.unit.empty()) << name << "." << g.name;
         EXPECT_FALSE(g.meaning.empty()) << name << "." << g.name;
         EXPECT_FALSE(g.constraint.empty()) << name << "." << g.name;
-        EXPECT_EQ(g.one_value, g.name == "accel_filter_hz") << name << "." << g.name;
+        EXPECT_EQ(g.one_value, g.name == "accel_filter_hz" || g.name == "tde_delay_s")
+            << name << "." << g.name;
       }
       EXPECT_EQ(table.size(), gain_info(name).size()) << name << ": a gain listed twice";
       for (const auto& [gain, values] : default_gains(name, robot)) {
@@ -115,7 +116,7 @@ TEST(ControllerRegistry, KnownRefusalMessages) {
   EXPECT_EQ(refusal("kinematic", {{"kp", {1.0}}}, &gain),
             "kinematic: unknown gain 'kp' (gains of kinematic: )");
   EXPECT_EQ(refusal("tdc", {{"zzz", {1.0}}}, &gain),
-            "tdc: unknown gain 'zzz' (gains of tdc: accel_filter_hz, kd, kp, m_bar)");
+            "tdc: unknown gain 'zzz' (gains of tdc: accel_filter_hz, kd, kp, m_bar, tde_delay_s)");
   EXPECT_EQ(refusal("tdc", {{"kp", {1.0, 2.0}}}, &gain),
             "tdc: gain 'kp' has 2 values, expected 1 or 3 (one per joint)");
   EXPECT_EQ(refusal("tdc", {{"kp", {1.0, NAN, 3.0}}}, &gain), "tdc: gain 'kp'[1] is not finite");
@@ -133,6 +134,14 @@ TEST(ControllerRegistry, KnownRefusalMessages) {
             "abnftsmc: gamma2[0] = 2.5, expected 1 < gamma2 < 2");
   EXPECT_EQ(refusal("tdc", {{"accel_filter_hz", {-1.0}}, {"kp", {-1.0}}}, &gain),
             "tdc: accel_filter_hz = -1, expected >= 0");
+  // The TDE's loop delay: 0..0.05 s, and within the estimator's history at the period.
+  EXPECT_EQ(refusal("tdc", {{"tde_delay_s", {-0.001}}}, &gain),
+            "tdc: tde_delay_s = -0.001, expected 0 <= tde_delay_s <= 0.05");
+  EXPECT_EQ(gain, "tde_delay_s");
+  EXPECT_EQ(refusal("abnftsmc", {{"tde_delay_s", {0.06}}}, &gain),
+            "abnftsmc: tde_delay_s = 0.06, expected 0 <= tde_delay_s <= 0.05");
+  EXPECT_EQ(refusal("ntsm-tde", {{"tde_delay_s", {0.003, 0.004, 0.003}}}, &gain),
+            "ntsm-tde: gain 'tde_delay_s' must be one value for all joints");
 }
 
 TEST(ControllerRegistry, UnknownControllerAndPeriod) {

@@ -32,6 +32,7 @@ const std::vector<GainSpec>& gain_table() {
       {"k_max", "rad/s²", "K_max (9)", GainConstraint::at_least_gain("k_min")},
       {"m_bar", "kg·m²", "TDE inertia M̄ (7)", GainConstraint::positive()},
       accel_filter_gain(),
+      tde_delay_gain(),
   };
   return table;
 }
@@ -97,25 +98,37 @@ class Abnftsmc final : public Controller {
   AbnftsmcOutput<Eigen::Dynamic> result_;
 };
 
-std::unique_ptr<Controller> make(const GainValues& g, const plant::RobotDescription&,
+std::unique_ptr<Controller> make(const GainValues& g, const plant::RobotDescription& robot,
                                  double period_s) {
   DynamicGains a;
   a.accel_filter_hz = g.one_value("accel_filter_hz");  // checked first
+  a.tde_delay_s = g.one_value("tde_delay_s");
+  tde_delay_periods(a.tde_delay_s, period_s, "abnftsmc");
   for (const Field& f : kFields) a.*f.member = g.raw(f.name);
   try {
     a.validate();
   } catch (const GainError& e) {
     throw GainError(e.gain(), std::string("abnftsmc: ") + e.what());
   }
+  a.tde_prediction = tde_prediction(robot, a.m_bar);
   return std::make_unique<Abnftsmc>(std::move(a), period_s);
 }
 
 GainSet defaults(const plant::RobotDescription& robot) {
-  return {{"lambda1", {2.0}},         {"lambda2", {0.05}},  {"gamma1", {1.8}},
-          {"gamma2", {1.5}},          {"k_r", {200.0}},     {"phi", {0.01}},
-          {"rho", {5000.0}},          {"epsilon", {0.002}}, {"sigma", {1.0}},
-          {"k_min", {20.0}},          {"k_max", {40.0}},    {"m_bar", default_m_bar(robot)},
-          {"accel_filter_hz", {40.0}}};
+  return {{"lambda1", {2.0}},
+          {"lambda2", {0.05}},
+          {"gamma1", {1.8}},
+          {"gamma2", {1.5}},
+          {"k_r", {200.0}},
+          {"phi", {0.01}},
+          {"rho", {5000.0}},
+          {"epsilon", {0.002}},
+          {"sigma", {1.0}},
+          {"k_min", {20.0}},
+          {"k_max", {40.0}},
+          {"m_bar", default_m_bar(robot)},
+          {"accel_filter_hz", {40.0}},
+          {"tde_delay_s", {default_tde_delay_s(robot)}}};
 }
 
 }  // namespace
@@ -149,6 +162,11 @@ void validate_abnftsmc_gains(const DynamicGains& g) {
     throw GainError("accel_filter_hz",
                     fmt::format("accel_filter_hz = {}, expected {} (0 = no filter)",
                                 g.accel_filter_hz, filter.text));
+  }
+  const GainConstraint& delay = spec("tde_delay_s").constraint;
+  if (!delay.holds(g.tde_delay_s, 0.0)) {
+    throw GainError("tde_delay_s",
+                    fmt::format("tde_delay_s = {}, expected {}", g.tde_delay_s, delay.text));
   }
 }
 

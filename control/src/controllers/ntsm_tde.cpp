@@ -16,10 +16,11 @@ double sign(double x) {
 class NtsmTde final : public TdeController {
  public:
   // beta [rad^(1−γ)·s^γ] (n), gamma (n), k [rad/s²] (n), phi [rad] (n), m_bar [kg·m²] (n),
-  // filter_hz [Hz], period_s [s].
+  // filter_hz [Hz], delay_s [s], period_s [s].
   NtsmTde(JointVectord beta, JointVectord gamma, JointVectord k, JointVectord phi,
-          JointVectord m_bar, double filter_hz, double period_s)
-      : TdeController(std::move(m_bar), filter_hz, period_s),
+          JointVectord m_bar, double filter_hz, double delay_s, double period_s,
+          const plant::RobotDescription& robot)
+      : TdeController(std::move(m_bar), filter_hz, delay_s, period_s, robot),
         beta_(std::move(beta)),
         gamma_(std::move(gamma)),
         k_(std::move(k)),
@@ -56,27 +57,32 @@ ControllerRegistration ntsm_tde_registration() {
        {"k", "rad/s²", "switching gain", GainConstraint::non_negative()},
        {"phi", "rad", "boundary-layer half-width", GainConstraint::positive()},
        {"m_bar", "kg·m²", "TDE inertia M̄", GainConstraint::positive()},
-       accel_filter_gain()},
+       accel_filter_gain(),
+       tde_delay_gain()},
       [](const plant::RobotDescription& robot) {
         return GainSet{{"beta", {0.05}},
                        {"gamma", {1.5}},
                        {"k", {20.0}},
                        {"phi", {0.01}},
                        {"m_bar", default_m_bar(robot)},
-                       {"accel_filter_hz", {40.0}}};
+                       {"accel_filter_hz", {40.0}},
+                       {"tde_delay_s", {default_tde_delay_s(robot)}}};
       },
-      [](const GainValues& g, const plant::RobotDescription&,
+      [](const GainValues& g, const plant::RobotDescription& robot,
          double period_s) -> std::unique_ptr<Controller> {
         // accel_filter_hz, gamma, m_bar, phi, k, beta: the order refusals have always
         // named them in.
         const double filter_hz = g.one_value("accel_filter_hz");
+        const double delay_s = g.one_value("tde_delay_s");
+        tde_delay_periods(delay_s, period_s, "ntsm-tde");
         JointVectord gamma = g.checked("gamma");
         JointVectord m_bar = g.checked("m_bar");
         JointVectord phi = g.checked("phi");
         JointVectord k = g.checked("k");
         JointVectord beta = g.checked("beta");
         return std::make_unique<NtsmTde>(std::move(beta), std::move(gamma), std::move(k),
-                                         std::move(phi), std::move(m_bar), filter_hz, period_s);
+                                         std::move(phi), std::move(m_bar), filter_hz, delay_s,
+                                         period_s, robot);
       }};
 }
 

@@ -62,6 +62,8 @@ bool GainConstraint::holds(double value, double other) const {
       return value >= 0.0;
     case Kind::kOpenInterval:
       return value > lower && value < upper;
+    case Kind::kClosedInterval:
+      return value >= lower && value <= upper;
     case Kind::kGreaterThanGain:
       return value > other;
     case Kind::kAtLeastGain:
@@ -80,6 +82,12 @@ GainConstraint GainConstraint::non_negative() {
 
 GainConstraint GainConstraint::open_interval(double lower, double upper, const std::string& gain) {
   return {Kind::kOpenInterval, lower, upper, "", fmt::format("{} < {} < {}", lower, gain, upper)};
+}
+
+GainConstraint GainConstraint::closed_interval(double lower, double upper,
+                                               const std::string& gain) {
+  return {Kind::kClosedInterval, lower, upper, "",
+          fmt::format("{} <= {} <= {}", lower, gain, upper)};
 }
 
 GainConstraint GainConstraint::greater_than_gain(const std::string& gain,

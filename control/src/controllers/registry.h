@@ -24,6 +24,7 @@ struct GainConstraint {
     kPositive,         // x > 0
     kNonNegative,      // x >= 0
     kOpenInterval,     // lower < x < upper
+    kClosedInterval,   // lower <= x <= upper
     kGreaterThanGain,  // x > other_gain (same joint)
     kAtLeastGain,      // x >= other_gain (same joint)
   };
@@ -41,6 +42,8 @@ struct GainConstraint {
   static GainConstraint non_negative();                            // ">= 0"
   static GainConstraint open_interval(double lower, double upper,  // "1 < gamma < 2"
                                       const std::string& gain);
+  static GainConstraint closed_interval(double lower, double upper,  // "0 <= d <= 0.05"
+                                        const std::string& gain);
   static GainConstraint greater_than_gain(const std::string& gain,  // "gamma1 > gamma2"
                                           const std::string& other);
   static GainConstraint at_least_gain(const std::string& other);  // ">= k_min"

@@ -4,7 +4,7 @@
 //
 //   e = q − q_d,  ė = q̇ − q̇_d
 //   s = e + Λ1 sig(e)^γ1 + Λ2 sig(ė)^γ2                                            (6)
-//   N̂ = τ(t − L) − M̄ q̈(t − L)                                                     (7)
+//   N̂ = τ(t − L) − M̄ q̈(t − L)   (q̈ paired with its torque over tde_delay_s: tde.h)  (7)
 //   u = q̈_d − (γ2 Λ2)⁻¹ (1 + γ1 Λ1 |e|^(γ1−1)) sig(ė)^(2−γ2) − K_r s − K̂ sat(s/φ)
 //   τ = M̄ u + N̂                                                                    (8)
 //   dK̂/dt = ρ (|s| − ε)₊ − σ (K̂ − K_min),  K̂ ∈ [K_min, K_max]                      (9)
@@ -38,6 +38,10 @@ struct AbnftsmcGains {
   Vec<N> k_max;                  // K_max [rad/s²] >= K_min
   Vec<N> m_bar;                  // M̄ [kg·m²] > 0, constant diagonal inertia of the TDE
   double accel_filter_hz = 0.0;  // cutoff of the q̈ low-pass [Hz]; 0 = unfiltered
+  double tde_delay_s = 0.0;      // loop delay the TDE pairs torques over (tde.h) [s]
+  // Not a gain: the weight of the torque change over that delay (tde.h), 1 − M̄/M_ii of the
+  // nominal model, set by the factory (n); zero when left empty.
+  Vec<N> tde_prediction;
 
   int dof() const { return static_cast<int>(lambda1.size()); }
 
@@ -66,7 +70,9 @@ void AbnftsmcGains<N>::validate() const {
                                                 .k_min = k_min,
                                                 .k_max = k_max,
                                                 .m_bar = m_bar,
-                                                .accel_filter_hz = accel_filter_hz};
+                                                .accel_filter_hz = accel_filter_hz,
+                                                .tde_delay_s = tde_delay_s,
+                                                .tde_prediction = tde_prediction};
     validate_abnftsmc_gains(dynamic);
   }
 }
@@ -102,8 +108,10 @@ template <int N>
 void abnftsmc_step(const AbnftsmcGains<N>& g, double period_s, double filter_alpha,
                    const ControlInputN<N>& in, AbnftsmcState<N>& state,
                    AbnftsmcOutput<N>& out) noexcept {
-  tde_update<N>(g.m_bar, filter_alpha, period_s, in.qd, in.previous_torque_nm, state.tde,
-                out.n_hat);
+  const Vec<N> prediction =
+      g.tde_prediction.size() == in.q.size() ? g.tde_prediction : Vec<N>::Zero(in.q.size());
+  tde_update<N>(g.m_bar, filter_alpha, period_s, g.tde_delay_s / period_s, prediction, in.qd,
+                in.previous_torque_nm, state.tde, out.n_hat);
   const int n = static_cast<int>(in.q.size());
   out.torque_nm.resize(n);
   out.sliding.resize(n);
