@@ -67,7 +67,8 @@ void BM_AbnftsmcFixed6PlusConverter(benchmark::State& state) {
   AbnftsmcState<kN> s;
   s.reset(g, Vec<kN>::Zero());
   ControlInputN<kN> in;
-  in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm = Vec<kN>::Zero();
+  in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm = in.previous_saturated =
+      Vec<kN>::Zero();
   AbnftsmcOutput<kN> out;
   ConverterOutput cout;
   JointVectord q(kN), qd(kN), acc(kN), tau(kN);

@@ -49,6 +49,7 @@ void ControlLoop::reset(const JointVectord& q, const JointVectord& qd) {
   controller_.reset(q, qd);
   guard_.reset(q, qd);
   in_.previous_torque_nm = JointVectord::Zero(n_);
+  in_.previous_saturated = JointVectord::Zero(n_);
 }
 
 LoopStatus ControlLoop::step(const plant::TrajectorySample& reference, LoopMeasurement& m,
@@ -97,6 +98,7 @@ LoopStatus ControlLoop::step(const plant::TrajectorySample& reference, LoopMeasu
       command.at_limit[j] = true;
       g = g < lower_rad_[j] ? lower_rad_[j] : upper_rad_[j];
     }
+    in_.previous_saturated[j] = (command.converter_saturated[j] || command.at_limit[j]) ? 1.0 : 0.0;
   }
   return verdict == MeasurementGuard::Verdict::kRepaired ? LoopStatus::kRepaired : LoopStatus::kOk;
 }

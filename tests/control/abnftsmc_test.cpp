@@ -34,7 +34,8 @@ AbnftsmcGains<N> gains(int n) {
 template <int N>
 ControlInputN<N> zero_sample(int n) {
   ControlInputN<N> s;
-  s.q_d = s.qd_d = s.qdd_d = s.q = s.qd = s.previous_torque_nm = Vec<N>::Zero(n);
+  s.q_d = s.qd_d = s.qdd_d = s.q = s.qd = s.previous_torque_nm = s.previous_saturated =
+      Vec<N>::Zero(n);
   return s;
 }
 
@@ -151,6 +152,7 @@ TEST(Abnftsmc, FixedAndDynamicSizesAgree) {
     b.q = a.q;
     b.qd = a.qd;
     b.previous_torque_nm = a.previous_torque_nm;
+    b.previous_saturated = a.previous_saturated;
     AbnftsmcOutput<3> o3;
     AbnftsmcOutput<Eigen::Dynamic> od;
     abnftsmc_step<3>(g3, 0.002, 0.3, a, s3, o3);
@@ -160,6 +162,31 @@ TEST(Abnftsmc, FixedAndDynamicSizesAgree) {
       EXPECT_EQ(o3.k_hat[i], od.k_hat[i]);
     }
   }
+}
+
+// Anti-windup: with |s| far outside the dead zone K̂ grows by L ρ (|s| − ε) a period; while
+// the last torque was not achieved (saturated) the growth is off and only the leakage acts.
+TEST(Abnftsmc, TheAdaptiveGainDoesNotWindUpWhileTheTorqueIsSaturated) {
+  auto g = gains<1>(1);
+  g.k_min[0] = 20.0;
+  g.k_max[0] = 400.0;
+  AbnftsmcState<1> free_state, held_state;
+  free_state.reset(g, Vec<1>::Zero());
+  held_state.reset(g, Vec<1>::Zero());
+  free_state.k_hat[0] = held_state.k_hat[0] = 30.0;
+  ControlInputN<1> in = zero_sample<1>(1);
+  in.q[0] = 0.2;  // e = 0.2 rad: s ≈ 0.2 + Λ1 0.2^γ1 ≫ ε
+  AbnftsmcOutput<1> out;
+  abnftsmc_step<1>(g, 0.002, 1.0, in, free_state, out);
+  const double s = out.sliding[0];
+  EXPECT_NEAR(free_state.k_hat[0],
+              30.0 + 0.002 * (g.rho[0] * (std::abs(s) - g.epsilon[0]) - g.sigma[0] * 10.0), 1e-9);
+  in.previous_saturated[0] = 1.0;
+  abnftsmc_step<1>(g, 0.002, 1.0, in, held_state, out);
+  EXPECT_NEAR(held_state.k_hat[0], 30.0 - 0.002 * g.sigma[0] * 10.0, 1e-12);  // leak only
+  for (int k = 0; k < 1000; ++k) abnftsmc_step<1>(g, 0.002, 1.0, in, held_state, out);
+  EXPECT_LT(held_state.k_hat[0], 30.0);  // 2 s saturated: K̂ leaked towards K_min
+  EXPECT_GE(held_state.k_hat[0], g.k_min[0]);
 }
 
 TEST(Tde, ExactAfterOnePeriodWhenTheLumpedTermIsConstant) {

@@ -97,7 +97,8 @@ TEST_P(ControlStepAllocation, ControllerAndConverterStepAllocateNothing) {
   const ConverterParams conv = make_converter(robot, ConverterKind::kDynamic, 0.003);
   const int n = robot.arm.dof();
   ControlInput in;
-  in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm = JointVectord::Zero(n);
+  in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm = in.previous_saturated =
+      JointVectord::Zero(n);
   controller->reset(in.q, in.qd);
   ControlOutput out;
   ConverterOutput cout;

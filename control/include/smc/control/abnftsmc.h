@@ -8,6 +8,7 @@
 //   u = q̈_d − (γ2 Λ2)⁻¹ (1 + γ1 Λ1 |e|^(γ1−1)) sig(ė)^(2−γ2) − K_r s − K̂ sat(s/φ)
 //   τ = M̄ u + N̂                                                                    (8)
 //   dK̂/dt = ρ (|s| − ε)₊ − σ (K̂ − K_min),  K̂ ∈ [K_min, K_max]                      (9)
+//   (the ρ term off while the last torque was not achieved: anti-windup, docs/control.md)
 //
 // Nonsingular: no term divides by e or ė (γ1 − 1 > 0, 2 − γ2 > 0). The step is a free
 // function on a constant gains struct and a separate state (STYLE: model vs data), noexcept
@@ -133,10 +134,14 @@ void abnftsmc_step(const AbnftsmcGains<N>& g, double period_s, double filter_alp
         g.k_r[i] * s - state.k_hat[i] * sat(s / g.phi[i]);
     out.torque_nm[i] = g.m_bar[i] * u + out.n_hat[i];
     out.sliding[i] = s;
-    // Eq. (9), forward Euler at the control period, then the clamp.
+    // Eq. (9), forward Euler at the control period, then the clamp. Anti-windup: while the
+    // last torque was not achieved (converter or joint-limit clamp), |s| cannot be brought
+    // down by a larger K̂, so the growth term is off and only the leakage acts.
     const double excess = std::abs(s) - g.epsilon[i];
-    double k = state.k_hat[i] + period_s * (g.rho[i] * (excess > 0.0 ? excess : 0.0) -
-                                            g.sigma[i] * (state.k_hat[i] - g.k_min[i]));
+    const bool saturated =
+        in.previous_saturated.size() == in.q.size() && in.previous_saturated[i] > 0.5;
+    const double growth = saturated ? 0.0 : g.rho[i] * (excess > 0.0 ? excess : 0.0);
+    double k = state.k_hat[i] + period_s * (growth - g.sigma[i] * (state.k_hat[i] - g.k_min[i]));
     k = k < g.k_min[i] ? g.k_min[i] : (k > g.k_max[i] ? g.k_max[i] : k);
     state.k_hat[i] = k;
   }
