@@ -70,6 +70,11 @@ add_test(NAME cli.closed_loop_abnftsmc
                  --out ${_out}/cl.csv --json ${_out}/cl.json --plot ${_out}/cl.png)
 set_tests_properties(cli.closed_loop_abnftsmc PROPERTIES PASS_REGULAR_EXPRESSION "abnftsmc +[0-9.]+ mrad")
 add_test(NAME cli.compare COMMAND smc compare --robot planar2 --duration 2 --json ${_out}/cmp.json)
+# No oracle: the converter is told the assumed 2 ms latency (lookahead 2 + 1 ms), not the
+# simulated plant's 5 ms.
+add_test(NAME cli.simulate_converter_ignores_the_plants_latency
+         COMMAND sh -c "$<TARGET_FILE:smc> simulate --robot planar2 --controller tdc --duration 1 --latency 0.005 --quiet --out ${_out}/lat.csv --json ${_out}/lat.json && grep -c '\"converter_lookahead_s\": 0.003' ${_out}/lat.json")
+set_tests_properties(cli.simulate_converter_ignores_the_plants_latency PROPERTIES PASS_REGULAR_EXPRESSION "^1")
 set_tests_properties(cli.compare PROPERTIES PASS_REGULAR_EXPRESSION "kinematic.*abnftsmc")
 add_test(NAME cli.unknown_controller COMMAND smc simulate --controller pid)
 set_tests_properties(cli.unknown_controller PROPERTIES

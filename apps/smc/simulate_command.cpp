@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
 #include "scenario.h"
@@ -121,10 +122,10 @@ struct LoopSetup {
 
 LoopSetup loop_setup(const std::string& controller, const std::string& gains_file,
                      const std::string& converter, double control_period_s,
-                     const plant::PlantOptions& plant_options,
                      const plant::RobotDescription& nominal) {
   LoopSetup s;
   s.control_period_s = control_period_s;
+  std::optional<double> lookahead;
   if (gains_file.empty() && !(control_period_s > 0.0 && control_period_s <= 0.1)) {
     throw InputError("--control-period", "",
                      fmt::format("{} s, expected 0 < period <= 0.1 s", control_period_s));
@@ -157,9 +158,13 @@ LoopSetup loop_setup(const std::string& controller, const std::string& gains_fil
     s.gain_lines = f.gain_lines;
     s.control_period_s = f.control_period_s;
     if (f.converter_kind) s.converter = *f.converter_kind;
+    lookahead = f.lookahead_s;
   }
-  // Lookahead: the measurement's age plus half the period the goal is held.
-  s.lookahead_s = control::lookahead_rule_s(plant_options.bus_latency_s, s.control_period_s);
+  // Lookahead: what the gain file states, or the rule with the latency the toolkit assumes
+  // (2 ms) — never the simulated plant's true latency (--latency), which a real arm hides.
+  s.lookahead_s = lookahead
+                      ? *lookahead
+                      : control::lookahead_rule_s(control::kAssumedBusLatencyS, s.control_period_s);
   return s;
 }
 
@@ -226,10 +231,10 @@ void print_table_row(const control::ClosedLoopResult& r) {
 
 int run_closed_loop_command(const SimulateArgs& a) {
   const SimulationSetup sc = build_setup(a.scenario, kClosedLoopPayloadScale);
-  Loop loop = make_loop(a.controller, sc,
-                        loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s,
-                                   a.scenario.plant, sc.nominal),
-                        "--controller " + a.controller);
+  Loop loop =
+      make_loop(a.controller, sc,
+                loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s, sc.nominal),
+                "--controller " + a.controller);
   const LoopSetup& setup = loop.setup;
   check_output_file("--out", a.out);
   check_output_file("--json", a.json);
@@ -247,6 +252,7 @@ int run_closed_loop_command(const SimulateArgs& a) {
       a.scenario.path.trajectory,
       setup.control_period_s,
       setup.converter == control::ConverterKind::kStatic ? "static" : "dynamic",
+      setup.lookahead_s,
       wall_s,
       a.out,
       ""};
@@ -307,11 +313,10 @@ int run_compare(const CompareArgs& a) {
   std::vector<Loop> loops;
   for (const std::string& name : names) {
     const auto file = gains_for.find(name);
-    loops.push_back(
-        make_loop(name, sc,
-                  loop_setup(name, file == gains_for.end() ? "" : file->second, a.converter,
-                             a.control_period_s, a.scenario.plant, sc.nominal),
-                  "--controllers " + name));
+    loops.push_back(make_loop(name, sc,
+                              loop_setup(name, file == gains_for.end() ? "" : file->second,
+                                         a.converter, a.control_period_s, sc.nominal),
+                              "--controllers " + name));
   }
   check_output_dir("--out-dir", a.out_dir);
   check_output_file("--json", a.json);

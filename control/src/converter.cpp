@@ -41,6 +41,12 @@ double lookahead_rule_s(double bus_latency_s, double control_period_s) {
   return bus_latency_s + 0.5 * control_period_s;
 }
 
+double tde_delay_rule_s(const plant::RobotDescription& robot, double bus_latency_s) {
+  double rate_hz = 0.0;
+  for (const auto& s : robot.servos) rate_hz = std::max(rate_hz, s.servo.firmware.rate_hz);
+  return bus_latency_s + (rate_hz > 0.0 ? 1.0 / rate_hz : 0.0);
+}
+
 ConverterParams make_converter(const plant::RobotDescription& robot, ConverterKind kind,
                                double lookahead_s) {
   ConverterParams p;

@@ -87,6 +87,7 @@ void to_json(nlohmann::json& j, const SimulateSummary& s) {
   j["trajectory"] = s.trajectory;
   j["control_period_s"] = s.control_period_s;
   j["converter"] = s.converter;
+  j["converter_lookahead_s"] = s.converter_lookahead_s;
   j["wall_time_s"] = s.wall_time_s;
   j["log"] = s.log;
   if (!s.plot.empty()) j["plot"] = s.plot;
@@ -99,6 +100,7 @@ void from_json(const nlohmann::json& j, SimulateSummary& s) {
   j.at("trajectory").get_to(s.trajectory);
   j.at("control_period_s").get_to(s.control_period_s);
   j.at("converter").get_to(s.converter);
+  s.converter_lookahead_s = j.value("converter_lookahead_s", 0.0);  // absent before 0.3
   j.at("wall_time_s").get_to(s.wall_time_s);
   j.at("log").get_to(s.log);
   s.plot = j.value("plot", std::string());

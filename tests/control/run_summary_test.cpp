@@ -51,13 +51,14 @@ TEST(RunSummary, CompareRoundTripsThroughJson) {
 }
 
 TEST(RunSummary, SimulateFlattensTheRunAndOmitsAMissingPlot) {
-  SimulateSummary s{example_run(), "preset:cool3", 1.5, "steps", 0.002, "dynamic",
-                    0.1,           "cl.csv",       ""};
+  SimulateSummary s{example_run(), "preset:cool3", 1.5, "steps",  0.002,
+                    "dynamic",     0.003,          0.1, "cl.csv", ""};
   s.run.gains.clear();
   const nlohmann::json j = s;
   EXPECT_EQ(j["controller"], "abnftsmc");
   EXPECT_FALSE(j.contains("plot"));
   EXPECT_FALSE(j.contains("gains"));
+  EXPECT_EQ(j["converter_lookahead_s"], 0.003);
   EXPECT_EQ(nlohmann::json(j.get<SimulateSummary>()), j);
 }
 

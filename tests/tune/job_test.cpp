@@ -97,7 +97,41 @@ TEST(RunJob, ExportsTheTunedGainsWithProvenance) {
   EXPECT_EQ(f.provenance.at("tool"), "smc test");
   EXPECT_EQ(f.provenance.at("evaluations"), std::to_string(s.evaluations));
   EXPECT_FALSE(f.provenance.count("identification_hash"));
+  // What the controller and converter were told: the assumed 2 ms, not a scenario's latency.
+  ASSERT_TRUE(f.lookahead_s);
+  EXPECT_DOUBLE_EQ(*f.lookahead_s, 0.003);
+  EXPECT_DOUBLE_EQ(f.gains.at("tde_delay_s").at(0), 0.003);  // 2 ms + one 1 ms firmware tick
   fs::remove_all(out);
+}
+
+TEST(RunJob, TheAssumedLatencyIsWhatTheGainFileStates) {
+  std::string text = kSmallBatch;
+  text.replace(text.find("    controller: tdc\n"), 20,
+               "    controller: tdc\n    assumed_latency_s: 0.004\n");
+  const fs::path batch = write_batch("smc_job_test_latency.yaml", text);
+  const fs::path out = fs::temp_directory_path() / "smc_job_test_latency_out";
+  fs::remove_all(out);
+  const auto jobs = load_batch(batch.string());
+  ASSERT_EQ(jobs[0].assumed_latency_s, 0.004);
+  const auto base = load_batch(write_batch("smc_job_test_small2.yaml", kSmallBatch).string());
+  EXPECT_NE(job_fingerprint(jobs[0]), job_fingerprint(base[0]));
+  const JobResult r = run_job(jobs[0], prepare_job(jobs[0], 0, batch.string(), 1),
+                              {.out_dir = out.string(), .tool = "smc test", .progress = {}});
+  const control::GainFile f = control::load_gain_file(r.summary.gains_file);
+  ASSERT_TRUE(f.lookahead_s);
+  EXPECT_DOUBLE_EQ(*f.lookahead_s, 0.005);                   // 4 ms + half the 2 ms period
+  EXPECT_DOUBLE_EQ(f.gains.at("tde_delay_s").at(0), 0.005);  // 4 ms + one firmware tick
+  fs::remove_all(out);
+  // Out of range: refused naming the field.
+  std::string bad = kSmallBatch;
+  bad.replace(bad.find("    controller: tdc\n"), 20,
+              "    controller: tdc\n    assumed_latency_s: -0.001\n");
+  try {
+    load_batch(write_batch("smc_job_test_latency_bad.yaml", bad).string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "jobs[0].assumed_latency_s");
+  }
 }
 
 JobSummary example_job(const std::string& name) {

@@ -89,8 +89,8 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     const YAML::Node j = jobs[i];
     const std::string w = fmt::format("jobs[{}]", i);
     r.keys(j, w,
-           {"name", "robot", "controller", "control_period_s", "identification", "scenarios",
-            "weights", "optimizer"});
+           {"name", "robot", "controller", "control_period_s", "assumed_latency_s",
+            "identification", "scenarios", "weights", "optimizer"});
     TuneJob job;
     job.line = r.line(j);
     for (const char* req : {"name", "robot", "controller"}) {
@@ -118,6 +118,13 @@ std::vector<TuneJob> load_batch(const std::string& path) {
       if (!(job.control_period_s > 0.0 && job.control_period_s <= 0.1)) {
         r.fail(j["control_period_s"], w + ".control_period_s",
                fmt::format("{} s, expected 0 < period <= 0.1 s", job.control_period_s));
+      }
+    }
+    if (j["assumed_latency_s"]) {
+      job.assumed_latency_s = r.number(j["assumed_latency_s"], w + ".assumed_latency_s");
+      if (!(job.assumed_latency_s >= 0.0 && job.assumed_latency_s <= 0.045)) {
+        r.fail(j["assumed_latency_s"], w + ".assumed_latency_s",
+               fmt::format("{} s, expected 0..0.045 s", job.assumed_latency_s));
       }
     }
     if (j["identification"]) {

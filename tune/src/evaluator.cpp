@@ -23,7 +23,7 @@ void CostWeights::validate() const {
 
 Evaluator::Evaluator(plant::RobotDescription nominal, std::string controller,
                      const std::vector<Scenario>& scenarios, CostWeights weights,
-                     double control_period_s, int threads)
+                     double control_period_s, int threads, double assumed_latency_s)
     : nominal_(std::move(nominal)),
       controller_(std::move(controller)),
       weights_(weights),
@@ -39,9 +39,9 @@ Evaluator::Evaluator(plant::RobotDescription nominal, std::string controller,
     c.trajectory = scenario_trajectory(nominal_, s);
     cases_.push_back(std::move(c));
   }
-  // The converter knows the nominal servos and the nominal latency (2 ms) plus half a period.
-  converter_ =
-      control::make_converter(nominal_, control::ConverterKind::kDynamic, 0.002 + 0.5 * period_s_);
+  // The converter knows the nominal servos and the assumed latency, not the scenario's.
+  converter_ = control::make_converter(nominal_, control::ConverterKind::kDynamic,
+                                       control::lookahead_rule_s(assumed_latency_s, period_s_));
 }
 
 Evaluation Evaluator::run_case(const Case& c, const control::GainSet& gains) const {

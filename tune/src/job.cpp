@@ -39,6 +39,10 @@ std::string job_fingerprint(const TuneJob& j) {
       j.optimizer.global_algorithm, j.optimizer.local_algorithm);
   text += fmt::format("|{}|{}|{}", j.optimizer.global_evaluations, j.optimizer.local_evaluations,
                       j.optimizer.seed);
+  // (Only when it is not the default, so that the batches written before the field keep
+  // their fingerprints and checkpoints.)
+  if (j.assumed_latency_s != control::kAssumedBusLatencyS)
+    text += fmt::format("|latency {}", j.assumed_latency_s);
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
 
@@ -60,7 +64,7 @@ PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string
     p.identification = apply_identification(job.identification, spec);
   const int n = p.robot.arm.dof();
   try {
-    p.space = std::make_unique<Parametrization>(job.controller, p.robot);
+    p.space = std::make_unique<Parametrization>(job.controller, p.robot, job.assumed_latency_s);
     // The search starts from the default gains: they must make a valid controller.
     control::make_controller(job.controller, p.robot, p.space->gains(p.space->default_point()),
                              job.control_period_s);
@@ -71,12 +75,14 @@ PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string
     const auto train = draw_scenarios(spec, n, job.train_scenarios, job.scenario_seed);
     p.holdout =
         draw_scenarios(spec, n, std::max(1, job.holdout_scenarios), job.scenario_seed + 7919);
-    p.train_eval = std::make_unique<Evaluator>(p.robot, job.controller, train, job.weights,
-                                               job.control_period_s, threads);
-    p.holdout_eval = std::make_unique<Evaluator>(p.robot, job.controller, p.holdout, job.weights,
-                                                 job.control_period_s, threads);
+    p.train_eval =
+        std::make_unique<Evaluator>(p.robot, job.controller, train, job.weights,
+                                    job.control_period_s, threads, job.assumed_latency_s);
+    p.holdout_eval =
+        std::make_unique<Evaluator>(p.robot, job.controller, p.holdout, job.weights,
+                                    job.control_period_s, threads, job.assumed_latency_s);
     p.kinematic = std::make_unique<Evaluator>(p.robot, "kinematic", p.holdout, job.weights,
-                                              job.control_period_s, threads);
+                                              job.control_period_s, threads, job.assumed_latency_s);
   } catch (const std::invalid_argument& e) {
     throw InputError(batch_path, job.line, w, e.what());
   }
@@ -104,7 +110,7 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   for (const auto& j : prepared.robot.arm.joints) f.joint_names.push_back(j.name);
   f.gains = s.best_gains;
   f.converter_kind = control::ConverterKind::kDynamic;
-  f.lookahead_s = control::lookahead_rule_s(control::kAssumedBusLatencyS, job.control_period_s);
+  f.lookahead_s = control::lookahead_rule_s(job.assumed_latency_s, job.control_period_s);
   f.provenance = {{"robot", job.robot},
                   {"job", job.name},
                   {"batch_fingerprint", fingerprint},

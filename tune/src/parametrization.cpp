@@ -7,8 +7,11 @@
 namespace smc::tune {
 
 Parametrization::Parametrization(const std::string& controller,
-                                 const plant::RobotDescription& robot)
+                                 const plant::RobotDescription& robot, double assumed_latency_s)
     : controller_(controller), defaults_(control::default_gains(controller, robot)) {
+  if (defaults_.count("tde_delay_s")) {
+    defaults_["tde_delay_s"] = {control::tde_delay_rule_s(robot, assumed_latency_s)};
+  }
   if (controller == "abnftsmc") {
     coords_ = {{"lambda1", 0.1, 20.0, true},    {"lambda2", 0.005, 0.5, true},
                {"gamma2", 1.1, 1.9, false},     {"gamma1_minus_gamma2", 0.05, 1.0, true},

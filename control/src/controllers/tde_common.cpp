@@ -60,9 +60,7 @@ GainSpec tde_delay_gain() {
 }
 
 double default_tde_delay_s(const plant::RobotDescription& robot) {
-  double rate_hz = 0.0;
-  for (const auto& s : robot.servos) rate_hz = std::max(rate_hz, s.servo.firmware.rate_hz);
-  return kAssumedBusLatencyS + (rate_hz > 0.0 ? 1.0 / rate_hz : 0.0);
+  return tde_delay_rule_s(robot, kAssumedBusLatencyS);
 }
 
 double tde_delay_periods(double delay_s, double period_s, const std::string& controller) {

@@ -53,6 +53,12 @@ inline constexpr double kAssumedBusLatencyS = 0.002;
 // Every caller (tuner, simulation, deployment) uses this rule.
 double lookahead_rule_s(double bus_latency_s, double control_period_s);
 
+// The TDE's loop delay (the tde_delay_s gain of tdc, ntsm-tde, abnftsmc) for a stated bus
+// latency: the latency plus one firmware tick of the robot's servos (a goal waits up to a tick
+// for the firmware, whose PWM then holds a tick) [s]. The gains' default uses
+// kAssumedBusLatencyS; the tuner its batch's assumed_latency_s (docs/control.md).
+double tde_delay_rule_s(const plant::RobotDescription& robot, double bus_latency_s);
+
 // K_s, B_e, band and limits from the robot's servo models (SPEC eq. 4 and §3).
 ConverterParams make_converter(const plant::RobotDescription& robot, ConverterKind kind,
                                double lookahead_s);

@@ -45,7 +45,10 @@ struct SimulateSummary {
   double payload_scale = 1.0;  // payload of the simulated arm vs the described one
   std::string trajectory;      // the --trajectory option
   double control_period_s = 0.0;
-  std::string converter;     // static | dynamic
+  std::string converter;  // static | dynamic
+  // What the dynamic converter was told: the gain file's lookahead, or the rule with the
+  // assumed 2 ms latency — never the simulated plant's latency [s].
+  double converter_lookahead_s = 0.0;
   double wall_time_s = 0.0;  // time the run took [s]
   std::string log;           // the CSV log written
   std::string plot;          // the PNG written; empty: none

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "smc/control/converter.h"
 #include "smc/tune/evaluator.h"
 #include "smc/tune/scenario.h"
 #include "smc/tune/tuner.h"
@@ -18,6 +19,10 @@ struct TuneJob {
   std::string robot;       // preset or robot YAML (relative paths: to the batch file)
   std::string controller;  // a controller with gains (not kinematic)
   double control_period_s = 0.002;
+  // The bus latency the controller and converter are told (what the user measured or the
+  // identification says): the converter's lookahead and the TDE's loop delay follow from it;
+  // the scenarios' true latencies stay hidden from them.
+  double assumed_latency_s = control::kAssumedBusLatencyS;
   std::string identification;  // optional identification YAML: k_t and R uncertainties
   int train_scenarios = 16, holdout_scenarios = 16;
   std::uint64_t scenario_seed = 1;

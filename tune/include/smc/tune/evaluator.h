@@ -12,6 +12,7 @@
 
 #include "smc/control/closed_loop.h"
 #include "smc/control/controller.h"
+#include "smc/control/converter.h"
 #include "smc/tune/scenario.h"
 
 namespace smc::tune {
@@ -38,10 +39,13 @@ struct Evaluation {
 
 class Evaluator {
  public:
-  // `nominal` is what the controller knows; each scenario perturbs it for the plant.
+  // `nominal` is what the controller knows; each scenario perturbs it for the plant. The
+  // converter is told `assumed_latency_s` (its lookahead: lookahead_rule_s), never a
+  // scenario's true latency.
   Evaluator(plant::RobotDescription nominal, std::string controller,
             const std::vector<Scenario>& scenarios, CostWeights weights,
-            double control_period_s = 0.002, int threads = 1);
+            double control_period_s = 0.002, int threads = 1,
+            double assumed_latency_s = control::kAssumedBusLatencyS);
 
   Evaluation evaluate(const control::GainSet& gains) const;
 

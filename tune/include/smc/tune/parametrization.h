@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "smc/control/controller.h"
+#include "smc/control/converter.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::tune {
@@ -20,7 +21,10 @@ struct TunedGain {
 class Parametrization {
  public:
   // The tunable gains of `controller` (kinematic has none: throws std::invalid_argument).
-  Parametrization(const std::string& controller, const plant::RobotDescription& robot);
+  // The untuned gains are the controller's defaults, with a TDE controller's tde_delay_s set
+  // from `assumed_latency_s` (the latency plus one firmware tick, control's rule).
+  Parametrization(const std::string& controller, const plant::RobotDescription& robot,
+                  double assumed_latency_s = control::kAssumedBusLatencyS);
 
   int dimension() const { return static_cast<int>(coords_.size()); }
   // Gains for a point of the unit box (values are clamped into it).
