@@ -33,10 +33,11 @@ const char* kSmallBatch =
     "local_evaluations: 2, seed: 2}\n";
 
 TEST(JobFingerprint, KnownAnswerForTheQuickBatch) {
-  // The checkpoint name the shipped quick batch has always had (quick.1939d9e2f5.checkpoint.jsonl).
+  // The shipped quick batch's checkpoint name at evaluation revision 2
+  // (quick.86250ab073.checkpoint.jsonl; 1939d9e2f5 at revision 1, before the aligned TDE).
   const auto jobs = load_batch(std::string(SMC_SOURCE_DIR) + "/tune/batches/quick.yaml");
   ASSERT_EQ(jobs.size(), 1u);
-  EXPECT_EQ(job_fingerprint(jobs[0]), "1939d9e2f5");
+  EXPECT_EQ(job_fingerprint(jobs[0]), "86250ab073");
 }
 
 TEST(JobFingerprint, ChangesWithWhatDeterminesTheEvaluations) {
@@ -46,6 +47,9 @@ TEST(JobFingerprint, ChangesWithWhatDeterminesTheEvaluations) {
   EXPECT_NE(job_fingerprint(other), job_fingerprint(jobs[0]));
   other = jobs[0];
   other.scenarios.latency_max_s *= 2.0;
+  EXPECT_NE(job_fingerprint(other), job_fingerprint(jobs[0]));
+  other = jobs[0];
+  other.assumed_latency_s = 0.003;
   EXPECT_NE(job_fingerprint(other), job_fingerprint(jobs[0]));
   other = jobs[0];
   other.name = "renamed";  // the name is in the checkpoint's file name, not its fingerprint

@@ -39,10 +39,7 @@ std::string job_fingerprint(const TuneJob& j) {
       j.optimizer.global_algorithm, j.optimizer.local_algorithm);
   text += fmt::format("|{}|{}|{}", j.optimizer.global_evaluations, j.optimizer.local_evaluations,
                       j.optimizer.seed);
-  // (Only when it is not the default, so that the batches written before the field keep
-  // their fingerprints and checkpoints.)
-  if (j.assumed_latency_s != control::kAssumedBusLatencyS)
-    text += fmt::format("|latency {}", j.assumed_latency_s);
+  text += fmt::format("|latency {}|evaluation r{}", j.assumed_latency_s, kEvaluationRevision);
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
 

@@ -20,9 +20,16 @@
 
 namespace smc::tune {
 
+// The revision of what an evaluation computes (the plant, the control loop, the controllers'
+// laws), part of every fingerprint: bumped when a change of the code makes old costs wrong, so
+// that a batch resumed after an upgrade does not mix costs from two versions. 2: the aligned
+// TDE estimate and ABNFTSMC's anti-windup.
+inline constexpr int kEvaluationRevision = 2;
+
 // A fingerprint (10 hex digits) of everything that determines a job's evaluations: robot,
-// controller, control period, identification, scenarios, weights and optimiser. The job's
-// checkpoint (<job>.<fingerprint>.checkpoint.jsonl) is only valid for the same fingerprint.
+// controller, control period, assumed latency, identification, scenarios, weights, optimiser
+// and kEvaluationRevision. The job's checkpoint (<job>.<fingerprint>.checkpoint.jsonl) is only
+// valid for the same fingerprint.
 std::string job_fingerprint(const TuneJob& job);
 
 // What a job runs on: its robot, scenarios, search space and evaluators, every one checked.
