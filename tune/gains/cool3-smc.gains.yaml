@@ -3,18 +3,18 @@ controller: smc
 control_period_s: 0.002
 joints: [base_yaw, shoulder, elbow]
 gains:
-  k: 51.207216305193541
-  lambda: 29.610137615340875
-  phi: 0.81082197121267652
+  k: 31.742089105738845
+  lambda: 29.499806505498679
+  phi: 0.53899373936260719
 converter: {kind: dynamic, lookahead_s: 0.0030000000000000001}
 provenance:
-  batch_fingerprint: 546ecba69d
-  date: 2026-12-13T13:52:12Z
-  default_cost: 0.0157411
+  batch_fingerprint: f37996f269
+  date: 2026-12-17T07:32:34Z
+  default_cost: 0.0157395
   evaluations: 101
-  holdout_cost: 0.0110303
+  holdout_cost: 0.0107466
   job: cool3-smc
   robot: cool3
   tool: smc 0.1.0
-  tuning_cost: 0.0114693
-checksum: fnv1a64:338b963b60cf2e4e
+  tuning_cost: 0.011158
+checksum: fnv1a64:9049610f85564370
