@@ -133,7 +133,8 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
   PASS_REGULAR_EXPRESSION "stribeck model, train MAE [0-9]+\\.[0-9] mrad")
 
 # Tuning.
-smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp DEPS smc::tune)
+smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp tune/seed_claim_test.cpp
+             DEPS smc::tune)
 smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp DEPS smc::deploy smc::identify SERIAL)
 # The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
 smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/alloc_counter.cpp

@@ -2,6 +2,7 @@
 // console progress, a convergence plot per job and the JSON summary (smc/tune/batch_summary.h).
 #include <fmt/format.h>
 #include <unistd.h>
+#include <cmath>
 
 #include <algorithm>
 #include <chrono>
@@ -90,6 +91,15 @@ int run_tune(const TuneArgs& a) {
           1e3 * s.holdout_default_rms_error_rad, 1e3 * s.holdout_tuned_rms_error_rad,
           1e3 * s.holdout_kinematic_rms_error_rad,
           s.holdout_tuned_rms_error_rad / s.holdout_kinematic_rms_error_rad);
+      if (std::isfinite(s.ood_tuned_cost)) {
+        std::printf(
+            "    out of distribution (%zu scenarios): cost %.5g -> %.5g, RMS error %.2f -> %.2f "
+            "mrad (kinematic %.2f mrad, ratio %.3f)\n",
+            job.ood.count > 0 ? static_cast<size_t>(job.ood.count) : 0u, s.ood_default_cost,
+            s.ood_tuned_cost, 1e3 * s.ood_default_rms_error_rad, 1e3 * s.ood_tuned_rms_error_rad,
+            1e3 * s.ood_kinematic_rms_error_rad,
+            s.ood_tuned_rms_error_rad / s.ood_kinematic_rms_error_rad);
+      }
       std::printf("    gains: %s\n", s.gains_file.c_str());
     }
     summary.jobs.push_back(s);

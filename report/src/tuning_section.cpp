@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 
 #include "sections.h"
@@ -80,15 +81,24 @@ std::string tuning_section(Stage& rep, const fs::path& dir) {
                     sig(j.default_cost) + " → " + sig(j.tuned_cost),
                     sig(d) + " → " + sig(t) + fmt::format(" ({:+.0f}%)", 100.0 * (t / d - 1.0)),
                     fixed(rms_default.back(), 2) + " → " + fixed(rms_tuned.back(), 2),
-                    fixed(rms_kin.back(), 2), fmt::format("{}", j.evaluations),
-                    fixed(j.wall_time_s, 1), escape_html(j.termination)});
+                    fixed(rms_kin.back(), 2),
+                    std::isfinite(j.ood_tuned_rms_error_rad)
+                        ? fixed(1e3 * j.ood_default_rms_error_rad, 2) + " → " +
+                              fixed(1e3 * j.ood_tuned_rms_error_rad, 2) + " (" +
+                              fixed(1e3 * j.ood_kinematic_rms_error_rad, 2) + ")"
+                        : std::string("–"),
+                    fmt::format("{}", j.evaluations), fixed(j.wall_time_s, 1),
+                    escape_html(j.termination)});
   }
   h += "<p>Costs are the batch's weighted sum (SPEC §6) over its training scenarios; the "
-       "held-out columns score the same gains on scenarios the optimiser never saw.</p>\n";
+       "held-out columns score the same gains on scenarios the optimiser never saw, drawn from "
+       "the training distribution; the out-of-distribution column on scenarios outside every "
+       "training range (payload, latency, friction, noise) with another class of trajectory.</p>\n";
   h += html_table(
       {"job", "controller", "training cost, default → tuned", "held-out cost, default → tuned",
        "held-out RMS error [mrad], default → tuned", "kinematic control, held-out RMS [mrad]",
-       "evaluations", "wall time [s]", "termination"},
+       "out-of-distribution RMS [mrad], default → tuned (kinematic)", "evaluations",
+       "wall time [s]", "termination"},
       rows);
   // Convergence: best cost so far against the evaluation, per job, from the checkpoints.
   std::string plot_cmd;

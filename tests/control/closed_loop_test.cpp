@@ -1,4 +1,4 @@
-// The closed loop on the simulated arm: the seed's claim with the documented default gains,
+// The closed loop on the simulated arm: the documented default gains on the default scenario,
 // the metrics, and the refusal of bad controller names, gains and gain files.
 #include "smc/control/closed_loop.h"
 
@@ -29,7 +29,10 @@ ClosedLoopMetrics run_default(const std::string& name, const GainSet& gains = {}
   return run_closed_loop(model, *controller, conv, *traj, {}).metrics;
 }
 
-TEST(ClosedLoop, SeedClaimAbnftsmcBeatsKinematicTdcAndSmcOnCool3) {
+// The documented default gains (chosen by hand) on the default scenario: every controller
+// runs, and ABNFTSMC-TDE stays within the claim's 0.5× of kinematic control. Which controller
+// is best is a question for tuned gains, each tuned the same way: tests/tune/seed_claim_test.cpp.
+TEST(ClosedLoop, DefaultGainsOnCool3) {
   std::map<std::string, ClosedLoopMetrics> m;
   for (const std::string& name : controller_names()) {
     m[name] = run_default(name);
@@ -42,8 +45,6 @@ TEST(ClosedLoop, SeedClaimAbnftsmcBeatsKinematicTdcAndSmcOnCool3) {
   EXPECT_LT(m["kinematic"].pwm_saturation_fraction, 0.05);
   EXPECT_LT(m["abnftsmc"].pwm_saturation_fraction, 0.05);
   EXPECT_LE(m["abnftsmc"].rms_error_rad, 0.5 * m["kinematic"].rms_error_rad);
-  EXPECT_LT(m["abnftsmc"].rms_error_rad, m["tdc"].rms_error_rad);
-  EXPECT_LT(m["abnftsmc"].rms_error_rad, m["smc"].rms_error_rad);
 }
 
 // TDE alignment (docs/control.md, "TDE alignment"): with M̄ = 0.02 kg·m² on every joint —

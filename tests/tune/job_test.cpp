@@ -33,11 +33,11 @@ const char* kSmallBatch =
     "local_evaluations: 2, seed: 2}\n";
 
 TEST(JobFingerprint, KnownAnswerForTheQuickBatch) {
-  // The shipped quick batch's checkpoint name at evaluation revision 2
-  // (quick.86250ab073.checkpoint.jsonl; 1939d9e2f5 at revision 1, before the aligned TDE).
+  // The shipped quick batch's checkpoint name at evaluation revision 3
+  // (quick.2f1710651c.checkpoint.jsonl; 1939d9e2f5 at revision 1, before the aligned TDE).
   const auto jobs = load_batch(std::string(SMC_SOURCE_DIR) + "/tune/batches/quick.yaml");
   ASSERT_EQ(jobs.size(), 1u);
-  EXPECT_EQ(job_fingerprint(jobs[0]), "86250ab073");
+  EXPECT_EQ(job_fingerprint(jobs[0]), "2f1710651c");
 }
 
 TEST(JobFingerprint, ChangesWithWhatDeterminesTheEvaluations) {
@@ -91,6 +91,10 @@ TEST(RunJob, ExportsTheTunedGainsWithProvenance) {
   EXPECT_LE(s.tuned_cost, s.default_cost);
   EXPECT_EQ(s.gains, r.tuning.best_gains);
   EXPECT_GT(s.holdout_kinematic_rms_error_rad, 0.0);
+  // The out-of-distribution set (8 scenarios by default) is scored too.
+  EXPECT_EQ(r.summary.ood_tuned_cost, r.summary.ood_tuned_cost);  // not NaN
+  EXPECT_GT(s.ood_kinematic_rms_error_rad, 0.0);
+  EXPECT_GT(s.ood_tuned_rms_error_rad, 0.0);
   EXPECT_EQ(s.gains_file, (out / "small.gains.yaml").string());
   EXPECT_TRUE(fs::exists(out / ("small." + job_fingerprint(jobs[0]) + ".checkpoint.jsonl")));
   const control::GainFile f = control::load_gain_file(s.gains_file);
@@ -174,12 +178,26 @@ TEST(BatchSummary, JsonHasExactlyTheKeysOfTuneJson) {
                                       "holdout_tuned_cost", "jobs", "tuned_cost", "wall_time_s"}));
   keys.clear();
   for (const auto& [k, v] : j["jobs"][0].items()) keys.push_back(k);
-  EXPECT_EQ(keys, (std::vector<std::string>{"controller", "default_cost", "evaluations",
-                                            "evaluations_from_checkpoint", "gains", "gains_file",
-                                            "holdout_default_cost", "holdout_default_rms_error_rad",
-                                            "holdout_kinematic_rms_error_rad", "holdout_tuned_cost",
-                                            "holdout_tuned_rms_error_rad", "name", "termination",
-                                            "tuned_cost", "wall_time_s"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"controller",
+                                            "default_cost",
+                                            "evaluations",
+                                            "evaluations_from_checkpoint",
+                                            "gains",
+                                            "gains_file",
+                                            "holdout_default_cost",
+                                            "holdout_default_rms_error_rad",
+                                            "holdout_kinematic_rms_error_rad",
+                                            "holdout_tuned_cost",
+                                            "holdout_tuned_rms_error_rad",
+                                            "name",
+                                            "ood_default_cost",
+                                            "ood_default_rms_error_rad",
+                                            "ood_kinematic_rms_error_rad",
+                                            "ood_tuned_cost",
+                                            "ood_tuned_rms_error_rad",
+                                            "termination",
+                                            "tuned_cost",
+                                            "wall_time_s"}));
   EXPECT_EQ(j["evaluations"], 15);
   EXPECT_EQ(j["jobs"][0]["gains"]["m_bar"][1], 0.008);
   BatchSummary two{{example_job("a"), example_job("b")}, 1.5};

@@ -41,6 +41,46 @@ TEST(Parametrization, EveryPointOfTheBoxGivesAdmissibleGains) {
   EXPECT_THROW(Parametrization("kinematic", robot), std::invalid_argument);
 }
 
+// The out-of-distribution set: outside the training ranges, fixed as stated, another class
+// of trajectory, seeded.
+TEST(Scenarios, OutOfDistributionSetIsOutsideTheTrainingRanges) {
+  const ScenarioSpec spec;
+  const OodSpec ood;
+  const auto a = draw_ood_scenarios(spec, ood, 3, 5), b = draw_ood_scenarios(spec, ood, 3, 5);
+  ASSERT_EQ(a.size(), 8u);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].payload_scale, 2.0);
+    EXPECT_GT(a[i].payload_scale, spec.payload_scale_max);
+    EXPECT_EQ(a[i].latency_s, 0.005);
+    EXPECT_GT(a[i].latency_s, spec.latency_max_s);
+    EXPECT_GT(a[i].friction_scale, spec.friction_scale_max);
+    EXPECT_DOUBLE_EQ(a[i].position_noise_rad, 3.0 * spec.position_noise_rad);
+    EXPECT_EQ(a[i].trajectory, "quintic");
+    // A quintic through random waypoints within the amplitude, from home back to home.
+    const auto t = scenario_trajectory(robot, a[i]);
+    const auto tb = scenario_trajectory(robot, b[i]);
+    plant::TrajectorySample s0, s1, mid, mid_b;
+    t->sample(0.0, s0);
+    t->sample(t->duration_s(), s1);
+    t->sample(0.5 * t->duration_s() + 0.3, mid);
+    tb->sample(0.5 * t->duration_s() + 0.3, mid_b);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(s0.position_rad[j], robot.home_rad[j], 1e-12);
+      EXPECT_NEAR(s1.position_rad[j], robot.home_rad[j], 1e-12);
+      EXPECT_LE(std::abs(mid.position_rad[j] - robot.home_rad[j]), spec.amplitude_rad + 1e-12);
+      EXPECT_EQ(mid.position_rad[j], mid_b.position_rad[j]);  // seeded
+    }
+  }
+  EXPECT_NE(a[0].torque_constant_scale, a[1].torque_constant_scale);  // still drawn
+  OodSpec none;
+  none.count = 0;
+  EXPECT_TRUE(draw_ood_scenarios(spec, none, 3, 5).empty());
+  OodSpec bad;
+  bad.trajectory = "multisine";
+  EXPECT_THROW(draw_ood_scenarios(spec, bad, 3, 5), std::invalid_argument);
+}
+
 TEST(Scenarios, SeededAndWithinTheirRanges) {
   ScenarioSpec spec;
   const auto a = draw_scenarios(spec, 3, 16, 9), b = draw_scenarios(spec, 3, 16, 9);

@@ -90,7 +90,7 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     const std::string w = fmt::format("jobs[{}]", i);
     r.keys(j, w,
            {"name", "robot", "controller", "control_period_s", "assumed_latency_s",
-            "identification", "scenarios", "weights", "optimizer"});
+            "identification", "scenarios", "ood", "weights", "optimizer"});
     TuneJob job;
     job.line = r.line(j);
     for (const char* req : {"name", "robot", "controller"}) {
@@ -177,6 +177,26 @@ std::vector<TuneJob> load_batch(const std::string& path) {
         r.fail(s, sw, e.what());
       }
     }
+    if (const YAML::Node o = j["ood"]) {
+      const std::string ow = w + ".ood";
+      r.keys(o, ow,
+             {"count", "payload_scale", "latency_s", "friction_scale", "noise_scale", "trajectory",
+              "segment_s"});
+      OodSpec& d = job.ood;
+      if (o["count"]) d.count = r.integer(o["count"], ow + ".count");
+      if (o["payload_scale"]) d.payload_scale = r.number(o["payload_scale"], ow + ".payload_scale");
+      if (o["latency_s"]) d.latency_s = r.number(o["latency_s"], ow + ".latency_s");
+      if (o["friction_scale"])
+        d.friction_scale = r.number(o["friction_scale"], ow + ".friction_scale");
+      if (o["noise_scale"]) d.noise_scale = r.number(o["noise_scale"], ow + ".noise_scale");
+      if (o["trajectory"]) d.trajectory = r.text(o["trajectory"], ow + ".trajectory");
+      if (o["segment_s"]) d.segment_s = r.number(o["segment_s"], ow + ".segment_s");
+      try {
+        d.validate();
+      } catch (const std::invalid_argument& e) {
+        r.fail(o, ow, e.what());
+      }
+    }
     if (const YAML::Node wt = j["weights"]) {
       const std::string ww = w + ".weights";
       r.keys(wt, ww, {"rms", "max", "tv", "torque", "saturation", "divergence"});
@@ -196,8 +216,9 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     if (const YAML::Node o = j["optimizer"]) {
       const std::string ow = w + ".optimizer";
       r.keys(o, ow,
-             {"global", "global_evaluations", "local", "local_evaluations", "seed",
-              "max_wall_time_s"});
+             {"global", "global_evaluations", "local", "local_evaluations",
+              "global_evaluations_per_dimension", "local_evaluations_per_dimension", "population",
+              "seed", "max_wall_time_s"});
       TuneOptions& t = job.optimizer;
       if (o["global"]) t.global_algorithm = r.text(o["global"], ow + ".global");
       if (o["local"]) t.local_algorithm = r.text(o["local"], ow + ".local");
@@ -205,6 +226,13 @@ std::vector<TuneJob> load_batch(const std::string& path) {
         t.global_evaluations = r.integer(o["global_evaluations"], ow + ".global_evaluations");
       if (o["local_evaluations"])
         t.local_evaluations = r.integer(o["local_evaluations"], ow + ".local_evaluations");
+      if (o["global_evaluations_per_dimension"])
+        t.global_evaluations_per_dimension = r.integer(o["global_evaluations_per_dimension"],
+                                                       ow + ".global_evaluations_per_dimension");
+      if (o["local_evaluations_per_dimension"])
+        t.local_evaluations_per_dimension = r.integer(o["local_evaluations_per_dimension"],
+                                                      ow + ".local_evaluations_per_dimension");
+      if (o["population"]) t.population = r.integer(o["population"], ow + ".population");
       if (o["seed"]) t.seed = static_cast<std::uint64_t>(r.integer(o["seed"], ow + ".seed"));
       if (o["max_wall_time_s"])
         t.max_wall_time_s = r.number(o["max_wall_time_s"], ow + ".max_wall_time_s");

@@ -26,6 +26,11 @@ void to_json(json& j, const JobSummary& s) {
   j["holdout_default_rms_error_rad"] = s.holdout_default_rms_error_rad;
   j["holdout_tuned_rms_error_rad"] = s.holdout_tuned_rms_error_rad;
   j["holdout_kinematic_rms_error_rad"] = s.holdout_kinematic_rms_error_rad;
+  j["ood_default_cost"] = s.ood_default_cost;
+  j["ood_tuned_cost"] = s.ood_tuned_cost;
+  j["ood_default_rms_error_rad"] = s.ood_default_rms_error_rad;
+  j["ood_tuned_rms_error_rad"] = s.ood_tuned_rms_error_rad;
+  j["ood_kinematic_rms_error_rad"] = s.ood_kinematic_rms_error_rad;
   j["evaluations"] = s.evaluations;
   j["evaluations_from_checkpoint"] = s.evaluations_from_checkpoint;
   j["wall_time_s"] = s.wall_time_s;
@@ -44,6 +49,13 @@ void from_json(const json& j, JobSummary& s) {
   s.holdout_default_rms_error_rad = number(j, "holdout_default_rms_error_rad");
   s.holdout_tuned_rms_error_rad = number(j, "holdout_tuned_rms_error_rad");
   s.holdout_kinematic_rms_error_rad = number(j, "holdout_kinematic_rms_error_rad");
+  // (Absent from summaries written before the out-of-distribution set: NaN.)
+  auto optional_number = [&](const char* key) { return j.contains(key) ? number(j, key) : NAN; };
+  s.ood_default_cost = optional_number("ood_default_cost");
+  s.ood_tuned_cost = optional_number("ood_tuned_cost");
+  s.ood_default_rms_error_rad = optional_number("ood_default_rms_error_rad");
+  s.ood_tuned_rms_error_rad = optional_number("ood_tuned_rms_error_rad");
+  s.ood_kinematic_rms_error_rad = optional_number("ood_kinematic_rms_error_rad");
   s.evaluations = j.at("evaluations").get<int>();
   s.evaluations_from_checkpoint = j.at("evaluations_from_checkpoint").get<int>();
   s.wall_time_s = number(j, "wall_time_s");

@@ -39,6 +39,8 @@ std::string job_fingerprint(const TuneJob& j) {
       j.optimizer.global_algorithm, j.optimizer.local_algorithm);
   text += fmt::format("|{}|{}|{}", j.optimizer.global_evaluations, j.optimizer.local_evaluations,
                       j.optimizer.seed);
+  text += fmt::format("|per-dim {} {}|population {}", j.optimizer.global_evaluations_per_dimension,
+                      j.optimizer.local_evaluations_per_dimension, j.optimizer.population);
   text += fmt::format("|latency {}|evaluation r{}", j.assumed_latency_s, kEvaluationRevision);
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
@@ -80,6 +82,15 @@ PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string
                                     job.control_period_s, threads, job.assumed_latency_s);
     p.kinematic = std::make_unique<Evaluator>(p.robot, "kinematic", p.holdout, job.weights,
                                               job.control_period_s, threads, job.assumed_latency_s);
+    p.ood = draw_ood_scenarios(spec, job.ood, n, job.scenario_seed + 104729);
+    if (!p.ood.empty()) {
+      p.ood_eval =
+          std::make_unique<Evaluator>(p.robot, job.controller, p.ood, job.weights,
+                                      job.control_period_s, threads, job.assumed_latency_s);
+      p.ood_kinematic =
+          std::make_unique<Evaluator>(p.robot, "kinematic", p.ood, job.weights,
+                                      job.control_period_s, threads, job.assumed_latency_s);
+    }
   } catch (const std::invalid_argument& e) {
     throw InputError(batch_path, job.line, w, e.what());
   }
@@ -135,6 +146,16 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   j.holdout_default_rms_error_rad = hold_default.rms_error_rad;
   j.holdout_tuned_rms_error_rad = hold_tuned.rms_error_rad;
   j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
+  if (prepared.ood_eval) {
+    const Evaluation ood_default = prepared.ood_eval->evaluate(defaults);
+    const Evaluation ood_tuned = prepared.ood_eval->evaluate(s.best_gains);
+    const Evaluation ood_kinematic = prepared.ood_kinematic->evaluate({});
+    j.ood_default_cost = ood_default.cost;
+    j.ood_tuned_cost = ood_tuned.cost;
+    j.ood_default_rms_error_rad = ood_default.rms_error_rad;
+    j.ood_tuned_rms_error_rad = ood_tuned.rms_error_rad;
+    j.ood_kinematic_rms_error_rad = ood_kinematic.rms_error_rad;
+  }
   j.evaluations = s.evaluations;
   j.evaluations_from_checkpoint = s.from_checkpoint;
   j.wall_time_s = s.wall_time_s;

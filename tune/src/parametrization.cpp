@@ -13,20 +13,22 @@ Parametrization::Parametrization(const std::string& controller,
     defaults_["tde_delay_s"] = {control::tde_delay_rule_s(robot, assumed_latency_s)};
   }
   if (controller == "abnftsmc") {
-    coords_ = {{"lambda1", 0.1, 20.0, true},    {"lambda2", 0.005, 0.5, true},
-               {"gamma2", 1.1, 1.9, false},     {"gamma1_minus_gamma2", 0.05, 1.0, true},
-               {"k_r", 10.0, 3000.0, true},     {"phi", 0.001, 0.1, true},
-               {"k_min", 1.0, 60.0, true},      {"k_span", 1.0, 100.0, true},
-               {"m_bar_scale", 0.3, 1.6, true}, {"accel_filter_hz", 10.0, 150.0, true}};
+    coords_ = {{"lambda1", 0.1, 20.0, true},         {"lambda2", 0.005, 0.5, true},
+               {"gamma2", 1.1, 1.9, false},          {"gamma1_minus_gamma2", 0.05, 1.0, true},
+               {"k_r", 10.0, 3000.0, true},          {"phi", 0.001, 0.1, true},
+               {"k_min", 1.0, 60.0, true},           {"k_span", 1.0, 100.0, true},
+               {"rho", 100.0, 50000.0, true},        {"epsilon", 0.0002, 0.02, true},
+               {"sigma", 0.05, 20.0, true},          {"m_bar_scale", 0.3, 6.0, true},
+               {"accel_filter_hz", 5.0, 150.0, true}};
   } else if (controller == "ntsm-tde") {
     coords_ = {{"beta", 0.005, 0.5, true},      {"gamma", 1.1, 1.9, false},
                {"k", 1.0, 100.0, true},         {"phi", 0.001, 0.1, true},
-               {"m_bar_scale", 0.3, 1.6, true}, {"accel_filter_hz", 10.0, 150.0, true}};
+               {"m_bar_scale", 0.3, 6.0, true}, {"accel_filter_hz", 5.0, 150.0, true}};
   } else if (controller == "tdc") {
     coords_ = {{"kp", 50.0, 5000.0, true},
                {"kd", 5.0, 200.0, true},
-               {"m_bar_scale", 0.3, 1.6, true},
-               {"accel_filter_hz", 10.0, 150.0, true}};
+               {"m_bar_scale", 0.3, 6.0, true},
+               {"accel_filter_hz", 5.0, 150.0, true}};
   } else if (controller == "smc") {
     coords_ = {{"lambda", 2.0, 100.0, true}, {"k", 1.0, 200.0, true}, {"phi", 0.05, 5.0, true}};
   } else if (controller == "pd-gravity") {

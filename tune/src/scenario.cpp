@@ -94,8 +94,56 @@ plant::PlantOptions scenario_plant_options(const Scenario& s) {
 std::unique_ptr<plant::Trajectory> scenario_trajectory(const plant::RobotDescription& nominal,
                                                        const Scenario& s) {
   const int n = nominal.arm.dof();
+  if (s.trajectory == "quintic") {
+    // Waypoints home + U(−A, A) per joint, one per segment, from the scenario's seed; the path
+    // starts and ends at home.
+    std::mt19937_64 rng(s.seed ^ 0x9e3779b97f4a7c15ull);
+    std::uniform_real_distribution<double> u(-s.amplitude_rad, s.amplitude_rad);
+    const int segments = std::max(2, static_cast<int>(std::lround(s.duration_s / s.segment_s)));
+    std::vector<std::vector<double>> points{nominal.home_rad};
+    for (int k = 1; k < segments; ++k) {
+      std::vector<double> p = nominal.home_rad;
+      for (int j = 0; j < n; ++j) p[static_cast<size_t>(j)] += u(rng);
+      points.push_back(p);
+    }
+    points.push_back(nominal.home_rad);
+    return plant::make_quintic({points, s.segment_s});
+  }
+  if (s.trajectory == "steps") {
+    return plant::make_steps(
+        {nominal.home_rad, std::vector<double>(n, s.amplitude_rad), s.segment_s, s.duration_s});
+  }
   return plant::make_multisine({nominal.home_rad, std::vector<double>(n, s.amplitude_rad),
                                 s.frequencies_hz, s.duration_s, std::min(0.5, s.duration_s / 4)});
+}
+
+void OodSpec::validate() const {
+  auto bad = [](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("ood." + field + ": " + why);
+  };
+  if (count < 0 || count > 1000) bad("count", "expected 0..1000");
+  if (!(payload_scale >= 0.0 && payload_scale <= 10.0)) bad("payload_scale", "expected 0..10");
+  if (!(latency_s >= 0.0 && latency_s <= 0.05)) bad("latency_s", "expected 0..0.05 s");
+  if (!(friction_scale >= 0.0 && friction_scale <= 10.0)) bad("friction_scale", "expected 0..10");
+  if (!(noise_scale >= 0.0 && noise_scale <= 100.0)) bad("noise_scale", "expected 0..100");
+  if (trajectory != "quintic" && trajectory != "steps")
+    bad("trajectory", "'" + trajectory + "', expected quintic or steps");
+  if (!(segment_s >= 0.1 && segment_s <= 60.0)) bad("segment_s", "expected 0.1..60 s");
+}
+
+std::vector<Scenario> draw_ood_scenarios(const ScenarioSpec& spec, const OodSpec& ood, int n_joints,
+                                         std::uint64_t seed) {
+  ood.validate();
+  std::vector<Scenario> out = draw_scenarios(spec, n_joints, ood.count, seed);
+  for (Scenario& s : out) {
+    s.payload_scale = ood.payload_scale;
+    s.friction_scale = ood.friction_scale;
+    s.latency_s = ood.latency_s;
+    s.position_noise_rad = spec.position_noise_rad * ood.noise_scale;
+    s.trajectory = ood.trajectory;
+    s.segment_s = ood.segment_s;
+  }
+  return out;
 }
 
 }  // namespace smc::tune

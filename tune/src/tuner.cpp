@@ -1,6 +1,7 @@
 #include "smc/tune/tuner.h"
 
 #include <fmt/format.h>
+#include <algorithm>
 
 #include <chrono>
 #include <cstdio>
@@ -135,8 +136,33 @@ void TuneOptions::validate() const {
       global_evaluations + local_evaluations < 1) {
     throw std::invalid_argument("optimizer: evaluation budgets must be >= 0 and not both 0");
   }
+  if (global_evaluations_per_dimension < 0 || global_evaluations_per_dimension > 10000 ||
+      local_evaluations_per_dimension < 0 || local_evaluations_per_dimension > 10000) {
+    throw std::invalid_argument("optimizer: evaluations per dimension must be 0..10000");
+  }
+  if (population < 0 || population > 100000) {
+    throw std::invalid_argument("optimizer.population must be 0 (the rule) .. 100000");
+  }
   if (!(max_wall_time_s > 0.0))
     throw std::invalid_argument("optimizer.max_wall_time_s must be > 0");
+}
+
+int population_rule(int dimension) {
+  return std::max(2 * (dimension + 1), dimension + 2);
+}
+
+int TuneOptions::global_budget(int dimension) const {
+  return global_evaluations_per_dimension > 0 ? global_evaluations_per_dimension * dimension
+                                              : global_evaluations;
+}
+
+int TuneOptions::local_budget(int dimension) const {
+  return local_evaluations_per_dimension > 0 ? local_evaluations_per_dimension * dimension
+                                             : local_evaluations;
+}
+
+int TuneOptions::population_for(int dimension) const {
+  return population > 0 ? population : population_rule(dimension);
 }
 
 std::string TuneSummary::brief() const {
@@ -154,7 +180,9 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
   Checkpoint checkpoint(options.checkpoint_path);
   TuneSummary s;
   s.best_cost = 1e300;
-  const int budget = 1 + options.global_evaluations + options.local_evaluations;
+  const int dim = space.dimension();
+  const int global_budget = options.global_budget(dim), local_budget = options.local_budget(dim);
+  const int budget = 1 + global_budget + local_budget;
   Context ctx{&space, &evaluator, &checkpoint, &s, &progress, budget, "default"};
   const unsigned d = static_cast<unsigned>(space.dimension());
   std::vector<double> x = space.default_point(), unused;
@@ -166,6 +194,7 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
     opt.set_lower_bounds(std::vector<double>(d, 0.0));
     opt.set_upper_bounds(std::vector<double>(d, 1.0));
     opt.set_maxeval(evaluations);
+    if (stage[0] == 'g') opt.set_population(static_cast<unsigned>(options.population_for(dim)));
     opt.set_maxtime(options.max_wall_time_s);
     opt.set_xtol_rel(1e-6);
     if (stage[0] == 'l') opt.set_initial_step(0.05);
@@ -182,8 +211,8 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
     s.termination +=
         fmt::format("{}{}: {}", s.termination.empty() ? "" : "; ", stage, result_name(r));
   };
-  run_stage(options.global_algorithm, options.global_evaluations, "global");
-  run_stage(options.local_algorithm, options.local_evaluations, "local");
+  run_stage(options.global_algorithm, global_budget, "global");
+  run_stage(options.local_algorithm, local_budget, "local");
   s.best_gains = space.gains(s.best_point);
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;

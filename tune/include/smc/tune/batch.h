@@ -27,6 +27,7 @@ struct TuneJob {
   int train_scenarios = 16, holdout_scenarios = 16;
   std::uint64_t scenario_seed = 1;
   ScenarioSpec scenarios;
+  OodSpec ood;  // the out-of-distribution held-out set (batch key `ood`)
   CostWeights weights;
   TuneOptions optimizer;
   std::map<std::string, int> lines;  // line of each field of the job in the batch ("robot", ...)

@@ -24,12 +24,16 @@ struct JobSummary {
   double holdout_default_rms_error_rad = NAN;    // [rad] RMS tracking error, default gains
   double holdout_tuned_rms_error_rad = NAN;      // [rad] RMS tracking error, tuned gains
   double holdout_kinematic_rms_error_rad = NAN;  // [rad] kinematic control, same scenarios
-  int evaluations = 0;                           // all, including those from the checkpoint
-  int evaluations_from_checkpoint = 0;           // taken from the checkpoint, not run again
-  double wall_time_s = 0.0;                      // [s] the tuner's wall time for the job
-  std::string termination;                       // NLopt's result of each stage
-  std::string gains_file;                        // path of the exported gain file
-  control::GainSet gains;                        // tuned gains (name -> one or n_joints values)
+  // The out-of-distribution held-out set (OodSpec; NaN when the job has none).
+  double ood_default_cost = NAN, ood_tuned_cost = NAN;
+  double ood_default_rms_error_rad = NAN, ood_tuned_rms_error_rad = NAN;  // [rad]
+  double ood_kinematic_rms_error_rad = NAN;                               // [rad]
+  int evaluations = 0;                  // all, including those from the checkpoint
+  int evaluations_from_checkpoint = 0;  // taken from the checkpoint, not run again
+  double wall_time_s = 0.0;             // [s] the tuner's wall time for the job
+  std::string termination;              // NLopt's result of each stage
+  std::string gains_file;               // path of the exported gain file
+  control::GainSet gains;               // tuned gains (name -> one or n_joints values)
 };
 
 // The whole batch, in the order its jobs ran.

@@ -23,8 +23,8 @@ namespace smc::tune {
 // The revision of what an evaluation computes (the plant, the control loop, the controllers'
 // laws), part of every fingerprint: bumped when a change of the code makes old costs wrong, so
 // that a batch resumed after an upgrade does not mix costs from two versions. 2: the aligned
-// TDE estimate and ABNFTSMC's anti-windup.
-inline constexpr int kEvaluationRevision = 2;
+// TDE estimate and ABNFTSMC's anti-windup; 3: the global population set explicitly (2 (d + 1)).
+inline constexpr int kEvaluationRevision = 3;
 
 // A fingerprint (10 hex digits) of everything that determines a job's evaluations: robot,
 // controller, control period, assumed latency, identification, scenarios, weights, optimiser
@@ -34,13 +34,16 @@ std::string job_fingerprint(const TuneJob& job);
 
 // What a job runs on: its robot, scenarios, search space and evaluators, every one checked.
 struct PreparedJob {
-  plant::RobotDescription robot;            // the job's robot, as the controller knows it
-  IdentificationProvenance identification;  // hashes of the identification (empty: none)
-  std::vector<Scenario> holdout;            // held-out scenarios (at least one)
-  std::unique_ptr<Parametrization> space;   // the controller's search space
-  std::unique_ptr<Evaluator> train_eval;    // the job's controller on the training scenarios
-  std::unique_ptr<Evaluator> holdout_eval;  // the job's controller on the held-out scenarios
-  std::unique_ptr<Evaluator> kinematic;     // kinematic control on the held-out scenarios
+  plant::RobotDescription robot;             // the job's robot, as the controller knows it
+  IdentificationProvenance identification;   // hashes of the identification (empty: none)
+  std::vector<Scenario> holdout;             // held-out scenarios (at least one)
+  std::unique_ptr<Parametrization> space;    // the controller's search space
+  std::unique_ptr<Evaluator> train_eval;     // the job's controller on the training scenarios
+  std::unique_ptr<Evaluator> holdout_eval;   // the job's controller on the held-out scenarios
+  std::unique_ptr<Evaluator> kinematic;      // kinematic control on the held-out scenarios
+  std::vector<Scenario> ood;                 // out-of-distribution scenarios (may be empty)
+  std::unique_ptr<Evaluator> ood_eval;       // the job's controller on them (null: none)
+  std::unique_ptr<Evaluator> ood_kinematic;  // kinematic control on them (null: none)
 };
 
 // Builds job `index` (0-based) of the batch file `batch_path` (for messages), its evaluators

@@ -31,6 +31,21 @@ struct ScenarioSpec {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
+// The out-of-distribution held-out set: conditions outside the training ranges and a
+// trajectory class not trained on, scored once after tuning and reported apart from the
+// in-distribution held-out set (docs/tune.md, "Out-of-distribution scenarios").
+struct OodSpec {
+  int count = 8;                       // scenarios; 0: no such set
+  double payload_scale = 2.0;          // fixed, beyond the training range
+  double latency_s = 0.005;            // [s] fixed
+  double friction_scale = 1.6;         // fixed
+  double noise_scale = 3.0;            // × the training position noise
+  std::string trajectory = "quintic";  // quintic (random waypoints) | steps
+  double segment_s = 1.0;              // [s] per quintic segment or step hold
+
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+
 // One drawn scenario.
 struct Scenario {
   std::uint64_t seed = 0;
@@ -42,11 +57,19 @@ struct Scenario {
   std::vector<double> frequencies_hz;
   double amplitude_rad = 0.4;
   double duration_s = 6.0;
+  std::string trajectory = "multisine";  // multisine | quintic | steps
+  double segment_s = 1.0;                // quintic segment / step hold [s]
 };
 
 // `count` scenarios from `seed` (a training set and a held-out set use different seeds).
 std::vector<Scenario> draw_scenarios(const ScenarioSpec& spec, int n_joints, int count,
                                      std::uint64_t seed);
+
+// `ood.count` out-of-distribution scenarios from `seed`: k_t and R drawn as in `spec`, the
+// payload, friction and latency fixed at `ood`'s values, the noise scaled, the trajectory of
+// `ood`'s class (its waypoints or steps drawn from each scenario's seed) over spec.duration_s.
+std::vector<Scenario> draw_ood_scenarios(const ScenarioSpec& spec, const OodSpec& ood, int n_joints,
+                                         std::uint64_t seed);
 
 // The perturbed robot and plant options of a scenario, and its reference trajectory.
 plant::RobotDescription perturbed_robot(const plant::RobotDescription& nominal, const Scenario& s);

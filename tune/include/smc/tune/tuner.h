@@ -20,6 +20,19 @@ struct TuneOptions {
   int global_evaluations = 60;
   std::string local_algorithm = "LN_BOBYQA";  // NLopt name (LN_SBPLX, LN_COBYLA, ...) or ""
   int local_evaluations = 60;
+  // Budgets that fit the search's dimension d: when > 0 they replace the absolute ones
+  // (evaluations = per-dimension figure × d), so that every controller gets the same budget
+  // per tuned gain (docs/tune.md, "Fair budgets").
+  int global_evaluations_per_dimension = 0;
+  int local_evaluations_per_dimension = 0;
+  // The global stage's population (CRS2, ISRES, MLSL), set explicitly; 0: the rule
+  // population_rule(d) (NLopt's own default, 10 (d + 1), would spend a 50-evaluation budget on
+  // the initial random population of a 10-gain search).
+  int population = 0;
+  // The budgets and population for a search of `dimension` gains.
+  int global_budget(int dimension) const;
+  int local_budget(int dimension) const;
+  int population_for(int dimension) const;
   double max_wall_time_s = 1800.0;  // per stage
   std::uint64_t seed = 1;
   std::string checkpoint_path;  // empty: no checkpoint
@@ -47,6 +60,11 @@ struct TuneSummary {
 
   std::string brief() const;
 };
+
+// The global stage's population for d tuned gains when the batch does not set one: 2 (d + 1),
+// at least the d + 2 CRS2 needs — enough points to span the box, few enough that most of the
+// budget goes to the evolution.
+int population_rule(int dimension);
 
 TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
                  const TuneOptions& options,
