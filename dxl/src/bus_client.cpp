@@ -49,12 +49,29 @@ bool BusClient::receive(std::uint8_t id, double deadline, Packet& out) {
 
 std::optional<Packet> BusClient::transact(const Bytes& packet, std::uint8_t id,
                                           size_t reply_params) {
+  if (late_reply_possible_) {
+    // The last transaction timed out: its reply may still be on its way, and a status says
+    // nothing of the instruction it answers (a late Min Position Limit would pass for the
+    // Max Position Limit asked next). Listen until the line has been quiet for the margin
+    // (at most 10 margins), dropping what arrives, before asking again.
+    std::array<std::uint8_t, 256> sink{};
+    const double give_up = port_.now_s() + 10.0 * margin_s_;
+    double quiet_until = port_.now_s() + margin_s_ + usb_latency_s_;
+    while (port_.now_s() < quiet_until && port_.now_s() < give_up) {
+      if (port_.read_some(sink, quiet_until - port_.now_s()) > 0) {
+        quiet_until = port_.now_s() + margin_s_ + usb_latency_s_;
+      }
+    }
+    late_reply_possible_ = false;
+  }
   discard_stale();
   port_.write_all(packet);
   const double t = SerialPort::transfer_time_s(port_.baud(), packet.size() + 11 + reply_params);
   Packet p;
-  if (!receive(id, port_.now_s() + t + return_delay_s_ + usb_latency_s_ + margin_s_, p))
+  if (!receive(id, port_.now_s() + t + return_delay_s_ + usb_latency_s_ + margin_s_, p)) {
+    late_reply_possible_ = true;
     return std::nullopt;
+  }
   return p;
 }
 

@@ -210,22 +210,26 @@ Bytes bulk_write(std::span<const BulkWriteEntry> entries) {
   return encode_instruction(kBroadcastId, kBulkWrite, p);
 }
 
-void sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
-                    std::span<const std::uint8_t> ids) {
+namespace {
+// Sync Read and Fast Sync Read share their parameters: address, length, the IDs.
+void group_read_into(Bytes& out, Bytes& p, std::uint8_t instruction, std::uint16_t address,
+                     std::uint16_t length, std::span<const std::uint8_t> ids) {
   p.clear();
   append_u16(p, address);
   append_u16(p, length);
   p.insert(p.end(), ids.begin(), ids.end());
-  encode_instruction_into(out, kBroadcastId, kSyncRead, p);
+  encode_instruction_into(out, kBroadcastId, instruction, p);
+}
+}  // namespace
+
+void sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
+                    std::span<const std::uint8_t> ids) {
+  group_read_into(out, p, kSyncRead, address, length, ids);
 }
 
 void fast_sync_read_into(Bytes& out, Bytes& p, std::uint16_t address, std::uint16_t length,
                          std::span<const std::uint8_t> ids) {
-  p.clear();
-  append_u16(p, address);
-  append_u16(p, length);
-  p.insert(p.end(), ids.begin(), ids.end());
-  encode_instruction_into(out, kBroadcastId, kFastSyncRead, p);
+  group_read_into(out, p, kFastSyncRead, address, length, ids);
 }
 
 Bytes fast_sync_read(std::uint16_t address, std::uint16_t length,

@@ -45,18 +45,18 @@ DeployOptions options(const std::string& port, double duration, int timeout_budg
   return o;
 }
 
-TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
-  const control::GainFile gains = control::load_gain_file(kGains);
-  const plant::RobotDescription robot = plant::load_robot("cool3");
-  // The same controller and trajectory in the simulation runner. The virtual bus's plant
-  // reports without bus latency of its own; what the runtime sees is the serial line plus the
-  // phase of its 2 ms period against the servo's 1 ms firmware ticks, which is new each run:
-  // the measurement is 0 to 1 tick old when read and the goal waits up to a tick for the
-  // firmware. The simulation runner models latency in whole ticks, so the controller runs
-  // there with 0 and with 1 tick of latency, which bracket the bus.
+// The same controller and the runtime's multi-sine in the simulation runner. The virtual
+// bus's plant reports without bus latency of its own; what the runtime sees is the serial line
+// plus the phase of its 2 ms period against the servo's 1 ms firmware ticks, which is new each
+// run: the measurement is 0 to 1 tick old when read and the goal waits up to a tick for the
+// firmware. The simulation runner models latency in whole ticks, so the controller runs there
+// with 0 and with 1 tick of latency, which bracket the bus: {RMS at 0, RMS at 1 tick}.
+std::pair<double, double> simulation_bracket(const control::GainFile& gains,
+                                             const plant::RobotDescription& robot,
+                                             double duration_s) {
   const auto converter = control::make_converter(robot, control::ConverterKind::kDynamic, 0.003);
   const auto traj = plant::make_multisine(
-      {robot.home_rad, std::vector<double>(3, 0.4), {0.25, 0.6, 1.3}, 5.0, 0.5});
+      {robot.home_rad, std::vector<double>(3, 0.4), {0.25, 0.6, 1.3}, duration_s, 0.5});
   auto simulate = [&](double latency_s) {
     plant::PlantOptions po;
     po.bus_latency_s = latency_s;
@@ -65,7 +65,13 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
     return control::run_closed_loop(model, *c, converter, *traj, {}).metrics.rms_error_rad;
   };
   const double tick_s = 1.0 / robot.servos[0].servo.firmware.rate_hz;
-  const double sim_low = simulate(0.0), sim_high = simulate(tick_s);
+  return {simulate(0.0), simulate(tick_s)};
+}
+
+TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const auto [sim_low, sim_high] = simulation_bracket(gains, robot, 5.0);
   EXPECT_LT(sim_low, sim_high);  // latency costs tracking: the bracket is a bracket
 
   // Lockstep: the runtime and the virtual bus on one simulated clock (dxl::SimulatedLine), so
@@ -81,9 +87,9 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
       "[ info ] lockstep deploy: %s, RMS %.3f mrad (simulation runner %.3f mrad with 0 latency, "
       "%.3f mrad with one %.1f ms tick), period p50 %.3f ms p99 %.3f ms, %d overruns in %d "
       "periods, %d time-outs, bus %.2f ms of each period\n",
-      s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high, 1e3 * tick_s,
-      s.period_p50_ms, s.period_p99_ms, s.overruns, s.periods, s.timeouts,
-      1e3 * s.bus_budget.total_s);
+      s.stop_message.c_str(), 1e3 * s.rms_error_rad, 1e3 * sim_low, 1e3 * sim_high,
+      1e3 / robot.servos[0].servo.firmware.rate_hz, s.period_p50_ms, s.period_p99_ms, s.overruns,
+      s.periods, s.timeouts, 1e3 * s.bus_budget.total_s);
   EXPECT_TRUE(s.completed) << s.stop_message;
   EXPECT_EQ(s.goals_outside_limits, 0);
   EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
@@ -625,7 +631,7 @@ TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
 }
 
 // Fast Sync Read: the same run with one reply per period for the three servos; fewer bytes,
-// one Return Delay Time instead of three, and the same tracking.
+// one Return Delay Time instead of three, and tracking within the same bracket as Sync Read.
 TEST(Deploy, FastSyncReadTracksLikeSyncReadOnAShorterBus) {
   const control::GainFile gains = control::load_gain_file(kGains);
   const plant::RobotDescription robot = plant::load_robot("cool3");
@@ -633,14 +639,14 @@ TEST(Deploy, FastSyncReadTracksLikeSyncReadOnAShorterBus) {
   slow.return_delay_us = 100;
   auto run = [&](bool fast) {
     LockstepBench bench(robot, slow);
-    DeployOptions o = options("lockstep", 2.0);
+    DeployOptions o = options("lockstep", 5.0);
     o.fast_sync_read = fast;
     const std::atomic<bool> stop{false};
     const DeploySummary s = run_deploy(gains, robot, o, stop, &bench.line);
     EXPECT_EQ(bench.bus.stats().packets_by_instruction.count(fast ? "sync_read" : "fast_sync_read"),
               0u);
     EXPECT_GT(bench.bus.stats().packets_by_instruction.at(fast ? "fast_sync_read" : "sync_read"),
-              2000);
+              3500);
     return s;
   };
   const DeploySummary sync = run(false), fast = run(true);
@@ -658,7 +664,12 @@ TEST(Deploy, FastSyncReadTracksLikeSyncReadOnAShorterBus) {
   // 3 servos, 12 bytes each: 3 × 23 status bytes → 8 + 3 × 16; 3 × 100 µs → 100 µs.
   EXPECT_EQ(sync.bus_budget.bytes - fast.bus_budget.bytes, 3 * 23 - (8 + 3 * 16));
   EXPECT_NEAR(sync.bus_budget.return_delays_s - fast.bus_budget.return_delays_s, 200e-6, 1e-12);
-  EXPECT_NEAR(fast.rms_error_rad, sync.rms_error_rad, 0.05 * sync.rms_error_rad);
+  // Tracking: the same to within what the reading's phase inside a firmware tick changes (the
+  // simulation runner's RMS from 0 to 1 tick of latency), and no worse than a whole tick late.
+  const auto [sim_low, sim_high] = simulation_bracket(gains, robot, 5.0);
+  EXPECT_LE(std::abs(fast.rms_error_rad - sync.rms_error_rad), sim_high - sim_low);
+  EXPECT_LE(sync.rms_error_rad, sim_high);
+  EXPECT_LE(fast.rms_error_rad, sim_high);
 }
 
 // A servo that goes silent loses the Fast Sync Read of every servo (the chain breaks): the

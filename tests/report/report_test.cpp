@@ -135,7 +135,7 @@ TEST(WriteReport, TuningSectionFromABatchSummary) {
   const std::string page = read_file(s.index_path);
   EXPECT_NE(page.find("<h2 id=\"tuning\">Tuning</h2>"), std::string::npos);
   EXPECT_NE(page.find("<td>job-a</td><td>tdc</td><td>2 → 1</td><td>4 → 3 (-25%)</td>"
-                      "<td>2.00 → 1.00</td><td>10.00</td><td>7</td>"),
+                      "<td>2.00 → 1.00</td><td>10.00</td><td>–</td><td>7</td>"),
             std::string::npos);
   // No checkpoint: the page says so; the held-out bars are a plot (or a warning without
   // gnuplot), and every plot made is a PNG beside the page.

@@ -15,12 +15,12 @@ namespace smc::deploy {
 struct BusBudget {
   int baud = 0;
   int servos = 0;
-  int bytes = 0;                 // every byte of one period, both directions
-  double line_s = 0.0;           // those bytes on the line: bytes · 10 / baud [s]
-  double return_delays_s = 0.0;  // Σ Return Delay Time of the servos [s]
-  double usb_latency_s = 0.0;    // an adapter's latency timer, once per Sync Read [s]
-  double total_s = 0.0;          // the sum [s]
-  bool fast_sync_read = false;   // read with Fast Sync Read (one status for all the servos)
+  int bytes = 0;                      // every byte of one period, both directions
+  double line_s = 0.0;                // those bytes on the line: bytes · 10 / baud [s]
+  double return_delays_s = 0.0;       // Σ Return Delay Time of the servos [s]
+  double usb_latency_s = 0.0;         // an adapter's latency timer, once per Sync Read [s]
+  double total_s = 0.0;               // the sum [s]
+  bool fast_sync_read = false;        // read with Fast Sync Read (one status for all the servos)
   double first_return_delay_s = 0.0;  // the first servo's Return Delay Time [s]
 };
 

@@ -25,7 +25,8 @@ class BusClient {
   explicit BusClient(Transport& port, double margin_s = 0.003);
 
   // Sends `packet` and waits for the status of servo `id` (time-out from the baud rate, the
-  // packet lengths and the margin). nullopt on time-out.
+  // packet lengths and the margin). nullopt on time-out; the next transaction then first
+  // waits for the line to go quiet, so that the late reply is not taken for its own.
   std::optional<Packet> transact(const Bytes& packet, std::uint8_t id, size_t reply_params);
   std::optional<Packet> ping(std::uint8_t id) { return transact(dxl::ping(id), id, 3); }
   std::optional<std::uint32_t> read(std::uint8_t id, xseries::Item item);
@@ -74,6 +75,7 @@ class BusClient {
   double usb_latency_s_ = 0.0;
   StreamParser parser_;
   int timeouts_ = 0;
+  bool late_reply_possible_ = false;  // transact() timed out: drain before the next one
 };
 
 }  // namespace smc::dxl
