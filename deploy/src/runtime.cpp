@@ -85,7 +85,10 @@ JointVectord check_start_posture(const plant::RobotDescription& robot, const Joi
   for (int j = 0; j < q.size(); ++j) {
     const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
     const double beyond = std::max(q[j] - jt.upper_rad, jt.lower_rad - q[j]);
-    if (beyond > kStartBeyondLimitRad) {
+    if (!std::isfinite(q[j])) {
+      problems += fmt::format("\n  joint {} (servo ID {}) reads no finite position", jt.name,
+                              robot.servos[static_cast<size_t>(j)].bus_id);
+    } else if (beyond > kStartBeyondLimitRad) {
       problems += fmt::format(
           "\n  joint {} (servo ID {}) reads {:.3f} rad, {:.3f} rad beyond its "
           "limits {:.3f}..{:.3f} rad",
@@ -358,8 +361,14 @@ DeploySummary Runtime::finish() {
         break;
       case StopReason::kMissedReplies:
         sum.stop_message =
-            fmt::format("servo ID {} missed {} replies in a row",
-                        m.servos->ids()[static_cast<size_t>(m.stop_servo)], m.stop_missed);
+            m.servos->fast_sync_read()
+                ? fmt::format(
+                      "the Fast Sync Read of every servo missed {} replies in a row (one "
+                      "servo that does not answer loses the whole reply: read with Sync "
+                      "Read to find which)",
+                      m.stop_missed)
+                : fmt::format("servo ID {} missed {} replies in a row",
+                              m.servos->ids()[static_cast<size_t>(m.stop_servo)], m.stop_missed);
         break;
       case StopReason::kHardwareError:
         sum.stop_message = "hardware error: " + m.servos->hardware_errors();

@@ -292,7 +292,9 @@ void Plant::refresh_inverse_mass(const JointVectord& q) noexcept {
 // back on its limit (so is one that crossed it within the step and turned back). A stop only
 // pushes: a joint whose impulse would pull it onto its stop leaves S, and joints the reaction
 // drives into a stop join it; the impulse is solved again (at most 2n rounds). An inelastic impact
-// takes kinetic energy away and adds none.
+// takes kinetic energy away and adds none. When dry friction is solved implicitly in the step,
+// Plant::step holds a stopped joint in that solve instead (two-sided), and logs its held
+// torque up to the friction bound as friction; this pass then runs on the result.
 void Plant::apply_end_stops(const JointVectord& q0, JointVectord& q, JointVectord& v) noexcept {
   const int n = model_->dof();
   const auto& joints = model_->arm().joints;

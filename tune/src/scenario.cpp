@@ -134,6 +134,11 @@ void OodSpec::validate() const {
 std::vector<Scenario> draw_ood_scenarios(const ScenarioSpec& spec, const OodSpec& ood, int n_joints,
                                          std::uint64_t seed) {
   ood.validate();
+  if (!(spec.position_noise_rad * ood.noise_scale < 0.05)) {
+    throw std::invalid_argument(fmt::format(
+        "ood.noise_scale: {} × scenarios.position_noise_rad {} = {} rad, expected < 0.05 rad",
+        ood.noise_scale, spec.position_noise_rad, spec.position_noise_rad * ood.noise_scale));
+  }
   std::vector<Scenario> out = draw_scenarios(spec, n_joints, ood.count, seed);
   for (Scenario& s : out) {
     s.payload_scale = ood.payload_scale;

@@ -132,8 +132,7 @@ void TuneOptions::validate() const {
   };
   check_algorithm(global_algorithm, "global", 'G');
   check_algorithm(local_algorithm, "local", 'L');
-  if (global_evaluations < 0 || local_evaluations < 0 ||
-      global_evaluations + local_evaluations < 1) {
+  if (global_evaluations < 0 || local_evaluations < 0 || global_budget(1) + local_budget(1) < 1) {
     throw std::invalid_argument("optimizer: evaluation budgets must be >= 0 and not both 0");
   }
   if (global_evaluations_per_dimension < 0 || global_evaluations_per_dimension > 10000 ||
@@ -148,7 +147,7 @@ void TuneOptions::validate() const {
 }
 
 int population_rule(int dimension) {
-  return std::max(2 * (dimension + 1), dimension + 2);
+  return 2 * (dimension + 1);  // > d + 1, what CRS2 needs
 }
 
 int TuneOptions::global_budget(int dimension) const {

@@ -41,8 +41,9 @@ struct AbnftsmcGains {
   double accel_filter_hz = 0.0;  // cutoff of the q̈ low-pass [Hz]; 0 = unfiltered
   double tde_delay_s = 0.0;      // loop delay the TDE pairs torques over (tde.h) [s]
   // Not a gain: the weight of the torque change over that delay (tde.h), 1 − M̄/M_ii of the
-  // nominal model, set by the factory (n); zero when left empty.
-  Vec<N> tde_prediction;
+  // nominal model, set by the factory (n); zero (fixed size) or empty (dynamic, read as zero)
+  // when not set.
+  Vec<N> tde_prediction = zero_or_empty<N>();
 
   int dof() const { return static_cast<int>(lambda1.size()); }
 

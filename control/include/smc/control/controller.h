@@ -32,8 +32,9 @@ struct ControlInputN {
   Vec<N> qd;                  // measured velocity [rad/s] (n), quantised, one bus latency old
   Vec<N> previous_torque_nm;  // torque the converter achieved last period [N·m] (n), for TDE
   // 1 where last period's torque was not achieved as asked (the converter clamped it to its
-  // band or the effort limit, or the goal to a joint limit), else 0 (n): for anti-windup.
-  Vec<N> previous_saturated;
+  // band or the effort limit, or the goal to a joint limit), else 0 (n; zero, or empty for the
+  // dynamic size, when not set): for anti-windup.
+  Vec<N> previous_saturated = zero_or_empty<N>();
 };
 using ControlInput = ControlInputN<Eigen::Dynamic>;
 

@@ -58,8 +58,11 @@ inline double lowpass_alpha(double cutoff_hz, double period_s) {
 // with M_ii the nominal model's. For M̄ ≪ M_ii (β → 1) this is the textbook pairing with the
 // last period's torque, N̂ = τ(t − L) − M̄ q̈, which predicts well; for M̄ → M_ii (β → 0) it is
 // the aligned pairing, which the textbook form turns into chattering (docs/control.md, "TDE
-// alignment"). q̈ may be low-passed (alpha); the torques are not. `previous_torque_nm` is τ of
-// the last period (pushed into the history here). Noexcept, no allocation.
+// alignment"). q̈ may be low-passed (alpha); the torques are not, and the filter's own lag,
+// about (1 − α)/α periods (1.5 at 40 Hz and 2 ms), is not compensated: filtering the paired
+// torque the same way was measured and lost 5–10× at the default M̄ (docs/control.md).
+// `previous_torque_nm` is τ of the last period (pushed into the history here). Noexcept, no
+// allocation.
 template <int N>
 void tde_update(const Vec<N>& m_bar, double alpha, double period_s, double delay_periods,
                 const Vec<N>& prediction, const Vec<N>& velocity, const Vec<N>& previous_torque_nm,

@@ -27,8 +27,8 @@ namespace smc::deploy {
 
 enum class OnStop { kHold, kTorqueOff };
 
-// How far beyond a joint limit a start-up reading may be [rad]: a few ticks (an arm resting on
-// an end stop at its limit, read in whole ticks).
+// How far beyond a joint limit a start-up reading may be [rad]: about 13 ticks of an X-series
+// servo (an arm resting on an end stop at or a little past its limit, read in whole ticks).
 inline constexpr double kStartBeyondLimitRad = 0.02;
 // The posture to hold and move from at start-up: `q` (the servos' readings) clamped into the
 // joint limits; throws std::runtime_error naming every joint (and its servo) that reads more

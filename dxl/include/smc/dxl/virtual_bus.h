@@ -63,6 +63,9 @@ class VirtualBus {
   // instead of swinging through), and no bus latency of the plant's own (the serial line is
   // the latency).
   VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& options);
+  // The plant refers to the bus's own model: neither copied nor moved.
+  VirtualBus(const VirtualBus&) = delete;
+  VirtualBus& operator=(const VirtualBus&) = delete;
 
   // Moves the arm to plant time `t_s`, applying the goals and torque-enable written so far,
   // and refreshes the present values in the control tables.

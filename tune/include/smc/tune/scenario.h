@@ -66,8 +66,10 @@ std::vector<Scenario> draw_scenarios(const ScenarioSpec& spec, int n_joints, int
                                      std::uint64_t seed);
 
 // `ood.count` out-of-distribution scenarios from `seed`: k_t and R drawn as in `spec`, the
-// payload, friction and latency fixed at `ood`'s values, the noise scaled, the trajectory of
-// `ood`'s class (its waypoints or steps drawn from each scenario's seed) over spec.duration_s.
+// payload, friction and latency fixed at `ood`'s values, the noise scaled (refused at 0.05 rad
+// and more), the trajectory of `ood`'s class: a quintic through waypoints drawn from each
+// scenario's seed, round(spec.duration_s / segment_s) segments (at least 2) of segment_s each;
+// or steps c ± A every segment_s over spec.duration_s, the same for every scenario.
 std::vector<Scenario> draw_ood_scenarios(const ScenarioSpec& spec, const OodSpec& ood, int n_joints,
                                          std::uint64_t seed);
 

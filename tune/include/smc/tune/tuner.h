@@ -62,7 +62,7 @@ struct TuneSummary {
 };
 
 // The global stage's population for d tuned gains when the batch does not set one: 2 (d + 1),
-// at least the d + 2 CRS2 needs — enough points to span the box, few enough that most of the
+// more than the d + 1 CRS2 needs — enough points to span the box, few enough that most of the
 // budget goes to the evolution.
 int population_rule(int dimension);
 
