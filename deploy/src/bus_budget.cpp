@@ -6,6 +6,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "smc/dxl/protocol.h"
+
 namespace smc::deploy {
 
 int sync_write_bytes(int servos, int data_bytes) {
@@ -20,13 +22,24 @@ int status_bytes(int data_bytes) {
   return 11 + data_bytes;
 }
 
+namespace {
+constexpr int kReadBytes = 12;  // present PWM, load, velocity and position, per servo
+
+// Bytes the servos answer one period's read with: a status each, or one Fast Sync Read status.
+int read_reply_bytes(int servos, bool fast_sync_read) {
+  return fast_sync_read ? static_cast<int>(dxl::fast_sync_read_status_bytes(
+                              static_cast<size_t>(servos), kReadBytes))
+                        : servos * status_bytes(kReadBytes);
+}
+}  // namespace
+
 BusBudget period_budget(int baud, const std::vector<int>& return_delay_us, double usb_latency_s,
                         bool fast_sync_read) {
   BusBudget b;
   b.baud = baud;
   b.servos = static_cast<int>(return_delay_us.size());
   b.fast_sync_read = fast_sync_read;
-  const int replies = fast_sync_read ? 8 + b.servos * (12 + 4) : b.servos * status_bytes(12);
+  const int replies = read_reply_bytes(b.servos, fast_sync_read);
   b.bytes = sync_write_bytes(b.servos, 4) + sync_read_bytes(b.servos) + replies;
   b.line_s = b.bytes * 10.0 / baud;
   if (!return_delay_us.empty()) b.first_return_delay_s = return_delay_us.front() * 1e-6;
@@ -73,7 +86,8 @@ std::optional<std::string> budget_refusal(const BusBudget& b, double period_s) {
                ? advice + ", or use a longer control period"
                : (advice.empty() ? "" : advice + ", and ") + "use a longer control period";
   if (!b.fast_sync_read) {  // the same bus read with Fast Sync Read
-    const int fast_bytes = b.bytes - b.servos * status_bytes(12) + 8 + b.servos * (12 + 4);
+    const int fast_bytes =
+        b.bytes - read_reply_bytes(b.servos, false) + read_reply_bytes(b.servos, true);
     const double fast_s = fast_bytes * 10.0 / b.baud + b.first_return_delay_s + b.usb_latency_s;
     if (fast_s <= budget_s) {
       advice += fmt::format(

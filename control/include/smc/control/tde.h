@@ -60,7 +60,7 @@ inline double lowpass_alpha(double cutoff_hz, double period_s) {
 // the aligned pairing, which the textbook form turns into chattering (docs/control.md, "TDE
 // alignment"). q̈ may be low-passed (alpha); the torques are not, and the filter's own lag,
 // about (1 − α)/α periods (1.5 at 40 Hz and 2 ms), is not compensated: filtering the paired
-// torque the same way was measured and lost 5–10× at the default M̄ (docs/control.md).
+// torque the same way (a variant measured once, not kept) lost 4–9× at the default M̄.
 // `previous_torque_nm` is τ of the last period (pushed into the history here). Noexcept, no
 // allocation.
 template <int N>
