@@ -54,7 +54,8 @@ check() {
 seed() { for f in "$@"; do mkdir -p "$(dirname "$f")"; echo OLD > "$f"; touch "$f.seeded"; done; }
 unseed() { for f in "$@"; do rm -f "$f.seeded"; done; }
 
-# kill_at NAME DELAY OUTPUTS -- COMMAND...: seeds the outputs, runs the command, kills it.
+# kill_at NAME DELAY OUTPUTS -- COMMAND...: seeds the outputs, runs the command, kills it
+# after DELAY seconds (counts whether the kill found it still running).
 kill_at() {
   local name="$1" delay="$2"; shift 2
   local outs=()
@@ -64,39 +65,73 @@ kill_at() {
   "$@" > /dev/null 2>&1 &
   local pid=$!
   sleep "$delay"
-  kill -9 "$pid" 2>/dev/null || true
+  kills=$((kills + 1))
+  if kill -9 "$pid" 2>/dev/null; then running=$((running + 1)); fi
   wait "$pid" 2>/dev/null || true
   check "$name" "$delay" "${outs[@]}"
   # whatever a later (or earlier) file of the command's kind it wrote must be whole too
   unseed "${outs[@]}"
 }
 
-delays="0.05 0.15 0.3 0.6 1.0"
-for d in $delays; do
-  kill_at simulate "$d" sim/open.csv sim/open.json -- \
-    "$smc" simulate --robot arm6 --duration 20 --out sim/open.csv --json sim/open.json
-  kill_at simulate-closed "$d" sim/cl.csv sim/cl.json sim/cl.png -- \
-    "$smc" simulate --robot cool3 --controller abnftsmc --duration 6 --out sim/cl.csv \
-    --json sim/cl.json --plot sim/cl.png
-  kill_at compare "$d" cmp/abnftsmc.csv cmp/abnftsmc.png cmp/kinematic.csv cmp.json -- \
-    "$smc" compare --robot cool3 --duration 3 --out-dir cmp --json cmp.json
-  kill_at identify "$d" id/identification.yaml id/2026-01-15_10h28m10.fit.csv \
-    id/2026-01-15_10h28m10.png id.json -- \
-    "$smc" identify --model all --logs "$xl/2026-01-15_10h28m10.json" \
-    "$xl/2026-01-15_10h28m42.json" --holdout "$xl/2026-01-15_10h29m14.json" --out id --json id.json
-  kill_at tune "$d" tune/quick.gains.yaml tune/quick.convergence.png tune.json -- \
-    "$smc" tune --batch "$src/tune/batches/quick.yaml" --out tune --json tune.json
-  rm -rf tune
-done
+# kill_series NAME FRESH OUTPUTS -- COMMAND...: the kill moments come from the command's own
+# run on this build (a sanitizer build is 2-20 times slower than Release): one whole run
+# measures when its first output appears (T1) and when it exits (T); the kills then fall
+# before any output (0.3 T1, 0.8 T1), while the outputs are being written (halfway between T1
+# and T) and around the end (0.97 T, 1.2 T). FRESH (a directory, or -) is emptied before every
+# run, for a command that would otherwise resume from what the last one left.
+kill_series() {
+  local name="$1" fresh="$2"; shift 2
+  local outs=() args=("$@")
+  while [ "$1" != "--" ]; do outs+=("$1"); shift; done
+  shift
+  [ "$fresh" = - ] || rm -rf "$fresh"
+  rm -f "${outs[@]}"
+  local t0 t1="" t pid
+  t0=$EPOCHREALTIME
+  "$@" > /dev/null 2>&1 &
+  pid=$!
+  while kill -0 "$pid" 2>/dev/null; do
+    if [ -z "$t1" ]; then
+      for f in "${outs[@]}"; do [ -e "$f" ] && { t1=$EPOCHREALTIME; break; }; done
+    fi
+    sleep 0.005
+  done
+  wait "$pid" || { echo "FAIL $name: the uninterrupted run failed"; failed=$((failed + 1)); return; }
+  t=$EPOCHREALTIME
+  [ -n "$t1" ] || t1=$t
+  local times
+  times=$(awk -v a="$t0" -v b="$t1" -v c="$t" 'BEGIN {
+    t1 = b - a; T = c - a;
+    printf "%.3f %.3f %.3f %.3f %.3f", 0.3 * t1, 0.8 * t1, t1 + 0.5 * (T - t1), 0.97 * T, 1.2 * T }')
+  echo "$name: first output at $(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b - a}') s," \
+    "exit at $(awk -v a="$t0" -v c="$t" 'BEGIN{printf "%.2f", c - a}') s; kills at $times s"
+  for d in $times; do
+    [ "$fresh" = - ] || rm -rf "$fresh"
+    kill_at "$name" "$d" "${args[@]}"
+  done
+}
+
+kills=0; running=0
+kill_series simulate - sim/open.csv sim/open.json -- \
+  "$smc" simulate --robot arm6 --duration 20 --out sim/open.csv --json sim/open.json
+kill_series simulate-closed - sim/cl.csv sim/cl.json sim/cl.png -- \
+  "$smc" simulate --robot cool3 --controller abnftsmc --duration 6 --out sim/cl.csv \
+  --json sim/cl.json --plot sim/cl.png
+kill_series compare - cmp/abnftsmc.csv cmp/abnftsmc.png cmp/kinematic.csv cmp.json -- \
+  "$smc" compare --robot cool3 --duration 3 --out-dir cmp --json cmp.json
+kill_series identify - id/identification.yaml id/2026-01-15_10h28m10.fit.csv \
+  id/2026-01-15_10h28m10.png id.json -- \
+  "$smc" identify --model all --logs "$xl/2026-01-15_10h28m10.json" \
+  "$xl/2026-01-15_10h28m42.json" --holdout "$xl/2026-01-15_10h29m14.json" --out id --json id.json
+kill_series tune tune tune/quick.gains.yaml tune/quick.convergence.png tune.json -- \
+  "$smc" tune --batch "$src/tune/batches/quick.yaml" --out tune --json tune.json
 # The report needs stage outputs: a complete set first.
 "$smc" identify --quiet --logs "$xl/2026-01-15_10h28m10.json" --out run/identify-a --json run/identify-a.json
 "$smc" compare --robot cool3 --duration 2 --out-dir run/compare --json run/compare.json > /dev/null
-for d in 0.05 0.2 0.4 0.8; do
-  kill_at report "$d" run/report/index.html run/report/compare-tracking.png -- \
-    "$smc" report run
-done
+kill_series report - run/report/index.html run/report/compare-tracking.png -- \
+  "$smc" report run
 # The deployment and the recorder write their logs at the end of a run on the virtual bus.
-"$smc" virtual-bus --robot cool3 --link bus --duration 40 --baud 1000000 --return-delay-us 0 \
+"$smc" virtual-bus --robot cool3 --link bus --duration 600 --baud 1000000 --return-delay-us 0 \
   > bus.log 2>&1 &
 bus=$!
 trap 'kill $bus 2>/dev/null || true' EXIT
@@ -130,8 +165,9 @@ kill "$bus" 2>/dev/null || true
 wait "$bus" 2>/dev/null || true
 # Leftover temporary files are allowed (the next run ignores them), torn outputs are not.
 echo "$checked outputs checked after SIGKILL: $old still the previous file, $new complete new" \
-  "files, $absent not written; $failed torn"
+  "files, $absent not written; $failed torn; $running of $kills kills found the command running"
 [ "$checked" -ge 90 ] || { echo "FAIL: too few outputs checked"; exit 1; }
+[ $((2 * running)) -ge "$kills" ] || { echo "FAIL: most kills came after the command had exited"; exit 1; }
 # The kills must have fallen both before and after outputs were written.
 [ "$old" -gt 10 ] && [ "$new" -gt 10 ] || { echo "FAIL: the kills did not land mid-run"; exit 1; }
 [ "$failed" = 0 ]
