@@ -156,6 +156,7 @@ IdentificationFile make_identification_file(const ServoFitResult& fit, const std
   if (fit.model != ServoModelKind::kTransferFunction) {
     f.derived = DerivedConstants{{fit.back_emf_damping_nm_s_per_rad, fit.back_emf_damping_stddev},
                                  {fit.torque_per_volt_nm_per_v, fit.torque_per_volt_stddev},
+                                 fit.torque_per_volt_back_emf_correlation,
                                  stiffness};
   }
   f.friction_bound = bound;
@@ -190,8 +191,13 @@ std::string format_identification_file(const IdentificationFile& f) {
   y << YAML::Key << "parameters" << YAML::Value << YAML::BeginMap;
   for (const Estimate& e : f.parameters) {
     y << YAML::Key << e.name << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "value"
-      << YAML::Value << e.value << YAML::Key << "stddev" << YAML::Value << e.stddev << YAML::Key
-      << "unit" << YAML::Value << e.unit << YAML::EndMap;
+      << YAML::Value << e.value;
+    if (e.at_bound.empty()) {
+      y << YAML::Key << "stddev" << YAML::Value << e.stddev;
+    } else {
+      y << YAML::Key << "at_bound" << YAML::Value << e.at_bound;
+    }
+    y << YAML::Key << "unit" << YAML::Value << e.unit << YAML::EndMap;
   }
   y << YAML::EndMap;
   if (f.derived) {
@@ -199,6 +205,8 @@ std::string format_identification_file(const IdentificationFile& f) {
     emit_value_with_stddev(y, "back_emf_damping_nm_s_per_rad",
                            f.derived->back_emf_damping_nm_s_per_rad);
     emit_value_with_stddev(y, "torque_per_volt_nm_per_v", f.derived->torque_per_volt_nm_per_v);
+    y << YAML::Key << "torque_per_volt_back_emf_correlation" << YAML::Value
+      << f.derived->torque_per_volt_back_emf_correlation;
     y << YAML::Key << "stiffness_nm_per_rad" << YAML::Value << YAML::BeginSeq;
     for (const StiffnessEntry& k : f.derived->stiffness_nm_per_rad) {
       y << YAML::Flow << YAML::BeginMap << YAML::Key << "kp" << YAML::Value << k.kp << YAML::Key
@@ -247,8 +255,13 @@ std::string format_identification_text(const IdentificationFile& f) {
   appendf(out, "identify: %s model, train MAE %.1f mrad, holdout MAE %.1f mrad\n",
           model_name(f.model), 1e3 * f.train_mae_rad, 1e3 * f.holdout_mae_rad);
   for (const Estimate& e : f.parameters) {
-    appendf(out, "  %-26s %12.5g ± %-10.3g %s\n", e.name.c_str(), e.value, e.stddev,
-            e.unit.c_str());
+    if (e.at_bound.empty()) {
+      appendf(out, "  %-26s %12.5g ± %-10.3g %s\n", e.name.c_str(), e.value, e.stddev,
+              e.unit.c_str());
+    } else {
+      appendf(out, "  %-26s %12.5g   %-10s %s\n", e.name.c_str(), e.value,
+              ("at " + e.at_bound + " bound").c_str(), e.unit.c_str());
+    }
   }
   appendf(out, "  %-40s %10s %8s\n", "log", "MAE", "role");
   for (const ScoredLog& s : f.logs) {
@@ -312,11 +325,20 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
       const std::string field = "parameters." + name;
       const YAML::Node p = kv.second;
       r.map(p, field);
-      if (!p["value"] || !p["stddev"]) r.fail(p, field, "missing value or stddev");
       Estimate e;
       e.name = name;
+      if (const YAML::Node b = p["at_bound"]) {
+        e.at_bound = r.text(b, field + ".at_bound");
+        if (e.at_bound != "lower" && e.at_bound != "upper")
+          r.fail(b, field + ".at_bound", "expected lower or upper");
+        if (p["stddev"]) r.fail(p["stddev"], field + ".stddev", "a parameter at a bound has none");
+      } else if (!p["stddev"]) {
+        r.fail(p, field, "missing stddev (or at_bound)");
+      }
+      if (!p["value"]) r.fail(p, field, "missing value");
       e.value = r.number(p["value"], field + ".value");
-      e.stddev = r.number(p["stddev"], field + ".stddev");
+      if (e.at_bound.empty()) e.stddev = r.number(p["stddev"], field + ".stddev");
+      if (!(e.stddev >= 0.0)) r.fail(p["stddev"], field + ".stddev", "expected >= 0");
       if (const YAML::Node u = p["unit"]) e.unit = r.text(u, field + ".unit");
       f.parameters.push_back(e);
       f.parameter_lines[name] = r.line(p);
@@ -330,6 +352,12 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
           r.value_with_stddev(b, "derived.back_emf_damping_nm_s_per_rad");
     if (const YAML::Node a = d["torque_per_volt_nm_per_v"])
       c.torque_per_volt_nm_per_v = r.value_with_stddev(a, "derived.torque_per_volt_nm_per_v");
+    if (const YAML::Node rho = d["torque_per_volt_back_emf_correlation"]) {
+      c.torque_per_volt_back_emf_correlation =
+          r.number(rho, "derived.torque_per_volt_back_emf_correlation");
+      if (std::abs(c.torque_per_volt_back_emf_correlation) > 1.0)
+        r.fail(rho, "derived.torque_per_volt_back_emf_correlation", "expected -1..1");
+    }
     if (const YAML::Node ks = d["stiffness_nm_per_rad"]) {
       if (!ks.IsSequence()) r.fail(ks, "derived.stiffness_nm_per_rad", "expected a list");
       for (size_t i = 0; i < ks.size(); ++i) {

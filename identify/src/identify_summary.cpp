@@ -24,7 +24,11 @@ ScoredLog log_from_json(const nlohmann::json& j) {
 nlohmann::json parameters_json(const std::vector<Estimate>& parameters) {
   nlohmann::json j;
   for (const Estimate& e : parameters) {
-    j[e.name] = {{"value", e.value}, {"stddev", e.stddev}, {"unit", e.unit}};
+    if (e.at_bound.empty()) {
+      j[e.name] = {{"value", e.value}, {"stddev", e.stddev}, {"unit", e.unit}};
+    } else {
+      j[e.name] = {{"value", e.value}, {"at_bound", e.at_bound}, {"unit", e.unit}};
+    }
   }
   return j;
 }
@@ -33,7 +37,7 @@ std::vector<Estimate> parameters_from_json(const nlohmann::json& j) {
   std::vector<Estimate> out;
   for (const auto& [name, p] : j.items()) {
     out.push_back({name, p.value("unit", std::string()), p.at("value").get<double>(),
-                   p.value("stddev", 0.0)});
+                   p.value("stddev", 0.0), p.value("at_bound", std::string())});
   }
   return out;
 }

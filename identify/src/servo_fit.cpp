@@ -126,9 +126,27 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
   r.cost = summary.final_cost;
   r.iterations = static_cast<int>(summary.iterations.size());
   r.termination = summary.message;
+  // A parameter that ended on one of its bounds is not pinned down by the data: it is
+  // reported "at bound" without a deviation, and held there for the covariance of the others.
+  std::vector<std::string> at_bound(static_cast<size_t>(n_params));
+  std::vector<int> held = fixed;
+  for (int i = 0; i < n_params; ++i) {
+    if (std::find(fixed.begin(), fixed.end(), i) != fixed.end()) continue;
+    const double tol = 1e-7 * (specs[i].upper - specs[i].lower);
+    if (p[i] <= specs[i].lower + tol) at_bound[static_cast<size_t>(i)] = "lower";
+    if (p[i] >= specs[i].upper - tol) at_bound[static_cast<size_t>(i)] = "upper";
+    if (!at_bound[static_cast<size_t>(i)].empty()) held.push_back(i);
+  }
+  if (held.size() != fixed.size()) {
+    std::sort(held.begin(), held.end());
+    if (static_cast<int>(held.size()) < n_params) {
+      problem.SetManifold(params, new ceres::SubsetManifold(n_params, held));
+    } else {
+      problem.SetParameterBlockConstant(params);
+    }
+  }
   // Covariance of the fitted parametrisation, scaled by the residual variance.
-  const int free_params =
-      n_params - static_cast<int>(fixed.size()) + static_cast<int>(train.size());
+  const int free_params = n_params - static_cast<int>(held.size()) + static_cast<int>(train.size());
   const double sigma2 = 2.0 * summary.final_cost /
                         std::max<double>(1.0, static_cast<double>(n_residuals) - free_params);
   std::vector<double> cov(n_params * n_params, 0.0);
@@ -171,10 +189,16 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
     r.torque_per_volt_stddev = sd(kAlpha);
     r.back_emf_damping_nm_s_per_rad = b;
     r.back_emf_damping_stddev = sd(kBeta);
+    if (sd(kAlpha) > 0.0 && sd(kBeta) > 0.0) {
+      r.torque_per_volt_back_emf_correlation =
+          std::clamp(c(kAlpha, kBeta) / (sd(kAlpha) * sd(kBeta)), -1.0, 1.0);
+    }
   }
   for (size_t i = 0; i < specs.size(); ++i) {
-    r.parameters.push_back({std::string(specs[i].reported_name),
-                            std::string(specs[i].reported_unit), value[i], stddev[i]});
+    Estimate e{std::string(specs[i].reported_name), std::string(specs[i].reported_unit), value[i],
+               stddev[i], at_bound[i]};
+    if (!e.at_bound.empty()) e.stddev = 0.0;
+    r.parameters.push_back(e);
   }
   r.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   auto mean_mae = [](const std::vector<LogScore>& v) {

@@ -52,6 +52,11 @@ std::string summary_tables(const identify::IdentifySummary& s) {
   if (!s.chosen.parameters.empty()) {
     std::vector<std::vector<std::string>> rows;
     for (const identify::Estimate& p : s.chosen.parameters) {
+      if (!p.at_bound.empty()) {
+        rows.push_back({escape_html(p.name), sig(p.value),
+                        "at " + escape_html(p.at_bound) + " bound", escape_html(p.unit), "–"});
+        continue;
+      }
       rows.push_back({escape_html(p.name), sig(p.value), sig(p.stddev), escape_html(p.unit),
                       p.value != 0.0 ? fixed(100.0 * p.stddev / std::abs(p.value), 1) : "–"});
     }

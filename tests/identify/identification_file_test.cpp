@@ -18,8 +18,13 @@ ServoFitResult physical_result() {
   r.model = ServoModelKind::kLoadDependent;
   for (const ParameterSpec& s : parameter_specs(r.model)) {
     r.parameters.push_back({std::string(s.reported_name), std::string(s.reported_unit),
-                            0.5 * (s.lower + s.upper) + 1e-3, 0.01 * s.upper});
+                            0.5 * (s.lower + s.upper) + 1e-3, 0.01 * s.upper, ""});
   }
+  // A parameter on its bound: written and read back without a deviation.
+  r.parameters.back().value = 0.0;
+  r.parameters.back().stddev = 0.0;
+  r.parameters.back().at_bound = "lower";
+  r.torque_per_volt_back_emf_correlation = 0.58331338602882477;
   r.cost = 6.3733003361472278;
   r.iterations = 32;
   r.fit_time_s = 1.0113695629999999;
@@ -66,7 +71,7 @@ TEST(IdentificationFile, TransferFunctionHasNoDerivedBlockAndRoundTrips) {
   r.model = ServoModelKind::kTransferFunction;
   for (const ParameterSpec& s : parameter_specs(r.model)) {
     r.parameters.push_back(
-        {std::string(s.reported_name), std::string(s.reported_unit), s.initial, 0.1 * s.upper});
+        {std::string(s.reported_name), std::string(s.reported_unit), s.initial, 0.1 * s.upper, ""});
   }
   r.train = {{"x.csv", 0.1, 0.2, 0.3}};
   const IdentificationFile f =
@@ -124,7 +129,17 @@ TEST(IdentificationFile, RefusesBadFilesNamingFileLineAndField) {
   expect_refused(head + "parameters:\n  resistance_ohm: {value: .nan, stddev: 1}\n",
                  "id.yaml:4: parameters.resistance_ohm.value: not finite");
   expect_refused(head + "parameters:\n  resistance_ohm: {value: 1}\n",
-                 "id.yaml:4: parameters.resistance_ohm: missing value or stddev");
+                 "id.yaml:4: parameters.resistance_ohm: missing stddev (or at_bound)");
+  expect_refused(head + "parameters:\n  resistance_ohm: {stddev: 1}\n",
+                 "id.yaml:4: parameters.resistance_ohm: missing value");
+  expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, stddev: 0.1, at_bound: lower}\n",
+                 "id.yaml:4: parameters.resistance_ohm.stddev: a parameter at a bound has none");
+  expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, at_bound: middle}\n",
+                 "id.yaml:4: parameters.resistance_ohm.at_bound: expected lower or upper");
+  expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, stddev: -0.1}\n",
+                 "id.yaml:4: parameters.resistance_ohm.stddev: expected >= 0");
+  expect_refused(head + "derived: {torque_per_volt_back_emf_correlation: 1.5}\n",
+                 "id.yaml:3: derived.torque_per_volt_back_emf_correlation: expected -1..1");
   expect_refused(head + "parameters: 3\n", "id.yaml:3: parameters: expected a mapping");
   expect_refused(head + "provenance: {logs_hash: [a]}\n",
                  "id.yaml:3: provenance.logs_hash: expected a string");

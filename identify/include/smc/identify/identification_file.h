@@ -6,10 +6,12 @@
 //   joint: pendulum
 //   parameters:
 //     torque_constant_nm_per_a: {value: 0.219, stddev: 0.0039, unit: N·m/A}
+//     stribeck_velocity_rad_s: {value: 0.005, at_bound: lower, unit: rad/s}   # no stddev
 //     ...
 //   derived:                                  # physical models only (SPEC eq. 4)
 //     back_emf_damping_nm_s_per_rad: {value: 0.0403, stddev: 0.00069}
 //     torque_per_volt_nm_per_v: {value: 0.184, stddev: 0.0030}
+//     torque_per_volt_back_emf_correlation: 0.93
 //     stiffness_nm_per_rad:
 //       - {kp: 100, vin_v: 7.3, value: 0.386, stddev: 0.0063}
 //   friction_bound: {equation: ..., v0_nm: ..., v1_nm_per_rad: ..., v2_nm_s2_per_rad2: ...,
@@ -41,8 +43,10 @@ struct ValueWithStddev {
 
 // The converter constants of SPEC eq. (4) derived from a physical fit.
 struct DerivedConstants {
-  ValueWithStddev back_emf_damping_nm_s_per_rad;     // B_e = k_t²/R [N·m·s/rad]
-  ValueWithStddev torque_per_volt_nm_per_v;          // α = k_t/R [N·m/V]
+  ValueWithStddev back_emf_damping_nm_s_per_rad;  // B_e = k_t²/R [N·m·s/rad]
+  ValueWithStddev torque_per_volt_nm_per_v;       // α = k_t/R [N·m/V]
+  // corr(α, B_e) of the fit, in [−1, 1]: draw α and B_e jointly (k_t = B_e/α, R = B_e/α²).
+  double torque_per_volt_back_emf_correlation = 0.0;
   std::vector<StiffnessEntry> stiffness_nm_per_rad;  // K_s per training gain
   bool operator==(const DerivedConstants&) const = default;
 };

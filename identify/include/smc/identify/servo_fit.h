@@ -89,7 +89,10 @@ struct Estimate {
   std::string name;
   std::string unit;
   double value = 0.0;
-  double stddev = 0.0;
+  double stddev = 0.0;  // 0 when at_bound is set: a parameter on its bound has no deviation
+  // "lower" or "upper": the fit stopped on that bound (the value is the bound, not an
+  // estimate the data pins down); empty otherwise.
+  std::string at_bound;
   bool operator==(const Estimate&) const = default;
 };
 
@@ -114,6 +117,9 @@ struct ServoFitResult {
   // Derived for the converter (physical model), SPEC eq. (4), per kp of interest.
   double torque_per_volt_nm_per_v = 0.0, torque_per_volt_stddev = 0.0;        // k_t / R
   double back_emf_damping_nm_s_per_rad = 0.0, back_emf_damping_stddev = 0.0;  // B_e = k_t² / R
+  // Correlation of k_t/R and k_t²/R in the fit (they are identified together: sample them
+  // jointly, not as independent k_t and R).
+  double torque_per_volt_back_emf_correlation = 0.0;
 
   std::string brief() const;  // one line for logs
   const Estimate& parameter(const std::string& name) const;
