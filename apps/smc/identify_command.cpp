@@ -28,9 +28,10 @@ struct IdentifyArgs {
   std::string robot;  // set: the load is this arm's joint, not a pendulum
   double resample_s = 0.005;
   double p_divisor = 256.0;
-  bool robust = false;
+  bool robust = false;                        // --robust: --loss huber
+  std::vector<std::string> losses = {"squares"};  // losses to try
   double coverage = 0.99;
-  double segment_s = 0.0;  // > 0: fit long logs in segments of this length
+  std::vector<double> segments_s = {0.0};  // segment lengths to try (0: whole logs)
   std::string out = "identify-out", json;
   bool quiet = false;
 };
@@ -63,8 +64,18 @@ int run_identify(const IdentifyArgs& a) {
     if (!ok) throw InputError(option, "", expected);
   };
   require(!a.logs.empty(), "--logs", "at least one training log is required");
-  require(a.segment_s >= 0.0 && a.segment_s <= 3600.0, "--segment",
-          fmt::format("{} s, expected 0 (off) or a positive length", a.segment_s));
+  for (const double seg : a.segments_s) {
+    require(seg >= 0.0 && seg <= 3600.0, "--segment",
+            fmt::format("{} s, expected 0 (off) or a positive length", seg));
+  }
+  require(!a.segments_s.empty(), "--segment", "expected at least one length");
+  std::vector<bool> losses;
+  for (const std::string& l : a.robust ? std::vector<std::string>{"huber"} : a.losses) {
+    require(l == "squares" || l == "huber", "--loss",
+            fmt::format("'{}', expected squares or huber", l));
+    losses.push_back(l == "huber");
+  }
+  require(!losses.empty(), "--loss", "expected squares, huber or both");
   require(a.coverage > 0.5 && a.coverage < 1.0, "--coverage",
           fmt::format("{}, expected 0.5 < coverage < 1", a.coverage));
   require(a.p_divisor > 0.0 && std::isfinite(a.p_divisor), "--p-divisor",
@@ -86,16 +97,24 @@ int run_identify(const IdentifyArgs& a) {
   all.insert(all.end(), a.holdout.begin(), a.holdout.end());
   run.fit.p_divisor = a.p_divisor;
   if (robot) identify::use_robot_servo(*robot, a.joint, run.fit);
-  run.fit.robust_loss = a.robust;
-  run.segment_s = a.segment_s;
+  run.robust_losses = losses;
+  run.segments_s = a.segments_s;
   run.coverage = a.coverage;
-  const auto progress = [&](identify::ServoModelKind m, const identify::ServoFitResult* r) {
+  const identify::CvPlan plan = identify::plan_cross_validation(train);
+  if (!a.quiet) {
+    std::fprintf(stderr, "identify: %zu training logs, cross-validation %s (%zu folds)%s\n",
+                 train.size(), plan.scheme.c_str(), plan.folds.size(),
+                 plan.folds.empty() ? ": the choice falls back to the training MAE" : "");
+  }
+  const auto progress = [&](const identify::IdentifyCandidate& c,
+                            const identify::ServoFitResult* r) {
     if (a.quiet) return;
     if (!r) {
-      std::fprintf(stderr, "identify: fitting %s on %zu logs ...\n", identify::model_name(m),
-                   train.size());
+      std::fprintf(stderr, "identify: %s: %zu fold fits, then all %zu logs ...\n",
+                   c.label().c_str(), plan.folds.size(), train.size());
     } else {
-      std::printf("  %s\n", r->brief().c_str());
+      std::printf("  %-40s train MAE %5.1f mrad, CV MAE %5.1f mrad, fit %.2f s\n",
+                  c.label().c_str(), 1e3 * r->train_mae_rad, 1e3 * c.cv.mae_rad, r->fit_time_s);
     }
   };
   const identify::IdentifyRunResult result =
@@ -116,8 +135,7 @@ int run_identify(const IdentifyArgs& a) {
     }
   }
   if (!a.json.empty()) {
-    const nlohmann::json summary =
-        identify::make_identify_summary(result.fits, result.chosen, file, a.out);
+    const nlohmann::json summary = identify::make_identify_summary(result, file, a.out);
     write_file_atomic(a.json, summary.dump(2) + "\n");
   }
   if (a.quiet) return 0;
@@ -141,8 +159,9 @@ Runner add_identify_command(CLI::App& app) {
   sub->add_option("--holdout", args->holdout, "Held-out logs, scored but not fitted");
   sub->add_option(
          "--model", args->model,
-         "coulomb-viscous | stribeck | load-dependent | transfer-function | all (fit each, keep "
-         "the one that validates best)")
+         "coulomb-viscous | stribeck | load-dependent | transfer-function | all (each "
+         "cross-validated on the training logs — leave-one-gain-out, else leave-one-log-out — "
+         "and the lowest CV MAE kept; the held-out logs are scored once, after the choice)")
       ->capture_default_str();
   sub->add_option("--joint", args->joint, "Joint to identify (column suffix)")
       ->capture_default_str();
@@ -154,10 +173,16 @@ Runner add_identify_command(CLI::App& app) {
   sub->add_option("--p-divisor", args->p_divisor,
                   "Firmware P-gain divisor D_kp (256 XL330, 128 manual)")
       ->capture_default_str();
-  sub->add_flag("--robust", args->robust, "Huber loss instead of least squares");
-  sub->add_option("--segment", args->segment_s,
+  sub->add_flag("--robust", args->robust, "Huber loss instead of least squares (--loss huber)");
+  sub->add_option("--loss", args->losses,
+                  "squares | huber | squares,huber (both tried, cross-validation chooses)")
+      ->delimiter(',')
+      ->capture_default_str();
+  sub->add_option("--segment", args->segments_s,
                   "Fit each training log in segments of this length [s], each with its own "
-                  "initial state (for long logs; 0 = whole logs)")
+                  "initial state (0 = whole logs); several (0,2) are each tried and "
+                  "cross-validation chooses")
+      ->delimiter(',')
       ->capture_default_str();
   sub->add_option("--coverage", args->coverage, "Share of samples the friction bound (2) covers")
       ->capture_default_str();

@@ -42,35 +42,89 @@ std::vector<Estimate> parameters_from_json(const nlohmann::json& j) {
   return out;
 }
 
-// The chosen model's keys at the top level of the summary.
-const char* const kChosenKeys[] = {"model",      "train_mae_rad", "holdout_mae_rad",
-                                   "fit_time_s", "per_log",       "parameters"};
+// The chosen candidate's keys at the top level of the summary.
+const char* const kChosenKeys[] = {"model",     "label",      "train_mae_rad", "holdout_mae_rad",
+                                   "cv_scheme", "cv_mae_rad", "cv_folds",      "fit_time_s",
+                                   "per_log",   "parameters"};
+
+nlohmann::json fold_json(const CvFoldSummary& f) {
+  nlohmann::json j = {{"label", f.label},
+                      {"mae_rad", f.mae_rad},
+                      {"torque_on_mae_rad", f.torque_on_mae_rad},
+                      {"train_mae_rad", f.train_mae_rad},
+                      {"logs", nlohmann::json::array()}};
+  for (size_t i = 0; i < f.logs.size(); ++i) {
+    j["logs"].push_back({{"name", f.logs[i].name},
+                         {"mae_rad", f.logs[i].mae_rad},
+                         {"torque_on_mae_rad", f.logs_torque_on_mae_rad.at(i)}});
+  }
+  return j;
+}
+
+CvFoldSummary fold_from_json(const nlohmann::json& j) {
+  CvFoldSummary f;
+  f.label = j.at("label").get<std::string>();
+  f.mae_rad = j.at("mae_rad").get<double>();
+  f.torque_on_mae_rad = j.value("torque_on_mae_rad", 0.0);
+  f.train_mae_rad = j.value("train_mae_rad", 0.0);
+  if (j.contains("logs")) {
+    for (const auto& l : j.at("logs")) {
+      f.logs.push_back({l.at("name").get<std::string>(), "cv", l.at("mae_rad").get<double>(), 0.0});
+      f.logs_torque_on_mae_rad.push_back(l.value("torque_on_mae_rad", 0.0));
+    }
+  }
+  return f;
+}
 
 }  // namespace
 
-ModelFitSummary summarize_fit(const ServoFitResult& fit) {
+ModelFitSummary summarize_candidate(const IdentifyCandidate& c, bool scored_holdout) {
+  const ServoFitResult& fit = c.fit;
   ModelFitSummary s;
   s.model = model_name(fit.model);
+  s.label = c.label();
+  s.segment_s = c.segment_s;
+  s.loss = c.options.robust_loss ? "huber" : "squares";
   s.train_mae_rad = fit.train_mae_rad;
-  s.holdout_mae_rad = fit.holdout_mae_rad;
+  s.train_torque_on_mae_rad = fit.train_torque_on_mae_rad;
+  s.scored_holdout = scored_holdout;
+  if (scored_holdout) {
+    s.holdout_mae_rad = fit.holdout_mae_rad;
+    s.holdout_torque_on_mae_rad = fit.holdout_torque_on_mae_rad;
+  }
+  s.cv_scheme = c.cv.scheme;
+  s.cv_mae_rad = c.cv.mae_rad;
+  s.cv_torque_on_mae_rad = c.cv.torque_on_mae_rad;
+  for (const CvFold& f : c.cv.folds) {
+    CvFoldSummary fs{f.label, f.mae_rad, f.torque_on_mae_rad, f.train_mae_rad, {}, {}};
+    for (const CvLogScore& l : f.left_out) {
+      fs.logs.push_back({l.score.name, "cv", l.score.mae_rad, 0.0});
+      fs.logs_torque_on_mae_rad.push_back(l.score.torque_on_mae_rad);
+    }
+    s.cv_folds.push_back(std::move(fs));
+  }
   s.fit_time_s = fit.fit_time_s;
   s.iterations = fit.iterations;
   s.cost = fit.cost;
-  for (const auto* set : {&fit.train, &fit.holdout}) {
-    for (const LogScore& l : *set) {
-      s.per_log.push_back(
-          {l.name, set == &fit.train ? "train" : "holdout", l.mae_rad, l.lag1_autocorrelation});
+  for (const LogScore& l : fit.train) {
+    s.per_log.push_back({l.name, "train", l.mae_rad, l.lag1_autocorrelation});
+  }
+  if (scored_holdout) {
+    for (const LogScore& l : fit.holdout) {
+      s.per_log.push_back({l.name, "holdout", l.mae_rad, l.lag1_autocorrelation});
     }
   }
   s.parameters = fit.parameters;
   return s;
 }
 
-IdentifySummary make_identify_summary(const std::vector<ServoFitResult>& candidates, size_t chosen,
-                                      const IdentificationFile& file, const std::string& out_dir) {
+IdentifySummary make_identify_summary(const IdentifyRunResult& run, const IdentificationFile& file,
+                                      const std::string& out_dir) {
   IdentifySummary s;
-  for (const ServoFitResult& r : candidates) s.models.push_back(summarize_fit(r));
-  s.chosen = s.models.at(chosen);
+  for (size_t i = 0; i < run.candidates.size(); ++i)
+    s.models.push_back(summarize_candidate(run.candidates[i], i == run.chosen));
+  s.chosen = s.models.at(run.chosen);
+  s.selected_by = run.selected_by;
   s.logs_hash = file.logs_hash;
   s.out = out_dir;
   if (file.derived) {
@@ -84,8 +138,22 @@ IdentifySummary make_identify_summary(const std::vector<ServoFitResult>& candida
 void to_json(nlohmann::json& j, const ModelFitSummary& s) {
   j = nlohmann::json::object();
   j["model"] = s.model;
+  j["label"] = s.label;
+  j["segment_s"] = s.segment_s;
+  j["loss"] = s.loss;
   j["train_mae_rad"] = s.train_mae_rad;
-  j["holdout_mae_rad"] = s.holdout_mae_rad;
+  j["train_torque_on_mae_rad"] = s.train_torque_on_mae_rad;
+  if (s.scored_holdout) {
+    j["holdout_mae_rad"] = s.holdout_mae_rad;
+    j["holdout_torque_on_mae_rad"] = s.holdout_torque_on_mae_rad;
+  }
+  j["cv_scheme"] = s.cv_scheme;
+  if (s.cv_scheme != "none") {
+    j["cv_mae_rad"] = s.cv_mae_rad;
+    j["cv_torque_on_mae_rad"] = s.cv_torque_on_mae_rad;
+    j["cv_folds"] = nlohmann::json::array();
+    for (const CvFoldSummary& f : s.cv_folds) j["cv_folds"].push_back(fold_json(f));
+  }
   j["fit_time_s"] = s.fit_time_s;
   j["iterations"] = s.iterations;
   j["cost"] = s.cost;
@@ -96,8 +164,20 @@ void to_json(nlohmann::json& j, const ModelFitSummary& s) {
 void from_json(const nlohmann::json& j, ModelFitSummary& s) {
   s = ModelFitSummary{};
   s.model = j.at("model").get<std::string>();
+  s.label = j.value("label", s.model);
+  s.segment_s = j.value("segment_s", 0.0);
+  s.loss = j.value("loss", std::string("squares"));
   s.train_mae_rad = j.value("train_mae_rad", 0.0);
+  s.train_torque_on_mae_rad = j.value("train_torque_on_mae_rad", 0.0);
+  s.scored_holdout = j.contains("holdout_mae_rad");
   s.holdout_mae_rad = j.value("holdout_mae_rad", 0.0);
+  s.holdout_torque_on_mae_rad = j.value("holdout_torque_on_mae_rad", 0.0);
+  s.cv_scheme = j.value("cv_scheme", std::string("none"));
+  s.cv_mae_rad = j.value("cv_mae_rad", 0.0);
+  s.cv_torque_on_mae_rad = j.value("cv_torque_on_mae_rad", 0.0);
+  if (j.contains("cv_folds")) {
+    for (const auto& f : j.at("cv_folds")) s.cv_folds.push_back(fold_from_json(f));
+  }
   s.fit_time_s = j.value("fit_time_s", 0.0);
   s.iterations = j.value("iterations", 0);
   s.cost = j.value("cost", 0.0);
@@ -112,7 +192,10 @@ void to_json(nlohmann::json& j, const IdentifySummary& s) {
   j["logs_hash"] = s.logs_hash;
   for (const ModelFitSummary& m : s.models) j["models"].push_back(m);
   const nlohmann::json chosen = s.chosen;
-  for (const char* k : kChosenKeys) j[k] = chosen[k];
+  for (const char* k : kChosenKeys) {
+    if (chosen.contains(k)) j[k] = chosen[k];
+  }
+  j["selected_by"] = s.selected_by;
   j["out"] = s.out;
   for (const StiffnessEntry& k : s.stiffness_nm_per_rad) {
     j["stiffness_nm_per_rad"].push_back(
@@ -136,12 +219,10 @@ void from_json(const nlohmann::json& j, IdentifySummary& s) {
   if (j.contains("models")) {
     for (const auto& m : j.at("models")) s.models.push_back(m.get<ModelFitSummary>());
   }
+  s.selected_by = j.value("selected_by", std::string());
   s.chosen = j.get<ModelFitSummary>();
-  for (const ModelFitSummary& m : s.models) {  // cost and iterations are not repeated on top
-    if (m.model == s.chosen.model) {
-      s.chosen.cost = m.cost;
-      s.chosen.iterations = m.iterations;
-    }
+  for (const ModelFitSummary& m : s.models) {  // the rest is not repeated on top
+    if (m.label == s.chosen.label) s.chosen = m;
   }
   if (j.contains("stiffness_nm_per_rad")) {
     for (const auto& k : j.at("stiffness_nm_per_rad")) {

@@ -4,16 +4,14 @@
 
 namespace smc::identify {
 
-size_t select_model(const std::vector<ServoFitResult>& candidates) {
-  if (candidates.empty()) throw std::invalid_argument("select_model: no candidate");
+size_t select_model(const std::vector<double>& scores) {
+  if (scores.empty()) throw std::invalid_argument("select_model: no candidate");
   size_t best = 0;
   double best_key = 1e300;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    const ServoFitResult& r = candidates[i];
-    const double key = r.holdout.empty() ? r.train_mae_rad : r.holdout_mae_rad;
-    if (key < best_key) {
+  for (size_t i = 0; i < scores.size(); ++i) {
+    if (scores[i] < best_key) {
       best = i;
-      best_key = key;
+      best_key = scores[i];
     }
   }
   return best;

@@ -15,14 +15,30 @@ std::vector<double> rollout(const std::vector<double>& p, ServoModelKind kind, c
 
 LogScore score(const std::vector<double>& p, ServoModelKind kind, const FitLog& log,
                const ServoFitOptions& o) {
-  const std::vector<double> q = rollout(p, kind, log, o);
+  return score_rollout(rollout(p, kind, log, o), log, kind);
+}
+
+}  // namespace smc::identify::detail
+
+namespace smc::identify {
+
+LogScore score_rollout(const std::vector<double>& q, const FitLog& log, ServoModelKind kind) {
   LogScore s;
   s.name = log.name;
   std::vector<double> r;
-  for (size_t k = 0; k < q.size(); ++k) {
-    if (kind == ServoModelKind::kTransferFunction && log.torque_on[k] < 0.5) continue;
-    r.push_back(q[k] - log.position_rad[k]);
+  double on_sum = 0.0;
+  size_t on_count = 0;
+  for (size_t k = 0; k < q.size() && k < log.position_rad.size(); ++k) {
+    const double e = q[k] - log.position_rad[k];
+    if (log.torque_on[k] >= 0.5) {
+      on_sum += std::abs(e);
+      ++on_count;
+    } else if (kind == ServoModelKind::kTransferFunction) {
+      continue;
+    }
+    r.push_back(e);
   }
+  s.torque_on_mae_rad = on_count ? on_sum / static_cast<double>(on_count) : 0.0;
   if (r.empty()) return s;
   double abs_sum = 0.0, sq = 0.0, mean = 0.0;
   for (const double x : r) {
@@ -43,4 +59,4 @@ LogScore score(const std::vector<double>& p, ServoModelKind kind, const FitLog& 
   return s;
 }
 
-}  // namespace smc::identify::detail
+}  // namespace smc::identify

@@ -201,16 +201,29 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
     r.parameters.push_back(e);
   }
   r.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto mean_mae = [](const std::vector<LogScore>& v) {
+  for (const FitLog& log : train) r.train.push_back(score(p, o.model, log, o));
+  r.holdout = score_logs(r, holdout, o);
+  update_means(r);
+  return r;
+}
+
+std::vector<LogScore> score_logs(const ServoFitResult& fit, const std::vector<FitLog>& logs,
+                                 const ServoFitOptions& o) {
+  std::vector<LogScore> out;
+  for (const FitLog& l : logs) out.push_back(score_rollout(simulate_fit(fit, l, o), l, fit.model));
+  return out;
+}
+
+void update_means(ServoFitResult& r) {
+  auto mean = [](const std::vector<LogScore>& v, double LogScore::*field) {
     double s = 0.0;
-    for (const auto& x : v) s += x.mae_rad;
+    for (const auto& x : v) s += x.*field;
     return v.empty() ? 0.0 : s / static_cast<double>(v.size());
   };
-  for (const FitLog& log : train) r.train.push_back(score(p, o.model, log, o));
-  for (const FitLog& log : holdout) r.holdout.push_back(score(p, o.model, log, o));
-  r.train_mae_rad = mean_mae(r.train);
-  r.holdout_mae_rad = mean_mae(r.holdout);
-  return r;
+  r.train_mae_rad = mean(r.train, &LogScore::mae_rad);
+  r.holdout_mae_rad = mean(r.holdout, &LogScore::mae_rad);
+  r.train_torque_on_mae_rad = mean(r.train, &LogScore::torque_on_mae_rad);
+  r.holdout_torque_on_mae_rad = mean(r.holdout, &LogScore::torque_on_mae_rad);
 }
 
 namespace detail {
@@ -255,18 +268,8 @@ ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
     for (FitLog& seg : split_log(l, segment_s)) segments.push_back(std::move(seg));
   }
   ServoFitResult r = fit_servo(segments, holdout, o);
-  r.train.clear();  // score the whole training logs, not the segments
-  double sum = 0.0;
-  for (const FitLog& l : train) {
-    const std::vector<double> q = simulate_fit(r, l, o);
-    LogScore sc;
-    sc.name = l.name;
-    for (size_t k = 0; k < q.size(); ++k) sc.mae_rad += std::abs(q[k] - l.position_rad[k]);
-    sc.mae_rad /= static_cast<double>(q.size());
-    sum += sc.mae_rad;
-    r.train.push_back(sc);
-  }
-  r.train_mae_rad = sum / static_cast<double>(train.size());
+  r.train = score_logs(r, train, o);  // score the whole training logs, not the segments
+  update_means(r);
   return r;
 }
 

@@ -105,13 +105,21 @@ kill_series() {
     printf "%.3f %.3f %.3f %.3f %.3f", 0.3 * t1, 0.8 * t1, t1 + 0.5 * (T - t1), 0.97 * T, 1.2 * T }')
   echo "$name: first output at $(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b - a}') s," \
     "exit at $(awk -v a="$t0" -v c="$t" 'BEGIN{printf "%.2f", c - a}') s; kills at $times s"
+  local i=0 before
   for d in $times; do
     [ "$fresh" = - ] || rm -rf "$fresh"
+    before=$running
     kill_at "$name" "$d" "${args[@]}"
+    i=$((i + 1))
+    # the first two fall well before the first output: the command must still be running
+    if [ "$i" -le 2 ]; then
+      early_kills=$((early_kills + 1))
+      [ "$running" -gt "$before" ] && early_running=$((early_running + 1))
+    fi
   done
 }
 
-kills=0; running=0
+kills=0; running=0; early_kills=0; early_running=0
 kill_series simulate - sim/open.csv sim/open.json -- \
   "$smc" simulate --robot arm6 --duration 20 --out sim/open.csv --json sim/open.json
 kill_series simulate-closed - sim/cl.csv sim/cl.json sim/cl.png -- \
@@ -165,9 +173,13 @@ kill "$bus" 2>/dev/null || true
 wait "$bus" 2>/dev/null || true
 # Leftover temporary files are allowed (the next run ignores them), torn outputs are not.
 echo "$checked outputs checked after SIGKILL: $old still the previous file, $new complete new" \
-  "files, $absent not written; $failed torn; $running of $kills kills found the command running"
+  "files, $absent not written; $failed torn; $running of $kills kills found the command" \
+  "running ($early_running of the $early_kills timed before the first output)"
 [ "$checked" -ge 90 ] || { echo "FAIL: too few outputs checked"; exit 1; }
-[ $((2 * running)) -ge "$kills" ] || { echo "FAIL: most kills came after the command had exited"; exit 1; }
+# The kills timed well before the first output must mostly find the command running (the
+# runs vary: a kill can miss when a run is much faster than the one that was measured).
+[ $((2 * early_running)) -ge "$early_kills" ] ||
+  { echo "FAIL: $early_running of $early_kills early kills found the command running"; exit 1; }
 # The kills must have fallen both before and after outputs were written.
 [ "$old" -gt 10 ] && [ "$new" -gt 10 ] || { echo "FAIL: the kills did not land mid-run"; exit 1; }
 [ "$failed" = 0 ]

@@ -9,11 +9,10 @@
 
 namespace smc::identify {
 
-// The rule: the candidate with the lowest held-out free-rollout MAE (holdout_mae_rad) when
-// held-out logs were scored (the candidate's `holdout` is not empty), else the lowest
-// training MAE (train_mae_rad); on a tie the earlier candidate. Returns its index (0 if no
-// score is below 1e300, e.g. all NaN). Throws std::invalid_argument on an empty list.
-size_t select_model(const std::vector<ServoFitResult>& candidates);
+// The index of the lowest score (the earlier one on a tie; 0 if none is below 1e300, e.g. all
+// NaN). Which score: see run_identification (the cross-validated MAE, never the held-out
+// logs'). Throws std::invalid_argument on an empty list.
+size_t select_model(const std::vector<double>& scores);
 
 // The candidates of `--model NAME`: "all" is every model (coulomb-viscous, stribeck,
 // load-dependent, transfer-function, in that order), else the one named (parse_model; throws

@@ -98,10 +98,19 @@ struct Estimate {
 
 struct LogScore {
   std::string name;
-  double mae_rad = 0.0;  // free-rollout mean absolute position error
+  // Free-rollout mean absolute position error over every sample (the transfer function, which
+  // models torque-on motion only: over its torque-on samples).
+  double mae_rad = 0.0;
   double rms_rad = 0.0;
   double lag1_autocorrelation = 0.0;  // residual whiteness: 0 for white residuals
+  // Over the torque-on samples only, for every model: what compares the transfer function
+  // with the physical models like with like.
+  double torque_on_mae_rad = 0.0;
 };
+
+// The score of a free rollout `simulated` (one position per sample of `log`).
+LogScore score_rollout(const std::vector<double>& simulated, const FitLog& log,
+                       ServoModelKind kind);
 
 struct ServoFitResult {
   ServoModelKind model;
@@ -114,6 +123,7 @@ struct ServoFitResult {
   double fit_time_s = 0.0;
   std::vector<LogScore> train, holdout;
   double train_mae_rad = 0.0, holdout_mae_rad = 0.0;  // mean over logs
+  double train_torque_on_mae_rad = 0.0, holdout_torque_on_mae_rad = 0.0;  // torque-on samples
   // Derived for the converter (physical model), SPEC eq. (4), per kp of interest.
   double torque_per_volt_nm_per_v = 0.0, torque_per_volt_stddev = 0.0;        // k_t / R
   double back_emf_damping_nm_s_per_rad = 0.0, back_emf_damping_stddev = 0.0;  // B_e = k_t² / R
@@ -154,8 +164,8 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
                          const ServoFitOptions& options);
 
 // As fit_servo, but with `segment_s` > 0 each training log is fitted in segments of that
-// length (split_log) and then scored whole: `train` holds the whole logs' free-rollout MAE
-// (over every sample; rms and whiteness left 0). `segment_s` = 0: fit_servo.
+// length (split_log) and then scored whole (`train` holds the whole logs' free-rollout
+// scores). `segment_s` = 0: fit_servo.
 ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
                                    const std::vector<FitLog>& holdout,
                                    const ServoFitOptions& options, double segment_s);
@@ -165,6 +175,12 @@ ServoFitResult fit_servo_segmented(const std::vector<FitLog>& train,
 // joint.
 void use_robot_servo(const plant::RobotDescription& robot, const std::string& joint,
                      ServoFitOptions& options);
+
+// The free-rollout scores of a fit on `logs`.
+std::vector<LogScore> score_logs(const ServoFitResult& fit, const std::vector<FitLog>& logs,
+                                 const ServoFitOptions& options);
+// Recomputes the result's mean scores from its per-log train and holdout scores.
+void update_means(ServoFitResult& fit);
 
 // Free rollout of a fitted model on one log: the simulated position per sample.
 std::vector<double> simulate_fit(const ServoFitResult& fit, const FitLog& log,
