@@ -28,7 +28,7 @@ struct IdentifyArgs {
   std::string robot;  // set: the load is this arm's joint, not a pendulum
   double resample_s = 0.005;
   double p_divisor = 256.0;
-  bool robust = false;                        // --robust: --loss huber
+  bool robust = false;                            // --robust: --loss huber
   std::vector<std::string> losses = {"squares"};  // losses to try
   double coverage = 0.99;
   std::vector<double> segments_s = {0.0};  // segment lengths to try (0: whole logs)

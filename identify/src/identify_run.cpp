@@ -49,8 +49,8 @@ IdentifyRunResult run_identification(const std::vector<FitLog>& train,
   }
   std::vector<double> keys;
   const bool cv = !plan.folds.empty();
-  r.selected_by = std::string(cv ? "cv" : "train") + (transfer_function ? "_torque_on" : "") +
-                  "_mae_rad";
+  r.selected_by =
+      std::string(cv ? "cv" : "train") + (transfer_function ? "_torque_on" : "") + "_mae_rad";
   for (const IdentifyCandidate& c : r.candidates) {
     if (cv) {
       keys.push_back(transfer_function ? c.cv.torque_on_mae_rad : c.cv.mae_rad);

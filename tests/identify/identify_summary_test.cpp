@@ -84,29 +84,17 @@ TEST(IdentifySummary, HasTheKeysOfTheCommandAndRoundTrips) {
   const IdentificationFile file = make_identification_file(
       fits[chosen], "pendulum", {{100, 7.3, 0.38, 0.006}}, b, "fnv1a64:1", "smc identify");
   const nlohmann::json j = make_identify_summary(run, file, "out/identify");
-  EXPECT_EQ(keys(j), (std::set<std::string>{"back_emf_damping_nm_s_per_rad",
-                                            "cv_folds",
-                                            "cv_mae_rad",
-                                            "cv_scheme",
-                                            "fit_time_s",
-                                            "friction_bound",
-                                            "holdout_mae_rad",
-                                            "label",
-                                            "logs_hash",
-                                            "model",
-                                            "models",
-                                            "out",
-                                            "parameters",
-                                            "per_log",
-                                            "selected_by",
-                                            "stiffness_nm_per_rad",
-                                            "train_mae_rad"}));
+  EXPECT_EQ(keys(j), (std::set<std::string>{
+                         "back_emf_damping_nm_s_per_rad", "cv_folds", "cv_mae_rad", "cv_scheme",
+                         "fit_time_s", "friction_bound", "holdout_mae_rad", "label", "logs_hash",
+                         "model", "models", "out", "parameters", "per_log", "selected_by",
+                         "stiffness_nm_per_rad", "train_mae_rad"}));
   // Only the chosen candidate was scored on the held-out logs.
-  EXPECT_EQ(keys(j["models"][0]),
-            (std::set<std::string>{"cost", "cv_folds", "cv_mae_rad", "cv_scheme",
-                                   "cv_torque_on_mae_rad", "fit_time_s", "iterations", "label",
-                                   "loss", "model", "parameters", "per_log", "segment_s",
-                                   "train_mae_rad", "train_torque_on_mae_rad"}));
+  EXPECT_EQ(
+      keys(j["models"][0]),
+      (std::set<std::string>{"cost", "cv_folds", "cv_mae_rad", "cv_scheme", "cv_torque_on_mae_rad",
+                             "fit_time_s", "iterations", "label", "loss", "model", "parameters",
+                             "per_log", "segment_s", "train_mae_rad", "train_torque_on_mae_rad"}));
   EXPECT_TRUE(j["models"][1].contains("holdout_mae_rad"));
   EXPECT_EQ(j["models"][0]["per_log"].size(), 1u);  // its training log only
   EXPECT_EQ(j["models"][1]["per_log"].size(), 2u);  // the chosen: training and held out

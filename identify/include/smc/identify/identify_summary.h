@@ -16,11 +16,11 @@ namespace smc::identify {
 // One left-out fold of the cross-validation. JSON: label, mae_rad, torque_on_mae_rad,
 // train_mae_rad, logs ({name, mae_rad, torque_on_mae_rad}).
 struct CvFoldSummary {
-  std::string label;               // "kp 100", or the left-out log's name
-  double mae_rad = 0.0;            // mean out-of-fold MAE of its logs [rad]
-  double torque_on_mae_rad = 0.0;  // the same on torque-on samples [rad]
-  double train_mae_rad = 0.0;      // the fold's own training MAE [rad]
-  std::vector<ScoredLog> logs;     // left-out logs (role "cv"; mae_rad; lag-1 unset)
+  std::string label;                           // "kp 100", or the left-out log's name
+  double mae_rad = 0.0;                        // mean out-of-fold MAE of its logs [rad]
+  double torque_on_mae_rad = 0.0;              // the same on torque-on samples [rad]
+  double train_mae_rad = 0.0;                  // the fold's own training MAE [rad]
+  std::vector<ScoredLog> logs;                 // left-out logs (role "cv"; mae_rad; lag-1 unset)
   std::vector<double> logs_torque_on_mae_rad;  // per left-out log
   bool operator==(const CvFoldSummary&) const = default;
 };
@@ -59,11 +59,11 @@ struct ModelFitSummary {
 // back_emf_damping_nm_s_per_rad ({value, stddev}) and friction_bound ({v0_nm, v1_nm_per_rad,
 // v2_nm_s2_per_rad2, coverage_achieved}).
 struct IdentifySummary {
-  ModelFitSummary chosen;  // the selected candidate; cost and iterations not in JSON
-  std::vector<ModelFitSummary> models;               // every candidate
-  std::string selected_by;                           // IdentifyRunResult::selected_by
-  std::string logs_hash;                             // identification_logs_hash of the inputs
-  std::string out;                                   // output directory
+  ModelFitSummary chosen;               // the selected candidate; cost and iterations not in JSON
+  std::vector<ModelFitSummary> models;  // every candidate
+  std::string selected_by;              // IdentifyRunResult::selected_by
+  std::string logs_hash;                // identification_logs_hash of the inputs
+  std::string out;                      // output directory
   std::vector<StiffnessEntry> stiffness_nm_per_rad;  // physical models; vin_v not in JSON
   std::optional<ValueWithStddev> back_emf_damping_nm_s_per_rad;  // physical models
   // Physical models; coverage_target and samples are not in the JSON.

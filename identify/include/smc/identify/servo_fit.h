@@ -122,7 +122,7 @@ struct ServoFitResult {
   std::string termination;  // Ceres' message
   double fit_time_s = 0.0;
   std::vector<LogScore> train, holdout;
-  double train_mae_rad = 0.0, holdout_mae_rad = 0.0;  // mean over logs
+  double train_mae_rad = 0.0, holdout_mae_rad = 0.0;                      // mean over logs
   double train_torque_on_mae_rad = 0.0, holdout_torque_on_mae_rad = 0.0;  // torque-on samples
   // Derived for the converter (physical model), SPEC eq. (4), per kp of interest.
   double torque_per_volt_nm_per_v = 0.0, torque_per_volt_stddev = 0.0;        // k_t / R
