@@ -159,7 +159,8 @@ Runner add_identify_command(CLI::App& app) {
   sub->add_option("--holdout", args->holdout, "Held-out logs, scored but not fitted");
   sub->add_option(
          "--model", args->model,
-         "coulomb-viscous | stribeck | load-dependent | transfer-function | all (each "
+         "coulomb-viscous | stribeck | load-dependent | load-stiction | load-asymmetric | "
+         "transfer-function, several separated by commas, or all (each "
          "cross-validated on the training logs — leave-one-gain-out, else leave-one-log-out — "
          "and the lowest CV MAE kept; the held-out logs are scored once, after the choice)")
       ->capture_default_str();

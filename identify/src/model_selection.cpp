@@ -1,5 +1,6 @@
 #include "smc/identify/model_selection.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace smc::identify {
@@ -20,9 +21,21 @@ size_t select_model(const std::vector<double>& scores) {
 std::vector<ServoModelKind> candidate_models(const std::string& name) {
   if (name == "all") {
     return {ServoModelKind::kCoulombViscous, ServoModelKind::kStribeck,
-            ServoModelKind::kLoadDependent, ServoModelKind::kTransferFunction};
+            ServoModelKind::kLoadDependent,  ServoModelKind::kLoadStiction,
+            ServoModelKind::kLoadAsymmetric, ServoModelKind::kTransferFunction};
   }
-  return {parse_model(name)};
+  std::vector<ServoModelKind> out;
+  size_t start = 0;
+  while (start <= name.size()) {
+    const size_t comma = name.find(',', start);
+    const std::string one =
+        name.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const ServoModelKind k = parse_model(one);
+    if (std::find(out.begin(), out.end(), k) == out.end()) out.push_back(k);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
 }
 
 }  // namespace smc::identify

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <vector>
 
 #include "smc/identify/parameters.h"
 
@@ -20,11 +21,32 @@ enum PhysicalIndex {
   kViscous,
   kOffset,
   kLoadFriction,
-  kReadDelay
+  kReadDelay,
+  kLoadStaticExcess,
+  kBackDrivenLoadFriction
 };
-constexpr int kPhysical = 10;
+constexpr int kPhysical = 12;
 enum TfIndex { kOmega, kZeta, kGain, kDelay, kBias };
 constexpr int kTf = 5;
+
+// The physical parameters a model holds fixed (at 0, v_s at its starting value).
+inline std::vector<int> fixed_parameters(ServoModelKind kind) {
+  switch (kind) {
+    case ServoModelKind::kCoulombViscous:
+      return {kStaticExcess, kStribeckV, kLoadFriction, kLoadStaticExcess, kBackDrivenLoadFriction};
+    case ServoModelKind::kStribeck:
+      return {kLoadFriction, kLoadStaticExcess, kBackDrivenLoadFriction};
+    case ServoModelKind::kLoadDependent:
+      return {kLoadStaticExcess, kBackDrivenLoadFriction};
+    case ServoModelKind::kLoadStiction:
+      return {kBackDrivenLoadFriction};
+    case ServoModelKind::kLoadAsymmetric:
+      return {kLoadStaticExcess};
+    case ServoModelKind::kTransferFunction:
+      return {};
+  }
+  return {};
+}
 
 // clang-format off
 inline constexpr std::array<ParameterSpec, kPhysical> kPhysicalSpecs{{
@@ -39,6 +61,8 @@ inline constexpr std::array<ParameterSpec, kPhysical> kPhysicalSpecs{{
   {"position_offset_rad",           "rad",       0.0,    -0.3,  0.3,   "position_offset_rad",      "rad"},
   {"load_friction_ratio",           "-",         0.1,    0.0,   2.0,   "load_friction_ratio",      "-"},
   {"read_delay_s",                  "s",         0.002,  0.0,   0.02,  "read_delay_s",             "s"},
+  {"load_static_excess_ratio",      "-",         0.05,   0.0,   2.0,   "load_static_excess_ratio", "-"},
+  {"back_driven_load_friction_ratio", "-",       0.1,    0.0,   2.0,   "back_driven_load_friction_ratio", "-"},
 }};
 inline constexpr std::array<ParameterSpec, kTf> kTfSpecs{{
   {"omega_n", "rad/s", 12.0,  0.5,  300.0, "omega_n", "rad/s"},
@@ -60,6 +84,8 @@ static_assert(kPhysicalSpecs[kViscous].name == "viscous_nm_s_per_rad");
 static_assert(kPhysicalSpecs[kOffset].name == "position_offset_rad");
 static_assert(kPhysicalSpecs[kLoadFriction].name == "load_friction_ratio");
 static_assert(kPhysicalSpecs[kReadDelay].name == "read_delay_s");
+static_assert(kPhysicalSpecs[kLoadStaticExcess].name == "load_static_excess_ratio");
+static_assert(kPhysicalSpecs[kBackDrivenLoadFriction].name == "back_driven_load_friction_ratio");
 static_assert(kTfSpecs[kOmega].name == "omega_n" && kTfSpecs[kZeta].name == "zeta" &&
               kTfSpecs[kGain].name == "dc_gain" && kTfSpecs[kDelay].name == "delay" &&
               kTfSpecs[kBias].name == "bias");

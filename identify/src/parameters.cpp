@@ -16,18 +16,23 @@ const char* model_name(ServoModelKind kind) {
       return "load-dependent";
     case ServoModelKind::kTransferFunction:
       return "transfer-function";
+    case ServoModelKind::kLoadStiction:
+      return "load-stiction";
+    case ServoModelKind::kLoadAsymmetric:
+      return "load-asymmetric";
   }
   return "?";
 }
 
 ServoModelKind parse_model(const std::string& name) {
   for (const auto k : {ServoModelKind::kCoulombViscous, ServoModelKind::kStribeck,
-                       ServoModelKind::kLoadDependent, ServoModelKind::kTransferFunction}) {
+                       ServoModelKind::kLoadDependent, ServoModelKind::kTransferFunction,
+                       ServoModelKind::kLoadStiction, ServoModelKind::kLoadAsymmetric}) {
     if (name == model_name(k)) return k;
   }
-  throw std::invalid_argument(
-      "unknown model '" + name +
-      "' (one of: coulomb-viscous, stribeck, load-dependent, transfer-function)");
+  throw std::invalid_argument("unknown model '" + name +
+                              "' (one of: coulomb-viscous, stribeck, load-dependent, "
+                              "transfer-function, load-stiction, load-asymmetric)");
 }
 
 std::span<const ParameterSpec> parameter_specs(ServoModelKind kind) {

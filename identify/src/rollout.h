@@ -99,12 +99,13 @@ void rollout_physical(const T* p, const T& q0, const FitLog& log, const ServoFit
     }
     const T inv_j = arm ? arm_inverse_inertia : inverse_inertia;
     for (int s = 0; s < sub; ++s) {
-      T tau = T(0.0), motor_abs = T(0.0);
+      T tau = T(0.0), motor_abs = T(0.0), tau_motor = T(0.0);
       if (on) {
         // Whole ticks for the goal register and the encoder, as the firmware compares them.
         const T present = o.quantize ? plant::round_ticks<T>(q / T(tick)) * T(tick) : q;
         const T duty = plant::firmware_duty<T>(servo, fw, T(goal_ticks[k]), present, o.quantize);
         tau = plant::motor_torque_nm<T>(motor, duty, T(log.supply_v[k]), v);
+        tau_motor = tau;
         motor_abs = tau < T(0.0) ? -tau : tau;
       }
       using std::sin;
@@ -115,8 +116,16 @@ void rollout_physical(const T* p, const T& q0, const FitLog& log, const ServoFit
       }
       tau -= friction.viscous_nm_s_per_rad * v;
       const T v_free = v + dt * tau * inv_j;
-      // Load-dependent variant: the gearbox's dry friction grows with the torque it transmits.
-      const T dry = plant::dry_friction_nm<T>(friction, v) + p[kLoadFriction] * motor_abs;
+      // Load-dependent variants: the gearbox's dry friction grows with the torque it
+      // transmits (ratio μ, another ratio when the load back-drives the motor, τ_m v < 0), with
+      // a static excess of the same Stribeck shape as the joint's own.
+      using std::exp;
+      const T x = v / p[kStribeckV];
+      const T mu = (o.model == ServoModelKind::kLoadAsymmetric && tau_motor * v < T(0.0))
+                       ? p[kBackDrivenLoadFriction]
+                       : p[kLoadFriction];
+      const T dry = plant::dry_friction_nm<T>(friction, v) +
+                    (mu + p[kLoadStaticExcess] * exp(-x * x)) * motor_abs;
       const T impulse = plant::dry_friction_impulse<T>(v_free, inv_j, dry * dt);
       v = v_free + impulse * inv_j;
       q = q + dt * v;

@@ -106,11 +106,12 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
     problem.SetParameterUpperBound(params, i, specs[i].upper);
   }
   // Each variant holds the parameters it does not have at zero (or a neutral value).
-  std::vector<int> fixed;
-  if (o.model == ServoModelKind::kCoulombViscous)
-    fixed = {kStaticExcess, kStribeckV, kLoadFriction};
-  if (o.model == ServoModelKind::kStribeck) fixed = {kLoadFriction};
-  for (const int i : fixed) params[i] = i == kStribeckV ? specs[kStribeckV].initial : 0.0;
+  const std::vector<int> fixed = tf ? std::vector<int>{} : fixed_parameters(o.model);
+  for (const int i : fixed) {
+    params[i] = i == kStribeckV ? specs[kStribeckV].initial : 0.0;
+  }
+  if (o.model == ServoModelKind::kLoadAsymmetric)
+    params[kBackDrivenLoadFriction] = params[kLoadFriction];
   if (!fixed.empty()) problem.SetManifold(params, new ceres::SubsetManifold(kPhysical, fixed));
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -288,7 +289,20 @@ void use_robot_servo(const plant::RobotDescription& robot, const std::string& jo
 std::vector<double> fitted_parameters(const ServoFitResult& fit) {
   std::vector<double> p;
   for (const ParameterSpec& spec : parameter_specs(fit.model)) {
-    p.push_back(fit.parameter(std::string(spec.reported_name)).value);
+    // A row an older file does not have is one its model held at 0.
+    bool found = false;
+    for (const Estimate& e : fit.parameters) {
+      if (e.name == spec.reported_name) {
+        p.push_back(e.value);
+        found = true;
+        break;
+      }
+    }
+    if (!found) {
+      if (spec.name != "load_static_excess_ratio" && spec.name != "back_driven_load_friction_ratio")
+        throw std::out_of_range("no parameter " + std::string(spec.reported_name));
+      p.push_back(0.0);
+    }
   }
   if (fit.model != ServoModelKind::kTransferFunction) {  // back from k_t, R and τ_s
     const double kt = p[kAlpha], r = p[kBeta];

@@ -123,7 +123,7 @@ TEST(IdentificationFile, RefusesBadFilesNamingFileLineAndField) {
   expect_refused("schema: smc-identification/1\n", "id.yaml:1: model: missing required field");
   expect_refused("schema: smc-identification/1\nmodel: magic\n",
                  "id.yaml:2: model: unknown model 'magic' (one of: coulomb-viscous, stribeck, "
-                 "load-dependent, transfer-function)");
+                 "load-dependent, transfer-function, load-stiction, load-asymmetric)");
   expect_refused(head + "parameters:\n  resistance_ohm: {value: abc, stddev: 1}\n",
                  "id.yaml:4: parameters.resistance_ohm.value: expected a number");
   expect_refused(head + "parameters:\n  resistance_ohm: {value: .nan, stddev: 1}\n",

@@ -134,7 +134,10 @@ TEST(ModelSelection, LowestScoreFirstOnTies) {
   EXPECT_EQ(select_model({0.02, 0.02}), 0u);
   EXPECT_EQ(select_model({std::nan(""), 0.02}), 1u);
   EXPECT_THROW(select_model({}), std::invalid_argument);
-  EXPECT_EQ(candidate_models("all").size(), 4u);
+  EXPECT_EQ(candidate_models("all").size(), 6u);
+  EXPECT_EQ(candidate_models("stribeck,load-asymmetric,stribeck"),
+            (std::vector<K>{K::kStribeck, K::kLoadAsymmetric}));
+  EXPECT_THROW(candidate_models("stribeck,"), std::invalid_argument);
   EXPECT_EQ(candidate_models("stribeck"), std::vector<K>{K::kStribeck});
   EXPECT_THROW(candidate_models("magic"), std::invalid_argument);
 }

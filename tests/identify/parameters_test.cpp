@@ -26,7 +26,7 @@ TEST(ParameterSpecs, StartInsideTheBoundsWithUniqueNames) {
     }
     EXPECT_EQ(initial_parameters(k).size(), parameter_specs(k).size());
   }
-  EXPECT_EQ(parameter_specs(ServoModelKind::kCoulombViscous).size(), 10u);
+  EXPECT_EQ(parameter_specs(ServoModelKind::kCoulombViscous).size(), 12u);
   EXPECT_EQ(parameter_specs(ServoModelKind::kTransferFunction).size(), 5u);
 }
 

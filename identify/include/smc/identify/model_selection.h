@@ -15,8 +15,8 @@ namespace smc::identify {
 size_t select_model(const std::vector<double>& scores);
 
 // The candidates of `--model NAME`: "all" is every model (coulomb-viscous, stribeck,
-// load-dependent, transfer-function, in that order), else the one named (parse_model; throws
-// std::invalid_argument).
+// load-dependent, load-stiction, load-asymmetric, transfer-function, in that order), else the
+// comma-separated ones named (parse_model; throws std::invalid_argument).
 std::vector<ServoModelKind> candidate_models(const std::string& name);
 
 }  // namespace smc::identify

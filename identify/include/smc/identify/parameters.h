@@ -10,10 +10,17 @@
 
 namespace smc::identify {
 
-enum class ServoModelKind { kCoulombViscous, kStribeck, kLoadDependent, kTransferFunction };
+enum class ServoModelKind {
+  kCoulombViscous,
+  kStribeck,
+  kLoadDependent,
+  kTransferFunction,
+  kLoadStiction,   // load-dependent, the load term with a static excess (Stribeck shape)
+  kLoadAsymmetric  // load-dependent, another ratio when the load back-drives the motor
+};
 const char* model_name(ServoModelKind kind);
-// Parses "coulomb-viscous", "stribeck", "load-dependent", "transfer-function"; throws
-// std::invalid_argument.
+// Parses "coulomb-viscous", "stribeck", "load-dependent", "transfer-function",
+// "load-stiction", "load-asymmetric"; throws std::invalid_argument.
 ServoModelKind parse_model(const std::string& name);
 
 // One parameter in the parametrisation the fit works in (the order of the fit's parameter
