@@ -44,7 +44,7 @@ identify::FitLog load(const std::string& path, const IdentifyArgs& a,
 }
 
 // OUT/<stem>.fit.csv (read by `smc report`) and a PNG of it: goal, measured, the model's free
-// rollout and the 95% band of the parameter uncertainty.
+// rollout and the 95% band (parameter uncertainty widened by the cross-validated model error).
 void write_fit(const identify::FitLog& log, const identify::ServoFitResult& fit,
                const identify::ServoFitOptions& o, const std::string& stem_path,
                const std::string& title) {
@@ -122,9 +122,18 @@ int run_identify(const IdentifyArgs& a) {
   const identify::ServoFitResult& best = result.best();
   namespace fs = std::filesystem;
   fs::create_directories(a.out);
-  const identify::IdentificationFile file = identify::make_identification_file(
+  identify::IdentificationFile file = identify::make_identification_file(
       best, a.joint, result.stiffness, result.bound, identify::identification_logs_hash(all),
       "smc identify " SMC_VERSION);
+  const identify::IdentifyCandidate& chosen = result.candidates[result.chosen];
+  file.cv_scheme = chosen.cv.scheme;
+  file.cv_mae_rad = chosen.cv.mae_rad;
+  if (chosen.cv.available()) {
+    file.prediction_band =
+        identify::PredictionBandSummary{result.band.coverage_target, result.band.model_error_rad,
+                                        result.band.model_error_growth_per_rad,
+                                        result.band.cv_coverage, result.band_holdout_coverage};
+  }
   identify::write_identification_file((fs::path(a.out) / "identification.yaml").string(), file);
   for (const auto* set : {&train, &holdout}) {
     for (const identify::FitLog& l : *set) {
@@ -152,8 +161,9 @@ Runner add_identify_command(CLI::App& app) {
       "identify",
       "Fit a servo model to recorded logs by output error (Ceres): the physical model of SPEC "
       "eq. (3) with a pendulum load, or the transfer function of eq. (5). Writes "
-      "OUT/identification.yaml, and per log OUT/<log>.fit.csv (measured, model, 95% band of the "
-      "parameter uncertainty) and a plot.");
+      "OUT/identification.yaml, and per log OUT/<log>.fit.csv (measured, model, 95% band: the "
+      "parameter uncertainty widened by the model error measured in cross-validation) and a "
+      "plot.");
   sub->add_option("--logs", args->logs, "Training logs (SPEC §7 CSV or the shared JSON format)")
       ->required();
   sub->add_option("--holdout", args->holdout, "Held-out logs, scored but not fitted");

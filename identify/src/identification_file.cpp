@@ -142,7 +142,9 @@ bool IdentificationFile::operator==(const IdentificationFile& o) const {
          derived == o.derived && friction_bound == o.friction_bound &&
          train_mae_rad == o.train_mae_rad && holdout_mae_rad == o.holdout_mae_rad &&
          cost == o.cost && iterations == o.iterations && fit_time_s == o.fit_time_s &&
-         logs == o.logs && logs_hash == o.logs_hash && tool == o.tool;
+         covariance_inflation == o.covariance_inflation && cv_scheme == o.cv_scheme &&
+         cv_mae_rad == o.cv_mae_rad && prediction_band == o.prediction_band && logs == o.logs &&
+         logs_hash == o.logs_hash && tool == o.tool;
 }
 
 IdentificationFile make_identification_file(const ServoFitResult& fit, const std::string& joint,
@@ -165,10 +167,11 @@ IdentificationFile make_identification_file(const ServoFitResult& fit, const std
   f.cost = fit.cost;
   f.iterations = fit.iterations;
   f.fit_time_s = fit.fit_time_s;
+  f.covariance_inflation = fit.covariance_inflation;
   for (const auto* set : {&fit.train, &fit.holdout}) {
     for (const LogScore& s : *set) {
-      f.logs.push_back(
-          {s.name, set == &fit.train ? "train" : "holdout", s.mae_rad, s.lag1_autocorrelation});
+      f.logs.push_back({s.name, set == &fit.train ? "train" : "holdout", s.mae_rad,
+                        s.lag1_autocorrelation, s.rms_rad});
     }
   }
   f.logs_hash = logs_hash;
@@ -233,13 +236,26 @@ std::string format_identification_file(const IdentificationFile& f) {
   y << YAML::Key << "cost" << YAML::Value << f.cost;
   y << YAML::Key << "iterations" << YAML::Value << f.iterations;
   y << YAML::Key << "fit_time_s" << YAML::Value << f.fit_time_s;
+  y << YAML::Key << "covariance_inflation" << YAML::Value << f.covariance_inflation;
+  y << YAML::Key << "cv_scheme" << YAML::Value << f.cv_scheme;
+  y << YAML::Key << "cv_mae_rad" << YAML::Value << f.cv_mae_rad;
   y << YAML::EndMap;
+  if (const auto& b = f.prediction_band) {
+    y << YAML::Key << "prediction_band" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "coverage_target" << YAML::Value << b->coverage_target;
+    y << YAML::Key << "model_error_rad" << YAML::Value << b->model_error_rad;
+    y << YAML::Key << "model_error_growth_per_rad" << YAML::Value << b->model_error_growth_per_rad;
+    y << YAML::Key << "cv_coverage" << YAML::Value << b->cv_coverage;
+    y << YAML::Key << "holdout_coverage" << YAML::Value << b->holdout_coverage;
+    y << YAML::EndMap;
+  }
   y << YAML::Key << "logs" << YAML::Value << YAML::BeginSeq;
   for (const ScoredLog& s : f.logs) {
     y << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name << YAML::Key
       << "role" << YAML::Value << s.role << YAML::Key << "mae_rad" << YAML::Value << s.mae_rad
-      << YAML::Key << "residual_lag1_autocorrelation" << YAML::Value
-      << s.residual_lag1_autocorrelation << YAML::EndMap;
+      << YAML::Key << "rms_rad" << YAML::Value << s.rms_rad << YAML::Key
+      << "residual_lag1_autocorrelation" << YAML::Value << s.residual_lag1_autocorrelation
+      << YAML::EndMap;
   }
   y << YAML::EndSeq;
   y << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
@@ -252,8 +268,12 @@ std::string format_identification_file(const IdentificationFile& f) {
 
 std::string format_identification_text(const IdentificationFile& f) {
   std::string out;
-  appendf(out, "identify: %s model, train MAE %.1f mrad, holdout MAE %.1f mrad\n",
-          model_name(f.model), 1e3 * f.train_mae_rad, 1e3 * f.holdout_mae_rad);
+  appendf(out,
+          "identify: %s model, train MAE %.1f mrad, CV MAE %.1f mrad (%s), holdout MAE %.1f mrad\n",
+          model_name(f.model), 1e3 * f.train_mae_rad, 1e3 * f.cv_mae_rad, f.cv_scheme.c_str(),
+          1e3 * f.holdout_mae_rad);
+  appendf(out, "  deviations: covariance scaled by %.3g for correlated residuals\n",
+          f.covariance_inflation);
   for (const Estimate& e : f.parameters) {
     if (e.at_bound.empty()) {
       appendf(out, "  %-26s %12.5g ± %-10.3g %s\n", e.name.c_str(), e.value, e.stddev,
@@ -263,11 +283,20 @@ std::string format_identification_text(const IdentificationFile& f) {
               ("at " + e.at_bound + " bound").c_str(), e.unit.c_str());
     }
   }
-  appendf(out, "  %-40s %10s %8s\n", "log", "MAE", "role");
+  appendf(out, "  %-40s %10s %10s %8s\n", "log", "MAE", "RMS", "role");
   for (const ScoredLog& s : f.logs) {
-    appendf(out, "  %-40s %6.1f mrad %8s\n",
+    appendf(out, "  %-40s %6.1f mrad %6.1f mrad %8s\n",
             std::filesystem::path(s.name).filename().string().c_str(), 1e3 * s.mae_rad,
-            s.role.c_str());
+            1e3 * s.rms_rad, s.role.c_str());
+  }
+  if (const auto& b = f.prediction_band) {
+    appendf(out,
+            "  %.0f%% band: parameters ± %.1f mrad × (1 + %g/rad · |goal − model|) model error; "
+            "holds %.1f%% of samples in CV",
+            100 * b->coverage_target, 1e3 * b->model_error_rad, b->model_error_growth_per_rad,
+            100 * b->cv_coverage);
+    if (b->holdout_coverage >= 0.0) appendf(out, ", %.1f%% held out", 100 * b->holdout_coverage);
+    appendf(out, "\n");
   }
   if (f.derived) {
     const ValueWithStddev& b = f.derived->back_emf_damping_nm_s_per_rad;
@@ -390,6 +419,20 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
     r.optional_number(m, "metrics", "cost", f.cost);
     if (const YAML::Node it = m["iterations"]) f.iterations = r.integer(it, "metrics.iterations");
     r.optional_number(m, "metrics", "fit_time_s", f.fit_time_s);
+    r.optional_number(m, "metrics", "covariance_inflation", f.covariance_inflation);
+    if (const YAML::Node c = m["cv_scheme"]) f.cv_scheme = r.text(c, "metrics.cv_scheme");
+    r.optional_number(m, "metrics", "cv_mae_rad", f.cv_mae_rad);
+  }
+  if (const YAML::Node b = root["prediction_band"]) {
+    r.map(b, "prediction_band");
+    PredictionBandSummary pb;
+    r.optional_number(b, "prediction_band", "coverage_target", pb.coverage_target);
+    r.optional_number(b, "prediction_band", "model_error_rad", pb.model_error_rad);
+    r.optional_number(b, "prediction_band", "model_error_growth_per_rad",
+                      pb.model_error_growth_per_rad);
+    r.optional_number(b, "prediction_band", "cv_coverage", pb.cv_coverage);
+    r.optional_number(b, "prediction_band", "holdout_coverage", pb.holdout_coverage);
+    f.prediction_band = pb;
   }
   if (const YAML::Node ls = root["logs"]) {
     if (!ls.IsSequence()) r.fail(ls, "logs", "expected a list");
@@ -400,6 +443,7 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
       if (const YAML::Node n = ls[i]["name"]) s.name = r.text(n, w + ".name");
       if (const YAML::Node n = ls[i]["role"]) s.role = r.text(n, w + ".role");
       r.optional_number(ls[i], w, "mae_rad", s.mae_rad);
+      r.optional_number(ls[i], w, "rms_rad", s.rms_rad);
       r.optional_number(ls[i], w, "residual_lag1_autocorrelation", s.residual_lag1_autocorrelation);
       f.logs.push_back(s);
     }

@@ -61,8 +61,18 @@ IdentifyRunResult run_identification(const std::vector<FitLog>& train,
   r.chosen = select_model(keys);
   // Everything is chosen: the held-out logs are scored now, once, with the kept fit.
   IdentifyCandidate& best = r.candidates[r.chosen];
+  r.band = calibrate_band(train, plan, best.cv, best.options);
+  best.fit.model_error_rad = r.band.model_error_rad;
+  best.fit.model_error_growth_per_rad = r.band.model_error_growth_per_rad;
   best.fit.holdout = score_logs(best.fit, holdout, best.options);
   update_means(best.fit);
+  if (!holdout.empty()) {
+    double inside = 0.0;
+    for (const FitLog& l : holdout) {
+      inside += band_coverage(prediction_band(best.fit, l, best.options), l, best.fit.model);
+    }
+    r.band_holdout_coverage = inside / static_cast<double>(holdout.size());
+  }
   if (best.fit.model != ServoModelKind::kTransferFunction) {
     r.stiffness = stiffness_table(best.fit, train, best.options);
     r.bound = friction_bound(best.fit, train, best.options, options.coverage);

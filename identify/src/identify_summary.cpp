@@ -9,6 +9,7 @@ nlohmann::json log_json(const ScoredLog& s) {
   return {{"name", s.name},
           {"role", s.role},
           {"mae_rad", s.mae_rad},
+          {"rms_rad", s.rms_rad},
           {"residual_lag1_autocorrelation", s.residual_lag1_autocorrelation}};
 }
 
@@ -18,6 +19,7 @@ ScoredLog log_from_json(const nlohmann::json& j) {
   s.role = j.at("role").get<std::string>();
   s.mae_rad = j.at("mae_rad").get<double>();
   s.residual_lag1_autocorrelation = j.value("residual_lag1_autocorrelation", 0.0);
+  s.rms_rad = j.value("rms_rad", 0.0);
   return s;
 }
 
@@ -69,7 +71,8 @@ CvFoldSummary fold_from_json(const nlohmann::json& j) {
   f.train_mae_rad = j.value("train_mae_rad", 0.0);
   if (j.contains("logs")) {
     for (const auto& l : j.at("logs")) {
-      f.logs.push_back({l.at("name").get<std::string>(), "cv", l.at("mae_rad").get<double>(), 0.0});
+      f.logs.push_back(
+          {l.at("name").get<std::string>(), "cv", l.at("mae_rad").get<double>(), 0.0, 0.0});
       f.logs_torque_on_mae_rad.push_back(l.value("torque_on_mae_rad", 0.0));
     }
   }
@@ -98,7 +101,7 @@ ModelFitSummary summarize_candidate(const IdentifyCandidate& c, bool scored_hold
   for (const CvFold& f : c.cv.folds) {
     CvFoldSummary fs{f.label, f.mae_rad, f.torque_on_mae_rad, f.train_mae_rad, {}, {}};
     for (const CvLogScore& l : f.left_out) {
-      fs.logs.push_back({l.score.name, "cv", l.score.mae_rad, 0.0});
+      fs.logs.push_back({l.score.name, "cv", l.score.mae_rad, 0.0, 0.0});
       fs.logs_torque_on_mae_rad.push_back(l.score.torque_on_mae_rad);
     }
     s.cv_folds.push_back(std::move(fs));
@@ -107,11 +110,11 @@ ModelFitSummary summarize_candidate(const IdentifyCandidate& c, bool scored_hold
   s.iterations = fit.iterations;
   s.cost = fit.cost;
   for (const LogScore& l : fit.train) {
-    s.per_log.push_back({l.name, "train", l.mae_rad, l.lag1_autocorrelation});
+    s.per_log.push_back({l.name, "train", l.mae_rad, l.lag1_autocorrelation, l.rms_rad});
   }
   if (scored_holdout) {
     for (const LogScore& l : fit.holdout) {
-      s.per_log.push_back({l.name, "holdout", l.mae_rad, l.lag1_autocorrelation});
+      s.per_log.push_back({l.name, "holdout", l.mae_rad, l.lag1_autocorrelation, l.rms_rad});
     }
   }
   s.parameters = fit.parameters;
@@ -132,6 +135,8 @@ IdentifySummary make_identify_summary(const IdentifyRunResult& run, const Identi
     s.back_emf_damping_nm_s_per_rad = file.derived->back_emf_damping_nm_s_per_rad;
   }
   s.friction_bound = file.friction_bound;
+  s.prediction_band = file.prediction_band;
+  s.covariance_inflation = file.covariance_inflation;
   return s;
 }
 
@@ -204,6 +209,14 @@ void to_json(nlohmann::json& j, const IdentifySummary& s) {
   if (const auto& b = s.back_emf_damping_nm_s_per_rad) {
     j["back_emf_damping_nm_s_per_rad"] = {{"value", b->value}, {"stddev", b->stddev}};
   }
+  j["covariance_inflation"] = s.covariance_inflation;
+  if (const auto& b = s.prediction_band) {
+    j["prediction_band"] = {{"coverage_target", b->coverage_target},
+                            {"model_error_rad", b->model_error_rad},
+                            {"model_error_growth_per_rad", b->model_error_growth_per_rad},
+                            {"cv_coverage", b->cv_coverage},
+                            {"holdout_coverage", b->holdout_coverage}};
+  }
   if (const auto& f = s.friction_bound) {
     j["friction_bound"] = {{"v0_nm", f->v0_nm},
                            {"v1_nm_per_rad", f->v1_nm_per_rad},
@@ -237,6 +250,17 @@ void from_json(const nlohmann::json& j, IdentifySummary& s) {
     const auto& b = j.at("back_emf_damping_nm_s_per_rad");
     s.back_emf_damping_nm_s_per_rad =
         ValueWithStddev{b.at("value").get<double>(), b.value("stddev", 0.0)};
+  }
+  s.covariance_inflation = j.value("covariance_inflation", 1.0);
+  if (j.contains("prediction_band")) {
+    const auto& b = j.at("prediction_band");
+    PredictionBandSummary pb;
+    pb.coverage_target = b.value("coverage_target", 0.95);
+    pb.model_error_rad = b.value("model_error_rad", 0.0);
+    pb.model_error_growth_per_rad = b.value("model_error_growth_per_rad", 0.0);
+    pb.cv_coverage = b.value("cv_coverage", 0.0);
+    pb.holdout_coverage = b.value("holdout_coverage", -1.0);
+    s.prediction_band = pb;
   }
   if (j.contains("friction_bound")) {
     const auto& f = j.at("friction_bound");

@@ -24,6 +24,8 @@ PredictionBand prediction_band(const ServoFitResult& fit, const FitLog& log,
   PredictionBand band;
   band.samples = samples;
   band.coverage = coverage;
+  band.model_error_rad = fit.model_error_rad;
+  band.model_error_growth_per_rad = fit.model_error_growth_per_rad;
   // Σ = V D Vᵀ (positive semi-definite: fixed parameters have zero rows), a draw is
   // p̂ + V D^½ z.
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
@@ -65,7 +67,39 @@ PredictionBand prediction_band(const ServoFitResult& fit, const FitLog& log,
     band.lower_rad[k] = quantile(tail);
     band.upper_rad[k] = quantile(static_cast<double>(samples - 1) - tail);
   }
+  if (fit.model_error_rad > 0.0) {
+    const std::vector<double> centre = detail::rollout(p, fit.model, log, o);
+    for (size_t k = 0; k < m; ++k) {
+      const double w = fit.model_error_rad * (1.0 + fit.model_error_growth_per_rad *
+                                                        std::abs(log.goal_rad[k] - centre[k]));
+      const double e2 = w * w;
+      const double down = std::max(0.0, centre[k] - band.lower_rad[k]);
+      const double up = std::max(0.0, band.upper_rad[k] - centre[k]);
+      band.lower_rad[k] = centre[k] - std::sqrt(down * down + e2);
+      band.upper_rad[k] = centre[k] + std::sqrt(up * up + e2);
+    }
+  }
   return band;
+}
+
+double integrated_autocorrelation_samples(const std::vector<double>& r) {
+  const size_t n = r.size();
+  if (n < 3) return 1.0;
+  double mean = 0.0;
+  for (const double x : r) mean += x;
+  mean /= static_cast<double>(n);
+  double c0 = 0.0;
+  for (const double x : r) c0 += (x - mean) * (x - mean);
+  if (!(c0 > 0.0)) return 1.0;
+  double tau = 1.0;
+  for (size_t lag = 1; lag < n; ++lag) {
+    double c = 0.0;
+    for (size_t k = lag; k < n; ++k) c += (r[k] - mean) * (r[k - lag] - mean);
+    const double rho = c / c0;
+    if (rho <= 0.0) break;
+    tau += 2.0 * rho;
+  }
+  return std::min(tau, static_cast<double>(n));
 }
 
 }  // namespace smc::identify

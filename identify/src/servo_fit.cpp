@@ -162,6 +162,30 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
       for (double& c : cov) c *= sigma2;
     }
   }
+  // Correlated residuals carry fewer independent samples than they have: scale by the
+  // integrated autocorrelation time (each log's residuals from its fitted initial position).
+  {
+    double samples = 0.0, independent = 0.0;
+    for (size_t i = 0; i < train.size(); ++i) {
+      const FitLog& log = train[i];
+      std::vector<double> q(log.position_rad.size());
+      if (tf) {
+        rollout_tf<double>(params, initial_positions[i], log, o, q.data());
+      } else {
+        rollout_physical<double>(params, initial_positions[i], log, o, q.data());
+      }
+      std::vector<double> res;
+      for (size_t k = 0; k < q.size(); ++k) {
+        if (tf && log.torque_on[k] < 0.5) continue;
+        res.push_back(q[k] - log.position_rad[k]);
+      }
+      const double n = static_cast<double>(res.size());
+      samples += n;
+      independent += n / integrated_autocorrelation_samples(res);
+    }
+    r.covariance_inflation = independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
+    for (double& c : cov) c *= r.covariance_inflation;
+  }
   r.covariance = cov;
   auto sd = [&](int i) { return std::sqrt(std::max(0.0, cov[i * n_params + i])); };
   auto c = [&](int i, int j) { return cov[i * n_params + j]; };

@@ -145,8 +145,8 @@ std::string identification_section(Stage& rep, const fs::path& dir, const std::s
         "'' u 1:2 w l lc rgb '#999999' t 'goal', '' u 1:3 w l lw 1.5 lc rgb '#1f77b4' "
         "t 'measured', '' u 1:4 w l lw 1.2 lc rgb '#d62728' t 'model (free rollout)'\n"
         "set ylabel 'measured − model [mrad]'\nset xlabel 'time [s]'\n"
-        "plot '{0}' u 1:8:9 w filledcurves lc rgb '#f4b183' t '95% band of the parameter "
-        "uncertainty', '' u 1:7 w l lc rgb '#1f77b4' t 'measured − model', "
+        "plot '{0}' u 1:8:9 w filledcurves lc rgb '#f4b183' t '95% band (parameters and "
+        "model error)', '' u 1:7 w l lc rgb '#1f77b4' t 'measured − model', "
         "'' u 1:($10 > 0 ? 0 : 1/0) w p pt 7 ps 0.3 lc rgb '#cc3333' t 'torque off'\n"
         "unset multiplot\n",
         gnuplot_quote(d), gnuplot_quote(stem), role, gnuplot_quote(chosen));
@@ -154,7 +154,7 @@ std::string identification_section(Stage& rep, const fs::path& dir, const std::s
         "fit-" + name + "-" + stem, body,
         fmt::format("{} ({}): the {} model's free rollout against the measured position; the "
                     "band is the 95% spread of rollouts with parameters drawn from the fit's "
-                    "covariance.",
+                    "covariance, widened by the model error measured in cross-validation.",
                     stem, role, chosen),
         900, 560);
   }

@@ -84,11 +84,12 @@ TEST(IdentifySummary, HasTheKeysOfTheCommandAndRoundTrips) {
   const IdentificationFile file = make_identification_file(
       fits[chosen], "pendulum", {{100, 7.3, 0.38, 0.006}}, b, "fnv1a64:1", "smc identify");
   const nlohmann::json j = make_identify_summary(run, file, "out/identify");
-  EXPECT_EQ(keys(j), (std::set<std::string>{
-                         "back_emf_damping_nm_s_per_rad", "cv_folds", "cv_mae_rad", "cv_scheme",
-                         "fit_time_s", "friction_bound", "holdout_mae_rad", "label", "logs_hash",
-                         "model", "models", "out", "parameters", "per_log", "selected_by",
-                         "stiffness_nm_per_rad", "train_mae_rad"}));
+  EXPECT_EQ(keys(j),
+            (std::set<std::string>{"back_emf_damping_nm_s_per_rad", "covariance_inflation",
+                                   "cv_folds", "cv_mae_rad", "cv_scheme", "fit_time_s",
+                                   "friction_bound", "holdout_mae_rad", "label", "logs_hash",
+                                   "model", "models", "out", "parameters", "per_log", "selected_by",
+                                   "stiffness_nm_per_rad", "train_mae_rad"}));
   // Only the chosen candidate was scored on the held-out logs.
   EXPECT_EQ(
       keys(j["models"][0]),
@@ -107,7 +108,8 @@ TEST(IdentifySummary, HasTheKeysOfTheCommandAndRoundTrips) {
       keys(j["friction_bound"]),
       (std::set<std::string>{"coverage_achieved", "v0_nm", "v1_nm_per_rad", "v2_nm_s2_per_rad2"}));
   EXPECT_EQ(keys(j["per_log"][0]),
-            (std::set<std::string>{"mae_rad", "name", "residual_lag1_autocorrelation", "role"}));
+            (std::set<std::string>{"mae_rad", "name", "residual_lag1_autocorrelation", "rms_rad",
+                                   "role"}));
   EXPECT_EQ(j["model"], "load-dependent");
   EXPECT_EQ(j["per_log"][1]["role"], "holdout");
   EXPECT_EQ(j["parameters"]["resistance_ohm"]["unit"], "Ω");

@@ -36,6 +36,7 @@ struct CvFold {
   double mae_rad = 0.0;              // mean MAE over its left-out logs [rad]
   double torque_on_mae_rad = 0.0;    // the same on torque-on samples only [rad]
   double train_mae_rad = 0.0;        // the fold's fit on its own training logs [rad]
+  ServoFitResult fit;                // the fold's fit (without its left-out logs)
 };
 
 struct CvResult {
@@ -50,6 +51,29 @@ struct CvResult {
 
 // Fits `options` (with `segment_s` as fit_servo_segmented) once per fold of `plan` and scores
 // the left-out logs.
+//
+// The prediction band's model-error width from the folds: w_k = a (1 + c |goal_k − model_k|),
+// a the 95% quantile of |r_k| / (1 + c |goal_k − model_k|) over the out-of-fold residuals
+// (torque-on samples only for the transfer function), c [1/rad] the one of a small grid (0: a
+// constant width) whose band is narrowest on average. Its check in CV: for each fold, the band
+// of the fold's own fit widened by the width the other folds give (same c), and the share of
+// the fold's left-out samples inside it (mean over folds).
+struct BandCalibration {
+  double model_error_rad = 0.0;             // from every fold [rad]
+  double model_error_growth_per_rad = 0.0;  // ServoFitResult::model_error_growth_per_rad
+  double cv_coverage = 0.0;  // share of out-of-fold samples inside (0 without 2 folds)
+  double coverage_target = 0.95;
+};
+BandCalibration calibrate_band(const std::vector<FitLog>& train, const CvPlan& plan,
+                               const CvResult& cv, const ServoFitOptions& options,
+                               double coverage = 0.95);
+// The share of `log`'s samples inside `band` (torque-on samples only for the transfer function).
+double band_coverage(const PredictionBand& band, const FitLog& log, ServoModelKind kind);
+// The `coverage` quantile of |r_k| / (1 + growth |goal_k − model_k|) over the samples of
+// `residuals` (simulated − measured, per log, aligned with `logs`).
+double residual_quantile(const std::vector<const std::vector<double>*>& residuals,
+                         const std::vector<const FitLog*>& logs, ServoModelKind kind,
+                         double coverage, double growth_per_rad = 0.0);
 CvResult cross_validate(const std::vector<FitLog>& train, const CvPlan& plan,
                         const ServoFitOptions& options, double segment_s);
 

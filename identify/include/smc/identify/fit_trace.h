@@ -1,5 +1,6 @@
 // The fit trace of one log (OUT/<log>.fit.csv, read by `smc report`): per sample the goal, the
-// measurement, the model's free rollout and the band of its parameter uncertainty.
+// measurement, the model's free rollout and its band (parameter uncertainty, widened by the
+// cross-validated model error when there is one).
 //
 //   # <title>
 //   # band: 95% of 40 rollouts with parameters drawn from the fit's covariance

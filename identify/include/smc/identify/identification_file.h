@@ -16,9 +16,13 @@
 //       - {kp: 100, vin_v: 7.3, value: 0.386, stddev: 0.0063}
 //   friction_bound: {equation: ..., v0_nm: ..., v1_nm_per_rad: ..., v2_nm_s2_per_rad2: ...,
 //                    coverage_target: 0.99, coverage_achieved: 0.990}   # physical models only
-//   metrics: {train_mae_rad: ..., holdout_mae_rad: ..., cost: ..., iterations: ..., fit_time_s:
-//   ...} logs:
-//     - {name: ..., role: train, mae_rad: ..., residual_lag1_autocorrelation: ...}
+//   metrics: {train_mae_rad: ..., holdout_mae_rad: ..., cv_scheme: leave-one-gain-out,
+//             cv_mae_rad: ..., cost: ..., iterations: ..., fit_time_s: ...,
+//             covariance_inflation: ...}
+//   prediction_band: {coverage_target: 0.95, model_error_rad: ..., cv_coverage: ...,
+//                     holdout_coverage: ...}
+//   logs:
+//     - {name: ..., role: train, mae_rad: ..., rms_rad: ..., residual_lag1_autocorrelation: ...}
 //   provenance: {logs_hash: fnv1a64:..., tool: smc identify 0.1.0}
 #pragma once
 
@@ -57,7 +61,19 @@ struct ScoredLog {
   std::string role;                            // "train" or "holdout"
   double mae_rad = 0.0;                        // free-rollout mean absolute error [rad]
   double residual_lag1_autocorrelation = 0.0;  // whiteness: 0 for white residuals
+  double rms_rad = 0.0;                        // residual RMS [rad] (SPEC §5)
   bool operator==(const ScoredLog&) const = default;
+};
+
+// The 95% prediction band of the chosen model (the plots' band): the parameter uncertainty
+// widened by the model's own error, measured in cross-validation.
+struct PredictionBandSummary {
+  double coverage_target = 0.95;
+  double model_error_rad = 0.0;             // half-width added for the model error [rad] ...
+  double model_error_growth_per_rad = 0.0;  // ... times (1 + this · |goal − model|)
+  double cv_coverage = 0.0;                 // share of out-of-fold samples inside (0: no folds)
+  double holdout_coverage = -1.0;  // share of held-out samples inside (-1: no held-out logs)
+  bool operator==(const PredictionBandSummary&) const = default;
 };
 
 struct IdentificationFile {
@@ -71,7 +87,11 @@ struct IdentificationFile {
   double cost = 0.0;                                  // final ½ Σ r² [rad²]
   int iterations = 0;                                 // solver iterations
   double fit_time_s = 0.0;                            // wall time of the fit [s]
-  std::vector<ScoredLog> logs;                        // training logs, then held out
+  double covariance_inflation = 1.0;                  // ServoFitResult::covariance_inflation
+  std::string cv_scheme = "none";                     // CvResult::scheme of the choice
+  double cv_mae_rad = 0.0;                            // its cross-validated MAE [rad]
+  std::optional<PredictionBandSummary> prediction_band;
+  std::vector<ScoredLog> logs;  // training logs, then held out
   std::string logs_hash;  // provenance: FNV-1a 64 over the input logs (identification_logs_hash)
   std::string tool;       // provenance: "smc identify <version>"
 

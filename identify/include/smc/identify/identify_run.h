@@ -40,6 +40,10 @@ struct IdentifyRunResult {
   // What the choice compared: "cv_mae_rad", "cv_torque_on_mae_rad" (when the transfer function
   // is a candidate: like with like), "train_mae_rad" or "train_torque_on_mae_rad" (no folds).
   std::string selected_by;
+  // The chosen candidate's prediction band: model-error width from its folds, coverage in CV,
+  // and (with held-out logs) the share of held-out samples inside its band (-1 without).
+  BandCalibration band;
+  double band_holdout_coverage = -1.0;
   std::vector<StiffnessEntry> stiffness;  // of the chosen model (physical models)
   std::optional<FrictionBound> bound;     // of the chosen model (physical models)
 

@@ -68,6 +68,8 @@ struct IdentifySummary {
   std::optional<ValueWithStddev> back_emf_damping_nm_s_per_rad;  // physical models
   // Physical models; coverage_target and samples are not in the JSON.
   std::optional<FrictionBound> friction_bound;
+  double covariance_inflation = 1.0;                     // of the chosen fit
+  std::optional<PredictionBandSummary> prediction_band;  // of the chosen fit
 };
 
 // The summary of one candidate (`scored_holdout`: it is the chosen one and its held-out

@@ -116,8 +116,20 @@ struct ServoFitResult {
   ServoModelKind model;
   std::vector<Estimate>
       parameters;  // the model's parameters (physical: k_t, R, J_a, friction, offset)
-  std::vector<double> covariance;  // row-major, parameters × parameters (fitted parametrisation)
-  double cost = 0.0;               // final ½ Σ r²
+  // Row-major, parameters × parameters (fitted parametrisation): the Ceres covariance scaled
+  // by the residual variance and by `covariance_inflation`.
+  std::vector<double> covariance;
+  // Output-error residuals are correlated over many samples (model error, not sensor noise):
+  // the covariance of white residuals is scaled by Σ n / Σ (n / τ), τ the integrated
+  // autocorrelation time of each log's residuals in samples (1 for white residuals).
+  double covariance_inflation = 1.0;
+  // The prediction band's model-error half-width at sample k: model_error_rad · (1 +
+  // model_error_growth_per_rad · |goal_k − model_k|): the model errs most where the servo lags
+  // its goal (stalls, saturation). run_identification calibrates both on the out-of-fold
+  // residuals; 0: the band is the parameter uncertainty alone.
+  double model_error_rad = 0.0;
+  double model_error_growth_per_rad = 0.0;
+  double cost = 0.0;  // final ½ Σ r²
   int iterations = 0;
   std::string termination;  // Ceres' message
   double fit_time_s = 0.0;
@@ -198,9 +210,17 @@ struct PredictionBand {
   std::vector<double> lower_rad, upper_rad;  // per log sample
   int samples = 0;
   double coverage = 0.95;
+  double model_error_rad = 0.0, model_error_growth_per_rad = 0.0;  // the fit's, if any
 };
+// With `fit.model_error_rad` > 0 each side is widened to sqrt(side² + w_k²), w_k the model
+// error's half-width at that sample (ServoFitResult::model_error_rad): the model's own error,
+// which the parameter uncertainty does not hold.
 PredictionBand prediction_band(const ServoFitResult& fit, const FitLog& log,
                                const ServoFitOptions& options, int samples = 40,
                                double coverage = 0.95, std::uint64_t seed = 1);
+
+// The integrated autocorrelation time of a residual series [samples]: 1 + 2 Σ ρ_k over the
+// lags before the autocorrelation first drops to 0 or below (1 for white noise, up to n).
+double integrated_autocorrelation_samples(const std::vector<double>& residuals);
 
 }  // namespace smc::identify
