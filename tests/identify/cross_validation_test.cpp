@@ -53,6 +53,12 @@ TEST(CrossValidation, TheRightModelPredictsTheGainItDidNotSee) {
     ASSERT_EQ(f.left_out.size(), 3u);
     EXPECT_EQ(f.left_out[0].residual_rad.size(), logs[0].position_rad.size());
   }
+  // The 95% band calibrated on one gain holds about 95% of the other gain's samples.
+  const BandCalibration band = calibrate_band(logs, plan, cv, o);
+  std::printf("[ info ] band: %.2f mrad x (1 + %g/rad |e|), holds %.1f%% in CV\n",
+              1e3 * band.model_error_rad, band.model_error_growth_per_rad, 100 * band.cv_coverage);
+  EXPECT_GE(band.cv_coverage, 0.90);
+  EXPECT_LE(band.cv_coverage, 0.99);
 }
 
 TEST(CrossValidation, TheHeldOutLogsDoNotChangeTheChoice) {

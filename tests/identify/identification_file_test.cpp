@@ -49,8 +49,13 @@ IdentificationFile physical_file() {
   b.coverage_achieved = 0.99007625613705208;
   const std::vector<StiffnessEntry> k = {{100, 7.3, 0.38622992240417475, 0.0063280990171118278},
                                          {200, 7.3, 0.77245984480834951, 0.012656198034223656}};
-  return make_identification_file(physical_result(), "pendulum", k, b, "fnv1a64:99fc611ef1a969a6",
-                                  "smc identify 0.1.0");
+  IdentificationFile f = make_identification_file(physical_result(), "pendulum", k, b,
+                                                  "fnv1a64:99fc611ef1a969a6", "smc identify 0.1.0");
+  f.cv_scheme = "leave-one-gain-out";
+  f.cv_mae_rad = 0.036711;
+  f.covariance_inflation = 5.97;
+  f.prediction_band = PredictionBandSummary{0.95, 0.0553, 2.0, 0.908, 0.953};
+  return f;
 }
 
 TEST(IdentificationFile, WriteThenReadGivesTheSameContent) {
