@@ -15,6 +15,7 @@
 
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/common/hash.h"
 
 namespace smc::plant {
 namespace {
@@ -275,9 +276,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // fields (used for servo model definitions; per-joint overrides may give any subset).
 void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& where,
                 ServoModel& servo, bool require_all) {
-  check_keys(c, n, where,
-             {"model", "torque_constant_nm_per_a", "resistance_ohm", "armature_kg_m2", "friction",
-              "supply_voltage_v", "firmware", "ticks_per_turn", "velocity_unit_rad_s"});
+  check_keys(
+      c, n, where,
+      {"model", "torque_constant_nm_per_a", "resistance_ohm", "armature_kg_m2", "friction",
+       "supply_voltage_v", "firmware", "ticks_per_turn", "velocity_unit_rad_s", "identification"});
   auto field = [&](const YAML::Node& parent, const std::string& key, const std::string& path,
                    bool required, auto&& set) {
     const YAML::Node v = parent[key];
@@ -382,6 +384,133 @@ void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& wh
   });
 }
 
+// ---------------------------------------------------------------- identification files
+
+// The servo fields an identification file (smc-identification/1, docs/formats.md) sets, and
+// its read delay. Read here, not with identify::read_identification_file, because plant sits
+// below identify (STYLE: dependencies point one way); IdentifiedRobot.PlantReadsWhatIdentifyWrites
+// checks that this reader and identify's writer agree.
+struct IdentifiedServo {
+  JointIdentification identification;
+  std::map<std::string, double> values;  // parameter name → value (at_bound values included)
+};
+
+// The servo fields an identification replaces: its parameter names are the robot file's.
+const std::vector<std::string>& identified_fields() {
+  static const std::vector<std::string> fields{"torque_constant_nm_per_a",
+                                               "resistance_ohm",
+                                               "armature_kg_m2",
+                                               "coulomb_nm",
+                                               "static_nm",
+                                               "stribeck_velocity_rad_s",
+                                               "viscous_nm_s_per_rad"};
+  return fields;
+}
+
+// Reads the identification file `node` names (relative to `dir`), for the robot field
+// `field`. Refuses, naming the robot file, the line of `node` and `field`: a file that cannot
+// be read or parsed, another schema, a transfer-function model (no physical parameters), a
+// missing k_t or R, and values outside the robot file's ranges (k_t, R and the Stribeck
+// velocity > 0; armature, friction and read delay >= 0; static >= Coulomb).
+IdentifiedServo read_identification(const YamlContext& c, const YAML::Node& node,
+                                    const std::string& field, const std::filesystem::path& dir) {
+  if (!node.IsScalar() || node.Scalar().empty())
+    fail(c, node, field, "expected the path of an identification file (smc identify's output)");
+  std::filesystem::path path(node.Scalar());
+  if (path.is_relative()) path = dir / path;
+  const std::string shown = path.string();
+  auto refuse = [&](const std::string& why) { fail(c, node, field, shown + ": " + why); };
+  std::string text;
+  try {
+    text = read_file(shown);
+  } catch (const InputError& e) {
+    refuse("cannot read the identification file (" + std::string(e.what()) + ")");
+  }
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    refuse(fmt::format("line {}: malformed YAML: {}", e.mark.line + 1, e.msg));
+  }
+  auto at = [](const YAML::Node& n) {
+    return n.IsDefined() ? fmt::format("line {}: ", n.Mark().line + 1) : std::string();
+  };
+  if (!root.IsMap() || !root["schema"] || !root["schema"].IsScalar() ||
+      root["schema"].Scalar() != "smc-identification/1") {
+    refuse("not an identification result (expected schema smc-identification/1)");
+  }
+  const YAML::Node model = root["model"];
+  if (!model || !model.IsScalar()) refuse("missing model");
+  if (model.Scalar() == "transfer-function") {
+    refuse(at(model) +
+           "model transfer-function has no physical parameters (k_t, R, armature, friction): "
+           "identify with a physical model (coulomb-viscous, stribeck, load-dependent)");
+  }
+  if (model.Scalar() != "coulomb-viscous" && model.Scalar() != "stribeck" &&
+      model.Scalar() != "load-dependent") {
+    refuse(at(model) + "unknown model '" + model.Scalar() + "'");
+  }
+  const YAML::Node params = root["parameters"];
+  if (!params || !params.IsMap()) refuse("no parameters mapping");
+  IdentifiedServo out;
+  out.identification.path = shown;
+  out.identification.content_hash = fnv1a64_label(fnv1a64(text));
+  std::vector<std::string> names = identified_fields();
+  names.push_back("read_delay_s");
+  for (const std::string& name : names) {
+    const YAML::Node p = params[name];
+    if (!p) {
+      if (name == "torque_constant_nm_per_a" || name == "resistance_ohm")
+        refuse("parameters." + name + ": missing");
+      continue;
+    }
+    const YAML::Node v = p.IsMap() ? p["value"] : YAML::Node();
+    double value = 0.0;
+    bool ok = v && v.IsScalar();
+    if (ok) {
+      try {
+        value = v.as<double>();
+      } catch (const YAML::Exception&) {
+        ok = false;
+      }
+    }
+    if (!ok || !std::isfinite(value))
+      refuse(at(p) + "parameters." + name + ".value: expected a finite number");
+    const bool positive = name == "torque_constant_nm_per_a" || name == "resistance_ohm" ||
+                          name == "stribeck_velocity_rad_s";
+    if (positive ? !(value > 0.0) : !(value >= 0.0)) {
+      refuse(fmt::format("{}parameters.{}.value = {}, expected {} 0 (a non-physical fit)", at(p),
+                         name, value, positive ? ">" : ">="));
+    }
+    if (name == "read_delay_s") {
+      out.identification.read_delay_s = value;
+    } else {
+      out.values[name] = value;
+    }
+  }
+  if (out.values.count("static_nm") && out.values.count("coulomb_nm") &&
+      out.values.at("static_nm") < out.values.at("coulomb_nm")) {
+    refuse(fmt::format("static_nm = {} N·m is below coulomb_nm = {} N·m (expected τ_s >= τ_c)",
+                       out.values.at("static_nm"), out.values.at("coulomb_nm")));
+  }
+  return out;
+}
+
+// Replaces the servo's identified fields (k_t, R, armature, friction) by the identification's.
+void apply_identified(const IdentifiedServo& id, ServoModel& servo) {
+  MotorParams<double>& m = servo.motor;
+  FrictionParams<>& f = m.friction;
+  const std::map<std::string, double*> targets{
+      {"torque_constant_nm_per_a", &m.torque_constant_nm_per_a},
+      {"resistance_ohm", &m.resistance_ohm},
+      {"armature_kg_m2", &m.armature_kg_m2},
+      {"coulomb_nm", &f.coulomb_nm},
+      {"static_nm", &f.static_nm},
+      {"stribeck_velocity_rad_s", &f.stribeck_velocity_rad_s},
+      {"viscous_nm_s_per_rad", &f.viscous_nm_s_per_rad}};
+  for (const auto& [name, value] : id.values) *targets.at(name) = value;
+}
+
 RigidInertia read_inertia(const YamlContext& c, const YAML::Node& n, const std::string& where) {
   check_keys(c, n, where, {"link", "mass_kg", "com_m", "inertia_kg_m2"});
   RigidInertia body;
@@ -407,6 +536,7 @@ RobotDescription build(
     const std::string& yaml_text, const std::string& yaml_source,
     const std::function<std::pair<std::string, std::string>(const std::string&)>& load_urdf) {
   const YamlContext c{yaml_source};
+  const std::filesystem::path dir = std::filesystem::path(yaml_source).parent_path();
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -425,12 +555,14 @@ RobotDescription build(
   robot.source = yaml_source;
   const auto [urdf_text, urdf_source] = load_urdf(root["urdf"].as<std::string>());
   robot.arm = parse_urdf(urdf_text, urdf_source);
+  robot.content_hash = fnv1a64_label(fnv1a64(urdf_text, fnv1a64(yaml_text)));
   robot.name = root["name"] ? root["name"].as<std::string>() : robot.arm.name;
   robot.arm.name = robot.name;
   if (root["gravity_m_s2"])
     robot.arm.gravity_m_s2 = get_vec3(c, root["gravity_m_s2"], "gravity_m_s2");
 
   std::map<std::string, ServoModel> library;
+  std::map<std::string, JointIdentification> library_identification;
   if (root["servos"]) {
     const YAML::Node s = root["servos"];
     if (!s.IsMap()) fail(c, s, "servos", "expected a mapping of servo model names");
@@ -439,6 +571,14 @@ RobotDescription build(
       ServoModel servo;
       servo.model_name = name;
       read_servo(c, kv.second, "servos." + name, servo, true);
+      // The datasheet values stay required (and documented in the file); the identified
+      // ones replace them.
+      if (const YAML::Node id = kv.second["identification"]) {
+        const IdentifiedServo identified =
+            read_identification(c, id, "servos." + name + ".identification", dir);
+        apply_identified(identified, servo);
+        library_identification[name] = identified.identification;
+      }
       library[name] = servo;
     }
   }
@@ -470,6 +610,8 @@ RobotDescription build(
     check_range(c, jn["id"], where + ".id", js.bus_id, 0, 252, false, "");
     if (!ids.insert(js.bus_id).second) fail(c, jn["id"], where + ".id", "duplicate Dynamixel ID");
     js.servo = it->second;
+    if (const auto lid = library_identification.find(sname); lid != library_identification.end())
+      js.identification = lid->second;
     YAML::Node overrides = YAML::Clone(jn);
     overrides.remove("servo");
     overrides.remove("id");
@@ -487,7 +629,28 @@ RobotDescription build(
       }
       overrides.remove("direction");
     }
+    std::optional<IdentifiedServo> joint_identified;
+    if (const YAML::Node id = jn["identification"]) {
+      // One entry stating a value and the identification that replaces it is contradictory.
+      for (const std::string& f : identified_fields()) {
+        const bool given =
+            f == "torque_constant_nm_per_a" || f == "resistance_ohm" || f == "armature_kg_m2"
+                ? static_cast<bool>(jn[f])
+                : jn["friction"] && jn["friction"].IsMap() && jn["friction"][f];
+        if (given) {
+          fail(c, jn, where + (jn[f] ? "." : ".friction.") + f,
+               "given together with " + where +
+                   ".identification, which sets it: remove one of the two");
+        }
+      }
+      joint_identified = read_identification(c, id, where + ".identification", dir);
+      overrides.remove("identification");
+    }
     read_servo(c, overrides, where, js.servo, false);
+    if (joint_identified) {
+      apply_identified(*joint_identified, js.servo);
+      js.identification = joint_identified->identification;
+    }
     if (js.servo.motor.friction.static_nm < js.servo.motor.friction.coulomb_nm) {
       fail(c, jn, where + ".friction.static_nm", "static_nm below coulomb_nm after overrides");
     }
@@ -546,6 +709,14 @@ RobotDescription build(
 
 std::int64_t JointServo::ticks_of(double q_rad) const {
   return zero_ticks + direction * std::llround(q_rad / servo.rad_per_tick());
+}
+
+std::optional<double> RobotDescription::largest_identified_read_delay_s() const {
+  std::optional<double> out;
+  for (const JointServo& js : servos) {
+    if (js.identification) out = std::max(out.value_or(0.0), js.identification->read_delay_s);
+  }
+  return out;
 }
 
 ArmModel RobotDescription::arm_with_payload() const {

@@ -14,6 +14,14 @@
 
 namespace smc::plant {
 
+// What an identification file (schema smc-identification/1, `smc identify`) gave one joint's
+// servo model: YAML `identification: FILE` of the joint or of its servo type.
+struct JointIdentification {
+  std::string path;           // the file, resolved against the robot file's folder
+  std::string content_hash;   // FNV-1a 64 of its bytes ("fnv1a64:…", IdentificationFile's)
+  double read_delay_s = 0.0;  // identified read delay [s] (0 when the file has none)
+};
+
 // The servo behind one joint, and how its encoder maps to the joint angle (the calibration):
 // ticks = zero_ticks + direction · q / rad_per_tick. A servo's Present Position and Goal
 // Position are in ticks (the Homing Offset (address 20) already applied by the firmware).
@@ -26,6 +34,8 @@ struct JointServo {
   // ±1,048,575 ticks, so that is the range.
   int zero_ticks = kDefaultTicksPerTurn / 2;
   int direction = 1;  // +1, or −1 for a servo mounted mirrored (YAML `direction`)
+  // Set when an identification replaced k_t, R, armature and friction of `servo`.
+  std::optional<JointIdentification> identification;
 
   // The goal tick of joint angle `q_rad` (rounded to the nearest tick).
   std::int64_t ticks_of(double q_rad) const;
@@ -52,6 +62,14 @@ struct RobotDescription {
   std::vector<JointServo> servos;  // one per arm joint, same order as arm.joints
   std::optional<Payload> payload;  // end-effector payload, if any
   std::vector<double> home_rad;    // rest posture [rad] (n), YAML `home_rad`, default 0
+  // FNV-1a 64 over the robot YAML's bytes, then the URDF's ("fnv1a64:…"): what a gain file's
+  // provenance.robot_hash is compared with. Identification files are hashed apart
+  // (JointServo::identification).
+  std::string content_hash;
+
+  // The largest identified read delay among the joints [s]; nullopt when no joint carries an
+  // identification.
+  std::optional<double> largest_identified_read_delay_s() const;
 
   // The arm with the payload merged into its link (what the plant simulates).
   ArmModel arm_with_payload() const;
@@ -62,10 +80,13 @@ struct RobotDescription {
 // joint types, negative or non-physical masses and inertias, and bad limits.
 ArmModel parse_urdf(const std::string& urdf_text, const std::string& source);
 
-// Loads a robot from its YAML servo map; the URDF path inside is relative to the YAML file.
+// Loads a robot from its YAML servo map; the URDF path inside is relative to the YAML file, and
+// so are identification files (`identification:` of a servo type or a joint: its k_t, R,
+// armature and friction replace the servo's; the joint's wins over its servo type's).
 RobotDescription load_robot_file(const std::string& yaml_path);
 
-// Loads a robot from YAML text whose URDF is given as text too (for presets and tests).
+// Loads a robot from YAML text whose URDF is given as text too (for presets and tests);
+// identification files are relative to the folder of `yaml_source`.
 RobotDescription load_robot_text(const std::string& yaml_text, const std::string& yaml_source,
                                  const std::string& urdf_text, const std::string& urdf_source);
 
