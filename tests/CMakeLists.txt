@@ -35,6 +35,11 @@ smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_
 # The derivative checks call the fit's internal residuals (identify/src/residuals.h).
 target_include_directories(identify_tests PRIVATE ${PROJECT_SOURCE_DIR}/identify/src)
 
+# Robot files that name identification files: plant, converter and controllers see the
+# identified servo models (identify's writer makes the files).
+smc_add_test(identified_robot_tests SOURCES plant/identified_robot_test.cpp
+             DEPS smc::control smc::identify fmt::fmt)
+
 # Allocation counting replaces the global allocator, so it lives in a binary of its own.
 smc_add_test(plant_alloc_tests SOURCES plant/step_alloc_test.cpp DEPS smc::control PkgConfig::BULLET64)
 # GCC cannot see that the replaced operator new pairs with the replaced delete.
@@ -134,7 +139,7 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
 
 # Tuning.
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp tune/seed_claim_test.cpp
-             DEPS smc::tune)
+             DEPS smc::tune smc::identify)
 smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp DEPS smc::deploy smc::identify SERIAL)
 # The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
 smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/alloc_counter.cpp

@@ -66,6 +66,7 @@ int run_deploy_command(const DeployArgs& a) {
   }
   const plant::RobotDescription robot = gain_file_robot(gains, a.robot);
   control::check_gain_file(gains, robot);
+  control::check_gain_file_inputs(gains, robot);  // the robot and identifications tuned with
   deploy::DeployOptions o = a.options;
   if (a.on_stop == "hold") {
     o.on_stop = deploy::OnStop::kHold;

@@ -24,6 +24,12 @@ int run_gains_check(const GainsArgs& a) {
   }
   const plant::RobotDescription robot = gain_file_robot(f, a.robot);
   control::check_gain_file(f, robot);
+  if (!control::check_gain_file_inputs(f, robot)) {
+    std::fprintf(stderr,
+                 "smc: note: %s has no provenance.robot_hash (tuned before robot hashes were "
+                 "recorded): whether %s changed since tuning is not checked\n",
+                 a.file.c_str(), robot.source.c_str());
+  }
   std::printf(
       "gains check: %s is valid: %s for %s (%zu joints), control period %.4g s, checksum OK\n",
       a.file.c_str(), f.controller.c_str(), robot.name.c_str(), robot.arm.joints.size(),

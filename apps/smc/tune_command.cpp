@@ -28,6 +28,7 @@ struct TuneArgs {
   std::string batch;
   std::string out = "tune-out";
   std::string json;
+  std::string robot;  // --robot: replaces every job's robot
   int threads = 2;
   bool quiet = false;
 };
@@ -57,7 +58,10 @@ std::function<void(const tune::TuneProgress&)> progress_printer(const tune::Tune
 int run_tune(const TuneArgs& a) {
   if (a.threads < 1 || a.threads > 64)
     throw InputError("--threads", "", fmt::format("{}, expected 1..64", a.threads));
-  const std::vector<tune::TuneJob> jobs = tune::load_batch(a.batch);
+  std::vector<tune::TuneJob> jobs = tune::load_batch(a.batch);
+  if (!a.robot.empty()) {
+    for (tune::TuneJob& job : jobs) job.robot = a.robot;
+  }
   // Every job checked before the first runs, so that a bad job writes nothing; each is built
   // again when it runs (holding all jobs' simulated arms at once would cost memory).
   for (size_t i = 0; i < jobs.size(); ++i) tune::prepare_job(jobs[i], i, a.batch, a.threads);
@@ -124,6 +128,9 @@ Runner add_tune_command(CLI::App& app) {
   sub->add_option("--json", args->json, "Also write a JSON summary to this file");
   sub->add_option("--threads", args->threads, "Threads evaluating scenarios in parallel")
       ->capture_default_str();
+  sub->add_option("--robot", args->robot,
+                  "Run every job on this robot instead of the batch's (a preset or a robot YAML, "
+                  "e.g. one whose joints name identification files)");
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_tune(*args); };
 }

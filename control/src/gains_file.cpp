@@ -189,6 +189,53 @@ void check_gain_file(const GainFile& f, const plant::RobotDescription& robot) {
   }
 }
 
+std::string identification_hash_key(const std::string& joint) {
+  return "identification_hash." + joint;
+}
+
+bool check_gain_file_inputs(const GainFile& f, const plant::RobotDescription& robot) {
+  auto line = [&](const std::string& field) {
+    const auto it = f.field_lines.find(field);
+    return it == f.field_lines.end() ? 0 : it->second;
+  };
+  const auto tuned = f.provenance.find("robot_hash");
+  if (tuned == f.provenance.end()) return false;
+  if (tuned->second != robot.content_hash) {
+    throw InputError(f.source, line("provenance.robot_hash"), "provenance.robot_hash",
+                     fmt::format("tuned with robot {}, but {} (with its URDF) now hashes to {}: "
+                                 "the robot changed since tuning; re-tune against it",
+                                 tuned->second, robot.source, robot.content_hash));
+  }
+  for (const plant::JointServo& js : robot.servos) {
+    const std::string key = identification_hash_key(js.joint_name);
+    const auto it = f.provenance.find(key);
+    if (it == f.provenance.end()) {
+      if (js.identification) {
+        throw InputError(f.source, line("provenance"), "provenance." + key,
+                         fmt::format("missing, but {} gives joint {} the identification {}: the "
+                                     "gains were not tuned with it; re-tune",
+                                     robot.source, js.joint_name, js.identification->path));
+      }
+      continue;
+    }
+    if (!js.identification) {
+      throw InputError(f.source, line("provenance." + key), "provenance." + key,
+                       fmt::format("tuned with an identification of joint {} ({}), but {} "
+                                   "names none for it now; re-tune",
+                                   js.joint_name, it->second, robot.source));
+    }
+    if (it->second != js.identification->content_hash) {
+      throw InputError(
+          f.source, line("provenance." + key), "provenance." + key,
+          fmt::format("tuned with identification {}, but {} now hashes to {}: the "
+                      "identification of joint {} changed since tuning; re-tune against it",
+                      it->second, js.identification->path, js.identification->content_hash,
+                      js.joint_name));
+    }
+  }
+  return true;
+}
+
 std::string format_gain_file(const GainFile& f) {
   YAML::Emitter out;
   out << YAML::BeginMap;

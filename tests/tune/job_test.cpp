@@ -9,8 +9,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/control/gains_file.h"
+#include "smc/identify/identification_file.h"
 #include "smc/tune/batch.h"
 #include "smc/tune/batch_summary.h"
 
@@ -140,6 +142,119 @@ TEST(RunJob, TheAssumedLatencyIsWhatTheGainFileStates) {
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "jobs[0].assumed_latency_s");
   }
+}
+
+// pendulum1's files in `dir`, the joint naming `identification.yaml` (written here with
+// identify's writer: read delay `read_delay_s`, corr(α, β) 0.9); returns the robot file.
+fs::path identified_pendulum(const fs::path& dir, double read_delay_s) {
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto files = plant::preset_files("pendulum1");
+  std::ofstream(dir / files->urdf_file_name) << files->urdf;
+  std::string yaml = files->yaml;
+  const std::string joint = "pendulum: {servo: XL330-M288, id: 1";
+  yaml.replace(yaml.find(joint), joint.size(), joint + ", identification: identification.yaml");
+  std::ofstream(dir / "robot.yaml") << yaml;
+  identify::IdentificationFile id;
+  id.model = identify::ServoModelKind::kStribeck;
+  id.joint = "pendulum";
+  id.parameters = {{"torque_constant_nm_per_a", "N·m/A", 0.22, 0.004, ""},
+                   {"resistance_ohm", "Ω", 1.2, 0.035, ""},
+                   {"armature_kg_m2", "kg·m²", 0.002, 2e-5, ""},
+                   {"coulomb_nm", "N·m", 0.007, 3e-4, ""},
+                   {"static_nm", "N·m", 0.01, 3e-4, ""},
+                   {"stribeck_velocity_rad_s", "rad/s", 0.005, 0.0, "lower"},
+                   {"viscous_nm_s_per_rad", "N·m·s/rad", 0.004, 1e-4, ""},
+                   {"read_delay_s", "s", read_delay_s, 3e-4, ""}};
+  id.derived =
+      identify::DerivedConstants{{0.22 * 0.22 / 1.2, 0.0008}, {0.22 / 1.2, 0.003}, 0.9, {}};
+  id.logs_hash = "fnv1a64:00000000000000aa";
+  id.tool = "test";
+  identify::write_identification_file((dir / "identification.yaml").string(), id);
+  return dir / "robot.yaml";
+}
+
+// A robot whose joint carries an identification: the scenarios draw that joint's α and β
+// from it, the assumed latency is its read delay unless the job states one, and the gain file
+// records the robot's and the identification's hashes, which `gains check` compares.
+TEST(RunJob, ARobotWithIdentificationsFeedsTheJob) {
+  const fs::path dir = fs::temp_directory_path() / "smc_job_test_identified";
+  const fs::path robot = identified_pendulum(dir, 0.003);
+  std::string text = kSmallBatch;
+  text.replace(text.find("robot: pendulum1"), 16, "robot: robot.yaml");
+  const fs::path batch = dir / "batch.yaml";
+  std::ofstream(batch) << text;
+  const auto jobs = load_batch(batch.string());
+  EXPECT_FALSE(jobs[0].assumed_latency_given);
+  const PreparedJob p = prepare_job(jobs[0], 0, batch.string(), 1);
+  EXPECT_DOUBLE_EQ(p.assumed_latency_s, 0.003);
+  ASSERT_TRUE(p.identified_read_delay_s);
+  EXPECT_NE(p.fingerprint, job_fingerprint(jobs[0]));  // the identifications are inputs too
+  // The joint model the scenarios were drawn with.
+  ScenarioSpec spec;
+  EXPECT_TRUE(apply_robot_identifications(p.robot, spec));
+  ASSERT_EQ(spec.identified_spread.size(), 1u);
+  ASSERT_TRUE(spec.identified_spread[0]);
+  EXPECT_DOUBLE_EQ(spec.identified_spread[0]->torque_per_volt_rel_std, 0.003 / (0.22 / 1.2));
+  EXPECT_DOUBLE_EQ(spec.identified_spread[0]->back_emf_damping_rel_std,
+                   0.0008 / (0.22 * 0.22 / 1.2));
+  EXPECT_DOUBLE_EQ(spec.identified_spread[0]->correlation, 0.9);
+  ScenarioSpec unidentified;
+  EXPECT_FALSE(apply_robot_identifications(plant::load_robot("pendulum1"), unidentified));
+  EXPECT_TRUE(unidentified.identified_spread.empty());
+
+  const fs::path out = dir / "out";
+  const JobResult r =
+      run_job(jobs[0], p, {.out_dir = out.string(), .tool = "smc test", .progress = {}});
+  const control::GainFile f = control::load_gain_file(r.summary.gains_file);
+  EXPECT_DOUBLE_EQ(*f.lookahead_s, 0.004);                   // 3 ms + half the 2 ms period
+  EXPECT_DOUBLE_EQ(f.gains.at("tde_delay_s").at(0), 0.004);  // 3 ms + one firmware tick
+  EXPECT_EQ(f.provenance.at("identified_read_delay_s"), "0.003");
+  EXPECT_EQ(f.provenance.at("robot_hash"), p.robot.content_hash);
+  EXPECT_EQ(
+      f.provenance.at("identification_hash.pendulum"),
+      identify::read_identification_file((dir / "identification.yaml").string()).content_hash);
+  EXPECT_EQ(f.provenance.at("batch_fingerprint"), p.fingerprint);
+  EXPECT_TRUE(control::check_gain_file_inputs(f, plant::load_robot(robot.string())));
+
+  // The identification changes: refused, naming the gain file, the field and the file.
+  const std::string id_text = read_file((dir / "identification.yaml").string());
+  std::ofstream(dir / "identification.yaml") << id_text << "# edited\n";
+  try {
+    control::check_gain_file_inputs(f, plant::load_robot(robot.string()));
+    FAIL() << "a changed identification was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), r.summary.gains_file);
+    EXPECT_EQ(e.field(), "provenance.identification_hash.pendulum");
+    EXPECT_NE(std::string(e.what()).find((dir / "identification.yaml").string() + " now hashes to"),
+              std::string::npos)
+        << e.what();
+  }
+  std::ofstream(dir / "identification.yaml") << id_text;
+  // The robot file changes (here its URDF): refused naming robot_hash.
+  std::ofstream(dir / "pendulum1.urdf", std::ios::app) << "\n";
+  try {
+    control::check_gain_file_inputs(f, plant::load_robot(robot.string()));
+    FAIL() << "a changed robot was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "provenance.robot_hash");
+    EXPECT_NE(std::string(e.what()).find(robot.string() + " (with its URDF) now hashes to"),
+              std::string::npos)
+        << e.what();
+  }
+  // A gain file without robot_hash (the shipped ones) is not checked.
+  EXPECT_FALSE(control::check_gain_file_inputs(
+      control::load_gain_file(std::string(SMC_SOURCE_DIR) +
+                              "/tune/gains/cool3-abnftsmc.gains.yaml"),
+      plant::load_robot("cool3")));
+
+  // An explicit assumed_latency_s still wins.
+  text.replace(text.find("    controller: tdc\n"), 20,
+               "    controller: tdc\n    assumed_latency_s: 0.002\n");
+  std::ofstream(batch) << text;
+  const auto stated = load_batch(batch.string());
+  EXPECT_DOUBLE_EQ(prepare_job(stated[0], 0, batch.string(), 1).assumed_latency_s, 0.002);
+  fs::remove_all(dir);
 }
 
 JobSummary example_job(const std::string& name) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -97,6 +98,78 @@ TEST(Scenarios, SeededAndWithinTheirRanges) {
   EXPECT_NE(a[0].payload_scale, c[0].payload_scale);
   spec.payload_scale_max = 0.5;
   EXPECT_THROW(draw_scenarios(spec, 3, 1, 1), std::invalid_argument);
+}
+
+// The draw without identifications, as it was before the joint model (the shipped batches and
+// their gain files depend on it staying so).
+TEST(Scenarios, WithoutIdentificationsKAndRAreDrawnIndependentlyAsBefore) {
+  ScenarioSpec spec;
+  spec.torque_constant_rel_std = 0.04;
+  spec.resistance_rel_std = 0.02;
+  const auto a = draw_scenarios(spec, 3, 4, 11);
+  spec.identified_spread.assign(3, std::nullopt);  // no joint identified: the same draws
+  const auto b = draw_scenarios(spec, 3, 4, 11);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (size_t i = 0; i < a.size(); ++i) {
+    // The order of draws: payload, friction, then k_t and R per joint, latency, frequencies.
+    std::uniform_real_distribution<double>(spec.payload_scale_min, spec.payload_scale_max)(rng);
+    std::uniform_real_distribution<double>(spec.friction_scale_min, spec.friction_scale_max)(rng);
+    for (size_t j = 0; j < 3; ++j) {
+      EXPECT_EQ(a[i].torque_constant_scale[j], std::max(0.5, 1.0 + 0.04 * normal(rng)));
+      EXPECT_EQ(a[i].resistance_scale[j], std::max(0.5, 1.0 + 0.02 * normal(rng)));
+      EXPECT_EQ(b[i].torque_constant_scale[j], a[i].torque_constant_scale[j]);
+      EXPECT_EQ(b[i].resistance_scale[j], a[i].resistance_scale[j]);
+    }
+    std::uniform_real_distribution<double>(spec.latency_min_s, spec.latency_max_s)(rng);
+    for (size_t k = 0; k < spec.frequencies_hz.size(); ++k)
+      std::uniform_real_distribution<double>(1.0 - spec.frequency_jitter,
+                                             1.0 + spec.frequency_jitter)(rng);
+  }
+}
+
+// An identified joint draws α = k_t/R and β = k_t²/R from a bivariate normal: over many
+// scenarios their means, deviations and correlation are the identification's (within sampling
+// error and the ±3σ truncation, which shrinks a deviation by about 1.3%).
+TEST(Scenarios, AnIdentifiedJointDrawsTorquePerVoltAndBackEmfDampingJointly) {
+  for (const double rho : {0.93, -0.6, 0.0}) {
+    ScenarioSpec spec;
+    spec.identified_spread = {MotorConstantSpread{0.05, 0.08, rho}, std::nullopt};
+    const int n = 20000;
+    const auto draws = draw_scenarios(spec, 2, n, 5);
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    double kt_r_corr_num = 0;
+    for (const Scenario& s : draws) {
+      const double kt = s.torque_constant_scale[0], r = s.resistance_scale[0];
+      ASSERT_GT(kt, 0.0);
+      ASSERT_GT(r, 0.0);
+      const double alpha = kt / r, beta = kt * kt / r;
+      ASSERT_LE(std::abs(alpha - 1.0), 3 * 0.05 + 1e-12);  // truncated at ±3σ
+      ASSERT_LE(std::abs(beta - 1.0), 3 * 0.08 + 1e-12);
+      EXPECT_NEAR(beta / alpha, kt, 1e-12);  // k_t = β/α, R = β/α²
+      EXPECT_NEAR(beta / (alpha * alpha), r, 1e-12);
+      sa += alpha;
+      sb += beta;
+      saa += alpha * alpha;
+      sbb += beta * beta;
+      sab += alpha * beta;
+      kt_r_corr_num += (s.torque_constant_scale[1] - 1.0) * (s.resistance_scale[1] - 1.0);
+    }
+    const double ma = sa / n, mb = sb / n;
+    const double va = saa / n - ma * ma, vb = sbb / n - mb * mb, cab = sab / n - ma * mb;
+    EXPECT_NEAR(ma, 1.0, 4 * 0.05 / std::sqrt(n)) << "rho " << rho;
+    EXPECT_NEAR(mb, 1.0, 4 * 0.08 / std::sqrt(n)) << "rho " << rho;
+    EXPECT_NEAR(std::sqrt(va) / 0.05, 1.0, 0.03) << "rho " << rho;
+    EXPECT_NEAR(std::sqrt(vb) / 0.08, 1.0, 0.03) << "rho " << rho;
+    EXPECT_NEAR(cab / std::sqrt(va * vb), rho, 0.02) << "rho " << rho;
+    // The joint without an identification keeps independent k_t and R (3% each).
+    EXPECT_NEAR(kt_r_corr_num / n / (0.03 * 0.03), 0.0, 0.05) << "rho " << rho;
+  }
+  ScenarioSpec bad;
+  bad.identified_spread = {MotorConstantSpread{0.05, 0.08, 0.5}};
+  EXPECT_THROW(draw_scenarios(bad, 2, 1, 1), std::invalid_argument);  // one entry, two joints
+  bad.identified_spread = {MotorConstantSpread{0.05, 0.08, 1.5}, std::nullopt};
+  EXPECT_THROW(draw_scenarios(bad, 2, 1, 1), std::invalid_argument);
 }
 
 TuneSummary small_run(int threads, const std::string& checkpoint = "") {

@@ -121,6 +121,7 @@ std::vector<TuneJob> load_batch(const std::string& path) {
       }
     }
     if (j["assumed_latency_s"]) {
+      job.assumed_latency_given = true;
       job.assumed_latency_s = r.number(j["assumed_latency_s"], w + ".assumed_latency_s");
       if (!(job.assumed_latency_s >= 0.0 && job.assumed_latency_s <= 0.045)) {
         r.fail(j["assumed_latency_s"], w + ".assumed_latency_s",
@@ -247,7 +248,40 @@ std::vector<TuneJob> load_batch(const std::string& path) {
   return out;
 }
 
-IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec) {
+namespace {
+
+// The joint model of α and β of an identification (its `derived` block).
+MotorConstantSpread spread_of(const identify::IdentificationFile& file) {
+  const std::string& path = file.source;
+  const auto line = [&](const char* field) {
+    const auto it = file.field_lines.find(field);
+    return it == file.field_lines.end() ? 0 : it->second;
+  };
+  if (!file.derived) {
+    throw InputError(path, "derived",
+                     "missing: the joint draw of k_t/R and k_t²/R needs a physical model");
+  }
+  auto rel_std = [&](const identify::ValueWithStddev& v, const char* name) {
+    if (!(v.value > 0.0 && v.stddev >= 0.0)) {
+      throw InputError(
+          path, line("derived"), std::string("derived.") + name,
+          fmt::format("value {}, stddev {}: expected value > 0, stddev >= 0", v.value, v.stddev));
+    }
+    return std::min(0.29, v.stddev / v.value);
+  };
+  MotorConstantSpread m;
+  m.torque_per_volt_rel_std =
+      rel_std(file.derived->torque_per_volt_nm_per_v, "torque_per_volt_nm_per_v");
+  m.back_emf_damping_rel_std =
+      rel_std(file.derived->back_emf_damping_nm_s_per_rad, "back_emf_damping_nm_s_per_rad");
+  m.correlation = file.derived->torque_per_volt_back_emf_correlation;
+  return m;
+}
+
+}  // namespace
+
+IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec,
+                                              int n_joints) {
   const identify::IdentificationFile file = identify::read_identification_file(path);
   auto rel_std = [&](const char* name) {
     const std::string field = std::string("parameters.") + name;
@@ -260,10 +294,35 @@ IdentificationProvenance apply_identification(const std::string& path, ScenarioS
   };
   spec.torque_constant_rel_std = rel_std("torque_constant_nm_per_a");
   spec.resistance_rel_std = rel_std("resistance_ohm");
+  spec.identified_spread.assign(static_cast<size_t>(n_joints), spread_of(file));
   IdentificationProvenance p;
   p.identification_hash = file.content_hash;
   p.logs_hash = file.logs_hash;
   return p;
+}
+
+bool apply_robot_identifications(const plant::RobotDescription& robot, ScenarioSpec& spec) {
+  const size_t n = robot.servos.size();
+  bool any = false;
+  if (spec.identified_spread.empty()) spec.identified_spread.resize(n);
+  for (size_t j = 0; j < n; ++j) {
+    const auto& id = robot.servos[j].identification;
+    if (!id) continue;
+    any = true;
+    if (spec.identified_spread[j]) continue;
+    const identify::IdentificationFile file = identify::read_identification_file(id->path);
+    if (file.content_hash != id->content_hash) {
+      throw InputError(id->path, "",
+                       fmt::format("changed while in use: hashes to {}, {} was loaded with {}",
+                                   file.content_hash, robot.source, id->content_hash));
+    }
+    spec.identified_spread[j] = spread_of(file);
+  }
+  if (!any && std::none_of(spec.identified_spread.begin(), spec.identified_spread.end(),
+                           [](const auto& s) { return s.has_value(); })) {
+    spec.identified_spread.clear();  // nothing identified: the independent draws, as before
+  }
+  return any;
 }
 
 }  // namespace smc::tune

@@ -26,7 +26,7 @@ std::string utc_date() {
 
 }  // namespace
 
-std::string job_fingerprint(const TuneJob& j) {
+std::string job_fingerprint(const TuneJob& j, const std::string& inputs) {
   const auto& s = j.scenarios;
   std::string text = fmt::format(
       "{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
@@ -42,6 +42,7 @@ std::string job_fingerprint(const TuneJob& j) {
   text += fmt::format("|per-dim {} {}|population {}", j.optimizer.global_evaluations_per_dimension,
                       j.optimizer.local_evaluations_per_dimension, j.optimizer.population);
   text += fmt::format("|latency {}|evaluation r{}", j.assumed_latency_s, kEvaluationRevision);
+  if (!inputs.empty()) text += "|inputs " + inputs;
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
 
@@ -59,11 +60,39 @@ PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string
     throw InputError(batch_path, line("robot"), w + ".robot", e.what());
   }
   ScenarioSpec spec = job.scenarios;
-  if (!job.identification.empty())
-    p.identification = apply_identification(job.identification, spec);
   const int n = p.robot.arm.dof();
+  if (!job.identification.empty())
+    p.identification = apply_identification(job.identification, spec, n);
+  // The robot's identifications: their joint models of k_t/R and k_t²/R (where the job names
+  // no identification of its own) and, unless the job states one, the assumed latency.
+  const bool identified_robot = apply_robot_identifications(p.robot, spec);
+  p.assumed_latency_s = job.assumed_latency_s;
+  if (const auto delay = p.robot.largest_identified_read_delay_s()) {
+    p.identified_read_delay_s = delay;
+    if (!job.assumed_latency_given) {
+      if (*delay > 0.045) {
+        throw InputError(batch_path, job.line, w + ".assumed_latency_s",
+                         fmt::format("not given, and the largest identified read delay of {}, "
+                                     "{} s, is beyond 0.045 s: state assumed_latency_s",
+                                     p.robot.source, *delay));
+      }
+      p.assumed_latency_s = *delay;
+    }
+  }
+  // What the job's own fields do not name but its evaluations depend on (empty without
+  // identifications, so the fingerprints of batches without them are as before).
+  std::string inputs;
+  if (identified_robot) {
+    inputs = fmt::format("robot {} assumed latency {}", p.robot.content_hash, p.assumed_latency_s);
+    for (const plant::JointServo& js : p.robot.servos) {
+      if (js.identification)
+        inputs += fmt::format(" {} {}", js.joint_name, js.identification->content_hash);
+    }
+  }
+  if (!spec.identified_spread.empty()) inputs += " joint draw of k_t/R, k_t²/R";
+  p.fingerprint = job_fingerprint(job, inputs);
   try {
-    p.space = std::make_unique<Parametrization>(job.controller, p.robot, job.assumed_latency_s);
+    p.space = std::make_unique<Parametrization>(job.controller, p.robot, p.assumed_latency_s);
     // The search starts from the default gains: they must make a valid controller.
     control::make_controller(job.controller, p.robot, p.space->gains(p.space->default_point()),
                              job.control_period_s);
@@ -71,25 +100,22 @@ PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string
     throw InputError(batch_path, line("controller"), w + ".controller", e.what());
   }
   try {
+    const double latency_s = p.assumed_latency_s;
     const auto train = draw_scenarios(spec, n, job.train_scenarios, job.scenario_seed);
     p.holdout =
         draw_scenarios(spec, n, std::max(1, job.holdout_scenarios), job.scenario_seed + 7919);
-    p.train_eval =
-        std::make_unique<Evaluator>(p.robot, job.controller, train, job.weights,
-                                    job.control_period_s, threads, job.assumed_latency_s);
-    p.holdout_eval =
-        std::make_unique<Evaluator>(p.robot, job.controller, p.holdout, job.weights,
-                                    job.control_period_s, threads, job.assumed_latency_s);
+    p.train_eval = std::make_unique<Evaluator>(p.robot, job.controller, train, job.weights,
+                                               job.control_period_s, threads, latency_s);
+    p.holdout_eval = std::make_unique<Evaluator>(p.robot, job.controller, p.holdout, job.weights,
+                                                 job.control_period_s, threads, latency_s);
     p.kinematic = std::make_unique<Evaluator>(p.robot, "kinematic", p.holdout, job.weights,
-                                              job.control_period_s, threads, job.assumed_latency_s);
+                                              job.control_period_s, threads, latency_s);
     p.ood = draw_ood_scenarios(spec, job.ood, n, job.scenario_seed + 104729);
     if (!p.ood.empty()) {
-      p.ood_eval =
-          std::make_unique<Evaluator>(p.robot, job.controller, p.ood, job.weights,
-                                      job.control_period_s, threads, job.assumed_latency_s);
-      p.ood_kinematic =
-          std::make_unique<Evaluator>(p.robot, "kinematic", p.ood, job.weights,
-                                      job.control_period_s, threads, job.assumed_latency_s);
+      p.ood_eval = std::make_unique<Evaluator>(p.robot, job.controller, p.ood, job.weights,
+                                               job.control_period_s, threads, latency_s);
+      p.ood_kinematic = std::make_unique<Evaluator>(p.robot, "kinematic", p.ood, job.weights,
+                                                    job.control_period_s, threads, latency_s);
     }
   } catch (const std::invalid_argument& e) {
     throw InputError(batch_path, job.line, w, e.what());
@@ -101,7 +127,7 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   const Parametrization& space = *prepared.space;
   TuneOptions tuner_options = job.optimizer;
   fs::create_directories(options.out_dir);
-  const std::string fingerprint = job_fingerprint(job);
+  const std::string fingerprint = prepared.fingerprint;
   tuner_options.checkpoint_path =
       (fs::path(options.out_dir) / (job.name + "." + fingerprint + ".checkpoint.jsonl")).string();
   JobResult r;
@@ -118,7 +144,7 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   for (const auto& j : prepared.robot.arm.joints) f.joint_names.push_back(j.name);
   f.gains = s.best_gains;
   f.converter_kind = control::ConverterKind::kDynamic;
-  f.lookahead_s = control::lookahead_rule_s(job.assumed_latency_s, job.control_period_s);
+  f.lookahead_s = control::lookahead_rule_s(prepared.assumed_latency_s, job.control_period_s);
   f.provenance = {{"robot", job.robot},
                   {"job", job.name},
                   {"batch_fingerprint", fingerprint},
@@ -128,6 +154,18 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
                   {"evaluations", std::to_string(s.evaluations)},
                   {"tool", options.tool},
                   {"date", utc_date()}};
+  // What the gains are valid with: the robot's bytes and each joint's identification
+  // (`smc gains check` and `smc deploy` compare them with the files as they are then).
+  f.provenance["robot_hash"] = prepared.robot.content_hash;
+  for (const plant::JointServo& js : prepared.robot.servos) {
+    if (js.identification)
+      f.provenance[control::identification_hash_key(js.joint_name)] =
+          js.identification->content_hash;
+  }
+  if (prepared.identified_read_delay_s) {
+    f.provenance["identified_read_delay_s"] =
+        fmt::format("{:.6g}", *prepared.identified_read_delay_s);
+  }
   const IdentificationProvenance& identification = prepared.identification;
   if (!identification.identification_hash.empty()) {
     f.provenance["identification_hash"] = identification.identification_hash;

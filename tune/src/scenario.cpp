@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -29,6 +30,16 @@ void ScenarioSpec::validate() const {
     bad("torque_constant_rel_std", "expected 0..0.3");
   if (!(resistance_rel_std >= 0.0 && resistance_rel_std < 0.3))
     bad("resistance_rel_std", "expected 0..0.3");
+  for (size_t j = 0; j < identified_spread.size(); ++j) {
+    const auto& spread = identified_spread[j];
+    if (!spread) continue;
+    const std::string joint = fmt::format("identified_spread[{}]", j);
+    if (!(spread->torque_per_volt_rel_std >= 0.0 && spread->torque_per_volt_rel_std < 0.3))
+      bad(joint.c_str(), "torque_per_volt_rel_std: expected 0..0.3");
+    if (!(spread->back_emf_damping_rel_std >= 0.0 && spread->back_emf_damping_rel_std < 0.3))
+      bad(joint.c_str(), "back_emf_damping_rel_std: expected 0..0.3");
+    if (!(std::abs(spread->correlation) <= 1.0)) bad(joint.c_str(), "correlation: expected -1..1");
+  }
   if (!(latency_min_s >= 0.0 && latency_max_s >= latency_min_s && latency_max_s <= 0.05))
     bad("latency_s", "expected 0 <= min <= max <= 0.05 s");
   if (!(position_noise_rad >= 0.0 && position_noise_rad < 0.05))
@@ -38,6 +49,11 @@ void ScenarioSpec::validate() const {
 std::vector<Scenario> draw_scenarios(const ScenarioSpec& spec, int n_joints, int count,
                                      std::uint64_t seed) {
   spec.validate();
+  if (!spec.identified_spread.empty() &&
+      spec.identified_spread.size() != static_cast<size_t>(n_joints)) {
+    throw std::invalid_argument(fmt::format("scenarios.identified_spread: {} entries for {} joints",
+                                            spec.identified_spread.size(), n_joints));
+  }
   std::mt19937_64 rng(seed);
   auto uniform = [&](double lo, double hi) {
     return lo == hi ? lo : std::uniform_real_distribution<double>(lo, hi)(rng);
@@ -50,9 +66,27 @@ std::vector<Scenario> draw_scenarios(const ScenarioSpec& spec, int n_joints, int
     s.payload_scale = uniform(spec.payload_scale_min, spec.payload_scale_max);
     s.friction_scale = uniform(spec.friction_scale_min, spec.friction_scale_max);
     for (int j = 0; j < n_joints; ++j) {
-      s.torque_constant_scale.push_back(
-          std::max(0.5, 1.0 + spec.torque_constant_rel_std * normal(rng)));
-      s.resistance_scale.push_back(std::max(0.5, 1.0 + spec.resistance_rel_std * normal(rng)));
+      const bool joint_draw = !spec.identified_spread.empty() &&
+                              spec.identified_spread[static_cast<size_t>(j)].has_value();
+      if (!joint_draw) {
+        s.torque_constant_scale.push_back(
+            std::max(0.5, 1.0 + spec.torque_constant_rel_std * normal(rng)));
+        s.resistance_scale.push_back(std::max(0.5, 1.0 + spec.resistance_rel_std * normal(rng)));
+        continue;
+      }
+      // (z_α, z_β) standard bivariate normal with correlation ρ, resampled until both are
+      // within ±3σ: with σ/value < 0.3 both scales stay above 0.1, so k_t and R are positive.
+      const MotorConstantSpread& m = *spec.identified_spread[static_cast<size_t>(j)];
+      const double rho = m.correlation;
+      double z_alpha = 0.0, z_beta = 0.0;
+      do {
+        z_alpha = normal(rng);
+        z_beta = rho * z_alpha + std::sqrt(std::max(0.0, 1.0 - rho * rho)) * normal(rng);
+      } while (std::abs(z_alpha) > 3.0 || std::abs(z_beta) > 3.0);
+      const double alpha_scale = 1.0 + m.torque_per_volt_rel_std * z_alpha;
+      const double beta_scale = 1.0 + m.back_emf_damping_rel_std * z_beta;
+      s.torque_constant_scale.push_back(beta_scale / alpha_scale);             // k_t = β/α
+      s.resistance_scale.push_back(beta_scale / (alpha_scale * alpha_scale));  // R = β/α²
     }
     s.latency_s = uniform(spec.latency_min_s, spec.latency_max_s);
     s.position_noise_rad = spec.position_noise_rad;

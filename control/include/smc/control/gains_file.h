@@ -46,6 +46,17 @@ GainFile parse_gain_file(const std::string& text, const std::string& source);
 // (SPEC §4, by building the controller); throws smc::InputError naming file, line and field.
 void check_gain_file(const GainFile& file, const plant::RobotDescription& robot);
 
+// Checks that the robot (YAML and URDF) and its joints' identification files still hash to what
+// the gains were tuned with: provenance.robot_hash against robot.content_hash, and each
+// provenance.identification_hash.<joint> against that joint's identification. Throws
+// smc::InputError naming the gain file, the line and field, and the file that changed. Returns
+// false, checking nothing, when the file has no robot_hash (tuned before robot hashes were
+// recorded, as the shipped gain files).
+bool check_gain_file_inputs(const GainFile& file, const plant::RobotDescription& robot);
+
+// The provenance key of joint `joint`'s identification hash: "identification_hash.<joint>".
+std::string identification_hash_key(const std::string& joint);
+
 // YAML text of a gain file, ending with its checksum line (for the tuner and `smc gains`).
 std::string format_gain_file(const GainFile& file);
 

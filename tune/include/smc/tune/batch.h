@@ -23,7 +23,10 @@ struct TuneJob {
   // identification says): the converter's lookahead and the TDE's loop delay follow from it;
   // the scenarios' true latencies stay hidden from them.
   double assumed_latency_s = control::kAssumedBusLatencyS;
-  std::string identification;  // optional identification YAML: k_t and R uncertainties
+  // The batch states assumed_latency_s. Without it, a robot whose joints carry identifications
+  // is assumed to have the largest identified read delay (prepare_job).
+  bool assumed_latency_given = false;
+  std::string identification;  // optional identification YAML: α and β uncertainties
   int train_scenarios = 16, holdout_scenarios = 16;
   std::uint64_t scenario_seed = 1;
   ScenarioSpec scenarios;
@@ -44,9 +47,18 @@ struct IdentificationProvenance {
 };
 
 // Reads an identification YAML (smc-identification/1, identify::read_identification_file) and
-// sets the scenario spec's relative standard deviations of k_t and R from it (independent
-// normals: the correlation between them is not used; capped at 0.29). Throws smc::InputError
-// naming file, line and field. Returns the provenance.
-IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec);
+// gives every one of the `n_joints` joints its joint model of α = k_t/R and β = k_t²/R
+// (spec.identified_spread: the relative deviations of `derived`, capped at 0.29, and their
+// correlation); the independent k_t and R deviations are set from the parameters as before
+// (capped at 0.29), for the record. Throws smc::InputError naming file, line and field.
+// Returns the provenance.
+IdentificationProvenance apply_identification(const std::string& path, ScenarioSpec& spec,
+                                              int n_joints);
+
+// Gives each joint of `robot` whose servo model came from an identification (robot file
+// `identification:`) and that has no spread yet the joint model of that identification
+// (re-read with identify's reader; refused when it no longer hashes as it did when the robot
+// was loaded). Returns whether any joint carries an identification.
+bool apply_robot_identifications(const plant::RobotDescription& robot, ScenarioSpec& spec);
 
 }  // namespace smc::tune

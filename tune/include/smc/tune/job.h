@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,13 +31,22 @@ inline constexpr int kEvaluationRevision = 3;
 // controller, control period, assumed latency, identification, scenarios, weights, optimiser
 // and kEvaluationRevision. The job's checkpoint (<job>.<fingerprint>.checkpoint.jsonl) is only
 // valid for the same fingerprint.
-std::string job_fingerprint(const TuneJob& job);
+// `inputs`: what else the evaluations depend on that the job's fields do not name (prepare_job
+// passes the robot's and identifications' hashes and the assumed latency when the robot
+// carries identifications); empty adds nothing.
+std::string job_fingerprint(const TuneJob& job, const std::string& inputs = "");
 
 // What a job runs on: its robot, scenarios, search space and evaluators, every one checked.
 struct PreparedJob {
-  plant::RobotDescription robot;             // the job's robot, as the controller knows it
-  IdentificationProvenance identification;   // hashes of the identification (empty: none)
-  std::vector<Scenario> holdout;             // held-out scenarios (at least one)
+  plant::RobotDescription robot;            // the job's robot, as the controller knows it
+  IdentificationProvenance identification;  // hashes of the identification (empty: none)
+  // What the controller and converter are told of the latency [s]: the job's
+  // assumed_latency_s if it states one, else the largest identified read delay of the robot's
+  // joints, else the default.
+  double assumed_latency_s = control::kAssumedBusLatencyS;
+  std::optional<double> identified_read_delay_s;  // the robot's largest one [s], if identified
+  std::string fingerprint;        // job_fingerprint with the robot's identifications (checkpoints)
+  std::vector<Scenario> holdout;  // held-out scenarios (at least one)
   std::unique_ptr<Parametrization> space;    // the controller's search space
   std::unique_ptr<Evaluator> train_eval;     // the job's controller on the training scenarios
   std::unique_ptr<Evaluator> holdout_eval;   // the job's controller on the held-out scenarios

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,14 @@
 #include "smc/plant/trajectory.h"
 
 namespace smc::tune {
+
+// The identified uncertainty of one servo's motor constants, in the coordinates the fit is
+// well conditioned in (SPEC eq. 4): α = k_t/R [N·m/V] and β = B_e = k_t²/R [N·m·s/rad].
+struct MotorConstantSpread {
+  double torque_per_volt_rel_std = 0.0;   // σ_α / α, 0..0.3
+  double back_emf_damping_rel_std = 0.0;  // σ_β / β, 0..0.3
+  double correlation = 0.0;               // ρ = corr(α, β), −1..1
+};
 
 // Ranges the scenarios are drawn from (uniform unless said otherwise).
 struct ScenarioSpec {
@@ -25,6 +34,11 @@ struct ScenarioSpec {
   // identification result sets it from its own uncertainties.
   double torque_constant_rel_std = 0.03;
   double resistance_rel_std = 0.03;
+  // Per joint (empty: none): an identified joint draws α and β jointly, a bivariate normal
+  // with these relative deviations and correlation, each coordinate kept within ±3σ
+  // (resampled), and takes k_t = β/α, R = β/α² (as scales of its nominal k_t and R) instead of
+  // the independent draws above; nullopt: that joint draws independently.
+  std::vector<std::optional<MotorConstantSpread>> identified_spread;
   double latency_min_s = 0.002, latency_max_s = 0.004;
   double position_noise_rad = 0.0005;
 
@@ -62,6 +76,8 @@ struct Scenario {
 };
 
 // `count` scenarios from `seed` (a training set and a held-out set use different seeds).
+// `spec.identified_spread` is empty or has one entry per joint (std::invalid_argument
+// otherwise).
 std::vector<Scenario> draw_scenarios(const ScenarioSpec& spec, int n_joints, int count,
                                      std::uint64_t seed);
 
