@@ -5,10 +5,12 @@
 #      and each joint of the synthetic cool3 data set (fit the multi-sine, validate on steps);
 #   2. the plant open loop (cool3 multi-sine, pendulum1 steps);
 #   3. tune cool3's controllers on perturbed scenarios (tune/batches/cool3.yaml) and export
-#      the gain files (checked with `smc gains check`);
+#      the gain files (checked with `smc gains check`); then ABNFTSMC on cool3 as stage 1
+#      identified it (OUT/cool3-identified.yaml, tune/batches/cool3-identified.yaml);
 #   4. every controller on a held-out scenario (not one it was tuned on), tuned gains where
 #      there are some;
-#   5. the tuned ABNFTSMC gains deployed over Protocol 2.0 to a virtual bus;
+#   5. the tuned ABNFTSMC gains deployed over Protocol 2.0 to a virtual bus, and the gains
+#      tuned on the identified arm to a virtual bus of that arm;
 #   6. OUT/report/index.html (static, gnuplot plots): `smc report OUT`.
 #
 #   scripts/main-job.sh [--quick] [--batch FILE] [--out DIR] [--skip-install]
@@ -70,6 +72,18 @@ step "2/6 the plant open loop"
 step "3/6 tune ($batch)"
 "$smc" tune --batch "$batch" --out "$out/tune" --json "$out/tune.json"
 for f in "$out"/tune/*.gains.yaml; do "$smc" gains check "$f"; done
+step "3/6 tune ABNFTSMC on cool3 as identified (tune/batches/cool3-identified.yaml)"
+# The identified arm's robot file: cool3's, each joint naming its identification of stage 1
+# (paths relative to the robot file), the URDF the shipped one.
+sed -e "s|^urdf: .*|urdf: $PWD/plant/robots/cool3.urdf|" \
+  -e "s|^  \([a-z_]*\): {servo: \(.*\)}\$|  \1: {servo: \2, identification: identify-cool3-\1/identification.yaml}|" \
+  plant/robots/cool3.yaml > "$out/cool3-identified.yaml"
+[ "$(grep -c 'identification: identify-cool3-' "$out/cool3-identified.yaml")" = 3 ] ||
+  { echo "main job: $out/cool3-identified.yaml does not name the 3 identifications" >&2; exit 1; }
+"$smc" tune --batch tune/batches/cool3-identified.yaml --robot "$out/cool3-identified.yaml" \
+  --out "$out/tune-identified" --json "$out/tune-identified.json"
+identified_gains="$out/tune-identified/cool3-identified-abnftsmc.gains.yaml"
+"$smc" gains check "$identified_gains"
 
 step "4/6 every controller on a held-out scenario"
 # Not one of the tuning scenarios: its own seed, frequencies, payload and latency.
@@ -89,7 +103,8 @@ rm -f "$out/virtual-bus"
 "$smc" virtual-bus --robot cool3 --link "$out/virtual-bus" --duration 30 --baud 1000000 \
   --return-delay-us 0 > "$out/virtual-bus.log" &
 bus=$!
-trap 'kill $bus 2>/dev/null || true' EXIT
+bus2=""
+trap 'kill $bus $bus2 2>/dev/null || true' EXIT
 for _ in $(seq 1 100); do [ -e "$out/virtual-bus" ] && break; sleep 0.05; done
 # A safe stop (exit 3: a servo missed its replies while the machine was busy, say) is what the
 # runtime is for: the summary and the report say why; any other failure ends the main job.
@@ -103,6 +118,23 @@ elif [ "$rc" != 0 ]; then
 fi
 kill "$bus" 2>/dev/null || true
 wait "$bus" 2>/dev/null || true
+# The gains tuned on the identified arm, on a virtual bus that simulates that arm.
+rm -f "$out/virtual-bus-identified"
+"$smc" virtual-bus --robot "$out/cool3-identified.yaml" --link "$out/virtual-bus-identified" \
+  --duration 30 --baud 1000000 --return-delay-us 0 > "$out/virtual-bus-identified.log" &
+bus2=$!
+for _ in $(seq 1 100); do [ -e "$out/virtual-bus-identified" ] && break; sleep 0.05; done
+rc=0
+"$smc" deploy --gains "$identified_gains" --port "$out/virtual-bus-identified" --duration 3 \
+  --timeout-budget 25 --out "$out/deploy-identified" --json "$out/deploy-identified.json" || rc=$?
+if [ "$rc" = 3 ]; then
+  echo "main job: the identified arm's deployment stopped safely before the end" \
+    "(see $out/deploy-identified.json)" >&2
+elif [ "$rc" != 0 ]; then
+  exit "$rc"
+fi
+kill "$bus2" 2>/dev/null || true
+wait "$bus2" 2>/dev/null || true
 
 step "6/6 the report"
 "$smc" report "$out"

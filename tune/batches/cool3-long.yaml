@@ -22,7 +22,7 @@ jobs:
       friction_scale: [0.7, 1.3]
       latency_s: [0.002, 0.004]
       position_noise_rad: 0.0005
-      torque_constant_rel_std: 0.03   # an identification file sets these from its uncertainty
+      torque_constant_rel_std: 0.03   # independent; an identified joint draws k_t/R, k_t²/R jointly
       resistance_rel_std: 0.03
     ood: &ood                         # outside every training range, another trajectory class
       count: 8
