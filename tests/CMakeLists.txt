@@ -174,6 +174,14 @@ add_test(NAME cli.tune_fed_by_identification
          COMMAND sh -c "$<TARGET_FILE:smc> tune --batch ${_out}/batch-with-identification.yaml --out ${_out}/tune-fed --quiet && grep -c 'identification_hash\\|logs_hash' ${_out}/tune-fed/fed.gains.yaml")
 set_tests_properties(cli.tune_fed_by_identification PROPERTIES
   FIXTURES_REQUIRED identification_synthetic PASS_REGULAR_EXPRESSION "^2")
+# The cool3 shoulder's identification feeds a robot file, its tuning and the gain file check.
+set_tests_properties(cli.identify_cool3_shoulder PROPERTIES FIXTURES_SETUP identification_cool3)
+add_test(NAME tune.identified_chain
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/identified_chain.sh $<TARGET_FILE:smc>
+                 ${PROJECT_SOURCE_DIR} ${_out}/identify-cool3/identification.yaml
+                 ${_out}/identified-chain)
+set_tests_properties(tune.identified_chain PROPERTIES FIXTURES_REQUIRED identification_cool3
+  PASS_REGULAR_EXPRESSION "identified chain: ok")
 add_test(NAME cli.virtual_bus_runs COMMAND smc virtual-bus --robot cool3 --link ${_out}/vbus --duration 0.3)
 set_tests_properties(cli.virtual_bus_runs PROPERTIES PASS_REGULAR_EXPRESSION "3 servos \\(IDs 1 2 3\\)")
 add_test(NAME deploy.cli_against_virtual_bus
