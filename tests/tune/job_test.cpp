@@ -42,6 +42,21 @@ TEST(JobFingerprint, KnownAnswerForTheQuickBatch) {
   EXPECT_EQ(job_fingerprint(jobs[0]), "2f1710651c");
 }
 
+// The shipped gain files name the checkpoints of the shipped batch; a robot without
+// identifications adds nothing to the fingerprint prepare_job gives the checkpoint.
+TEST(JobFingerprint, TheShippedGainFilesStillNameTheirBatchesFingerprints) {
+  const std::string batch = std::string(SMC_SOURCE_DIR) + "/tune/batches/cool3.yaml";
+  const auto jobs = load_batch(batch);
+  ASSERT_EQ(jobs.size(), 6u);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const control::GainFile shipped = control::load_gain_file(
+        std::string(SMC_SOURCE_DIR) + "/tune/gains/" + jobs[i].name + ".gains.yaml");
+    EXPECT_EQ(job_fingerprint(jobs[i]), shipped.provenance.at("batch_fingerprint")) << jobs[i].name;
+    EXPECT_EQ(prepare_job(jobs[i], i, batch, 1).fingerprint, job_fingerprint(jobs[i]))
+        << jobs[i].name;
+  }
+}
+
 TEST(JobFingerprint, ChangesWithWhatDeterminesTheEvaluations) {
   const auto jobs = load_batch(std::string(SMC_SOURCE_DIR) + "/tune/batches/quick.yaml");
   TuneJob other = jobs[0];
