@@ -38,7 +38,11 @@ struct IdentifyArgs {
 
 identify::FitLog load(const std::string& path, const IdentifyArgs& a,
                       const std::optional<plant::RobotDescription>& robot) {
-  const plant::ServoLog log = identify::resample(identify::read_log(path), a.resample_s);
+  const plant::ServoLog raw = identify::read_log(path);
+  const std::string note = identify::describe_resampling(raw, a.resample_s);
+  if (!note.empty() && !a.quiet)
+    std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
+  const plant::ServoLog log = identify::resample(raw, a.resample_s);
   if (robot) return identify::make_arm_fit_log(log, path, a.joint, *robot);
   return identify::make_fit_log(log, path, a.joint);
 }

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -12,10 +13,45 @@
 
 namespace smc::identify {
 namespace {
+
+// The servos whose position loop the firmware model follows (SPEC §3: the Dynamixel X series'
+// P loop on whole ticks, duty = kp e / (D_kp 885)), as model-name prefixes; "generic" is a
+// robot file's servo without a model name (the same loop).
+constexpr const char* kSupportedServos[] = {"xl330",  "xc330", "xl430", "xc430", "2xl430",
+                                            "2xc430", "xm430", "xm540", "xh430", "xh540",
+                                            "xw430",  "xw540", "xd430", "xd540", "generic"};
+
+// A log that names its servo (the JSON `motor`, or the recorder's `servo.<joint>`: "XM430-W350
+// id=2") must name one of those: another maker's servo (a Feetech STS3250's position loop and
+// gain units differ) would be fitted as if it were an X-series servo.
+void check_supported_servo(const plant::ServoLog& log, const std::string& source,
+                           const std::string& joint) {
+  std::string key = "motor";
+  auto it = log.metadata.find(key);
+  if (it == log.metadata.end()) {
+    key = "servo." + joint;
+    it = log.metadata.find(key);
+  }
+  if (it == log.metadata.end()) return;
+  std::string name = it->second.substr(0, it->second.find(' '));
+  for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (const char* prefix : kSupportedServos) {
+    if (name.rfind(prefix, 0) == 0) return;
+  }
+  std::string list;
+  for (const char* prefix : kSupportedServos)
+    list += std::string(list.empty() ? "" : ", ") + prefix;
+  throw InputError(source, key,
+                   fmt::format("'{}' has no firmware model here (supported servos: {}); "
+                               "its position loop and gain units are not the ones this "
+                               "identification simulates",
+                               it->second, list));
+}
 // What every load needs: uniform samples, goals, positions, supply (column, or `default_vin`
 // if > 0, or metadata vin_v), torque enable, the firmware gain.
 FitLog fit_log_common(const plant::ServoLog& log, const std::string& source,
                       const std::string& joint, double default_vin) {
+  check_supported_servo(log, source, joint);
   check_identifiable(log, source, {joint}, 0.01);
   const size_t j = static_cast<size_t>(
       std::find(log.joint_names.begin(), log.joint_names.end(), joint) - log.joint_names.begin());

@@ -172,6 +172,25 @@ ServoLog read_log(const std::string& path) {
   return read_log_csv(path);
 }
 
+std::string describe_resampling(const ServoLog& in, double period_s) {
+  if (in.time_s.size() < 2) return "";
+  double lo = 1e300, hi = 0.0;
+  for (size_t k = 1; k < in.time_s.size(); ++k) {
+    const double d = in.time_s[k] - in.time_s[k - 1];
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+  }
+  if (std::abs(lo - period_s) <= 1e-3 * period_s && std::abs(hi - period_s) <= 1e-3 * period_s)
+    return "";
+  const double span = in.time_s.back() - in.time_s.front();
+  const auto out = static_cast<size_t>(std::floor(span / period_s + 1e-9)) + 1;
+  return fmt::format(
+      "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {} every {:g} ms by linear "
+      "interpolation",
+      in.time_s.size(), 1e3 * lo, 1e3 * hi, 1e3 * span / static_cast<double>(in.time_s.size() - 1),
+      out, 1e3 * period_s);
+}
+
 ServoLog resample(const ServoLog& in, double period_s) {
   if (!(period_s > 0.0)) throw std::invalid_argument("resample: period must be > 0");
   ServoLog out;

@@ -32,10 +32,35 @@ TEST(PendulumJson, ImportsRawAndProcessedLogs) {
   EXPECT_GT(off, 100u);  // the torque-off segment is kept and marked
   const ServoLog raw = import_pendulum_json(dataset("raw", "2026-01-15_10h28m17"));
   EXPECT_EQ(raw.size(), 1510u);
+  EXPECT_EQ(describe_resampling(p, 0.005), "");  // already every 5 ms
+  const std::string note = describe_resampling(raw, 0.005);
+  EXPECT_NE(note.find("1510 samples"), std::string::npos) << note;
+  EXPECT_NE(note.find("every 5 ms by linear interpolation"), std::string::npos) << note;
   const ServoLog even = resample(raw, 0.005);
   for (size_t k = 1; k < even.size(); ++k)
     EXPECT_NEAR(even.time_s[k] - even.time_s[k - 1], 0.005, 1e-9);
   EXPECT_NO_THROW(make_fit_log(even, "raw", "pendulum"));
+}
+
+TEST(PendulumJson, AServoWithoutAFirmwareModelIsRefused) {
+  ServoLog log = resample(import_pendulum_json(dataset("processed", "2026-01-15_10h28m17")), 0.005);
+  EXPECT_NO_THROW(make_fit_log(log, "xl330", "pendulum"));  // "motor": "xl330"
+  log.metadata["motor"] = "sts3250";
+  try {
+    make_fit_log(log, "feetech.json", "pendulum");
+    FAIL() << "an STS3250 log was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("feetech.json: motor: 'sts3250' has no firmware model"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("xm430"), std::string::npos) << e.what();
+  }
+  // The recorder's servo.<joint> metadata: an X-series model passes, another maker's does not.
+  log.metadata.erase("motor");
+  log.metadata["servo.pendulum"] = "XM430-W350 id=2";
+  EXPECT_NO_THROW(make_fit_log(log, "rec.csv", "pendulum"));
+  log.metadata["servo.pendulum"] = "SCS0009 id=2";
+  EXPECT_THROW(make_fit_log(log, "rec.csv", "pendulum"), InputError);
 }
 
 class BadLogs : public ::testing::Test {

@@ -29,6 +29,11 @@ ServoLog read_log(const std::string& path);
 // Linear interpolation onto t0, t0 + dt, ... (torque_enable: the previous sample's value).
 ServoLog resample(const ServoLog& log, double period_s);
 
+// What resample(log, period_s) does to this log, for a note to the user: "" when the log is
+// already sampled every period_s, else e.g. "1510 samples 0.1-9.6 ms apart (mean 4.0 ms)
+// resampled to 1201 every 5 ms by linear interpolation".
+std::string describe_resampling(const ServoLog& log, double period_s);
+
 // The common checks of a log about to be fitted: at least `min_samples`, the named joints
 // present, excitation (the goal must move by more than `min_excitation_rad`). Throws
 // smc::InputError naming the log.
