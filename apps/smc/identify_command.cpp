@@ -31,7 +31,7 @@ struct IdentifyArgs {
   bool robust = false;                            // --robust: --loss huber
   std::vector<std::string> losses = {"squares"};  // losses to try
   double coverage = 0.99;
-  std::vector<double> segments_s = {0.0};  // segment lengths to try (0: whole logs)
+  std::vector<double> segments_s = {0.0, 1.0};  // segment lengths to try (0: whole logs)
   std::string out = "identify-out", json;
   bool quiet = false;
 };

@@ -129,7 +129,7 @@ kill_series compare - cmp/abnftsmc.csv cmp/abnftsmc.png cmp/kinematic.csv cmp.js
   "$smc" compare --robot cool3 --duration 3 --out-dir cmp --json cmp.json
 kill_series identify - id/identification.yaml id/2026-01-15_10h28m10.fit.csv \
   id/2026-01-15_10h28m10.png id.json -- \
-  "$smc" identify --model all --logs "$xl/2026-01-15_10h28m10.json" \
+  "$smc" identify --model coulomb-viscous,transfer-function --segment 0 --logs "$xl/2026-01-15_10h28m10.json" \
   "$xl/2026-01-15_10h28m42.json" --holdout "$xl/2026-01-15_10h29m14.json" --out id --json id.json
 kill_series tune tune tune/quick.gains.yaml tune/quick.convergence.png tune.json -- \
   "$smc" tune --batch "$src/tune/batches/quick.yaml" --out tune --json tune.json
