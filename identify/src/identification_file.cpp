@@ -1,5 +1,6 @@
 #include "smc/identify/identification_file.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -200,6 +201,7 @@ std::string format_identification_file(const IdentificationFile& f) {
     } else {
       y << YAML::Key << "at_bound" << YAML::Value << e.at_bound;
     }
+    if (e.cv_stddev > 0.0) y << YAML::Key << "cv_stddev" << YAML::Value << e.cv_stddev;
     y << YAML::Key << "unit" << YAML::Value << e.unit << YAML::EndMap;
   }
   y << YAML::EndMap;
@@ -275,12 +277,14 @@ std::string format_identification_text(const IdentificationFile& f) {
   appendf(out, "  deviations: covariance scaled by %.3g for correlated residuals\n",
           f.covariance_inflation);
   for (const Estimate& e : f.parameters) {
+    const std::string cv =
+        e.cv_stddev > 0.0 ? fmt::format("  (± {:.3g} across CV folds)", e.cv_stddev) : "";
     if (e.at_bound.empty()) {
-      appendf(out, "  %-26s %12.5g ± %-10.3g %s\n", e.name.c_str(), e.value, e.stddev,
-              e.unit.c_str());
+      appendf(out, "  %-26s %12.5g ± %-10.3g %s%s\n", e.name.c_str(), e.value, e.stddev,
+              e.unit.c_str(), cv.c_str());
     } else {
-      appendf(out, "  %-26s %12.5g   %-10s %s\n", e.name.c_str(), e.value,
-              ("at " + e.at_bound + " bound").c_str(), e.unit.c_str());
+      appendf(out, "  %-26s %12.5g   %-10s %s%s\n", e.name.c_str(), e.value,
+              ("at " + e.at_bound + " bound").c_str(), e.unit.c_str(), cv.c_str());
     }
   }
   appendf(out, "  %-40s %10s %10s %8s\n", "log", "MAE", "RMS", "role");
@@ -367,6 +371,10 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
       if (!p["value"]) r.fail(p, field, "missing value");
       e.value = r.number(p["value"], field + ".value");
       if (e.at_bound.empty()) e.stddev = r.number(p["stddev"], field + ".stddev");
+      if (const YAML::Node cs = p["cv_stddev"]) {
+        e.cv_stddev = r.number(cs, field + ".cv_stddev");
+        if (!(e.cv_stddev >= 0.0)) r.fail(cs, field + ".cv_stddev", "expected >= 0");
+      }
       if (!(e.stddev >= 0.0)) r.fail(p["stddev"], field + ".stddev", "expected >= 0");
       if (const YAML::Node u = p["unit"]) e.unit = r.text(u, field + ".unit");
       f.parameters.push_back(e);

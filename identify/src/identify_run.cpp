@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "smc/identify/model_selection.h"
@@ -61,6 +62,20 @@ IdentifyRunResult run_identification(const std::vector<FitLog>& train,
   r.chosen = select_model(keys);
   // Everything is chosen: the held-out logs are scored now, once, with the kept fit.
   IdentifyCandidate& best = r.candidates[r.chosen];
+  // The jackknife over the folds: each fold's fit is the fit without that fold's logs.
+  const size_t groups = best.cv.folds.size();
+  if (groups >= 2) {
+    for (Estimate& e : best.fit.parameters) {
+      std::vector<double> v;
+      for (const CvFold& f : best.cv.folds) v.push_back(f.fit.parameter(e.name).value);
+      double mean = 0.0;
+      for (const double x : v) mean += x;
+      mean /= static_cast<double>(groups);
+      double ss = 0.0;
+      for (const double x : v) ss += (x - mean) * (x - mean);
+      e.cv_stddev = std::sqrt(static_cast<double>(groups - 1) / static_cast<double>(groups) * ss);
+    }
+  }
   r.band = calibrate_band(train, plan, best.cv, best.options);
   best.fit.model_error_rad = r.band.model_error_rad;
   best.fit.model_error_growth_per_rad = r.band.model_error_growth_per_rad;

@@ -31,6 +31,7 @@ nlohmann::json parameters_json(const std::vector<Estimate>& parameters) {
     } else {
       j[e.name] = {{"value", e.value}, {"at_bound", e.at_bound}, {"unit", e.unit}};
     }
+    if (e.cv_stddev > 0.0) j[e.name]["cv_stddev"] = e.cv_stddev;
   }
   return j;
 }
@@ -39,7 +40,8 @@ std::vector<Estimate> parameters_from_json(const nlohmann::json& j) {
   std::vector<Estimate> out;
   for (const auto& [name, p] : j.items()) {
     out.push_back({name, p.value("unit", std::string()), p.at("value").get<double>(),
-                   p.value("stddev", 0.0), p.value("at_bound", std::string())});
+                   p.value("stddev", 0.0), p.value("at_bound", std::string()),
+                   p.value("cv_stddev", 0.0)});
   }
   return out;
 }

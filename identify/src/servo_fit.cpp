@@ -220,8 +220,12 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
     }
   }
   for (size_t i = 0; i < specs.size(); ++i) {
-    Estimate e{std::string(specs[i].reported_name), std::string(specs[i].reported_unit), value[i],
-               stddev[i], at_bound[i]};
+    Estimate e{std::string(specs[i].reported_name),
+               std::string(specs[i].reported_unit),
+               value[i],
+               stddev[i],
+               at_bound[i],
+               0.0};
     if (!e.at_bound.empty()) e.stddev = 0.0;
     r.parameters.push_back(e);
   }

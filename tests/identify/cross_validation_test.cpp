@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "smc/identify/identify_run.h"
 #include "synthetic_logs.h"
 
@@ -72,6 +74,15 @@ TEST(CrossValidation, TheHeldOutLogsDoNotChangeTheChoice) {
   EXPECT_EQ(without.selected_by, "cv_mae_rad");
   EXPECT_EQ(with.chosen, without.chosen);
   EXPECT_EQ(with.candidates[0].cv.mae_rad, without.candidates[0].cv.mae_rad);
+  // The jackknife over two folds is half the distance between the two fold fits.
+  const IdentifyCandidate& c = with.candidates[with.chosen];
+  ASSERT_EQ(c.cv.folds.size(), 2u);
+  for (const char* name : {"torque_constant_nm_per_a", "coulomb_nm"}) {
+    const double a = c.cv.folds[0].fit.parameter(name).value;
+    const double b = c.cv.folds[1].fit.parameter(name).value;
+    EXPECT_NEAR(c.fit.parameter(name).cv_stddev, 0.5 * std::abs(a - b), 1e-12) << name;
+    EXPECT_GT(c.fit.parameter(name).cv_stddev, 0.0) << name;
+  }
   // Only the chosen candidate is scored on the held-out logs.
   for (size_t i = 0; i < with.candidates.size(); ++i)
     EXPECT_EQ(with.candidates[i].fit.holdout.size(), i == with.chosen ? 1u : 0u);

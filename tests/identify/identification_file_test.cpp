@@ -18,12 +18,13 @@ ServoFitResult physical_result() {
   r.model = ServoModelKind::kLoadDependent;
   for (const ParameterSpec& s : parameter_specs(r.model)) {
     r.parameters.push_back({std::string(s.reported_name), std::string(s.reported_unit),
-                            0.5 * (s.lower + s.upper) + 1e-3, 0.01 * s.upper, ""});
+                            0.5 * (s.lower + s.upper) + 1e-3, 0.01 * s.upper, "", 0.0});
   }
   // A parameter on its bound: written and read back without a deviation.
   r.parameters.back().value = 0.0;
   r.parameters.back().stddev = 0.0;
   r.parameters.back().at_bound = "lower";
+  r.parameters.front().cv_stddev = 0.0125;
   r.torque_per_volt_back_emf_correlation = 0.58331338602882477;
   r.cost = 6.3733003361472278;
   r.iterations = 32;
@@ -75,8 +76,8 @@ TEST(IdentificationFile, TransferFunctionHasNoDerivedBlockAndRoundTrips) {
   ServoFitResult r;
   r.model = ServoModelKind::kTransferFunction;
   for (const ParameterSpec& s : parameter_specs(r.model)) {
-    r.parameters.push_back(
-        {std::string(s.reported_name), std::string(s.reported_unit), s.initial, 0.1 * s.upper, ""});
+    r.parameters.push_back({std::string(s.reported_name), std::string(s.reported_unit), s.initial,
+                            0.1 * s.upper, "", 0.0});
   }
   r.train = {{"x.csv", 0.1, 0.2, 0.3}};
   const IdentificationFile f =

@@ -18,7 +18,7 @@ ServoFitResult result(ServoModelKind kind, double train_mae, double holdout_mae)
   r.model = kind;
   for (const ParameterSpec& s : parameter_specs(kind)) {
     r.parameters.push_back({std::string(s.reported_name), std::string(s.reported_unit), s.initial,
-                            0.1 * s.initial, ""});
+                            0.1 * s.initial, "", 0.0});
   }
   r.train = {{"a.csv", train_mae, 0.0, 0.9}};
   if (holdout_mae > 0.0) r.holdout = {{"b.csv", holdout_mae, 0.0, 0.8}};

@@ -42,7 +42,7 @@ TEST(ParameterSpecs, ReportedEstimatesMapBackToTheFittedParameters) {
     if (s.reported_name == "coulomb_nm") v = tc;
     if (s.reported_name == "static_nm") v = ts;
     r.parameters.push_back(
-        {std::string(s.reported_name), std::string(s.reported_unit), v, 0.0, ""});
+        {std::string(s.reported_name), std::string(s.reported_unit), v, 0.0, "", 0.0});
   }
   const std::vector<double> p = fitted_parameters(r);
   EXPECT_NEAR(p[0], kt / res, 1e-15);

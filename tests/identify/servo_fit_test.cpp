@@ -212,7 +212,7 @@ FitLog transfer_function_log(const std::vector<double>& truth, std::uint64_t see
   model.model = ServoModelKind::kTransferFunction;
   const char* names[] = {"omega_n", "zeta", "dc_gain", "delay", "bias"};
   for (size_t i = 0; i < truth.size(); ++i)
-    model.parameters.push_back({names[i], "", truth[i], 0.0, ""});
+    model.parameters.push_back({names[i], "", truth[i], 0.0, "", 0.0});
   std::vector<double> q = simulate_fit(model, log, ServoFitOptions{});
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, noise);

@@ -63,7 +63,7 @@ class IdentifiedRobot : public ::testing::Test {
     f.model = identify::ServoModelKind::kStribeck;
     f.joint = "shoulder";
     auto p = [&](const char* name, double value, const char* unit) {
-      f.parameters.push_back({name, unit, value, 0.01 * value, ""});
+      f.parameters.push_back({name, unit, value, 0.01 * value, "", 0.0});
     };
     p("torque_constant_nm_per_a", kt, "N·m/A");
     p("resistance_ohm", r, "Ω");

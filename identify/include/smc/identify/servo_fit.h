@@ -93,6 +93,11 @@ struct Estimate {
   // "lower" or "upper": the fit stopped on that bound (the value is the bound, not an
   // estimate the data pins down); empty otherwise.
   std::string at_bound;
+  // The delete-a-fold jackknife over the cross-validation folds (run_identification): how far
+  // the value moves when one gain (or log) is left out, sqrt((G−1)/G Σ (θ_g − θ̄)²) over the G
+  // fold fits; 0 without folds. Larger than `stddev` where the model errs differently at
+  // different gains.
+  double cv_stddev = 0.0;
   bool operator==(const Estimate&) const = default;
 };
 
