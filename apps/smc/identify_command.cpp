@@ -117,8 +117,11 @@ int run_identify(const IdentifyArgs& a) {
       std::fprintf(stderr, "identify: %s: %zu fold fits, then all %zu logs ...\n",
                    c.label().c_str(), plan.folds.size(), train.size());
     } else {
-      std::printf("  %-40s train MAE %5.1f mrad, CV MAE %5.1f mrad, fit %.2f s\n",
-                  c.label().c_str(), 1e3 * r->train_mae_rad, 1e3 * c.cv.mae_rad, r->fit_time_s);
+      const std::string cv = c.cv.available()
+                                 ? fmt::format("CV MAE {:5.1f} mrad", 1e3 * c.cv.mae_rad)
+                                 : std::string("no CV (one log)");
+      std::printf("  %-40s train MAE %5.1f mrad, %s, fit %.2f s\n", c.label().c_str(),
+                  1e3 * r->train_mae_rad, cv.c_str(), r->fit_time_s);
     }
   };
   const identify::IdentifyRunResult result =

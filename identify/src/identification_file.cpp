@@ -270,10 +270,12 @@ std::string format_identification_file(const IdentificationFile& f) {
 
 std::string format_identification_text(const IdentificationFile& f) {
   std::string out;
-  appendf(out,
-          "identify: %s model, train MAE %.1f mrad, CV MAE %.1f mrad (%s), holdout MAE %.1f mrad\n",
-          model_name(f.model), 1e3 * f.train_mae_rad, 1e3 * f.cv_mae_rad, f.cv_scheme.c_str(),
-          1e3 * f.holdout_mae_rad);
+  const std::string cv_text =
+      f.cv_scheme == "none"
+          ? std::string("no cross-validation (one training log)")
+          : fmt::format("CV MAE {:.1f} mrad ({})", 1e3 * f.cv_mae_rad, f.cv_scheme);
+  appendf(out, "identify: %s model, train MAE %.1f mrad, %s, holdout MAE %.1f mrad\n",
+          model_name(f.model), 1e3 * f.train_mae_rad, cv_text.c_str(), 1e3 * f.holdout_mae_rad);
   appendf(out, "  deviations: covariance scaled by %.3g for correlated residuals\n",
           f.covariance_inflation);
   for (const Estimate& e : f.parameters) {
