@@ -32,21 +32,27 @@ std::optional<identify::IdentifySummary> parse_identification(const fs::path& pa
 // ------------------------------------------------------------------ tables
 
 std::string summary_tables(const identify::IdentifySummary& s) {
-  const std::string& chosen = s.chosen.model;
+  const std::string& chosen = s.chosen.label.empty() ? s.chosen.model : s.chosen.label;
+  const bool cv = s.chosen.cv_scheme != "none";
   std::string h = fmt::format(
-      "<p>Chosen model: <b>{}</b> (lowest held-out mean absolute error when held-out logs are "
-      "given, else training). Logs hash {}.</p>\n",
-      escape_html(chosen), escape_html(s.logs_hash));
+      "<p>Chosen: <b>{}</b> ({}). The held-out logs are scored once, with the chosen fit "
+      "only. Logs hash {}.</p>\n",
+      escape_html(chosen),
+      cv ? "lowest " + escape_html(s.chosen.cv_scheme) + " cross-validated MAE on the training logs"
+         : std::string("lowest training MAE: a single training log, no cross-validation"),
+      escape_html(s.logs_hash));
   if (!s.models.empty()) {
     std::vector<std::vector<std::string>> rows;
     for (const identify::ModelFitSummary& m : s.models) {
-      rows.push_back(
-          {m.model == chosen ? "<b>" + escape_html(m.model) + "</b>" : escape_html(m.model),
-           fixed(1e3 * m.train_mae_rad, 2), fixed(1e3 * m.holdout_mae_rad, 2), sig(m.cost),
-           fmt::format("{}", m.iterations), fixed(m.fit_time_s, 2)});
+      const std::string name = m.label.empty() ? m.model : m.label;
+      rows.push_back({name == chosen ? "<b>" + escape_html(name) + "</b>" : escape_html(name),
+                      fixed(1e3 * m.train_mae_rad, 2),
+                      m.cv_scheme != "none" ? fixed(1e3 * m.cv_mae_rad, 2) : "–",
+                      m.scored_holdout ? fixed(1e3 * m.holdout_mae_rad, 2) : "–", sig(m.cost),
+                      fmt::format("{}", m.iterations), fixed(m.fit_time_s, 2)});
     }
-    h += html_table({"model", "train MAE [mrad]", "held-out MAE [mrad]", "cost ½Σr² [rad²]",
-                     "iterations", "fit time [s]"},
+    h += html_table({"candidate", "train MAE [mrad]", "CV MAE [mrad]", "held-out MAE [mrad]",
+                     "cost ½Σr² [rad²]", "iterations", "fit time [s]"},
                     rows);
   }
   if (!s.chosen.parameters.empty()) {
@@ -61,7 +67,7 @@ std::string summary_tables(const identify::IdentifySummary& s) {
                       p.value != 0.0 ? fixed(100.0 * p.stddev / std::abs(p.value), 1) : "–"});
     }
     h += "<p>Parameters of the chosen model, ± one standard deviation (Ceres covariance "
-         "scaled by the residual variance):</p>\n";
+         "scaled by the residual variance and by the residuals' correlation time):</p>\n";
     h += html_table({"parameter", "value", "± σ", "unit", "σ / |value| [%]"}, rows);
   }
   std::vector<std::vector<std::string>> derived;
