@@ -119,13 +119,15 @@ void rollout_physical(const T* p, const T& q0, const FitLog& log, const ServoFit
       // Load-dependent variants: the gearbox's dry friction grows with the torque it
       // transmits (ratio μ, another ratio when the load back-drives the motor, τ_m v < 0), with
       // a static excess of the same Stribeck shape as the joint's own.
-      using std::exp;
-      const T x = v / p[kStribeckV];
-      const T mu = (o.model == ServoModelKind::kLoadAsymmetric && tau_motor * v < T(0.0))
-                       ? p[kBackDrivenLoadFriction]
-                       : p[kLoadFriction];
-      const T dry = plant::dry_friction_nm<T>(friction, v) +
-                    (mu + p[kLoadStaticExcess] * exp(-x * x)) * motor_abs;
+      T mu = (o.model == ServoModelKind::kLoadAsymmetric && tau_motor * v < T(0.0))
+                 ? p[kBackDrivenLoadFriction]
+                 : p[kLoadFriction];
+      if (o.model == ServoModelKind::kLoadStiction) {  // the other models hold it at 0
+        using std::exp;
+        const T x = v / p[kStribeckV];
+        mu += p[kLoadStaticExcess] * exp(-x * x);
+      }
+      const T dry = plant::dry_friction_nm<T>(friction, v) + mu * motor_abs;
       const T impulse = plant::dry_friction_impulse<T>(v_free, inv_j, dry * dt);
       v = v_free + impulse * inv_j;
       q = q + dt * v;
