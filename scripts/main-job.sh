@@ -14,11 +14,11 @@
 #   6. OUT/report/index.html (static, gnuplot plots): `smc report OUT`.
 #
 #   scripts/main-job.sh [--quick] [--batch FILE] [--out DIR] [--skip-install]
-#     --quick         a small tuning batch (tune/batches/quick.yaml), for CI: about a minute
+#     --quick         a small tuning batch (tune/batches/quick.yaml), for CI: about 90 s
 #     --batch FILE    another tuning batch (tune/batches/cool3-long.yaml: 4x the budget)
 #     --out DIR       results (default out/)
 # Environment (the same, for scripts): SMC_QUICK=1, SMC_OUT=DIR, SMC_SKIP_INSTALL=1.
-# Default settings take about 3 minutes after the build on a 2-core machine.
+# Default settings take about 5.5 minutes after the build on a 2-core machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${SMC_OUT:-out}"
