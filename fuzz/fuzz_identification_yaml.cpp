@@ -24,13 +24,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   SMC_FUZZ_CHECK(smc::identify::parse_identification_file(text, path) == parsed);
   smc::tune::ScenarioSpec spec;
   try {
-    smc::tune::apply_identification(path, spec);
+    smc::tune::apply_identification(path, spec, 3);
   } catch (const std::exception& e) {
     return smc::fuzz::refused(e);
   }
   // Relative standard deviations, capped at 0.29 (docs/formats.md).
   for (const double s : {spec.torque_constant_rel_std, spec.resistance_rel_std}) {
     SMC_FUZZ_CHECK(s >= 0.0 && s <= 0.29);
+  }
+  // Every joint gets the identified α–β model, deviations capped at 0.29, |ρ| ≤ 1.
+  SMC_FUZZ_CHECK(spec.identified_spread.size() == 3);
+  for (const auto& j : spec.identified_spread) {
+    SMC_FUZZ_CHECK(j.has_value());
+    SMC_FUZZ_CHECK(j->torque_per_volt_rel_std >= 0.0 && j->torque_per_volt_rel_std <= 0.29);
+    SMC_FUZZ_CHECK(j->back_emf_damping_rel_std >= 0.0 && j->back_emf_damping_rel_std <= 0.29);
+    SMC_FUZZ_CHECK(std::abs(j->correlation) <= 1.0);
   }
   return 0;
 }
