@@ -17,7 +17,8 @@ function(smc_add_test name)
 endfunction()
 
 smc_add_test(common_tests SOURCES common/csv_test.cpp common/atomic_file_test.cpp
-             DEPS smc::common)
+             common/io_guard_test.cpp common/strict_parse_test.cpp
+             DEPS smc::common yaml-cpp nlohmann_json::nlohmann_json)
 smc_add_test(plant_tests
   SOURCES plant/dynamics_test.cpp plant/bullet_agreement_test.cpp plant/servo_model_test.cpp
           plant/robot_description_test.cpp plant/trajectory_test.cpp plant/plant_test.cpp
@@ -26,6 +27,7 @@ smc_add_test(control_tests
   SOURCES control/abnftsmc_test.cpp control/converter_test.cpp control/closed_loop_test.cpp
           control/fault_injection_test.cpp control/run_summary_test.cpp
           control/control_loop_test.cpp control/controller_registry_test.cpp
+          control/gain_screen_test.cpp
   DEPS smc::control)
 
 smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_test.cpp

@@ -46,7 +46,6 @@ bool is_bus_link(const std::filesystem::path& link) {
 int run_bus(const BusArgs& a) {
   const plant::RobotDescription robot = plant::load_robot(a.robot);
   dxl::VirtualBusOptions options = a.faults;
-  check_output_file("--json", a.json);
   if (!dxl::xseries::baud_index_of(options.baud)) {
     throw InputError("--baud", "",
                      fmt::format("{}, expected an X-series Baud Rate: 9600, 57600, 115200, "
@@ -183,10 +182,10 @@ Runner add_bus_command(CLI::App& app) {
                   "Emulate a USB adapter's latency timer: replies reach the client in chunks at "
                   "most every S [s] (FTDI default 0.016; 0: off)")
       ->capture_default_str();
-  sub->add_option("--json", args->json,
+  output_file(sub->add_option("--json", args->json,
                   "Write the bus's counters at exit (atomically): packets by instruction, errors "
                   "by kind, refused goal writes by joint, replies dropped/corrupted, baud "
-                  "mismatches");
+                  "mismatches"), args->json);
   return [args] { return run_bus(*args); };
 }
 

@@ -54,7 +54,6 @@ int run_calibrate_command(const CalibrateArgs& a) {
     throw InputError("--robot", "", "'" + a.robot + "' is not a file (expected a robot YAML)");
   }
   if (a.out.empty()) throw InputError("--out", "", "no output file");
-  check_output_file("--out", a.out);
   const std::string text = read_file(a.robot);
   const plant::RobotDescription robot = plant::load_robot_file(a.robot);
   // The rewritten file keeps its `urdf:` line, which must find the same URDF from OUT.
@@ -159,7 +158,7 @@ Runner add_calibrate_command(CLI::App& app) {
   sub->add_option("--baud", args->baud, "Baud rate")->capture_default_str();
   sub->add_option("--robot", args->robot, "Robot YAML file to calibrate (not a preset)")
       ->required();
-  sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)")->required();
+  output_file(sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)"), args->out, "--robot")->required();
   sub->add_flag("--yes", args->yes,
                 "Do not ask for Enter before switching torque off (needed when stdin is not a "
                 "terminal)");

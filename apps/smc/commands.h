@@ -9,6 +9,7 @@
 
 #include "smc/common/error.h"
 #include "smc/control/gains_file.h"
+#include "io_options.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::app {
@@ -25,18 +26,6 @@ Runner add_deploy_command(CLI::App& app);
 Runner add_record_command(CLI::App& app);
 Runner add_calibrate_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
-
-// Output paths checked before a command computes or writes anything: `path` (named by
-// `option`, e.g. "--json") must not be an existing directory. Empty paths are not checked.
-inline void check_output_file(const std::string& option, const std::string& path) {
-  if (!path.empty() && std::filesystem::is_directory(path))
-    throw InputError(option, "", path + " is a directory, expected a file name");
-}
-// ... and an output directory must not be an existing file.
-inline void check_output_dir(const std::string& option, const std::string& path) {
-  if (!path.empty() && std::filesystem::exists(path) && !std::filesystem::is_directory(path))
-    throw InputError(option, "", path + " exists and is not a directory");
-}
 
 // The robot a gain file is used on: `robot_option` (--robot) if given, else the file's
 // provenance.robot (an unknown one is refused naming the file and that line).

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "smc/control/gain_screen.h"
 #include "scenario.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
@@ -37,6 +38,7 @@ struct DeployArgs {
   }();
   bool realtime = false;
   deploy::RealtimeRequest rt;
+  bool ignore_screen = false;
 };
 
 // Runs the runtime or the recorder and turns its failures into what the user sees: exit 3
@@ -85,8 +87,24 @@ int run_deploy_command(const DeployArgs& a) {
   }
   o.validate();
   if (a.realtime) a.rt.validate();
-  check_output_dir("--out", a.out);
-  check_output_file("--json", a.json);
+  {
+    // In-range gains can still be unstable together: screened on the nominal model first.
+    const control::GainScreenLimits limits;
+    const control::GainScreen screen = control::screen_gains(gains, robot, limits);
+    std::printf("deploy: closed-loop screen: %s\n", screen.describe(limits).c_str());
+    if (!screen.passed) {
+      std::string why;
+      for (const std::string& w : screen.failures) why += (why.empty() ? "" : "; ") + w;
+      if (!a.ignore_screen) {
+        throw InputError(a.gains, "gains",
+                         "fails the closed-loop screen on " + robot.name + "'s nominal model: " +
+                             why + " (nothing was moved; `smc gains check` shows the figures; "
+                             "--ignore-screen deploys it anyway)");
+      }
+      std::fprintf(stderr, "smc: warning: %s fails the closed-loop screen (%s): deployed "
+                           "anyway (--ignore-screen)\n", a.gains.c_str(), why.c_str());
+    }
+  }
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
   std::printf("deploy: %s (%s) on %s via %s at %d bps\n", a.gains.c_str(), gains.controller.c_str(),
@@ -125,7 +143,6 @@ struct RecordArgs {
 int run_record_command(const RecordArgs& a) {
   const plant::RobotDescription robot = plant::load_robot(a.robot);
   a.options.validate();
-  check_output_file("--out", a.out);
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
   deploy::RecordSummary rec;
@@ -166,7 +183,7 @@ Runner add_record_command(CLI::App& app) {
   sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
   sub->add_option("--sample-period", args->options.sample_period_s, "Read/write period [s]")
       ->capture_default_str();
-  sub->add_option("--out", args->out, "Output log (CSV)")->capture_default_str();
+  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)->capture_default_str();
   return [args] { return run_record_command(*args); };
 }
 
@@ -198,11 +215,14 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_option("--watchdog", args->options.watchdog_20ms, "Bus watchdog [×20 ms], 0 = off")
       ->capture_default_str();
   sub->add_option("--on-stop", args->on_stop, "hold | torque-off")->capture_default_str();
+  sub->add_flag("--ignore-screen", args->ignore_screen,
+                "Deploy a gain file even if it fails the closed-loop screen of `smc gains "
+                "check` (saturated PWM, goals swinging, large error on the nominal model)");
   sub->add_flag("--fast-sync-read", args->options.fast_sync_read,
                 "Read the servos with Fast Sync Read (0x8A): one reply for all, shorter on the "
                 "line; needs firmware that has it (docs/deploy.md)");
-  sub->add_option("--out", args->out, "Output directory")->capture_default_str();
-  sub->add_option("--json", args->json, "Also write a JSON summary to this file");
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   return [args] { return run_deploy_command(*args); };
 }
 

@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/control/gain_screen.h"
 #include "smc/control/gains_file.h"
 
 namespace smc::app {
@@ -13,6 +14,7 @@ namespace {
 struct GainsArgs {
   std::string file;
   std::string robot;
+  bool no_screen = false;
 };
 
 int run_gains_check(const GainsArgs& a) {
@@ -34,12 +36,28 @@ int run_gains_check(const GainsArgs& a) {
       "gains check: %s is valid: %s for %s (%zu joints), control period %.4g s, checksum OK\n",
       a.file.c_str(), f.controller.c_str(), robot.name.c_str(), robot.arm.joints.size(),
       f.control_period_s);
+  if (a.no_screen) return 0;
+  const control::GainScreenLimits limits;
+  const control::GainScreen screen = control::screen_gains(f, robot, limits);
+  std::printf("gains check: closed-loop screen on %s's nominal model, %.0f s multi-sine: %s\n",
+              robot.name.c_str(), limits.duration_s, screen.describe(limits).c_str());
+  if (!screen.passed) {
+    std::string why;
+    for (const std::string& w : screen.failures) why += (why.empty() ? "" : "; ") + w;
+    throw InputError(a.file, "gains",
+                     "fails the closed-loop screen: " + why +
+                         " (every gain is within its range, but together they are not stable "
+                         "on this robot; `smc deploy` refuses the file)");
+  }
   return 0;
 }
 
 int run_gains_stamp(const GainsArgs& a) {
   const std::string stamped = control::restamp_gain_file(read_file(a.file));
-  control::parse_gain_file(stamped, a.file);  // still a valid gain file
+  // Only a file that would then pass `gains check` (but its screen) is stamped: every field,
+  // its range and SPEC §4's constraints against the robot.
+  const control::GainFile f = control::parse_gain_file(stamped, a.file);
+  control::check_gain_file(f, gain_file_robot(f, a.robot));
   write_file_atomic(a.file, stamped);
   std::printf("gains stamp: %s: checksum %s\n", a.file.c_str(),
               control::gain_file_checksum(stamped).c_str());
@@ -53,12 +71,19 @@ Runner add_gains_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("gains", "Check or re-stamp a gain file");
   sub->require_subcommand(1);
   CLI::App* check = sub->add_subcommand(
-      "check", "Validate every field, the checksum and SPEC §4's constraints against the robot");
+      "check",
+      "Validate every field, the checksum and SPEC §4's constraints against the robot, then "
+      "screen the gains in closed loop on the robot's nominal model");
   check->add_option("file", args->file, "Gain file")->required();
   check->add_option("--robot", args->robot, "Robot (default: the file's provenance.robot)");
+  check->add_flag("--no-screen", args->no_screen,
+                  "Skip the closed-loop screen (a 5 s run on the robot's nominal model that "
+                  "fails gains that saturate the PWM or swing the goal)");
   CLI::App* stamp = sub->add_subcommand(
       "stamp", "Recompute the checksum of a deliberately hand-edited gain file");
-  stamp->add_option("file", args->file, "Gain file")->required();
+  output_file(stamp->add_option("file", args->file, "Gain file"), args->file, "file")->required();
+  stamp->add_option("--robot", args->robot,
+                    "Robot to validate against (default: the file's provenance.robot)");
   return
       [args, check] { return check->parsed() ? run_gains_check(*args) : run_gains_stamp(*args); };
 }

@@ -6,11 +6,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "commands.h"
 #include "smc/common/atomic_file.h"
+#include "smc/common/io_guard.h"
 #include "smc/identify/fit_trace.h"
 #include "smc/identify/identify_run.h"
 #include "smc/identify/identify_summary.h"
@@ -39,10 +42,10 @@ struct IdentifyArgs {
 identify::FitLog load(const std::string& path, const IdentifyArgs& a,
                       const std::optional<plant::RobotDescription>& robot) {
   const plant::ServoLog raw = identify::read_log(path);
+  const plant::ServoLog log = identify::resample(raw, a.resample_s, path);
   const std::string note = identify::describe_resampling(raw, a.resample_s);
   if (!note.empty() && !a.quiet)
     std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
-  const plant::ServoLog log = identify::resample(raw, a.resample_s);
   if (robot) return identify::make_arm_fit_log(log, path, a.joint, *robot);
   return identify::make_fit_log(log, path, a.joint);
 }
@@ -61,6 +64,28 @@ void write_fit(const identify::FitLog& log, const identify::ServoFitResult& fit,
       error.rfind("gnuplot not found", 0) != 0) {
     std::fprintf(stderr, "smc identify: %s: %s\n", png.c_str(), error.c_str());
   }
+}
+
+// One plot name per log: the file's stem, or where two logs share one (kp100/log.csv,
+// kp200/log.csv) the parent folder and the stem ("kp100-log"), else a number appended.
+std::vector<std::string> unique_stems(const std::vector<std::string>& paths) {
+  namespace fs = std::filesystem;
+  std::map<std::string, int> count;
+  for (const auto& p : paths) ++count[fs::path(p).stem().string()];
+  std::vector<std::string> out;
+  std::set<std::string> used;
+  for (const auto& p : paths) {
+    const fs::path path(p);
+    std::string s = path.stem().string();
+    if (count[s] > 1) {
+      const std::string parent = fs::absolute(path).parent_path().filename().string();
+      if (!parent.empty()) s = parent + "-" + s;
+    }
+    const std::string base = s;
+    for (int n = 2; !used.insert(s).second; ++n) s = fmt::format("{}-{}", base, n);
+    out.push_back(s);
+  }
+  return out;
 }
 
 int run_identify(const IdentifyArgs& a) {
@@ -91,6 +116,13 @@ int run_identify(const IdentifyArgs& a) {
     run.models = identify::candidate_models(a.model);
   } catch (const std::invalid_argument& e) {
     throw InputError("--model", "", e.what());
+  }
+  {
+    // A log both trained on and held out would make the held-out score a training score.
+    std::vector<InputPath> logs;
+    for (const auto& p : a.logs) logs.push_back({"--logs", p});
+    for (const auto& p : a.holdout) logs.push_back({"--holdout", p});
+    check_distinct_inputs(logs);
   }
   std::optional<plant::RobotDescription> robot;
   if (!a.robot.empty()) robot = plant::load_robot(a.robot);
@@ -142,13 +174,18 @@ int run_identify(const IdentifyArgs& a) {
                                         result.band.cv_coverage, result.band_holdout_coverage};
   }
   identify::write_identification_file((fs::path(a.out) / "identification.yaml").string(), file);
+  std::vector<const identify::FitLog*> fitted;
   for (const auto* set : {&train, &holdout}) {
-    for (const identify::FitLog& l : *set) {
-      const std::string stem = fs::path(l.name).stem().string();
-      write_fit(l, best, result.best_options(), (fs::path(a.out) / stem).string(),
-                fmt::format("{} (kp {}): measured vs {} model", stem, l.kp,
-                            identify::model_name(best.model)));
-    }
+    for (const identify::FitLog& l : *set) fitted.push_back(&l);
+  }
+  std::vector<std::string> names;
+  for (const identify::FitLog* l : fitted) names.push_back(l->name);
+  const std::vector<std::string> stems = unique_stems(names);
+  for (size_t i = 0; i < fitted.size(); ++i) {
+    const identify::FitLog& l = *fitted[i];
+    write_fit(l, best, result.best_options(), (fs::path(a.out) / stems[i]).string(),
+              fmt::format("{} (kp {}): measured vs {} model", stems[i], l.kp,
+                          identify::model_name(best.model)));
   }
   if (!a.json.empty()) {
     const nlohmann::json summary = identify::make_identify_summary(result, file, a.out);
@@ -204,8 +241,8 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--coverage", args->coverage, "Share of samples the friction bound (2) covers")
       ->capture_default_str();
-  sub->add_option("--out", args->out, "Output directory")->capture_default_str();
-  sub->add_option("--json", args->json, "Also write a JSON summary to this file");
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_identify(*args); };
 }

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "commands.h"
+#include "io_options.h"
 #include "smc/common/error.h"
 
 int main(int argc, char** argv) {
@@ -40,7 +41,9 @@ int main(int argc, char** argv) {
   }
   try {
     for (auto& [sub, run] : runners) {
-      if (sub->parsed()) return run();
+      if (!sub->parsed()) continue;
+      smc::app::check_command_io(*sub);  // outputs cannot destroy inputs, devices, each other
+      return run();
     }
   } catch (const smc::InputError& e) {
     std::fprintf(stderr, "smc: error: %s\n", e.what());

@@ -25,6 +25,7 @@
 #include "smc/plant/log.h"
 #include "smc/plant/recorder.h"
 #include "smc/report/plot.h"
+#include "smc/control/control_period.h"
 
 namespace smc::app {
 namespace {
@@ -52,13 +53,12 @@ struct SimulateArgs {
 // ---------------------------------------------------------------- open loop
 
 int run_open_loop(const SimulateArgs& a) {
-  if (!(a.sample_period_s > 0.0 && a.sample_period_s <= 1.0)) {
+  // At most 10 kHz: the firmware runs at 1 kHz, faster rows only cost memory.
+  if (!(a.sample_period_s >= 1e-4 && a.sample_period_s <= 1.0)) {
     throw InputError("--sample-period", "",
-                     fmt::format("{} s, expected 0 < period <= 1 s", a.sample_period_s));
+                     fmt::format("{} s, expected 0.0001 <= period <= 1 s", a.sample_period_s));
   }
   const SimulationSetup sc = build_setup(a.scenario, 1.0);
-  check_output_file("--out", a.out);
-  check_output_file("--json", a.json);
   const plant::RobotDescription& robot = sc.actual;
   const plant::PlantModel model(robot, sc.plant);
   const auto wall0 = std::chrono::steady_clock::now();
@@ -126,9 +126,9 @@ LoopSetup loop_setup(const std::string& controller, const std::string& gains_fil
   LoopSetup s;
   s.control_period_s = control_period_s;
   std::optional<double> lookahead;
-  if (gains_file.empty() && !(control_period_s > 0.0 && control_period_s <= 0.1)) {
-    throw InputError("--control-period", "",
-                     fmt::format("{} s, expected 0 < period <= 0.1 s", control_period_s));
+  if (const std::string p = control::control_period_problem(control_period_s);
+      gains_file.empty() && !p.empty()) {
+    throw InputError("--control-period", "", p);
   }
   if (converter == "static") {
     s.converter = control::ConverterKind::kStatic;
@@ -236,9 +236,6 @@ int run_closed_loop_command(const SimulateArgs& a) {
                 loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s, sc.nominal),
                 "--controller " + a.controller);
   const LoopSetup& setup = loop.setup;
-  check_output_file("--out", a.out);
-  check_output_file("--json", a.json);
-  check_output_file("--plot", a.plot);
   const plant::PlantModel model(sc.actual, sc.plant);
   const auto wall0 = std::chrono::steady_clock::now();
   const control::ClosedLoopResult r = run_loop(loop, sc, model);
@@ -318,8 +315,6 @@ int run_compare(const CompareArgs& a) {
                                          a.converter, a.control_period_s, sc.nominal),
                               "--controllers " + name));
   }
-  check_output_dir("--out-dir", a.out_dir);
-  check_output_file("--json", a.json);
   std::printf("compare: %s (payload x%.2f), %s, %.2f s, control period %.1f ms, %s converter\n",
               sc.nominal.source.c_str(), a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
               a.scenario.path.trajectory.c_str(), sc.trajectory->duration_s(),
@@ -371,14 +366,14 @@ Runner add_simulate_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")
       ->capture_default_str();
-  sub->add_option("--plot", args->plot, "Closed loop: write a PNG plot here (needs gnuplot)");
+  output_file(sub->add_option("--plot", args->plot, "Closed loop: write a PNG plot here (needs gnuplot)"), args->plot);
   sub->add_option("--sample-period", args->sample_period_s,
                   "Open loop: host read/write period, one log row each [s]")
       ->capture_default_str();
   sub->add_option("--torque-off", args->torque_off,
                   "Open loop: torque off during START:END [s] (repeatable; the arm falls freely)");
-  sub->add_option("--out", args->out, "Output log (CSV)")->capture_default_str();
-  sub->add_option("--json", args->json, "Also write a JSON summary to this file");
+  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] {
     return args->controller.empty() ? run_open_loop(*args) : run_closed_loop_command(*args);
@@ -399,8 +394,8 @@ Runner add_compare_command(CLI::App& app) {
   sub->add_option("--converter", args->converter, "static | dynamic")->capture_default_str();
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")
       ->capture_default_str();
-  sub->add_option("--json", args->json, "Write all metrics as JSON");
-  sub->add_option("--out-dir", args->out_dir, "Write each controller's log and plot here");
+  output_file(sub->add_option("--json", args->json, "Write all metrics as JSON"), args->json);
+  output_dir(sub->add_option("--out-dir", args->out_dir, "Write each controller's log and plot here"), args->out_dir);
   return [args] { return run_compare(*args); };
 }
 

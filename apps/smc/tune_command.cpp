@@ -65,8 +65,6 @@ int run_tune(const TuneArgs& a) {
   // Every job checked before the first runs, so that a bad job writes nothing; each is built
   // again when it runs (holding all jobs' simulated arms at once would cost memory).
   for (size_t i = 0; i < jobs.size(); ++i) tune::prepare_job(jobs[i], i, a.batch, a.threads);
-  check_output_dir("--out", a.out);
-  check_output_file("--json", a.json);
   const auto t0 = std::chrono::steady_clock::now();
   const bool tty = !a.quiet && ::isatty(STDERR_FILENO);
   tune::BatchSummary summary;
@@ -124,8 +122,8 @@ Runner add_tune_command(CLI::App& app) {
       "(SPEC §6). Writes per job OUT/<job>.gains.yaml, a convergence plot and a checkpoint; a "
       "killed run restarted with the same batch and --out resumes from the checkpoint.");
   sub->add_option("--batch", args->batch, "Batch file (YAML, schema smc-batch/1)")->required();
-  sub->add_option("--out", args->out, "Output directory")->capture_default_str();
-  sub->add_option("--json", args->json, "Also write a JSON summary to this file");
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   sub->add_option("--threads", args->threads, "Threads evaluating scenarios in parallel")
       ->capture_default_str();
   sub->add_option("--robot", args->robot,

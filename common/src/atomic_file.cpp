@@ -1,5 +1,6 @@
 #include "smc/common/atomic_file.h"
 
+#include <fmt/format.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -7,16 +8,18 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "smc/common/error.h"
+#include "smc/common/io_guard.h"
 
 namespace smc {
 
-void write_file_atomic(const std::string& path, std::string_view contents) {
+void write_file_atomic(const std::string& requested, std::string_view contents) {
   namespace fs = std::filesystem;
+  // A symlink is written through (its target replaced, the link kept); a device, a FIFO, a
+  // socket or a directory is refused rather than swapped for a regular file by the rename.
+  const std::string path = resolve_output_file(requested);
   const fs::path target(path);
   if (target.has_parent_path()) {
     std::error_code ec;
@@ -56,13 +59,45 @@ void write_file_atomic(const std::string& path, std::string_view contents) {
   }
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", std::string("cannot open file: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path, "", "read failed");
-  return ss.str();
+std::string read_file(const std::string& path, size_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path, "", std::string("cannot open file: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st{};
+  if (::fstat(fd, &st) != 0) {
+    throw InputError(path, "", std::string("cannot stat: ") + std::strerror(errno));
+  }
+  if (S_ISDIR(st.st_mode)) throw InputError(path, "", "is a directory, not a file");
+  if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode)) {
+    throw InputError(path, "",
+                     "is a device, not a file (an input is a regular file, a pipe or a FIFO)");
+  }
+  const auto too_big = [&](const std::string& size) {
+    return InputError(path, "",
+                      fmt::format("{} bytes: larger than the {} bytes an input file may have "
+                                  "(smc::kMaxInputFileBytes)",
+                                  size, max_bytes));
+  };
+  if (S_ISREG(st.st_mode) && static_cast<unsigned long long>(st.st_size) > max_bytes) {
+    throw too_big(std::to_string(st.st_size));
+  }
+  std::string out;
+  if (S_ISREG(st.st_mode)) out.reserve(static_cast<size_t>(st.st_size));
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path, "", std::string("read failed: ") + std::strerror(errno));
+    }
+    if (n == 0) break;
+    if (out.size() + static_cast<size_t>(n) > max_bytes) throw too_big("more than " + std::to_string(max_bytes));
+    out.append(buf, static_cast<size_t>(n));
+  }
+  return out;
 }
 
 }  // namespace smc

@@ -4,7 +4,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <map>
 #include <sstream>
+#include <string_view>
 
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
@@ -28,21 +30,58 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+// A cell as a message quotes it: at most 40 characters.
+std::string quoted(const std::string& c) {
+  return c.size() <= 40 ? "'" + c + "'"
+                        : fmt::format("'{}...' ({} characters)", c.substr(0, 40), c.size());
+}
+
+// A column name as a message's field: at most 40 characters.
+std::string field_name(const std::string& c) {
+  return c.size() <= 40 ? c : c.substr(0, 40) + "...";
+}
+
+// Why a line does not split as the header does, when the cause is a common one.
+std::string separator_hint(const std::string& line) {
+  if (line.find(';') != std::string::npos) {
+    return ": the line holds ';' (semicolon-separated, decimal commas?): the toolkit reads "
+           "comma-separated values with decimal points";
+  }
+  if (line.find('\t') != std::string::npos) {
+    return ": the line holds tabs (tab-separated?): the toolkit reads comma-separated values";
+  }
+  return "";
+}
+
 }  // namespace
 
 int CsvTable::column_index(const std::string& name) const {
+  if (!column_lookup.empty()) {
+    const auto it = column_lookup.find(name);
+    return it == column_lookup.end() ? -1 : it->second;
+  }
   for (size_t i = 0; i < columns.size(); ++i) {
     if (columns[i] == name) return static_cast<int>(i);
   }
   return -1;
 }
 
-CsvTable parse_csv(const std::string& text, const std::string& source) {
+CsvTable parse_csv(const std::string& input, const std::string& source) {
+  std::string_view text(input);
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte-order mark
+  // A CR followed by anything but LF: lines ended by CR alone (classic Mac).
+  for (size_t cr = text.find('\r'); cr != std::string_view::npos; cr = text.find('\r', cr + 1)) {
+    if (cr + 1 < text.size() && text[cr + 1] != '\n') {
+      throw InputError(source, 1, "",
+                       "CR-only line endings (classic Mac): convert the file to LF or CRLF");
+    }
+  }
   CsvTable table;
-  std::istringstream in(text);
+  std::istringstream in{std::string(text)};
   std::string line;
   int line_no = 0;
   bool have_header = false;
+  std::map<std::string, int> metadata_lines;
   while (std::getline(in, line)) {
     ++line_no;
     const std::string t = trim(line);
@@ -51,20 +90,30 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
       if (have_header) continue;  // comments after the header carry no metadata
       const auto colon = t.find(':');
       if (colon != std::string::npos) {
-        table.metadata[trim(t.substr(1, colon - 1))] = trim(t.substr(colon + 1));
+        const std::string key = trim(t.substr(1, colon - 1));
+        const auto [it, inserted] = metadata_lines.emplace(key, line_no);
+        if (!inserted) {
+          throw InputError(source, line_no, "# " + key,
+                           fmt::format("duplicate metadata key (first given on line {}): give "
+                                       "each key once",
+                                       it->second));
+        }
+        table.metadata[key] = trim(t.substr(colon + 1));
       }
       continue;
     }
     if (!have_header) {
       table.columns = split(t);
+      if (table.columns.size() == 1) {
+        const std::string hint = separator_hint(t);
+        if (!hint.empty()) throw InputError(source, line_no, "", "one column in the header" + hint);
+      }
       for (size_t j = 0; j < table.columns.size(); ++j) {
         if (table.columns[j].empty()) {
           throw InputError(source, line_no, fmt::format("column {}", j + 1), "empty column name");
         }
-        for (size_t k = 0; k < j; ++k) {
-          if (table.columns[k] == table.columns[j]) {
-            throw InputError(source, line_no, table.columns[j], "duplicate column name");
-          }
+        if (!table.column_lookup.emplace(table.columns[j], static_cast<int>(j)).second) {
+          throw InputError(source, line_no, field_name(table.columns[j]), "duplicate column name");
         }
       }
       have_header = true;
@@ -73,8 +122,8 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
     const auto cells = split(t);
     if (cells.size() != table.columns.size()) {
       throw InputError(source, line_no, "",
-                       fmt::format("{} fields, expected {} (as in the header)", cells.size(),
-                                   table.columns.size()));
+                       fmt::format("{} fields, expected {} (as in the header){}", cells.size(),
+                                   table.columns.size(), separator_hint(t)));
     }
     std::vector<double> row(cells.size());
     for (size_t j = 0; j < cells.size(); ++j) {
@@ -82,10 +131,12 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), v);
       if (c.empty() || ec != std::errc() || ptr != c.data() + c.size()) {
-        throw InputError(source, line_no, table.columns[j], fmt::format("'{}' is not a number", c));
+        throw InputError(source, line_no, field_name(table.columns[j]),
+                         fmt::format("{} is not a number{}", quoted(c), separator_hint(c)));
       }
       if (!std::isfinite(v)) {
-        throw InputError(source, line_no, table.columns[j], fmt::format("'{}' is not finite", c));
+        throw InputError(source, line_no, field_name(table.columns[j]),
+                         fmt::format("{} is not finite", quoted(c)));
       }
       row[j] = v;
     }

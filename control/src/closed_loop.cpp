@@ -1,4 +1,5 @@
 #include "smc/control/closed_loop.h"
+#include "smc/control/control_period.h"
 
 #include <fmt/format.h>
 
@@ -9,9 +10,8 @@
 namespace smc::control {
 
 void ClosedLoopOptions::validate() const {
-  if (!(control_period_s > 0.0 && control_period_s <= 0.1)) {
-    throw std::invalid_argument(
-        fmt::format("control_period_s = {}, expected 0 < period <= 0.1 s", control_period_s));
+  if (const std::string p = control_period_problem(control_period_s); !p.empty()) {
+    throw std::invalid_argument("control_period_s = " + p);
   }
   if (!(settle_s >= 0.0 && settle_s <= 60.0)) {
     throw std::invalid_argument(fmt::format("settle_s = {}, expected 0..60 s", settle_s));

@@ -1,4 +1,5 @@
 #include "smc/control/control_loop.h"
+#include "smc/control/control_period.h"
 
 #include <fmt/format.h>
 
@@ -25,9 +26,8 @@ ControlLoop::ControlLoop(const plant::ArmModel& arm, Controller& controller,
     throw std::invalid_argument(
         fmt::format("control loop: {} joints, expected 1..{}", n_, plant::kMaxJoints));
   }
-  if (!(control_period_s > 0.0 && control_period_s <= 0.1)) {
-    throw std::invalid_argument(
-        fmt::format("control_period_s = {}, expected 0 < period <= 0.1 s", control_period_s));
+  if (const std::string p = control_period_problem(control_period_s); !p.empty()) {
+    throw std::invalid_argument("control_period_s = " + p);
   }
   if (controller_.outputs_torque()) {
     converter_.validate();

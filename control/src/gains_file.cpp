@@ -7,11 +7,13 @@
 #include <cstdint>
 #include <set>
 
+#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
 #include "smc/control/abnftsmc.h"
 #include "smc/control/controller.h"
+#include "smc/control/control_period.h"
 
 namespace smc::control {
 namespace {
@@ -42,12 +44,7 @@ std::string text_of(const YAML::Node& n, const std::string& source, const std::s
 }  // namespace
 
 GainFile parse_gain_file(const std::string& text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_strict(text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML mapping at the top");
   const std::set<std::string> allowed = {"schema", "controller", "control_period_s", "joints",
                                          "gains",  "converter",  "provenance",       "checksum"};
@@ -93,9 +90,8 @@ GainFile parse_gain_file(const std::string& text, const std::string& source) {
   }
   if (root["control_period_s"]) {
     f.control_period_s = number(root["control_period_s"], source, "control_period_s");
-    if (!(f.control_period_s > 0.0 && f.control_period_s <= 0.1)) {
-      throw InputError(source, line_of(root["control_period_s"]), "control_period_s",
-                       fmt::format("{} s, expected 0 < period <= 0.1 s", f.control_period_s));
+    if (const std::string p = control_period_problem(f.control_period_s); !p.empty()) {
+      throw InputError(source, line_of(root["control_period_s"]), "control_period_s", p);
     }
   }
   if (root["joints"]) {

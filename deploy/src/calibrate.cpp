@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "smc/common/strict_yaml.h"
 #include "smc/common/error.h"
 #include "smc/dxl/bus_client.h"
 #include "smc/dxl/control_table.h"
@@ -239,11 +240,7 @@ bool same_tree(const YAML::Node& a, const YAML::Node& b) {
 }
 
 YAML::Node parse(const std::string& text, const std::string& source) {
-  try {
-    return YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  return load_yaml_strict(text, source);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <set>
 
+#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
@@ -328,12 +329,7 @@ IdentificationFile read_identification_file(const std::string& path) {
 }
 
 IdentificationFile parse_identification_file(const std::string& text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_strict(text, source);
   const Reader r{source};
   if (!root.IsMap() || !root["schema"] || !root["schema"].IsScalar() ||
       root["schema"].Scalar() != kIdentificationSchema) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "smc/common/strict_json.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/csv.h"
 #include "smc/common/error.h"
@@ -25,12 +26,52 @@ void check_angle(double v, const std::string& source, int line, const std::strin
   }
 }
 
+// The plausible range of every physical quantity a log's metadata gives (docs/formats.md):
+// what is outside is a typo or another unit, and would only make the fit fail far from here.
+struct Plausible {
+  const char* key;
+  double lo, hi;  // lo < v <= hi (lo <= v where zero_allowed)
+  bool zero_allowed;
+  const char* unit;
+};
+constexpr Plausible kPlausible[] = {
+    {"load_mass_kg", 0.0, 50.0, false, "kg"},
+    {"load_length_m", 0.0, 5.0, false, "m"},
+    {"load_inertia_kg_m2", 0.0, 10.0, true, "kg·m²"},
+    {"vin_v", 0.0, 60.0, false, "V"},
+};
+constexpr double kMaxSpeedRadS = 1000.0;
+
+void check_plausible(const std::string& key, double v, const std::string& source,
+                     const std::string& field) {
+  for (const Plausible& p : kPlausible) {
+    if (key != p.key) continue;
+    const bool ok = (p.zero_allowed ? v >= p.lo : v > p.lo) && v <= p.hi;
+    if (!ok) {
+      throw InputError(source, field,
+                       fmt::format("{} {}, expected {} {} {} value <= {} {}", v, p.unit, p.lo,
+                                   p.unit, p.zero_allowed ? "<=" : "<", p.hi, p.unit));
+    }
+  }
+}
+
+void check_speed(double v, const std::string& source, int line, const std::string& column) {
+  if (std::abs(v) > kMaxSpeedRadS) {
+    throw InputError(source, line, column,
+                     fmt::format("{} rad/s is beyond ±{} rad/s: expected rad/s", v, kMaxSpeedRadS));
+  }
+}
+
 }  // namespace
 
 ServoLog read_log_csv(const std::string& path) {
   const CsvTable table = read_csv_file(path);
   ServoLog log;
   log.metadata = table.metadata;
+  // The physical quantities of the metadata, bounded as soon as they are read.
+  for (const Plausible& p : kPlausible) {
+    if (log.metadata.count(p.key)) metadata_number(log, path, p.key);
+  }
   const int t_col = table.column_index("t");
   if (t_col < 0) throw InputError(path, 1, "t", "missing time column 't' [s]");
   // Joints: every q_cmd.<joint> column.
@@ -71,7 +112,10 @@ ServoLog read_log_csv(const std::string& path) {
       check_angle(row[c.pos], path, line, "q." + name);
       ch.goal_rad.push_back(row[c.goal]);
       ch.position_rad.push_back(row[c.pos]);
-      if (c.vel >= 0) ch.velocity_rad_s.push_back(row[c.vel]);
+      if (c.vel >= 0) {
+        check_speed(row[c.vel], path, line, "dq." + name);
+        ch.velocity_rad_s.push_back(row[c.vel]);
+      }
       if (c.pwm >= 0) {
         if (std::abs(row[c.pwm]) > 1.0 + 1e-9) {
           throw InputError(
@@ -99,12 +143,7 @@ ServoLog read_log_csv(const std::string& path) {
 }
 
 ServoLog import_pendulum_json(const std::string& path, const std::string& joint_name) {
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path, "", std::string("malformed JSON: ") + e.what());
-  }
+  const nlohmann::json doc = parse_json_strict(read_file(path), path);
   auto number = [&](const nlohmann::json& node, const std::string& key, const std::string& where) {
     if (!node.contains(key)) throw InputError(path, where + key, "missing field");
     const auto& v = node[key];
@@ -121,14 +160,19 @@ ServoLog import_pendulum_json(const std::string& path, const std::string& joint_
   log.joint_names = {joint_name};
   log.joints.resize(1);
   log.metadata["source"] = "xl330-pendulum JSON";
-  log.metadata["load_mass_kg"] = fmt::format("{}", number(doc, "mass", ""));
-  log.metadata["load_length_m"] = fmt::format("{}", number(doc, "length", ""));
+  const auto metadata = [&](const char* key, const char* field) {
+    const double v = number(doc, field, "");
+    check_plausible(key, v, path, field);
+    log.metadata[key] = fmt::format("{}", v);
+  };
+  metadata("load_mass_kg", "mass");
+  metadata("load_length_m", "length");
   const double kp = number(doc, "kp", "");
   if (!(kp > 0.0 && kp <= 16383.0)) {
     throw InputError(path, "kp", fmt::format("{}, expected a Position P Gain 0 < kp <= 16383", kp));
   }
   log.metadata["kp." + joint_name] = fmt::format("{}", kp);
-  log.metadata["vin_v"] = fmt::format("{}", number(doc, "vin", ""));
+  metadata("vin_v", "vin");
   if (doc.contains("motor") && doc["motor"].is_string()) log.metadata["motor"] = doc["motor"];
   if (doc.contains("trajectory") && doc["trajectory"].is_string()) {
     log.metadata["trajectory"] = doc["trajectory"];
@@ -150,6 +194,7 @@ ServoLog import_pendulum_json(const std::string& path, const std::string& joint_
     ch.goal_rad.push_back(goal);
     ch.position_rad.push_back(pos);
     ch.velocity_rad_s.push_back(number(e, "speed", where));
+    check_speed(ch.velocity_rad_s.back(), path, 0, where + "speed");
     // The same ranges as the CSV reader's vin.* and torque_enable.* columns.
     const double vin = number(e, "input_volts", where);
     if (!(vin > 0.0 && vin <= 60.0)) {
@@ -183,16 +228,35 @@ std::string describe_resampling(const ServoLog& in, double period_s) {
   if (std::abs(lo - period_s) <= 1e-3 * period_s && std::abs(hi - period_s) <= 1e-3 * period_s)
     return "";
   const double span = in.time_s.back() - in.time_s.front();
-  const auto out = static_cast<size_t>(std::floor(span / period_s + 1e-9)) + 1;
+  const double out = std::floor(span / period_s + 1e-9) + 1.0;
   return fmt::format(
-      "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {} every {:g} ms by linear "
+      "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {:.0f} every {:g} ms by linear "
       "interpolation",
       in.time_s.size(), 1e3 * lo, 1e3 * hi, 1e3 * span / static_cast<double>(in.time_s.size() - 1),
       out, 1e3 * period_s);
 }
 
-ServoLog resample(const ServoLog& in, double period_s) {
+ServoLog resample(const ServoLog& in, double period_s, const std::string& source) {
   if (!(period_s > 0.0)) throw std::invalid_argument("resample: period must be > 0");
+  if (in.time_s.size() >= 2) {
+    const double span = in.time_s.back() - in.time_s.front();
+    const double samples = span / period_s + 1.0;
+    if (!(samples <= kMaxResampledSamples)) {
+      double gap = 0.0, at = 0.0;
+      for (size_t k = 1; k < in.time_s.size(); ++k) {
+        if (in.time_s[k] - in.time_s[k - 1] > gap) {
+          gap = in.time_s[k] - in.time_s[k - 1];
+          at = in.time_s[k - 1];
+        }
+      }
+      throw InputError(
+          source, "t",
+          fmt::format("{} samples over {:.6g} s: {:.0f} samples every {:g} s, more than the {:.0f} "
+                      "a log may have (largest gap {:.6g} s after t = {:.6g} s: timestamps in "
+                      "milliseconds, or a gap in the recording?)",
+                      in.time_s.size(), span, samples, period_s, kMaxResampledSamples, gap, at));
+    }
+  }
   ServoLog out;
   out.metadata = in.metadata;
   out.joint_names = in.joint_names;
@@ -255,7 +319,10 @@ double metadata_number(const ServoLog& log, const std::string& source, const std
     size_t used = 0;
     const double v = std::stod(it->second, &used);
     if (used != it->second.size() || !std::isfinite(v)) throw std::invalid_argument("bad");
+    check_plausible(key, v, source, "# " + key);
     return v;
+  } catch (const InputError&) {
+    throw;
   } catch (const std::exception&) {
     throw InputError(source, "# " + key, "'" + it->second + "' is not a number");
   }

@@ -120,6 +120,16 @@ ServoFitResult fit_servo(const std::vector<FitLog>& train, const std::vector<Fit
   so.function_tolerance = o.function_tolerance;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  // A fit whose residuals turned non-finite (a load or a gain far out of range) stops here: its
+  // covariance would be computed on NaN.
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
+    std::string logs;
+    for (const FitLog& log : train) logs += (logs.empty() ? "" : ", ") + log.name;
+    throw InputError(logs, "",
+                     fmt::format("the {} fit failed ({}): the model's residuals are not finite "
+                                 "on these logs; check their load, gain and supply metadata",
+                                 model_name(o.model), summary.message));
+  }
   std::copy(params, params + n_params, p.begin());
 
   ServoFitResult r;

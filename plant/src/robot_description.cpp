@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 
+#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
@@ -163,6 +164,14 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
           if (uj->type != urdf::Joint::REVOLUTE && uj->type != urdf::Joint::CONTINUOUS) {
             throw InputError(source, line, "joint '" + uj->name + "' type",
                              "only revolute, continuous and fixed joints are supported");
+          }
+          if (uj->mimic) {
+            // Simulated as an independent joint it would move on its own; the coupling is not
+            // modelled.
+            throw InputError(source, line, "joint '" + uj->name + "' mimic",
+                             "mimics joint '" + uj->mimic->joint_name +
+                                 "': <mimic> joints are not supported (drive them with their "
+                                 "own servo, or make them fixed)");
           }
           if (model.dof() >= kMaxJoints) {
             throw InputError(source, line, "joint '" + uj->name + "'",
@@ -432,6 +441,11 @@ IdentifiedServo read_identification(const YamlContext& c, const YAML::Node& node
   } catch (const YAML::Exception& e) {
     refuse(fmt::format("line {}: malformed YAML: {}", e.mark.line + 1, e.msg));
   }
+  try {
+    check_yaml_keys(root, shown);
+  } catch (const InputError& e) {
+    refuse(fmt::format("line {}: {}: duplicate key", e.line(), e.field()));
+  }
   auto at = [](const YAML::Node& n) {
     return n.IsDefined() ? fmt::format("line {}: ", n.Mark().line + 1) : std::string();
   };
@@ -537,12 +551,7 @@ RobotDescription build(
     const std::function<std::pair<std::string, std::string>(const std::string&)>& load_urdf) {
   const YamlContext c{yaml_source};
   const std::filesystem::path dir = std::filesystem::path(yaml_source).parent_path();
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(yaml_source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_strict(yaml_text, yaml_source);
   if (!root.IsMap()) throw InputError(yaml_source, "", "expected a YAML mapping at the top");
   check_keys(c, root, "",
              {"schema", "name", "urdf", "gravity_m_s2", "home_rad", "payload", "servos", "joints"});

@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include "sections.h"
+#include "smc/common/strict_json.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 
@@ -9,12 +10,7 @@ namespace smc::report {
 using nlohmann::json;
 
 json read_json(const std::filesystem::path& p) {
-  const std::string text = read_file(p.string());
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(p.string(), "", fmt::format("not valid JSON ({})", e.what()));
-  }
+  return parse_json_strict(read_file(p.string()), p.string());
 }
 
 double num(const json& j, const char* key, double fallback) {

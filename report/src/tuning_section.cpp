@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "sections.h"
+#include "smc/common/strict_json.h"
 #include "smc/common/error.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
@@ -39,9 +40,9 @@ std::vector<double> checkpoint_costs(const fs::path& path) {
     if (line.empty()) continue;
     json e;
     try {
-      e = json::parse(line);
-    } catch (const json::parse_error&) {
-      throw InputError(path.string(), lineno, "", "not a JSON line");
+      e = parse_json_strict(line, path.string());
+    } catch (const InputError& err) {
+      throw InputError(path.string(), lineno, "", std::string("not a JSON line: ") + err.what());
     }
     cost.push_back(num(e, "cost"));
   }

@@ -161,7 +161,7 @@ TEST(ControllerRegistry, UnknownControllerAndPeriod) {
   EXPECT_EQ(message([] { make_controller("pid", cool3(), {}, 0.002); }), unknown);
   // The period is checked before the name.
   EXPECT_EQ(message([] { make_controller("pid", cool3(), {}, 0.2); }),
-            "control period 0.2 s, expected 0 < period <= 0.1 s");
+            "control period 0.2 s, expected 0.0001 <= period <= 0.1 s");
 }
 
 }  // namespace

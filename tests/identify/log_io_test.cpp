@@ -42,6 +42,30 @@ TEST(PendulumJson, ImportsRawAndProcessedLogs) {
   EXPECT_NO_THROW(make_fit_log(even, "raw", "pendulum"));
 }
 
+TEST(Resample, TheSamplesALogImpliesAreBoundedBeforeAnyIsMade) {
+  ServoLog log;
+  log.joint_names = {"pendulum"};
+  log.joints.resize(1);
+  for (const double t : {0.0, 5.0, 10000.0}) {  // milliseconds read as seconds
+    log.time_s.push_back(t);
+    log.joints[0].goal_rad.push_back(0.0);
+    log.joints[0].position_rad.push_back(0.0);
+  }
+  try {
+    resample(log, 0.005, "ms.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "ms.csv: t: 3 samples over 10000 s: 2000001 samples every 0.005 s, more than the "
+              "2000000 a log may have (largest gap 9995 s after t = 5 s: timestamps in "
+              "milliseconds, or a gap in the recording?)");
+  }
+  log.time_s.back() = 1e300;
+  EXPECT_THROW(resample(log, 0.005, "far.csv"), InputError);
+  log.time_s.back() = 9999.99;  // just under the limit: resampled
+  EXPECT_NEAR(static_cast<double>(resample(log, 0.005).size()), 1999999.0, 2.0);
+}
+
 TEST(PendulumJson, AServoWithoutAFirmwareModelIsRefused) {
   ServoLog log = resample(import_pendulum_json(dataset("processed", "2026-01-15_10h28m17")), 0.005);
   EXPECT_NO_THROW(make_fit_log(log, "xl330", "pendulum"));  // "motor": "xl330"

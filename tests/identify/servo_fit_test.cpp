@@ -12,6 +12,7 @@
 #include <random>
 
 #include "residuals.h"  // identify/src: detail::evaluate_residuals
+#include "smc/common/error.h"
 #include "smc/identify/log_io.h"
 #include "synthetic_logs.h"
 
@@ -45,6 +46,22 @@ TEST(SyntheticPendulum, PhysicalParametersAreRecoveredWithinTwoPercent) {
     EXPECT_NEAR(e.value / value, 1.0, 0.02) << name;
   }
   EXPECT_LT(r.train_mae_rad, 2e-3);
+}
+
+TEST(SyntheticPendulum, AFitWhoseResidualsTurnNonFiniteStopsWithAnErrorNotACovariance) {
+  // A pendulum 1e300 m long (what a log's metadata held, before the readers bounded it): the
+  // rollout's torques overflow, the residuals are NaN from the first evaluation.
+  std::vector<FitLog> logs = synthetic_logs(1, 0.0);
+  for (FitLog& l : logs) l.load_length_m = 1e300;
+  ServoFitOptions o;
+  o.model = ServoModelKind::kStribeck;
+  try {
+    fit_servo(logs, {}, o);
+    FAIL() << "the fit returned";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the stribeck fit failed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("residuals are not finite"), std::string::npos);
+  }
 }
 
 TEST(SyntheticPendulum, ReportedDeviationsMatchTheSpreadOverNoiseSeeds) {

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# `smc gains check` refuses every kind of bad gain file with a precise message.
+# `smc gains check` refuses every kind of bad gain file with a precise message, and `smc gains
+# stamp` refuses to stamp one that is invalid (the same message; the file is left unchanged).
 #   gain_file_refusals.sh SMC BATCH WORKDIR
 set -uo pipefail
 smc="$1"; batch="$2"; work="$3"
@@ -11,7 +12,16 @@ passed=0; failed=0
 expect() {  # expect NAME EXPECTED-MESSAGE SED-EXPRESSION [stamp]
   local f="$work/$1.yaml"
   sed -e "$3" "$good" > "$f"
-  [ "${4:-}" = stamp ] && "$smc" gains stamp "$f" > /dev/null
+  if [ "${4:-}" = stamp ]; then
+    local before; before=$(cksum < "$f")
+    local sout; sout=$("$smc" gains stamp "$f" 2>&1); local src=$?
+    if [ $src -eq 0 ] || ! grep -qF -- "$2" <<< "$sout" || [ "$(cksum < "$f")" != "$before" ]; then
+      failed=$((failed+1)); echo "FAIL $1: gains stamp: rc=$src: $sout"
+    else
+      passed=$((passed+1))
+    fi
+    return  # unstamped, `gains check` stops at the checksum (the case below)
+  fi
   local out; out=$("$smc" gains check "$f" 2>&1); local rc=$?
   if [ $rc -ne 0 ] && grep -qF -- "$2" <<< "$out"; then passed=$((passed+1)); else
     failed=$((failed+1)); echo "FAIL $1: rc=$rc: $out"; fi

@@ -4,6 +4,7 @@
 #include "smc/tune/job.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -126,6 +127,21 @@ TEST(RunJob, ExportsTheTunedGainsWithProvenance) {
   ASSERT_TRUE(f.lookahead_s);
   EXPECT_DOUBLE_EQ(*f.lookahead_s, 0.003);
   EXPECT_DOUBLE_EQ(f.gains.at("tde_delay_s").at(0), 0.003);  // 2 ms + one 1 ms firmware tick
+  // Run again on the same checkpoint (a resumed batch that had finished): every evaluation
+  // comes from the checkpoint and the gain file is left as it was, date included.
+  const std::string before = read_file(s.gains_file);
+  const auto inode = [&] {
+    struct stat st{};
+    ::stat(s.gains_file.c_str(), &st);
+    return st.st_ino;
+  };
+  const auto inode_before = inode();
+  const JobResult again = run_job(jobs[0], prepare_job(jobs[0], 0, batch.string(), 1),
+                                  {.out_dir = out.string(), .tool = "smc test", .progress = {}});
+  EXPECT_EQ(again.tuning.best_gains, r.tuning.best_gains);
+  EXPECT_GT(again.tuning.from_checkpoint, 0);
+  EXPECT_EQ(read_file(s.gains_file), before);
+  EXPECT_EQ(inode(), inode_before);  // not even rewritten with the same bytes
   fs::remove_all(out);
 }
 

@@ -3,6 +3,8 @@
 #include "smc/tune/tuner.h"
 
 #include <gtest/gtest.h>
+#include "smc/common/hash.h"
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -219,23 +221,94 @@ TEST(Evaluator, ParallelEvaluationsEqualTheSerialOneBitForBit) {
   }
 }
 
+int checkpoint_lines(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  int lines = 0;
+  for (std::string l; std::getline(in, l);) ++lines;
+  return lines;
+}
+
 TEST(Tuner, CheckpointReplaysFinishedEvaluations) {
   const auto path = std::filesystem::temp_directory_path() / "smc_tuner_checkpoint.jsonl";
   std::filesystem::remove(path);
   const TuneSummary first = small_run(2, path.string());
-  EXPECT_EQ(
-      first.from_checkpoint, first.evaluations - [&] {
-        std::ifstream in(path);
-        int lines = 0;
-        for (std::string l; std::getline(in, l);) ++lines;
-        return lines;
-      }());
+  // A fresh run takes nothing from the checkpoint (points the optimiser asks for twice are
+  // repeats, not checkpoint hits); the file holds one line per distinct point.
+  EXPECT_EQ(first.from_checkpoint, 0);
+  const int lines = checkpoint_lines(path);
+  EXPECT_LE(lines, first.evaluations);
   // A truncated last line (a kill during the write) is ignored; the rest is replayed.
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
   const TuneSummary second = small_run(2, path.string());
   EXPECT_EQ(second.best_gains, first.best_gains);
   EXPECT_EQ(second.best_cost, first.best_cost);
-  EXPECT_GE(second.from_checkpoint, second.evaluations - 2);
+  EXPECT_EQ(second.from_checkpoint, lines - 1);
+  EXPECT_EQ(checkpoint_lines(path), lines);
+  std::filesystem::remove(path);
+}
+
+TEST(Tuner, ACheckpointLineThatFailsItsCheckIsRefusedNotAdopted) {
+  const auto path = std::filesystem::temp_directory_path() / "smc_tuner_checkpoint_bad.jsonl";
+  std::filesystem::remove(path);
+  small_run(2, path.string());
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(path);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_GE(lines.size(), 3u);
+  auto rewrite = [&](const std::vector<std::string>& ls) {
+    std::ofstream out(path, std::ios::trunc);
+    for (const auto& l : ls) out << l << "\n";
+  };
+  auto refusal = [&]() -> std::string {
+    try {
+      small_run(2, path.string());
+    } catch (const smc::InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // A cost lowered by hand (the check no longer matches): refused, naming the line.
+  std::vector<std::string> edited = lines;
+  const size_t at = edited[1].find("\"cost\":");
+  ASSERT_NE(at, std::string::npos);
+  edited[1].replace(at, 7, "\"cost\":0.0,\"was\":");
+  rewrite(edited);
+  std::string why = refusal();
+  EXPECT_NE(why.find(path.string() + ":2: its integrity check fails"), std::string::npos) << why;
+  // A negative cost with a matching check (someone recomputed it): refused by its value.
+  nlohmann::json j = nlohmann::json::parse(lines[0]);
+  j["cost"] = -1.0;
+  j.erase("check");
+  j["check"] = smc::fnv1a64_label(smc::fnv1a64(j.dump()));
+  edited = lines;
+  edited[0] = j.dump();
+  rewrite(edited);
+  why = refusal();
+  EXPECT_NE(why.find(":1: cost -1 (expected finite and >= 0)"), std::string::npos) << why;
+  // Garbage in the middle (not a kill's cut-short last line): refused.
+  edited = lines;
+  edited[1] = "{\"x\": [1, 2";
+  rewrite(edited);
+  EXPECT_NE(refusal().find(":2: not a checkpoint line"), std::string::npos);
+  // The untouched file is replayed.
+  rewrite(lines);
+  EXPECT_EQ(refusal(), "");
+  std::filesystem::remove(path);
+}
+
+TEST(Tuner, AKillCutShortLineIsDroppedBeforeAppending) {
+  const auto path = std::filesystem::temp_directory_path() / "smc_tuner_checkpoint_cut.jsonl";
+  std::filesystem::remove(path);
+  const TuneSummary first = small_run(2, path.string());
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
+  small_run(2, path.string());
+  // Every line of the file is whole again: a third run reads it without refusing a line and
+  // takes every distinct point from it.
+  const TuneSummary third = small_run(2, path.string());
+  EXPECT_EQ(third.best_cost, first.best_cost);
+  EXPECT_EQ(third.from_checkpoint, checkpoint_lines(path));
   std::filesystem::remove(path);
 }
 

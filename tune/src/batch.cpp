@@ -8,10 +8,12 @@
 #include <filesystem>
 #include <set>
 
+#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/control/controller.h"
 #include "smc/identify/identification_file.h"
+#include "smc/control/control_period.h"
 
 namespace smc::tune {
 namespace {
@@ -68,12 +70,7 @@ struct Reader {
 
 std::vector<TuneJob> load_batch(const std::string& path) {
   const Reader r{path};
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_strict(read_file(path), path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML mapping at the top");
   r.keys(root, "", {"schema", "jobs"});
   if (!root["schema"] || !root["schema"].IsScalar() || root["schema"].Scalar() != "smc-batch/1") {
@@ -99,8 +96,18 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     for (const auto& kv : j) job.lines[kv.first.Scalar()] = r.line(kv.first);
     job.name = r.text(j["name"], w + ".name");
     if (!names.insert(job.name).second) r.fail(j["name"], w + ".name", "duplicate job name");
+    // The name becomes file names (OUT/<name>.gains.yaml, its checkpoint): nothing that would
+    // hide them, split them or make them unreadable.
+    if (job.name.empty()) r.fail(j["name"], w + ".name", "empty");
     if (job.name.find('/') != std::string::npos)
       r.fail(j["name"], w + ".name", "no '/' in a job name");
+    if (job.name.front() == '.' || job.name.front() == '-')
+      r.fail(j["name"], w + ".name", "a job name starts with a letter, a digit or '_'");
+    for (const char ch : job.name) {
+      if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
+        r.fail(j["name"], w + ".name", "a control character (a newline?) in a job name");
+    }
+    if (job.name.size() > 100) r.fail(j["name"], w + ".name", "longer than 100 characters");
     job.robot = r.text(j["robot"], w + ".robot");
     if (job.robot.find('/') != std::string::npos || job.robot.find(".yaml") != std::string::npos) {
       const std::filesystem::path p(job.robot);
@@ -115,9 +122,9 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     }
     if (j["control_period_s"]) {
       job.control_period_s = r.number(j["control_period_s"], w + ".control_period_s");
-      if (!(job.control_period_s > 0.0 && job.control_period_s <= 0.1)) {
-        r.fail(j["control_period_s"], w + ".control_period_s",
-               fmt::format("{} s, expected 0 < period <= 0.1 s", job.control_period_s));
+      if (const std::string p = control::control_period_problem(job.control_period_s);
+          !p.empty()) {
+        r.fail(j["control_period_s"], w + ".control_period_s", p);
       }
     }
     if (j["assumed_latency_s"]) {
@@ -172,6 +179,12 @@ std::vector<TuneJob> load_batch(const std::string& path) {
         sp.resistance_rel_std = r.number(s["resistance_rel_std"], sw + ".resistance_rel_std");
       if (job.train_scenarios < 1)
         r.fail(s["train"], sw + ".train", "at least one training scenario");
+      // Every scenario is drawn and held in memory before the first evaluation.
+      if (job.train_scenarios + job.holdout_scenarios > kMaxScenarios) {
+        r.fail(s["train"], sw + ".train",
+               fmt::format("{} training + {} held-out scenarios: more than the {} a job may have",
+                           job.train_scenarios, job.holdout_scenarios, kMaxScenarios));
+      }
       try {
         sp.validate();
       } catch (const std::invalid_argument& e) {
@@ -185,6 +198,10 @@ std::vector<TuneJob> load_batch(const std::string& path) {
               "segment_s"});
       OodSpec& d = job.ood;
       if (o["count"]) d.count = r.integer(o["count"], ow + ".count");
+      if (d.count > kMaxScenarios) {
+        r.fail(o["count"], ow + ".count",
+               fmt::format("{} scenarios: more than the {} a job may have", d.count, kMaxScenarios));
+      }
       if (o["payload_scale"]) d.payload_scale = r.number(o["payload_scale"], ow + ".payload_scale");
       if (o["latency_s"]) d.latency_s = r.number(o["latency_s"], ow + ".latency_s");
       if (o["friction_scale"])

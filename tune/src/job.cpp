@@ -172,7 +172,24 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
     f.provenance["logs_hash"] = identification.logs_hash;
   }
   const std::string gains_path = (fs::path(options.out_dir) / (job.name + ".gains.yaml")).string();
-  write_file_atomic(gains_path, control::format_gain_file(f));
+  // A resumed job that finished before leaves its gain file as it is: the same gains and
+  // provenance, written on another date, would otherwise look like a new result.
+  bool unchanged = false;
+  if (fs::is_regular_file(gains_path)) {
+    try {
+      const std::string before = read_file(gains_path);
+      const control::GainFile old = control::parse_gain_file(before, gains_path);
+      const auto date = old.provenance.find("date");
+      if (date != old.provenance.end()) {
+        control::GainFile same = f;
+        same.provenance["date"] = date->second;
+        unchanged = control::format_gain_file(same) == before;
+      }
+    } catch (const std::exception&) {
+      // not a gain file of ours any more: replaced below
+    }
+  }
+  if (!unchanged) write_file_atomic(gains_path, control::format_gain_file(f));
 
   JobSummary& j = r.summary;
   j.name = job.name;

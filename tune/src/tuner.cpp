@@ -4,12 +4,21 @@
 #include <algorithm>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <filesystem>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
 #include <stdexcept>
+
+#include <unistd.h>
+
+#include "smc/common/atomic_file.h"
+#include "smc/common/error.h"
+#include "smc/common/hash.h"
+#include "smc/common/strict_json.h"
 
 namespace smc::tune {
 namespace {
@@ -33,21 +42,69 @@ const char* result_name(nlopt::result r) {
   }
 }
 
-// The checkpoint: one JSON object per line, {"x": [...], "cost": c, ...}. A line cut short by a
-// kill is ignored when reading.
+// The checkpoint: one JSON object per line, {"x": [...], "cost": c, ..., "check": "fnv1a64:…"}
+// where `check` hashes the line's other keys (dumped sorted, without it). A last line cut short
+// by a kill (no newline at the end of the file) is ignored when reading; any other line that
+// does not parse, fails its check, or holds a negative or non-finite cost or a non-finite x is
+// refused (smc::InputError naming the file and the line) rather than adopted.
+std::string checkpoint_check(nlohmann::json j) {
+  j.erase("check");
+  return fnv1a64_label(fnv1a64(j.dump()));
+}
+
 class Checkpoint {
  public:
   explicit Checkpoint(const std::string& path) : path_(path) {
     if (path_.empty()) return;
-    std::ifstream in(path_);
-    std::string line;
-    while (std::getline(in, line)) {
-      try {
-        const auto j = nlohmann::json::parse(line);
-        cache_[j.at("x").get<std::vector<double>>()] = j.at("cost").get<double>();
-      } catch (const std::exception&) {
-        // a truncated last line: that evaluation will run again
+    std::string text;
+    if (std::filesystem::exists(path_)) text = read_file(path_);
+    size_t begin = 0;
+    int line_no = 0;
+    while (begin < text.size()) {
+      const size_t end = text.find('\n', begin);
+      ++line_no;
+      if (end == std::string::npos) {
+        // Cut short by a kill: that evaluation runs again, and the partial line goes (else
+        // the next line appended would run on from it).
+        if (::truncate(path_.c_str(), static_cast<off_t>(begin)) != 0) {
+          throw std::runtime_error(path_ + ": cannot drop the checkpoint's partial last line");
+        }
+        break;
       }
+      const std::string line = text.substr(begin, end - begin);
+      begin = end + 1;
+      if (line.empty()) continue;
+      const auto refuse = [&](const std::string& why) {
+        throw InputError(path_, line_no, "",
+                         why + ": the checkpoint is corrupt or was edited; delete it to start "
+                               "the job over");
+      };
+      nlohmann::json j;
+      try {
+        j = parse_json_strict(line, path_);
+      } catch (const InputError& e) {
+        refuse(std::string("not a checkpoint line (") + e.what() + ")");
+      }
+      if (!j.is_object() || !j.contains("check") || !j["check"].is_string() ||
+          j["check"].get<std::string>() != checkpoint_check(j)) {
+        refuse("its integrity check fails");
+      }
+      std::vector<double> x;
+      double cost = 0.0;
+      try {
+        x = j.at("x").get<std::vector<double>>();
+        cost = j.at("cost").get<double>();
+      } catch (const nlohmann::json::exception&) {
+        refuse("no x list or no cost number");
+      }
+      if (!(std::isfinite(cost) && cost >= 0.0)) {
+        refuse(fmt::format("cost {} (expected finite and >= 0)", cost));
+      }
+      for (const double v : x) {
+        if (!std::isfinite(v)) refuse("a non-finite x");
+      }
+      cache_[x] = cost;
+      from_file_.insert(x);
     }
     out_ = std::fopen(path_.c_str(), "a");
     if (!out_) throw std::runtime_error(path_ + ": cannot open the checkpoint for appending");
@@ -58,14 +115,18 @@ class Checkpoint {
   Checkpoint(const Checkpoint&) = delete;
   Checkpoint& operator=(const Checkpoint&) = delete;
 
-  bool lookup(const std::vector<double>& x, double& cost) const {
+  enum class Hit { kMiss, kFromFile, kRepeat };
+  // kFromFile: the first time a point the file held is asked for; kRepeat: a point this run
+  // already had (the optimiser asks for some twice), from the file or not.
+  Hit lookup(const std::vector<double>& x, double& cost) {
     const auto it = cache_.find(x);
-    if (it == cache_.end()) return false;
+    if (it == cache_.end()) return Hit::kMiss;
     cost = it->second;
-    return true;
+    return asked_.insert(x).second && from_file_.count(x) ? Hit::kFromFile : Hit::kRepeat;
   }
   void append(const std::vector<double>& x, const Evaluation& e, const char* stage) {
     cache_[x] = e.cost;
+    asked_.insert(x);
     if (!out_) return;
     nlohmann::json j;
     j["x"] = x;
@@ -73,6 +134,7 @@ class Checkpoint {
     j["stage"] = stage;
     j["rms_error_rad"] = e.rms_error_rad;
     j["diverged"] = e.diverged;
+    j["check"] = checkpoint_check(j);
     const std::string line = j.dump() + "\n";
     std::fwrite(line.data(), 1, line.size(), out_);
     std::fflush(out_);  // a kill after this keeps the line
@@ -81,6 +143,7 @@ class Checkpoint {
  private:
   std::string path_;
   std::map<std::vector<double>, double> cache_;
+  std::set<std::vector<double>> from_file_, asked_;
   std::FILE* out_ = nullptr;
 };
 
@@ -97,7 +160,8 @@ struct Context {
 double objective(const std::vector<double>& x, std::vector<double>&, void* data) {
   Context& c = *static_cast<Context*>(data);
   double cost = 0.0;
-  const bool cached = c.checkpoint->lookup(x, cost);
+  const Checkpoint::Hit hit = c.checkpoint->lookup(x, cost);
+  const bool cached = hit != Checkpoint::Hit::kMiss;
   if (!cached) {
     const Evaluation e = c.evaluator->evaluate(c.space->gains(x));
     cost = e.cost;
@@ -105,7 +169,7 @@ double objective(const std::vector<double>& x, std::vector<double>&, void* data)
   }
   TuneSummary& s = *c.summary;
   ++s.evaluations;
-  if (cached) ++s.from_checkpoint;
+  if (hit == Checkpoint::Hit::kFromFile) ++s.from_checkpoint;
   if (cost < s.best_cost) {
     s.best_cost = cost;
     s.best_point = x;

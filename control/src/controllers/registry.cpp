@@ -1,4 +1,5 @@
 #include "registry.h"
+#include "smc/control/control_period.h"
 
 #include <fmt/format.h>
 
@@ -201,9 +202,8 @@ GainSet default_gains(const std::string& controller, const plant::RobotDescripti
 std::unique_ptr<Controller> make_controller(const std::string& name,
                                             const plant::RobotDescription& robot,
                                             const GainSet& gains, double control_period_s) {
-  if (!(control_period_s > 0.0 && control_period_s <= 0.1)) {
-    throw std::invalid_argument(
-        fmt::format("control period {} s, expected 0 < period <= 0.1 s", control_period_s));
+  if (const std::string p = control_period_problem(control_period_s); !p.empty()) {
+    throw std::invalid_argument("control period " + p);
   }
   const ControllerRegistration& r = find_entry(name).registration;
   const GainSet defaults = r.default_gains(robot);

@@ -4,6 +4,7 @@
 
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace smc {
@@ -13,13 +14,18 @@ struct CsvTable {
   std::vector<std::string> columns;             // header names, in file order
   std::vector<std::vector<double>> rows;        // rows[i][j]: value of columns[j]
   std::vector<int> row_lines;                   // 1-based file line of each row
+  std::unordered_map<std::string, int> column_lookup;  // name -> index (parse_csv fills it)
 
-  // Index of a column, or -1 when absent.
+  // Index of a column, or -1 when absent (constant time on a parsed table).
   int column_index(const std::string& name) const;
 };
 
-// Parses CSV text. Every cell must be a finite number; a malformed row throws
-// smc::InputError naming `source`, the line and the column.
+// Parses CSV text, in time linear in its size. Every cell must be a finite number; a malformed
+// row throws smc::InputError naming `source`, the line and the column. One rule for every
+// reader: a UTF-8 byte-order mark at the start is skipped; LF and CRLF line endings are read,
+// CR-only ones are refused as such; a header or row separated by ';' or tabs, or with decimal
+// commas, is refused naming that cause; a key given twice in the "# key: value" lines is
+// refused; cells are quoted in messages cut to 40 characters.
 CsvTable parse_csv(const std::string& text, const std::string& source);
 
 // Reads and parses a CSV file (errors name the file).

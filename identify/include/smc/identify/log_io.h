@@ -26,8 +26,16 @@ ServoLog import_pendulum_json(const std::string& path, const std::string& joint_
 // Reads either format by extension (.json or .csv).
 ServoLog read_log(const std::string& path);
 
+// The most samples a resampled log may have: 2,000,000 (2.8 h at the default 5 ms). The work
+// of every later step grows with it.
+inline constexpr double kMaxResampledSamples = 2e6;
+
 // Linear interpolation onto t0, t0 + dt, ... (torque_enable: the previous sample's value).
-ServoLog resample(const ServoLog& log, double period_s);
+// Throws smc::InputError naming `source` and field "t", before allocating anything, when the
+// log's time span and period_s imply more than kMaxResampledSamples samples (the figure, and
+// the log's largest gap, are in the message: timestamps in milliseconds or a gap in the
+// recording are the usual causes).
+ServoLog resample(const ServoLog& log, double period_s, const std::string& source = "log");
 
 // What resample(log, period_s) does to this log, for a note to the user: "" when the log is
 // already sampled every period_s, else e.g. "1510 samples 0.1-9.6 ms apart (mean 4.0 ms)
@@ -40,7 +48,10 @@ std::string describe_resampling(const ServoLog& log, double period_s);
 void check_identifiable(const ServoLog& log, const std::string& source,
                         const std::vector<std::string>& joints, double min_excitation_rad);
 
-// Value of a numeric metadata key, or throws InputError naming the key.
+// Value of a numeric metadata key, or throws InputError naming the key. The physical ones are
+// held to a plausible range (docs/formats.md): load_mass_kg 0 < m <= 50 kg, load_length_m
+// 0 < l <= 5 m, load_inertia_kg_m2 0..10 kg·m², vin_v 0 < V <= 60 V; the JSON importer holds
+// mass, length and vin to the same ranges, and speeds to ±1000 rad/s.
 double metadata_number(const ServoLog& log, const std::string& source, const std::string& key);
 
 }  // namespace smc::identify

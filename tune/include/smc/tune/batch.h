@@ -14,6 +14,10 @@
 
 namespace smc::tune {
 
+// The most scenarios of one kind (training + held-out, or out-of-distribution) a job may
+// draw: each is drawn and held before the first evaluation.
+inline constexpr int kMaxScenarios = 10'000;
+
 struct TuneJob {
   std::string name;        // output file stem
   std::string robot;       // preset or robot YAML (relative paths: to the batch file)
