@@ -215,7 +215,7 @@ file(WRITE ${_out}/cal-robot.yaml "${_planar2}")
 add_test(NAME cli.calibrate_out_is_a_directory
          COMMAND smc calibrate --port /dev/no-such-port --robot ${_out}/cal-robot.yaml --out ${_out} --yes)
 set_tests_properties(cli.calibrate_out_is_a_directory PROPERTIES
-  PASS_REGULAR_EXPRESSION "--out: .* is a directory, expected a file name")
+  PASS_REGULAR_EXPRESSION "--out: .* is a directory, not a regular file")
 add_test(NAME cli.calibrate_missing_port
          COMMAND smc calibrate --port /dev/no-such-port --robot ${_out}/cal-robot.yaml
                  --out ${_out}/cal-out.yaml --yes)

@@ -44,7 +44,7 @@ grep -q "$work/missing: not a directory" "$work/err.txt" || fail "$(cat "$work/e
 mkdir -p "$work/bad"; echo '{"jobs": [' > "$work/bad/tune.json"
 set +e; "$smc" report "$work/bad" 2> "$work/err.txt"; rc=$?; set -e
 [ "$rc" = 2 ] || fail "malformed tune.json: exit $rc, expected 2"
-grep -q "$work/bad/tune.json: not valid JSON" "$work/err.txt" || fail "$(cat "$work/err.txt")"
+grep -q "$work/bad/tune.json:2: malformed JSON" "$work/err.txt" || fail "$(cat "$work/err.txt")"
 [ -z "$(ls -A "$work/bad" | grep -v tune.json)" ] || fail "something was written for a malformed summary: $(ls -A "$work/bad")"
 
 if command -v chromium > /dev/null; then
