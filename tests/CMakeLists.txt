@@ -147,7 +147,7 @@ smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/a
 target_include_directories(runtime_alloc_tests PRIVATE support)
 target_compile_options(runtime_alloc_tests PRIVATE -Wno-mismatched-new-delete)
 smc_add_test(dxl_tests SOURCES dxl/protocol_test.cpp dxl/serial_port_test.cpp dxl/virtual_bus_test.cpp dxl/bus_client_test.cpp
-  dxl/virtual_bus_rules_test.cpp
+  dxl/virtual_bus_rules_test.cpp dxl/bus_link_test.cpp
   DEPS smc::dxl)
 add_test(NAME cli.tune_quick COMMAND smc tune --batch ${PROJECT_SOURCE_DIR}/tune/batches/quick.yaml
                                      --out ${_out}/tune-quick --json ${_out}/tune-quick.json)

@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/dxl/bus_link.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/dxl/virtual_bus.h"
@@ -35,23 +36,14 @@ struct BusArgs {
   std::string json;      // the bus's counters, written at exit
 };
 
-// A link `smc virtual-bus` made: a symlink to a pseudo-terminal (possibly one that is gone).
-bool is_bus_link(const std::filesystem::path& link) {
-  std::error_code ec;
-  if (!std::filesystem::is_symlink(std::filesystem::symlink_status(link, ec))) return false;
-  const std::string target = std::filesystem::read_symlink(link, ec).string();
-  return !ec && target.rfind("/dev/pts/", 0) == 0;
-}
-
 int run_bus(const BusArgs& a) {
   const plant::RobotDescription robot = plant::load_robot(a.robot);
   dxl::VirtualBusOptions options = a.faults;
   check_output_file("--json", a.json);
   if (!dxl::xseries::baud_index_of(options.baud)) {
     throw InputError("--baud", "",
-                     fmt::format("{}, expected an X-series Baud Rate: 9600, 57600, 115200, "
-                                 "1000000, 2000000, 3000000, 4000000 or 4500000",
-                                 options.baud));
+                     fmt::format("{}, expected an X-series Baud Rate: {}", options.baud,
+                                 dxl::xseries::kBaudRatesText));
   }
   if (options.return_delay_us < 0 || options.return_delay_us > 508 ||
       options.return_delay_us % 2 != 0) {
@@ -98,19 +90,31 @@ int run_bus(const BusArgs& a) {
     throw InputError("--extra-latency", "",
                      fmt::format("{} s, expected 0 <= latency < 1", options.extra_latency_s));
   }
-  // Only a link an earlier run left behind is replaced, never a file or a directory.
-  std::error_code ec;
-  if (std::filesystem::exists(std::filesystem::symlink_status(a.link, ec)) &&
-      !is_bus_link(a.link)) {
+  // Only a link an earlier run left behind is replaced, never a file, a directory or the link
+  // of a bus that still runs (docs/deploy.md, "A stale virtual-bus link").
+  const dxl::LinkCheck link = dxl::check_bus_link(a.link);
+  if (link.state == dxl::LinkState::kNotALink) {
     throw InputError("--link", "",
                      a.link + " exists and is not a link to a pseudo-terminal: not replaced");
+  }
+  if (link.state == dxl::LinkState::kLive) {
+    throw InputError("--link", "",
+                     a.link + " -> " + link.target +
+                         " is served by a virtual bus that is still running: stop it, or "
+                         "choose another --link");
   }
   plant::PlantOptions po;
   po.bus_latency_s = 0.0;  // the serial line is the latency
   const plant::PlantModel model(robot, po);
   dxl::VirtualBus bus(model, options);
   const dxl::Pty pty = dxl::open_pty();
-  std::filesystem::remove(a.link, ec);
+  const dxl::BusLinkMark mark(pty.slave_path);  // a live bus's, to the next start
+  std::error_code ec;
+  if (link.state == dxl::LinkState::kStale) {
+    std::printf("virtual-bus: replacing the stale link %s -> %s (its virtual bus is gone)\n",
+                a.link.c_str(), link.target.c_str());
+    std::filesystem::remove(a.link, ec);
+  }
   std::filesystem::create_symlink(pty.slave_path, a.link, ec);
   if (ec) throw InputError("--link", "", a.link + ": cannot create the link: " + ec.message());
   std::signal(SIGINT, on_signal);

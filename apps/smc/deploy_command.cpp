@@ -40,17 +40,27 @@ struct DeployArgs {
 };
 
 // Runs the runtime or the recorder and turns its failures into what the user sees: exit 3
-// after torque went on (it was switched off), 2 when nothing was moved, 0 on success. Input
-// errors propagate (main prints them, exit 2).
-template <class F>
-int on_the_bus(F&& run) {
+// after torque went on (the servos were told to switch off: the message says what they
+// confirmed, and the log up to the error is kept through `keep_log`), 2 when nothing was moved,
+// 0 on success. Input errors propagate (main prints them, exit 2).
+template <class F, class K>
+int on_the_bus(F&& run, K&& keep_log) {
   try {
     run();
     return 0;
   } catch (const InputError&) {
     throw;
   } catch (const deploy::StoppedError& e) {
-    std::fprintf(stderr, "smc: error: %s (stopped: torque off, watchdog disarmed)\n", e.what());
+    std::fprintf(stderr, "smc: error: %s (stopped: %s)\n", e.what(), e.shutdown().c_str());
+    if (e.log() && e.log()->size() > 0) {
+      try {
+        const std::string path = keep_log(*e.log());
+        std::fprintf(stderr, "smc: the log up to the error (%zu samples, marked cut short): %s\n",
+                     e.log()->size(), path.c_str());
+      } catch (const std::exception& w) {
+        std::fprintf(stderr, "smc: error: the log up to the error was not written: %s\n", w.what());
+      }
+    }
     return 3;
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "smc: error: %s (nothing was moved)\n", e.what());
@@ -96,12 +106,17 @@ int run_deploy_command(const DeployArgs& a) {
     for (const std::string& r : rt.refusals) std::fprintf(stderr, "smc: warning: %s\n", r.c_str());
     std::printf("deploy: real time: %s\n", rt.describe(a.rt).c_str());
   }
-  deploy::DeploySummary s;
-  if (const int rc = on_the_bus([&] { s = deploy::run_deploy(gains, robot, o, g_deploy_stop); }))
-    return rc;
-  std::filesystem::create_directories(a.out);
   const std::string log_path = (std::filesystem::path(a.out) / "deploy.csv").string();
-  plant::write_log_csv(log_path, s.log);
+  const auto keep_log = [&](const plant::ServoLog& log) {
+    std::filesystem::create_directories(a.out);
+    plant::write_log_csv(log_path, log);
+    return log_path;
+  };
+  deploy::DeploySummary s;
+  if (const int rc =
+          on_the_bus([&] { s = deploy::run_deploy(gains, robot, o, g_deploy_stop); }, keep_log))
+    return rc;
+  keep_log(s.log);
   s.log_path = log_path;
   const nlohmann::json j = s;
   if (!a.json.empty()) write_file_atomic(a.json, j.dump(2) + "\n");
@@ -112,6 +127,7 @@ int run_deploy_command(const DeployArgs& a) {
       s.overruns, s.timeouts, s.crc_errors, log_path.c_str());
   std::printf("deploy: the bus needed about %.2f ms of each %.2f ms period\n",
               1e3 * s.bus_budget.total_s, 1e3 * gains.control_period_s);
+  std::printf("deploy: stop: %s\n", s.shutdown.c_str());
   for (const std::string& w : s.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return deploy::ended_normally(s.stop_reason) ? 0 : 3;
 }
@@ -128,8 +144,13 @@ int run_record_command(const RecordArgs& a) {
   check_output_file("--out", a.out);
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
+  const auto keep_log = [&](const plant::ServoLog& log) {
+    plant::write_log_csv(a.out, log);
+    return a.out;
+  };
   deploy::RecordSummary rec;
-  if (const int rc = on_the_bus([&] { rec = deploy::run_record(robot, a.options, g_deploy_stop); }))
+  if (const int rc =
+          on_the_bus([&] { rec = deploy::run_record(robot, a.options, g_deploy_stop); }, keep_log))
     return rc;
   const plant::ServoLog& log = rec.log;
   const bool complete = rec.stop_reason == deploy::StopReason::kCompleted;
@@ -137,6 +158,7 @@ int run_record_command(const RecordArgs& a) {
   std::printf("record: %s on %s, %zu samples -> %s%s%s\n", a.options.excitation.c_str(),
               robot.source.c_str(), log.size(), a.out.c_str(),
               complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
+  std::printf("record: stop: %s\n", rec.shutdown.c_str());
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return complete ? 0 : 3;  // an incomplete recording is not what was asked for
 }

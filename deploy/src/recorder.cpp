@@ -94,6 +94,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   ServoBus::State state;
   servos.read(state);
   TorqueGuard guard(servos);
+  RecordSummary summary;
   try {
     servos.start(state.position_rad, o.watchdog_20ms);
     const auto move = plant::make_quintic(
@@ -101,7 +102,6 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
           robot.home_rad},
          2.0});
 
-    RecordSummary summary;
     summary.warnings = warnings;
     plant::ServoLog& log = summary.log;
     for (const auto& j : robot.arm.joints) log.joint_names.push_back(j.name);
@@ -156,14 +156,17 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     // Hold where the arm is (torque off after a hardware error, as the runtime does).
     const bool hardware = summary.stop_reason == StopReason::kHardwareError;
     if (!hardware) servos.write_goals(state.position_rad);
-    servos.stop(hardware);
+    const StopReport report = servos.stop(hardware);
     guard.release();
+    summary.shutdown = report.describe();
     if (summary.stop_reason != StopReason::kCompleted)
-      log.metadata["stopped"] = summary.stop_message;
+      mark_cut_short(log, stop_reason_token(summary.stop_reason), summary.stop_message);
     return summary;
   } catch (const std::exception& e) {
     guard.switch_off();  // before anything else: the servos must not stay powered
-    throw StoppedError(e.what());
+    mark_cut_short(summary.log, "error", e.what());
+    throw StoppedError(e.what(), guard.report(),
+                       std::make_shared<const plant::ServoLog>(std::move(summary.log)));
   }
 }
 

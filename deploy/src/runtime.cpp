@@ -155,6 +155,13 @@ struct Runtime::Impl {
       path->sample(t - kMoveS, ref);
     }
   }
+  // The error to throw once the guard switched the servos off: what it confirmed and the log
+  // so far, marked cut short.
+  StoppedError stopped(const std::string& what) {
+    mark_cut_short(sum.log, "error", what);
+    return StoppedError(what, torque_guard->report(),
+                        std::make_shared<const plant::ServoLog>(std::move(sum.log)));
+  }
   // Ends the run with `reason`; the sentence is made in finish(), outside the loop.
   bool end(StopReason reason) {
     sum.stop_reason = reason;
@@ -273,7 +280,7 @@ void Runtime::start() {
     m.t0_s = m.last_s = m.servos->transport().now_s();
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
-    throw StoppedError(e.what());
+    throw m.stopped(e.what());
   }
 }
 
@@ -343,7 +350,7 @@ bool Runtime::step(const std::atomic<bool>& stop) {
   } catch (const std::exception& e) {
     m.running = false;
     m.torque_guard->switch_off();  // before anything else: the servos must not stay powered
-    throw StoppedError(e.what());
+    throw m.stopped(e.what());
   }
 }
 
@@ -386,8 +393,12 @@ DeploySummary Runtime::finish() {
     if (m.options.on_stop == OnStop::kHold && !hardware) {
       m.servos->write_goals(m.reading.position_rad);
     }
-    m.servos->stop(m.options.on_stop == OnStop::kTorqueOff || hardware);
+    const StopReport report = m.servos->stop(m.options.on_stop == OnStop::kTorqueOff || hardware);
     m.torque_guard->release();
+    sum.shutdown = report.describe();
+    sum.shutdown_acknowledged = report.all_acknowledged();
+    if (!sum.completed)
+      mark_cut_short(sum.log, stop_reason_token(sum.stop_reason), sum.stop_message);
     sum.rms_error_rad = m.err_count ? std::sqrt(m.err_sq / static_cast<double>(m.err_count)) : 0.0;
     if (!m.periods_ms.empty()) {
       std::vector<double>& p = m.periods_ms;
@@ -402,7 +413,7 @@ DeploySummary Runtime::finish() {
     return std::move(sum);
   } catch (const std::exception& e) {
     m.torque_guard->switch_off();
-    throw StoppedError(e.what());
+    throw m.stopped(e.what());
   }
 }
 
@@ -424,6 +435,8 @@ void to_json(nlohmann::json& j, const DeploySummary& s) {
                      {"bus_period_ms", 1e3 * s.bus_budget.total_s},
                      {"fast_sync_read", s.bus_budget.fast_sync_read},
                      {"warnings", s.warnings},
+                     {"shutdown", s.shutdown},
+                     {"shutdown_acknowledged", s.shutdown_acknowledged},
                      {"log", s.log_path}};
 }
 
@@ -451,6 +464,8 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   s.bus_budget.total_s = 1e-3 * j.value("bus_period_ms", 0.0);
   s.bus_budget.fast_sync_read = j.value("fast_sync_read", false);
   s.warnings = j.value("warnings", std::vector<std::string>());
+  s.shutdown = j.value("shutdown", std::string());  // summaries before these lack them
+  s.shutdown_acknowledged = j.value("shutdown_acknowledged", false);
   j.at("log").get_to(s.log_path);
 }
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "smc/common/error.h"
+#include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 
 namespace smc::deploy {
@@ -17,10 +18,9 @@ namespace x = dxl::xseries;
 void validate_port_options(const std::string& port, int baud) {
   if (port.empty()) throw InputError("--port", "", "no port");
   if (!dxl::SerialPort::supported_baud(baud)) {
-    throw InputError("--baud", "",
-                     fmt::format("{} unsupported (57600, 115200, 1000000, 2000000, 3000000, "
-                                 "4000000, ...)",
-                                 baud));
+    throw InputError(
+        "--baud", "",
+        fmt::format("{}, expected an X-series Baud Rate: {}", baud, dxl::xseries::kBaudRatesText));
   }
 }
 // Set-up transactions are retried: on a noisy line (the tests drop 10% of replies and corrupt
@@ -185,6 +185,7 @@ void ServoBus::configure() {
 }
 
 void ServoBus::start(const plant::JointVectord& hold, int watchdog_20ms) {
+  watchdog_20ms_ = watchdog_20ms;
   write_goals(hold);
   for (size_t j = 0; j < ids_.size(); ++j) {
     must_write(static_cast<int>(j), x::kTorqueEnable, 1, "torque on");
@@ -193,18 +194,91 @@ void ServoBus::start(const plant::JointVectord& hold, int watchdog_20ms) {
   }
 }
 
-void ServoBus::stop(bool torque_off) {
-  // Every servo is tried even when the port fails on one; the first error is rethrown after.
-  std::exception_ptr first;
+StopReport ServoBus::stop(bool torque_off) {
+  StopReport report;
+  report.torque_off = torque_off;
+  report.watchdog_ms = 20 * watchdog_20ms_;
+  const auto acknowledged = [](const std::optional<std::uint8_t>& err) {
+    return err && (*err & 0x7F) == 0;
+  };
+  // Every servo is tried even when the port fails on one (a USB adapter can come back).
   for (const std::uint8_t id : ids_) {
+    StopReport::Servo& s = report.servos.emplace_back();
+    s.id = id;
     try {
-      if (torque_off) write_item(id, x::kTorqueEnable, 0);
-      write_item(id, x::kBusWatchdog, 0);
-    } catch (...) {
-      if (!first) first = std::current_exception();
+      if (torque_off) s.torque_off_acknowledged = acknowledged(write_item(id, x::kTorqueEnable, 0));
+      s.watchdog_disarmed_acknowledged = acknowledged(write_item(id, x::kBusWatchdog, 0));
+    } catch (const std::exception& e) {
+      if (report.port_error.empty()) report.port_error = e.what();
     }
   }
-  if (first) std::rethrow_exception(first);
+  return report;
+}
+
+bool StopReport::all_acknowledged() const {
+  return std::all_of(servos.begin(), servos.end(), [&](const Servo& s) {
+    return (s.torque_off_acknowledged || !torque_off) && s.watchdog_disarmed_acknowledged;
+  });
+}
+
+std::string StopReport::describe() const {
+  const auto list = [&](auto&& pick) {
+    std::string ids;
+    for (const Servo& s : servos) {
+      if (pick(s)) ids += fmt::format("{}{}", ids.empty() ? "" : ", ", s.id);
+    }
+    return ids;
+  };
+  const std::string what = torque_off ? "torque off and watchdog disarmed" : "watchdog disarmed";
+  if (all_acknowledged()) {
+    return fmt::format("{}{}, acknowledged by servo ID {}", torque_off ? "" : "holding; ", what,
+                       list([](const Servo&) { return true; }));
+  }
+  // A servo is off once torque off is acknowledged; otherwise it holds its last goal with
+  // torque on, and only its own Bus Watchdog, if still armed, stops it [BW].
+  const auto off = [&](const Servo& s) { return torque_off && s.torque_off_acknowledged; };
+  const auto watched = [&](const Servo& s) { return !off(s) && !s.watchdog_disarmed_acknowledged; };
+  const auto holding = [&](const Servo& s) { return !off(s) && s.watchdog_disarmed_acknowledged; };
+  std::string text;
+  if (!port_error.empty()) text = "the port failed (" + port_error + "); ";
+  const std::string none = list([&](const Servo& s) {
+    return !s.torque_off_acknowledged && !s.watchdog_disarmed_acknowledged;
+  });
+  if (none == list([](const Servo&) { return true; })) {
+    text +=
+        fmt::format("nothing the stop sent was acknowledged ({} not confirmed on any servo)", what);
+  } else {
+    if (torque_off) {
+      const std::string yes = list([](const Servo& s) { return s.torque_off_acknowledged; });
+      const std::string no = list([](const Servo& s) { return !s.torque_off_acknowledged; });
+      text += fmt::format("torque off acknowledged by {}; not by servo ID {}",
+                          yes.empty() ? "no servo" : "servo ID " + yes, no);
+    } else {
+      text += "holding (the goal was sent by Sync Write, which has no status)";
+    }
+    const std::string wd_no =
+        list([](const Servo& s) { return !s.watchdog_disarmed_acknowledged; });
+    if (!wd_no.empty())
+      text += fmt::format("; watchdog disarm not acknowledged by servo ID {}", wd_no);
+  }
+  if (const std::string ids = list(watched); !ids.empty()) {
+    text += watchdog_ms > 0
+                ? fmt::format(
+                      "; what stops servo ID {} is its own Bus Watchdog ({} ms, armed before the "
+                      "run): it halts where it is, torque still on, until its power is cut",
+                      ids, watchdog_ms)
+                : fmt::format(
+                      "; servo ID {} had no Bus Watchdog armed (--watchdog 0): it holds its last "
+                      "goal with torque on: cut its power",
+                      ids);
+  }
+  if (const std::string ids = list(holding); !ids.empty() && torque_off) {
+    text += fmt::format(
+        "; servo ID {} holds its last goal with torque on (watchdog disarmed): cut "
+        "its power",
+        ids);
+  }
+  return text;
 }
 
 void TorqueGuard::switch_off() noexcept {
@@ -212,8 +286,8 @@ void TorqueGuard::switch_off() noexcept {
   ServoBus* servos = servos_;
   servos_ = nullptr;
   try {
-    servos->stop(true);
-  } catch (...) {  // NOLINT(bugprone-empty-catch): the first error is the one reported
+    report_ = servos->stop(true).describe();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): allocation only; the first error is reported
   }
 }
 

@@ -3,7 +3,10 @@
 #include <fcntl.h>
 #include <linux/serial.h>
 #include <poll.h>
+#include <sys/file.h>
 #include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -12,48 +15,33 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
+
+#include "smc/dxl/control_table.h"
+#include "termios2.h"
 
 namespace smc::dxl {
 namespace {
 
+// The termios constant of an X-series rate; 0 for 4,500,000, which has none (set with
+// termios2: termios2.h).
 speed_t speed_constant(int baud) {
   switch (baud) {
     case 9600:
       return B9600;
-    case 19200:
-      return B19200;
-    case 38400:
-      return B38400;
     case 57600:
       return B57600;
     case 115200:
       return B115200;
-    case 230400:
-      return B230400;
-    case 460800:
-      return B460800;
-    case 500000:
-      return B500000;
-    case 576000:
-      return B576000;
-    case 921600:
-      return B921600;
     case 1000000:
       return B1000000;
-    case 1152000:
-      return B1152000;
-    case 1500000:
-      return B1500000;
     case 2000000:
       return B2000000;
-    case 2500000:
-      return B2500000;
     case 3000000:
       return B3000000;
-    case 3500000:
-      return B3500000;
     case 4000000:
       return B4000000;
     default:
@@ -80,22 +68,86 @@ void make_raw(int fd, speed_t speed, const std::string& path) {
   if (::tcsetattr(fd, TCSANOW, &t) != 0) fail(path, "cannot configure the port (tcsetattr)");
 }
 
+// A Unix 98 pseudo-terminal's client side (/dev/pts/N): majors 136..143 (the kernel's
+// devices.txt).
+bool is_pty_slave(int fd) {
+  struct stat st {};
+  return ::fstat(fd, &st) == 0 && S_ISCHR(st.st_mode) && ::major(st.st_rdev) >= 136 &&
+         ::major(st.st_rdev) <= 143;
+}
+
+[[noreturn]] void held(const std::string& path) {
+  const std::string holder = port_holder(path);
+  throw std::runtime_error(path + ": another process holds the port" +
+                           (holder.empty() ? std::string() : " (" + holder + ")") +
+                           ": one master per bus, a second smc deploy, record or calibrate on it "
+                           "is refused; stop the other one first");
+}
+
 }  // namespace
 
+int line_speed_bps(int fd) {
+  return detail::speed_bps(fd);
+}
+
+std::string port_holder(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  // /proc/locks: "1: FLOCK  ADVISORY  WRITE 1234 00:05:93 0 EOF" (pid, MAJ:MIN:inode of the
+  // file's file system in hex, hex, decimal).
+  std::ifstream locks("/proc/locks");
+  std::string line;
+  const std::string key = [&] {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%02x:%02x:%llu", ::major(st.st_dev), ::minor(st.st_dev),
+                  static_cast<unsigned long long>(st.st_ino));
+    return std::string(buf);
+  }();
+  while (std::getline(locks, line)) {
+    std::istringstream in(line);
+    std::string index, kind, mode, type, id;
+    long pid = 0;
+    if (!(in >> index >> kind)) continue;
+    if (kind == "->") in >> kind;  // a waiter
+    if (kind != "FLOCK" || !(in >> mode >> type >> pid >> id) || id != key || pid <= 0) continue;
+    std::ifstream cmdline("/proc/" + std::to_string(pid) + "/cmdline");
+    std::string command, arg;
+    while (std::getline(cmdline, arg, '\0')) command += (command.empty() ? "" : " ") + arg;
+    if (command.size() > 120) command = command.substr(0, 117) + "...";
+    return "PID " + std::to_string(pid) + (command.empty() ? "" : ": " + command);
+  }
+  return {};
+}
+
 bool SerialPort::supported_baud(int baud) {
-  return speed_constant(baud) != 0;
+  return xseries::baud_index_of(baud).has_value();
 }
 
 SerialPort::SerialPort(const std::string& path, int baud) : path_(path), baud_(baud) {
-  const speed_t speed = speed_constant(baud);
-  if (speed == 0) {
-    throw std::runtime_error(path + ": unsupported baud rate " + std::to_string(baud) +
-                             " (57600, 115200, 1000000, 2000000, 3000000, 4000000, ...)");
+  if (!supported_baud(baud)) {
+    throw std::runtime_error(path + ": " + std::to_string(baud) + " bps is not an X-series " +
+                             "Baud Rate (" + std::string(xseries::kBaudRatesText) + ")");
   }
   fd_ = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd_ < 0 && errno == EBUSY) held(path);  // TIOCEXCL of another opener
   if (fd_ < 0) fail(path, "cannot open the serial port");
   try {
+    // One master per bus: flock covers every process that asks (ours, root included);
+    // TIOCEXCL refuses any later open(2) by a process without CAP_SYS_ADMIN (a terminal
+    // program, Dynamixel Wizard). Not on a pseudo-terminal: `smc virtual-bus` holds its client
+    // side open (bus_link.h), so the flag would outlive a client killed without closing it.
+    if (::isatty(fd_) == 0) fail(path, "not a serial port (isatty)");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (errno == EWOULDBLOCK) held(path);
+      fail(path, "cannot lock the serial port (flock)");
+    }
+    if (!is_pty_slave(fd_)) (void)::ioctl(fd_, TIOCEXCL);
+    const speed_t speed = speed_constant(baud);
     make_raw(fd_, speed, path);
+    if (speed == 0 && !detail::set_speed_bps(fd_, baud)) {
+      fail(path, "cannot set " + std::to_string(baud) + " bps (termios2)");
+    }
+    ::tcflush(fd_, TCIOFLUSH);  // what an earlier client left unread is not for this one
   } catch (...) {
     ::close(fd_);
     throw;
@@ -110,7 +162,9 @@ SerialPort::SerialPort(const std::string& path, int baud) : path_(path), baud_(b
 }
 
 SerialPort::~SerialPort() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ < 0) return;
+  if (!is_pty_slave(fd_)) (void)::ioctl(fd_, TIOCNXCL);
+  ::close(fd_);  // releases the flock
 }
 
 void SerialPort::write_all(std::span<const std::uint8_t> bytes) {

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <poll.h>
-#include <termios.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -14,6 +13,7 @@
 
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/line_timing.h"
+#include "smc/dxl/serial_port.h"
 
 // The rules below cite the ROBOTIS e-manual pages they come from (repository
 // ROBOTIS-GIT/emanual, published at https://emanual.robotis.com/):
@@ -75,28 +75,6 @@ bool is_goal_item(std::uint16_t address) {
 
 std::uint16_t u16_at(std::span<const std::uint8_t> p, size_t k) {
   return static_cast<std::uint16_t>(p[k] | (p[k + 1] << 8));
-}
-
-// The bps of a termios speed constant (the X-series speeds [BR]; 0 for another).
-int bps_of_speed(speed_t s) {
-  switch (s) {
-    case B9600:
-      return 9600;
-    case B57600:
-      return 57600;
-    case B115200:
-      return 115200;
-    case B1000000:
-      return 1000000;
-    case B2000000:
-      return 2000000;
-    case B3000000:
-      return 3000000;
-    case B4000000:
-      return 4000000;
-    default:
-      return 0;
-  }
 }
 
 }  // namespace
@@ -883,11 +861,12 @@ void VirtualBus::serve(int fd, const std::atomic<bool>& stop) {
     timespec ts{0, static_cast<long>(wait_s * 1e9)};
     const int r = ::ppoll(&p, 1, &ts, nullptr);
     double now = wall();
-    termios tio{};
-    int baud = options_.baud;
-    if (::tcgetattr(fd, &tio) == 0) {
-      baud = bps_of_speed(cfgetospeed(&tio));
-      if (baud == 0) baud = -1;  // a speed no X-series servo runs at: nobody hears
+    // The speed in bps as the kernel holds it (termios2: 4,500,000 has no Bxxx constant).
+    int baud = line_speed_bps(fd);
+    if (baud == 0) {
+      baud = options_.baud;  // not a terminal: every servo hears
+    } else if (!xseries::baud_index_of(baud)) {
+      baud = -1;  // a speed no X-series servo runs at: nobody hears
     }
     set_line_baud(baud);
     const int timing_baud = baud > 0 ? baud : options_.baud;

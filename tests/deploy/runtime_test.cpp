@@ -94,6 +94,9 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
   EXPECT_EQ(s.goals_outside_limits, 0);
   EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
   EXPECT_EQ(s.periods, 3501);     // 2 s to home and 5 s of multi-sine at 2 ms, every one
+  EXPECT_TRUE(s.shutdown_acknowledged) << s.shutdown;
+  EXPECT_EQ(s.shutdown, "holding; watchdog disarmed, acknowledged by servo ID 1, 2, 3");
+  EXPECT_EQ(s.log.metadata.count("stopped"), 0u);  // a complete log is not marked
   EXPECT_EQ(s.overruns, 0);
   EXPECT_EQ(s.timeouts, 0);
   EXPECT_NEAR(s.period_p99_ms, 2.0, 1e-9);  // simulated time: the period is exact
@@ -326,6 +329,58 @@ TEST(DeployFaults, AServoThatDisappearsStopsTheRunHoldingTheOthers) {
   EXPECT_NE(s.stop_message.find("missed 5 replies in a row"), std::string::npos) << s.stop_message;
   EXPECT_GT(s.replaced_readings, 0);
   expect_goals_finite_and_within_limits(s, robot);
+  // The stop says what it could confirm: the servo that is gone acknowledged nothing, and its
+  // own Bus Watchdog (25 × 20 ms) is what stops it. The log is marked cut short.
+  std::printf("[ info ] shutdown: %s\n", s.shutdown.c_str());
+  EXPECT_FALSE(s.shutdown_acknowledged);
+  EXPECT_NE(s.shutdown.find("watchdog disarm not acknowledged by servo ID 2;"), std::string::npos)
+      << s.shutdown;
+  EXPECT_NE(s.shutdown.find("what stops servo ID 2 is its own Bus Watchdog (500 ms"),
+            std::string::npos)
+      << s.shutdown;
+  EXPECT_EQ(s.log.metadata.at("stop"), "missed_replies");
+  EXPECT_EQ(s.log.metadata.at("stopped"), s.stop_message);
+}
+
+// The port dies mid-run (the USB adapter unplugged: here the pseudo-terminal's device side
+// closes after 1 s of the run). The error comes as StoppedError that claims nothing it could
+// not confirm: no write of the stop reached a servo, so the servos' own Bus Watchdog, armed
+// before the run, is what stops them. It carries the log up to the fault, marked cut short.
+TEST(DeployFaults, ThePortDiesMidRun) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  Bench bench;
+  const std::atomic<bool> stop{false};
+  Runtime runtime(gains, robot, options(bench.pty.slave_path, 3.0));
+  runtime.start();
+  long periods = 0;
+  try {
+    while (runtime.step(stop)) {
+      if (++periods == 500) {  // 1 s at 2 ms
+        bench.halt();
+        ::close(bench.pty.master_fd);
+        bench.pty.master_fd = -1;
+      }
+    }
+    ADD_FAILURE() << "the run went on without its port";
+  } catch (const StoppedError& e) {
+    std::printf("[ info ] port gone after %ld periods: %s\n[ info ] stopped: %s\n", periods,
+                e.what(), e.shutdown().c_str());
+    EXPECT_NE(std::string(e.what()).find(bench.pty.slave_path), std::string::npos) << e.what();
+    EXPECT_NE(e.shutdown().find("the port failed ("), std::string::npos) << e.shutdown();
+    EXPECT_NE(e.shutdown().find("nothing the stop sent was acknowledged (torque off and watchdog "
+                                "disarmed not confirmed on any servo)"),
+              std::string::npos)
+        << e.shutdown();
+    EXPECT_NE(e.shutdown().find("what stops servo ID 1, 2, 3 is its own Bus Watchdog (500 ms, "
+                                "armed before the run)"),
+              std::string::npos)
+        << e.shutdown();
+    ASSERT_NE(e.log(), nullptr);
+    EXPECT_EQ(static_cast<long>(e.log()->size()), periods);
+    EXPECT_EQ(e.log()->metadata.at("stop"), "error");
+    EXPECT_EQ(e.log()->metadata.at("stopped"), e.what());
+  }
 }
 
 TEST(DeployFaults, APositionSpikeIsReplacedAndTheRunGoesOn) {

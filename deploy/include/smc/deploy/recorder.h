@@ -37,7 +37,10 @@ struct RecorderOptions {
 struct RecordSummary {
   StopReason stop_reason = StopReason::kCompleted;
   std::string stop_message = "completed";  // the same as a sentence
-  plant::ServoLog log;  // SPEC §7 with the identification metadata ("stopped" when it ended early)
+  // SPEC §7 with the identification metadata (`stopped` and `stop` when it ended early:
+  // mark_cut_short)
+  plant::ServoLog log;
+  std::string shutdown;               // what the stop confirmed (StopReport::describe())
   std::vector<std::string> warnings;  // advice that did not stop the run (bus_budget.h)
 };
 
@@ -45,7 +48,8 @@ struct RecordSummary {
 // excitation's start). The options and the excitation they make (joints, limits) are checked
 // before the port is opened: smc::InputError naming the option. Errors before any motion
 // throw std::runtime_error naming the servo; an error once torque is being switched on throws
-// StoppedError after turning torque off and disarming the watchdog of every servo. With
+// StoppedError after sending torque off and watchdog disarm to every servo (it says what they
+// acknowledged and carries the log so far, marked cut short). With
 // `transport` (which must outlive the call) it talks through that instead of opening the
 // port, on its clock: a dxl::SimulatedLine makes the recording lockstep (tests).
 RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& options,

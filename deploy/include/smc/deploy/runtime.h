@@ -69,8 +69,14 @@ struct DeploySummary {
   BusBudget bus_budget;    // what one period needs on the line (bus_budget.h)
   std::vector<std::string> warnings;  // advice that did not stop the run (a latency timer > 1 ms)
   long replaced_readings = 0;         // joint-periods the measurement guard replaced
-  plant::ServoLog log;                // SPEC §7 log of the run (not in the JSON)
-  std::string log_path;               // where the log was written (empty until it is)
+  // What the stop confirmed (ServoBus StopReport::describe()) and whether every servo
+  // acknowledged every write of it.
+  std::string shutdown;
+  bool shutdown_acknowledged = false;
+  // SPEC §7 log of the run (not in the JSON); metadata `stopped` and `stop` when it was cut
+  // short (mark_cut_short).
+  plant::ServoLog log;
+  std::string log_path;  // where the log was written (empty until it is)
 };
 
 // `smc deploy --json` (docs/formats.md lists the keys; the log itself is not in it).
@@ -100,11 +106,12 @@ class Runtime {
 
   // Opens the port, checks and configures every servo (std::runtime_error naming the servo:
   // nothing moved), reads where the arm is and switches torque on (errors from then on:
-  // StoppedError after torque off and watchdog disarmed).
+  // StoppedError after torque off and watchdog disarm were sent, saying what was confirmed).
   void start();
   // Waits for the next period, reads the servos, runs one ControlLoop step and writes the goals.
   // Returns false once the run is over (completed, `stop` set, or a fault: see finish()). No
-  // allocation; a bus error throws StoppedError after switching the servos off.
+  // allocation; a bus error throws StoppedError after switching the servos off, with the log so
+  // far (marked cut short) and what the switch-off confirmed.
   bool step(const std::atomic<bool>& stop);
   // Stops safely — holds where the arm is or switches torque off as configured (always off
   // after a hardware error) — and returns the summary.

@@ -35,6 +35,27 @@ struct ServoSettings {
   int return_delay_us = 0;        // Return Delay Time (9) × 2 µs
 };
 
+// What a stop could confirm, servo by servo. A Write instruction's status packet is its
+// acknowledgement; a servo that did not answer (or a port that failed) confirmed nothing, and
+// then the Bus Watchdog armed before the run is what stops it.
+struct StopReport {
+  struct Servo {
+    std::uint8_t id = 0;
+    bool torque_off_acknowledged = false;  // Torque Enable (64) = 0 written, status without error
+    bool watchdog_disarmed_acknowledged = false;  // Bus Watchdog (98) = 0 likewise
+  };
+  bool torque_off = false;  // torque off was asked for (else: hold the last goal, torque on)
+  std::vector<Servo> servos;
+  int watchdog_ms = 0;     // the Bus Watchdog start() armed [ms] (0: none)
+  std::string port_error;  // the port's first error during the stop (empty: none)
+
+  // Every servo acknowledged every write the stop asked for.
+  bool all_acknowledged() const;
+  // What was confirmed, for the user: "torque off and watchdog disarmed, acknowledged by
+  // servos ID 1, 2, 3", or which servos did not and what stops them.
+  std::string describe() const;
+};
+
 class ServoBus {
  public:
   // Opens the port (throws std::runtime_error naming it).
@@ -60,8 +81,9 @@ class ServoBus {
   void configure();
   // Goal = present position, torque on, watchdog armed (×20 ms, 0 = off).
   void start(const plant::JointVectord& hold, int watchdog_20ms);
-  // Hold the last goal (or torque off), disarm the watchdog: every servo, even if one fails.
-  void stop(bool torque_off);
+  // Hold the last goal (or torque off), disarm the watchdog: every servo, even if one fails or
+  // the port does. Never throws for the bus: the report says what each servo acknowledged.
+  StopReport stop(bool torque_off);
 
   struct State {
     plant::JointVectord position_rad, velocity_rad_s, duty;  // (n)
@@ -108,13 +130,15 @@ class ServoBus {
   double usb_latency_s_ = 0.0;  // the adapter's latency timer (sysfs), read once at opening
   long clamped_goals_ = 0;
   bool fast_sync_read_ = false;
+  int watchdog_20ms_ = 0;                // armed by start()
   std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
   dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
 };
 
 // Switches the servos off when a run ends by an exception. Armed before torque is switched on:
 // switch_off() (or the destructor, while still armed) turns torque off and disarms the watchdog
-// of every servo, swallowing bus errors (the exception in flight is the one to report);
+// of every servo, keeping what it could confirm in report() (the exception in flight is the one
+// to report);
 // release() after a normal stop disarms the guard. Torque off rather than hold: after an error
 // nothing keeps commanding the servos, so a held position would stay powered indefinitely.
 class TorqueGuard {
@@ -125,9 +149,12 @@ class TorqueGuard {
   TorqueGuard& operator=(const TorqueGuard&) = delete;
   void switch_off() noexcept;
   void release() { servos_ = nullptr; }
+  // What switch_off() could confirm (empty before it ran).
+  const std::string& report() const { return report_; }
 
  private:
   ServoBus* servos_;
+  std::string report_;
 };
 
 }  // namespace smc::deploy

@@ -123,5 +123,8 @@ std::uint16_t model_number(const std::string& model_name);
 int baud_of_index(std::uint8_t index);
 // The inverse; nullopt for a speed the X series does not offer.
 std::optional<std::uint8_t> baud_index_of(int bps);
+// Those eight speeds as a refusal lists them [bps].
+inline constexpr const char* kBaudRatesText =
+    "9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000 or 4500000";
 
 }  // namespace smc::dxl::xseries

@@ -12,10 +12,14 @@ namespace smc::dxl {
 
 class SerialPort : public Transport {
  public:
-  // Opens `path` raw, 8N1, no flow control, at `baud` (57,600 to 4,000,000 and the standard
-  // rates below). Requests the driver's low-latency mode where it has one (FTDI adapters
-  // otherwise buffer 16 ms). Throws std::runtime_error naming the path and the reason.
+  // Opens `path` raw, 8N1, no flow control, at `baud` (one of the eight X-series Baud Rates,
+  // xseries::baud_of_index; 4,500,000 through termios2). One master per bus: the port is
+  // locked for this object's lifetime (flock, and TIOCEXCL on a real serial port), and a port
+  // another opener holds is refused ("another process holds the port (PID 1234: smc deploy
+  // ...)"). Requests the driver's low-latency mode where it has one (FTDI adapters otherwise
+  // buffer 16 ms). Throws std::runtime_error naming the path and the reason.
   SerialPort(const std::string& path, int baud);
+  // Closes the port, which releases the lock.
   ~SerialPort() override;
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
@@ -34,7 +38,7 @@ class SerialPort : public Transport {
   static double transfer_time_s(int baud, size_t bytes) {
     return static_cast<double>(bytes) * 10.0 / baud;
   }
-  // True when `baud` is a rate this class can set.
+  // True when `baud` is an X-series Baud Rate (the rates this class sets).
   static bool supported_baud(int baud);
 
  private:
@@ -42,6 +46,14 @@ class SerialPort : public Transport {
   int fd_ = -1;
   int baud_ = 0;
 };
+
+// The speed [bps] the terminal `fd` is set to, as the kernel holds it (termios2: also a rate
+// without a Bxxx constant, 4,500,000); 0 when `fd` is not a terminal.
+int line_speed_bps(int fd);
+
+// Who holds the flock on `path`: "PID 1234: smc deploy --port /dev/ttyUSB0 ..." from
+// /proc/locks and /proc/PID/cmdline; empty when nobody does or it cannot be told.
+std::string port_holder(const std::string& path);
 
 // A pseudo-terminal: `master_fd` is the device side (the virtual bus), `slave_path` what a
 // client opens as its serial port. The caller closes master_fd.
