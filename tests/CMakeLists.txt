@@ -188,6 +188,10 @@ add_test(NAME deploy.cli_against_virtual_bus
          COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/deploy_cli.sh $<TARGET_FILE:smc>
                  ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml ${_out}/deploy-cli)
 set_tests_properties(deploy.cli_against_virtual_bus PROPERTIES RUN_SERIAL TRUE)
+add_test(NAME deploy.bus_master_and_fault
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/bus_master_cli.sh $<TARGET_FILE:smc>
+                 ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml ${_out}/bus-master)
+set_tests_properties(deploy.bus_master_and_fault PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME cli.deploy_missing_port
          COMMAND smc deploy --gains ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml
                  --port /dev/no-such-port --out ${_out}/deploy-missing)

@@ -10,6 +10,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -113,6 +114,7 @@ std::string port_holder(const std::string& path) {
     std::ifstream cmdline("/proc/" + std::to_string(pid) + "/cmdline");
     std::string command, arg;
     while (std::getline(cmdline, arg, '\0')) command += (command.empty() ? "" : " ") + arg;
+    std::replace(command.begin(), command.end(), '\n', ' ');
     if (command.size() > 120) command = command.substr(0, 117) + "...";
     return "PID " + std::to_string(pid) + (command.empty() ? "" : ": " + command);
   }
