@@ -161,7 +161,8 @@ Runner add_bus_command(CLI::App& app) {
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   sub->add_option("--link", args->link,
                   "Symlink to the pseudo-terminal (the port clients open); an existing file is "
-                  "not replaced, only a link an earlier run left")
+                  "not replaced, nor the link of a bus still running, only a stale link a "
+                  "killed run left")
       ->capture_default_str();
   sub->add_option("--duration", args->duration_s, "Stop after this long [s] (0: until Ctrl-C)")
       ->capture_default_str();
@@ -177,7 +178,8 @@ Runner add_bus_command(CLI::App& app) {
   args->faults.baud = 57600;
   args->faults.return_delay_us = 500;
   sub->add_option("--baud", args->faults.baud,
-                  "The servos' Baud Rate [bps] (factory 57600); a client at another speed is not "
+                  "The servos' Baud Rate [bps] (factory 57600): 9600, 57600, 115200, 1000000, "
+                  "2000000, 3000000, 4000000 or 4500000; a client at another speed is not "
                   "answered")
       ->capture_default_str();
   sub->add_option("--return-delay-us", args->faults.return_delay_us,

@@ -155,8 +155,14 @@ Runner add_calibrate_command(CLI::App& app) {
       "other field unchanged). direction comes from the robot file: set `direction: -1` for a "
       "servo mounted mirrored before calibrating. Torque is never switched on. See "
       "docs/robot-files.md, \"Calibrating\".");
-  sub->add_option("--port", args->port, "Serial port (or a virtual-bus link)")->required();
-  sub->add_option("--baud", args->baud, "Baud rate")->capture_default_str();
+  sub->add_option("--port", args->port,
+                  "Serial port (or a virtual-bus link), locked while it is used: a second master "
+                  "on it is refused")
+      ->required();
+  sub->add_option("--baud", args->baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   sub->add_option("--robot", args->robot, "Robot YAML file to calibrate (not a preset)")
       ->required();
   sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)")->required();

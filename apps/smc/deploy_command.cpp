@@ -171,7 +171,10 @@ Runner add_record_command(CLI::App& app) {
       "record",
       "Record excitation trajectories in kinematic mode (goal = trajectory) over Dynamixel "
       "Protocol 2.0 and write a log ready for `smc identify` (SPEC §7 CSV with metadata).");
-  sub->add_option("--port", args->options.port, "Serial port (or a virtual-bus link)")->required();
+  sub->add_option("--port", args->options.port,
+                  "Serial port (or a virtual-bus link), locked for the run: a second master on it "
+                  "is refused")
+      ->required();
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   sub->add_option("--excitation", args->options.excitation, "multisine | chirp | steps")
       ->capture_default_str();
@@ -185,7 +188,10 @@ Runner add_record_command(CLI::App& app) {
       ->delimiter(',');
   sub->add_option("--hold", args->options.hold_s, "Steps: time per step [s]")
       ->capture_default_str();
-  sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
+  sub->add_option("--baud", args->options.baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   sub->add_option("--sample-period", args->options.sample_period_s, "Read/write period [s]")
       ->capture_default_str();
   sub->add_option("--out", args->out, "Output log (CSV)")->capture_default_str();
@@ -200,9 +206,15 @@ Runner add_deploy_command(CLI::App& app) {
       "servo, move to home, run a multi-sine at the file's control period, stop safely on "
       "faults or Ctrl-C. Writes OUT/deploy.csv (SPEC §7) and --json a summary.");
   sub->add_option("--gains", args->gains, "Gain file (from smc tune)")->required();
-  sub->add_option("--port", args->options.port, "Serial port (or a virtual-bus link)")->required();
+  sub->add_option("--port", args->options.port,
+                  "Serial port (or a virtual-bus link), locked for the run: a second master on it "
+                  "is refused")
+      ->required();
   sub->add_option("--robot", args->robot, "Robot (default: the gain file's provenance.robot)");
-  sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
+  sub->add_option("--baud", args->options.baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   add_trajectory_options(sub, args->path);
   CLI::Option* realtime = sub->add_flag(
       "--realtime", args->realtime,
