@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/deploy/servo_bus.h"
 #include "smc/dxl/bus_link.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
@@ -45,6 +46,7 @@ int run_bus(const BusArgs& a) {
                      fmt::format("{}, expected an X-series Baud Rate: {}", options.baud,
                                  dxl::xseries::kBaudRatesText));
   }
+  deploy::check_baud_of_servos(robot, options.baud);
   if (options.return_delay_us < 0 || options.return_delay_us > 508 ||
       options.return_delay_us % 2 != 0) {
     throw InputError("--return-delay-us", "",

@@ -57,6 +57,7 @@ int run_calibrate_command(const CalibrateArgs& a) {
   check_output_file("--out", a.out);
   const std::string text = read_file(a.robot);
   const plant::RobotDescription robot = plant::load_robot_file(a.robot);
+  deploy::check_baud_of_servos(robot, a.baud);
   // The rewritten file keeps its `urdf:` line, which must find the same URDF from OUT.
   const std::string urdf_field = YAML::Load(text)["urdf"].as<std::string>();
   const fs::path urdf_from_robot = urdf_of(a.robot, urdf_field);

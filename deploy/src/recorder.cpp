@@ -52,6 +52,7 @@ void RecorderOptions::validate() const {
 RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& o,
                          const std::atomic<bool>& stop, dxl::Transport* transport) {
   o.validate();
+  check_baud_of_servos(robot, o.baud);
   const int n = robot.arm.dof();
   plant::ExcitationSpec spec;
   spec.kind = o.excitation;

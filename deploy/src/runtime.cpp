@@ -176,6 +176,7 @@ Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& 
   Impl& m = *impl_;
   m.transport = transport;
   m.options.validate();
+  check_baud_of_servos(robot, m.options.baud);
   for (const auto& j : robot.arm.joints) m.names.push_back(j.name);
   if (!gains.joint_names.empty() && gains.joint_names != m.names) {
     throw std::runtime_error(fmt::format("gain file {} is for {} joints, the robot {} has {}",

@@ -23,6 +23,22 @@ void validate_port_options(const std::string& port, int baud) {
         fmt::format("{}, expected an X-series Baud Rate: {}", baud, dxl::xseries::kBaudRatesText));
   }
 }
+void check_baud_of_servos(const plant::RobotDescription& robot, int baud) {
+  const auto index = dxl::xseries::baud_index_of(baud);
+  if (!index) return;  // validate_port_options refuses it
+  for (size_t j = 0; j < robot.servos.size(); ++j) {
+    const std::string& model = robot.servos[j].servo.model_name;
+    const std::uint8_t top = dxl::xseries::max_baud_index(model);
+    if (*index > top) {
+      throw InputError("--baud", "",
+                       fmt::format("{}: the {} of joint {} (servo ID {}) has no such rate (its "
+                                   "Baud Rate (8) goes up to {} bps)",
+                                   baud, model, robot.arm.joints[j].name, robot.servos[j].bus_id,
+                                   dxl::xseries::baud_of_index(top)));
+    }
+  }
+}
+
 // Set-up transactions are retried: on a noisy line (the tests drop 10% of replies and corrupt
 // 10% more) four attempts left a 0.2^4 chance per transaction, and a set-up has about 40.
 constexpr int kAttempts = 8;

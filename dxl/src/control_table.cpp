@@ -119,6 +119,13 @@ int baud_of_index(std::uint8_t index) {
   return index < kBaud.size() ? kBaud[index] : 0;
 }
 
+std::uint8_t max_baud_index(const std::string& name) {
+  for (const char* prefix : {"XL330", "XC330", "XM335"}) {
+    if (name.rfind(prefix, 0) == 0) return 6;
+  }
+  return 7;
+}
+
 std::optional<std::uint8_t> baud_index_of(int bps) {
   for (std::uint8_t i = 0; i < 8; ++i) {
     if (baud_of_index(i) == bps) return i;

@@ -342,6 +342,36 @@ TEST(DeployFaults, AServoThatDisappearsStopsTheRunHoldingTheOthers) {
   EXPECT_EQ(s.log.metadata.at("stopped"), s.stop_message);
 }
 
+// The X series' top rate, 4,500,000 bps, has no termios constant: the port sets it through
+// termios2 and a virtual bus configured for it hears the run. The XL330, whose e-manual table
+// stops at 4 Mbps, is refused it before the port is opened.
+TEST(Deploy, RunsAtFourAndAHalfMegabaudWhereTheServosHaveIt) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  dxl::VirtualBusOptions faults;
+  faults.baud = 4500000;
+  Bench bench(faults);
+  const std::atomic<bool> stop{false};
+  DeployOptions o = options(bench.pty.slave_path, 0.5);
+  o.baud = 4500000;
+  const DeploySummary s = run_deploy(gains, robot, o, stop);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  bench.halt();
+  EXPECT_EQ(bench.bus.stats().baud_mismatches, 0);
+
+  EXPECT_NO_THROW(check_baud_of_servos(robot, 4500000));
+  try {
+    check_baud_of_servos(plant::load_robot("pendulum1"), 4500000);
+    ADD_FAILURE() << "4.5 Mbps accepted for an XL330";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the XL330-M288 of joint pendulum (servo ID 1) has no "
+                                         "such rate (its Baud Rate (8) goes up to 4000000 bps)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(check_baud_of_servos(plant::load_robot("pendulum1"), 4000000));
+}
+
 // The port dies mid-run (the USB adapter unplugged: here the pseudo-terminal's device side
 // closes after 1 s of the run). The error comes as StoppedError that claims nothing it could
 // not confirm: no write of the stop reached a servo, so the servos' own Bus Watchdog, armed

@@ -22,6 +22,10 @@ namespace smc::deploy {
 // the option).
 void validate_port_options(const std::string& port, int baud);
 
+// After validate_port_options: refuses (smc::InputError naming --baud) a rate one of the
+// robot's servos does not have (4.5 Mbps on an XL330: xseries::max_baud_index).
+void check_baud_of_servos(const plant::RobotDescription& robot, int baud);
+
 // Log metadata of how the logged radians map to each servo's ticks: `zero_ticks.<joint>` and
 // `direction.<joint>` (docs/robot-files.md, "Calibration").
 void add_calibration_metadata(plant::ServoLog& log, const plant::RobotDescription& robot);

@@ -123,6 +123,10 @@ std::uint16_t model_number(const std::string& model_name);
 int baud_of_index(std::uint8_t index);
 // The inverse; nullopt for a speed the X series does not offer.
 std::optional<std::uint8_t> baud_index_of(int bps);
+// The highest Baud Rate (8) index a model has: 6 (4 Mbps) for the XL330, XC330 and XM335,
+// whose e-manual tables stop there, 7 (4.5 Mbps) for the other X-series servos
+// (control_table_baudrate_2).
+std::uint8_t max_baud_index(const std::string& model_name);
 // Those eight speeds as a refusal lists them [bps].
 inline constexpr const char* kBaudRatesText =
     "9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000 or 4500000";
