@@ -284,6 +284,8 @@ TEST(Deploy, LateFailureSwitchesTorqueOff) {
     EXPECT_NE(std::string(e.what()).find("servo ID 3 (joint elbow): cannot set torque on"),
               std::string::npos)
         << e.what();
+    // What the switch-off confirmed, and it is all of it (expect_switched_off checks the bus).
+    EXPECT_EQ(e.shutdown(), "torque off and watchdog disarmed, acknowledged by servo ID 1, 2, 3");
   }
   bench.halt();
   bench.expect_switched_off();

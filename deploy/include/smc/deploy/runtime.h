@@ -129,8 +129,9 @@ class Runtime {
 // (frequencies, amplitude within the joint limits) is checked before the port is opened:
 // smc::InputError naming the option. Errors before any motion (no answer, wrong model or mode,
 // joint count) throw std::runtime_error with a message naming the servo. An error once torque
-// is being switched on throws StoppedError after turning torque off and disarming the watchdog
-// of every servo (whatever `on_stop` says). `stop` ends the loop early (Ctrl-C), with torque
+// is being switched on throws StoppedError after sending torque off and watchdog disarm to
+// every servo (whatever `on_stop` says): it says what they acknowledged and carries the log so
+// far, marked cut short. `stop` ends the loop early (Ctrl-C), with torque
 // handled as configured.
 DeploySummary run_deploy(const control::GainFile& gains, const plant::RobotDescription& robot,
                          const DeployOptions& options, const std::atomic<bool>& stop,
