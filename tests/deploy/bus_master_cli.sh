@@ -7,7 +7,7 @@
 #    names the Bus Watchdog, and keeps the log up to the fault marked cut short;
 # 3. the link the killed bus left is replaced by the next start; a live bus's link, a regular
 #    file and a link elsewhere are refused (exit 2) and left as they were;
-# 4. Ctrl-C (SIGINT) of a recording keeps its log, marked cut short.
+# 4. Ctrl-C (SIGINT) of a recording or a deployment keeps its log, marked cut short.
 set -uo pipefail
 smc="$1"; gains="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
@@ -67,7 +67,7 @@ check "log has the run up to the fault ($rows lines)" test "$rows" -gt 100
 
 # 3b. The next start replaces the stale link the killed bus left.
 check "stale link left behind" test -L "$work/bus"
-start_bus "$work/bus" 6 "$work/bus2.log"
+start_bus "$work/bus" 12 "$work/bus2.log"
 check "stale link replaced with a message" grep -q "replacing the stale link $work/bus -> /dev/pts/" "$work/bus2.log"
 check "the new link is the new bus's" grep -q "on $work/bus -> $(readlink "$work/bus");" "$work/bus2.log"
 
@@ -79,6 +79,16 @@ sleep 3
 kill -INT "$rec"; wait "$rec"; rc=$?
 check "interrupted record exits 3 (rc $rc)" test "$rc" -eq 3
 check "interrupted record kept its log" grep -q "^# stop: stopped_by_user" "$work/rec.csv"
+sleep 0.6  # the interrupted recording's servos: their watchdog before the next client
+
+# 4b. Ctrl-C of a deployment likewise.
+deploy "$work/int" 6 > "$work/int.out" 2> "$work/int.err" &
+dep=$!
+sleep 3
+kill -INT "$dep"; wait "$dep"; rc=$?
+check "interrupted deploy exits 0 (rc $rc; Ctrl-C is a normal end)" test "$rc" -eq 0
+check "interrupted deploy kept its log" grep -q "^# stop: stopped_by_user" "$work/int/deploy.csv"
+check "interrupted deploy's stop acknowledged" grep -q "deploy: stop: holding; watchdog disarmed, acknowledged" "$work/int.out"
 kill "$bus" 2>/dev/null; wait "$bus" 2>/dev/null
 
 # 3c. Never replaced: a regular file, a link elsewhere.
