@@ -202,11 +202,15 @@ void ServoBus::configure() {
 
 void ServoBus::start(const plant::JointVectord& hold, int watchdog_20ms) {
   watchdog_20ms_ = watchdog_20ms;
+  watchdog_armed_.assign(ids_.size(), false);
   write_goals(hold);
   for (size_t j = 0; j < ids_.size(); ++j) {
     must_write(static_cast<int>(j), x::kTorqueEnable, 1, "torque on");
-    if (watchdog_20ms > 0)
-      write_item(ids_[j], x::kBusWatchdog, static_cast<std::uint32_t>(watchdog_20ms));
+    if (watchdog_20ms > 0) {
+      const auto err =
+          write_item(ids_[j], x::kBusWatchdog, static_cast<std::uint32_t>(watchdog_20ms));
+      watchdog_armed_[j] = err && (*err & 0x7F) == 0;
+    }
   }
 }
 
@@ -218,9 +222,11 @@ StopReport ServoBus::stop(bool torque_off) {
     return err && (*err & 0x7F) == 0;
   };
   // Every servo is tried even when the port fails on one (a USB adapter can come back).
-  for (const std::uint8_t id : ids_) {
+  for (size_t j = 0; j < ids_.size(); ++j) {
+    const std::uint8_t id = ids_[j];
     StopReport::Servo& s = report.servos.emplace_back();
     s.id = id;
+    s.watchdog_armed_acknowledged = j < watchdog_armed_.size() && watchdog_armed_[j];
     try {
       if (torque_off) s.torque_off_acknowledged = acknowledged(write_item(id, x::kTorqueEnable, 0));
       s.watchdog_disarmed_acknowledged = acknowledged(write_item(id, x::kBusWatchdog, 0));
@@ -267,8 +273,9 @@ std::string StopReport::describe() const {
     if (torque_off) {
       const std::string yes = list([](const Servo& s) { return s.torque_off_acknowledged; });
       const std::string no = list([](const Servo& s) { return !s.torque_off_acknowledged; });
-      text += fmt::format("torque off acknowledged by {}; not by servo ID {}",
-                          yes.empty() ? "no servo" : "servo ID " + yes, no);
+      text += fmt::format("torque off acknowledged by {}{}",
+                          yes.empty() ? "no servo" : "servo ID " + yes,
+                          no.empty() ? "" : "; not by servo ID " + no);
     } else {
       text += "holding (the goal was sent by Sync Write, which has no status)";
     }
@@ -277,11 +284,19 @@ std::string StopReport::describe() const {
     if (!wd_no.empty())
       text += fmt::format("; watchdog disarm not acknowledged by servo ID {}", wd_no);
   }
-  if (const std::string ids = list(watched); !ids.empty()) {
+  const auto armed = [&](const Servo& s) { return watched(s) && s.watchdog_armed_acknowledged; };
+  const auto unarmed = [&](const Servo& s) { return watched(s) && !s.watchdog_armed_acknowledged; };
+  if (const std::string ids = list(armed); !ids.empty()) {
+    text += fmt::format(
+        "; what stops servo ID {} is its own Bus Watchdog ({} ms, armed before the run): it "
+        "halts where it is, torque still on, until its power is cut",
+        ids, watchdog_ms);
+  }
+  if (const std::string ids = list(unarmed); !ids.empty()) {
     text += watchdog_ms > 0
                 ? fmt::format(
-                      "; what stops servo ID {} is its own Bus Watchdog ({} ms, armed before the "
-                      "run): it halts where it is, torque still on, until its power is cut",
+                      "; servo ID {} did not acknowledge its Bus Watchdog ({} ms) before the "
+                      "run either: nothing is known to stop it; cut its power",
                       ids, watchdog_ms)
                 : fmt::format(
                       "; servo ID {} had no Bus Watchdog armed (--watchdog 0): it holds its last "

@@ -344,6 +344,41 @@ TEST(DeployFaults, AServoThatDisappearsStopsTheRunHoldingTheOthers) {
   EXPECT_EQ(s.log.metadata.at("stopped"), s.stop_message);
 }
 
+// The stop's report, case by case: only what a servo acknowledged is claimed, and for a servo
+// that confirmed nothing it says what (if anything) stops it.
+TEST(StopReport, SaysOnlyWhatWasAcknowledged) {
+  StopReport r;
+  r.torque_off = true;
+  r.watchdog_ms = 500;
+  r.servos = {{1, true, true, true}, {2, false, false, true}, {3, false, false, false}};
+  EXPECT_FALSE(r.all_acknowledged());
+  EXPECT_EQ(r.describe(),
+            "torque off acknowledged by servo ID 1; not by servo ID 2, 3; watchdog disarm not "
+            "acknowledged by servo ID 2, 3; what stops servo ID 2 is its own Bus Watchdog (500 "
+            "ms, armed before the run): it halts where it is, torque still on, until its power "
+            "is cut; servo ID 3 did not acknowledge its Bus Watchdog (500 ms) before the run "
+            "either: nothing is known to stop it; cut its power");
+  // Torque off everywhere, one watchdog disarm lost: the servos are off all the same.
+  r.servos = {{1, true, true, true}, {2, true, false, true}};
+  EXPECT_EQ(r.describe(),
+            "torque off acknowledged by servo ID 1, 2; watchdog disarm not acknowledged by servo "
+            "ID 2");
+  // Hold with --watchdog 0 and a port gone: nothing confirmed, nothing stops them.
+  r.torque_off = false;
+  r.watchdog_ms = 0;
+  r.port_error = "/dev/ttyUSB0: write failed: No such device";
+  r.servos = {{1, false, false, false}};
+  EXPECT_EQ(r.describe(),
+            "the port failed (/dev/ttyUSB0: write failed: No such device); nothing the stop "
+            "sent was acknowledged (watchdog disarmed not confirmed on any servo); servo ID 1 had "
+            "no Bus Watchdog armed (--watchdog 0): it holds its last goal with torque on: cut "
+            "its power");
+  r.port_error.clear();
+  r.servos = {{1, false, true, false}};
+  EXPECT_TRUE(r.all_acknowledged());
+  EXPECT_EQ(r.describe(), "holding; watchdog disarmed, acknowledged by servo ID 1");
+}
+
 // The X series' top rate, 4,500,000 bps, has no termios constant: the port sets it through
 // termios2 and a virtual bus configured for it hears the run. The XL330, whose e-manual table
 // stops at 4 Mbps, is refused it before the port is opened.

@@ -47,6 +47,7 @@ struct StopReport {
     std::uint8_t id = 0;
     bool torque_off_acknowledged = false;  // Torque Enable (64) = 0 written, status without error
     bool watchdog_disarmed_acknowledged = false;  // Bus Watchdog (98) = 0 likewise
+    bool watchdog_armed_acknowledged = false;     // start()'s Bus Watchdog write, likewise
   };
   bool torque_off = false;  // torque off was asked for (else: hold the last goal, torque on)
   std::vector<Servo> servos;
@@ -134,7 +135,8 @@ class ServoBus {
   double usb_latency_s_ = 0.0;  // the adapter's latency timer (sysfs), read once at opening
   long clamped_goals_ = 0;
   bool fast_sync_read_ = false;
-  int watchdog_20ms_ = 0;                // armed by start()
+  int watchdog_20ms_ = 0;                // armed by start() ...
+  std::vector<bool> watchdog_armed_;     // ... and acknowledged, per servo
   std::vector<dxl::SyncReply> replies_;  // the loop's Sync Read buffers, reused every period
   dxl::Bytes goal_data_;                 // the loop's Sync Write data, reused every period
 };
