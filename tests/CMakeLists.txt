@@ -149,7 +149,7 @@ smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/a
 target_include_directories(runtime_alloc_tests PRIVATE support)
 target_compile_options(runtime_alloc_tests PRIVATE -Wno-mismatched-new-delete)
 smc_add_test(dxl_tests SOURCES dxl/protocol_test.cpp dxl/serial_port_test.cpp dxl/virtual_bus_test.cpp dxl/bus_client_test.cpp
-  dxl/virtual_bus_rules_test.cpp
+  dxl/virtual_bus_rules_test.cpp dxl/bus_link_test.cpp
   DEPS smc::dxl)
 add_test(NAME cli.tune_quick COMMAND smc tune --batch ${PROJECT_SOURCE_DIR}/tune/batches/quick.yaml
                                      --out ${_out}/tune-quick --json ${_out}/tune-quick.json)
@@ -190,6 +190,10 @@ add_test(NAME deploy.cli_against_virtual_bus
          COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/deploy_cli.sh $<TARGET_FILE:smc>
                  ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml ${_out}/deploy-cli)
 set_tests_properties(deploy.cli_against_virtual_bus PROPERTIES RUN_SERIAL TRUE)
+add_test(NAME deploy.bus_master_and_fault
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/bus_master_cli.sh $<TARGET_FILE:smc>
+                 ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml ${_out}/bus-master)
+set_tests_properties(deploy.bus_master_and_fault PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME cli.deploy_missing_port
          COMMAND smc deploy --gains ${PROJECT_SOURCE_DIR}/tune/gains/cool3-abnftsmc.gains.yaml
                  --port /dev/no-such-port --out ${_out}/deploy-missing)

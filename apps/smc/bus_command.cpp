@@ -14,6 +14,8 @@
 #include "commands.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/deploy/servo_bus.h"
+#include "smc/dxl/bus_link.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"
 #include "smc/dxl/virtual_bus.h"
@@ -35,23 +37,15 @@ struct BusArgs {
   std::string json;      // the bus's counters, written at exit
 };
 
-// A link `smc virtual-bus` made: a symlink to a pseudo-terminal (possibly one that is gone).
-bool is_bus_link(const std::filesystem::path& link) {
-  std::error_code ec;
-  if (!std::filesystem::is_symlink(std::filesystem::symlink_status(link, ec))) return false;
-  const std::string target = std::filesystem::read_symlink(link, ec).string();
-  return !ec && target.rfind("/dev/pts/", 0) == 0;
-}
-
 int run_bus(const BusArgs& a) {
   const plant::RobotDescription robot = plant::load_robot(a.robot);
   dxl::VirtualBusOptions options = a.faults;
   if (!dxl::xseries::baud_index_of(options.baud)) {
     throw InputError("--baud", "",
-                     fmt::format("{}, expected an X-series Baud Rate: 9600, 57600, 115200, "
-                                 "1000000, 2000000, 3000000, 4000000 or 4500000",
-                                 options.baud));
+                     fmt::format("{}, expected an X-series Baud Rate: {}", options.baud,
+                                 dxl::xseries::kBaudRatesText));
   }
+  deploy::check_baud_of_servos(robot, options.baud);
   if (options.return_delay_us < 0 || options.return_delay_us > 508 ||
       options.return_delay_us % 2 != 0) {
     throw InputError("--return-delay-us", "",
@@ -97,19 +91,31 @@ int run_bus(const BusArgs& a) {
     throw InputError("--extra-latency", "",
                      fmt::format("{} s, expected 0 <= latency < 1", options.extra_latency_s));
   }
-  // Only a link an earlier run left behind is replaced, never a file or a directory.
-  std::error_code ec;
-  if (std::filesystem::exists(std::filesystem::symlink_status(a.link, ec)) &&
-      !is_bus_link(a.link)) {
+  // Only a link an earlier run left behind is replaced, never a file, a directory or the link
+  // of a bus that still runs (docs/deploy.md, "A stale virtual-bus link").
+  const dxl::LinkCheck link = dxl::check_bus_link(a.link);
+  if (link.state == dxl::LinkState::kNotALink) {
     throw InputError("--link", "",
                      a.link + " exists and is not a link to a pseudo-terminal: not replaced");
+  }
+  if (link.state == dxl::LinkState::kLive) {
+    throw InputError("--link", "",
+                     a.link + " -> " + link.target +
+                         " is served by a virtual bus that is still running: stop it, or "
+                         "choose another --link");
   }
   plant::PlantOptions po;
   po.bus_latency_s = 0.0;  // the serial line is the latency
   const plant::PlantModel model(robot, po);
   dxl::VirtualBus bus(model, options);
   const dxl::Pty pty = dxl::open_pty();
-  std::filesystem::remove(a.link, ec);
+  const dxl::BusLinkMark mark(pty.slave_path);  // a live bus's, to the next start
+  std::error_code ec;
+  if (link.state == dxl::LinkState::kStale) {
+    std::printf("virtual-bus: replacing the stale link %s -> %s (its virtual bus is gone)\n",
+                a.link.c_str(), link.target.c_str());
+    std::filesystem::remove(a.link, ec);
+  }
   std::filesystem::create_symlink(pty.slave_path, a.link, ec);
   if (ec) throw InputError("--link", "", a.link + ": cannot create the link: " + ec.message());
   std::signal(SIGINT, on_signal);
@@ -156,7 +162,8 @@ Runner add_bus_command(CLI::App& app) {
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   sub->add_option("--link", args->link,
                   "Symlink to the pseudo-terminal (the port clients open); an existing file is "
-                  "not replaced, only a link an earlier run left")
+                  "not replaced, nor the link of a bus still running, only a stale link a "
+                  "killed run left")
       ->capture_default_str();
   sub->add_option("--duration", args->duration_s, "Stop after this long [s] (0: until Ctrl-C)")
       ->capture_default_str();
@@ -172,7 +179,8 @@ Runner add_bus_command(CLI::App& app) {
   args->faults.baud = 57600;
   args->faults.return_delay_us = 500;
   sub->add_option("--baud", args->faults.baud,
-                  "The servos' Baud Rate [bps] (factory 57600); a client at another speed is not "
+                  "The servos' Baud Rate [bps] (factory 57600): 9600, 57600, 115200, 1000000, "
+                  "2000000, 3000000, 4000000 or 4500000; a client at another speed is not "
                   "answered")
       ->capture_default_str();
   sub->add_option("--return-delay-us", args->faults.return_delay_us,

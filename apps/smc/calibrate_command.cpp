@@ -56,6 +56,7 @@ int run_calibrate_command(const CalibrateArgs& a) {
   if (a.out.empty()) throw InputError("--out", "", "no output file");
   const std::string text = read_file(a.robot);
   const plant::RobotDescription robot = plant::load_robot_file(a.robot);
+  deploy::check_baud_of_servos(robot, a.baud);
   // The rewritten file keeps its `urdf:` line, which must find the same URDF from OUT.
   const std::string urdf_field = YAML::Load(text)["urdf"].as<std::string>();
   const fs::path urdf_from_robot = urdf_of(a.robot, urdf_field);
@@ -154,8 +155,14 @@ Runner add_calibrate_command(CLI::App& app) {
       "other field unchanged). direction comes from the robot file: set `direction: -1` for a "
       "servo mounted mirrored before calibrating. Torque is never switched on. See "
       "docs/robot-files.md, \"Calibrating\".");
-  sub->add_option("--port", args->port, "Serial port (or a virtual-bus link)")->required();
-  sub->add_option("--baud", args->baud, "Baud rate")->capture_default_str();
+  sub->add_option("--port", args->port,
+                  "Serial port (or a virtual-bus link), locked while it is used: a second master "
+                  "on it is refused")
+      ->required();
+  sub->add_option("--baud", args->baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   sub->add_option("--robot", args->robot, "Robot YAML file to calibrate (not a preset)")
       ->required();
   output_file(sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)"), args->out, "--robot")->required();

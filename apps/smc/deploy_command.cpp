@@ -42,17 +42,27 @@ struct DeployArgs {
 };
 
 // Runs the runtime or the recorder and turns its failures into what the user sees: exit 3
-// after torque went on (it was switched off), 2 when nothing was moved, 0 on success. Input
-// errors propagate (main prints them, exit 2).
-template <class F>
-int on_the_bus(F&& run) {
+// after torque went on (the servos were told to switch off: the message says what they
+// confirmed, and the log up to the error is kept through `keep_log`), 2 when nothing was moved,
+// 0 on success. Input errors propagate (main prints them, exit 2).
+template <class F, class K>
+int on_the_bus(F&& run, K&& keep_log) {
   try {
     run();
     return 0;
   } catch (const InputError&) {
     throw;
   } catch (const deploy::StoppedError& e) {
-    std::fprintf(stderr, "smc: error: %s (stopped: torque off, watchdog disarmed)\n", e.what());
+    std::fprintf(stderr, "smc: error: %s (stopped: %s)\n", e.what(), e.shutdown().c_str());
+    if (e.log() && e.log()->size() > 0) {
+      try {
+        const std::string path = keep_log(*e.log());
+        std::fprintf(stderr, "smc: the log up to the error (%zu samples, marked cut short): %s\n",
+                     e.log()->size(), path.c_str());
+      } catch (const std::exception& w) {
+        std::fprintf(stderr, "smc: error: the log up to the error was not written: %s\n", w.what());
+      }
+    }
     return 3;
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "smc: error: %s (nothing was moved)\n", e.what());
@@ -114,12 +124,17 @@ int run_deploy_command(const DeployArgs& a) {
     for (const std::string& r : rt.refusals) std::fprintf(stderr, "smc: warning: %s\n", r.c_str());
     std::printf("deploy: real time: %s\n", rt.describe(a.rt).c_str());
   }
-  deploy::DeploySummary s;
-  if (const int rc = on_the_bus([&] { s = deploy::run_deploy(gains, robot, o, g_deploy_stop); }))
-    return rc;
-  std::filesystem::create_directories(a.out);
   const std::string log_path = (std::filesystem::path(a.out) / "deploy.csv").string();
-  plant::write_log_csv(log_path, s.log);
+  const auto keep_log = [&](const plant::ServoLog& log) {
+    std::filesystem::create_directories(a.out);
+    plant::write_log_csv(log_path, log);
+    return log_path;
+  };
+  deploy::DeploySummary s;
+  if (const int rc =
+          on_the_bus([&] { s = deploy::run_deploy(gains, robot, o, g_deploy_stop); }, keep_log))
+    return rc;
+  keep_log(s.log);
   s.log_path = log_path;
   const nlohmann::json j = s;
   if (!a.json.empty()) write_file_atomic(a.json, j.dump(2) + "\n");
@@ -130,6 +145,7 @@ int run_deploy_command(const DeployArgs& a) {
       s.overruns, s.timeouts, s.crc_errors, log_path.c_str());
   std::printf("deploy: the bus needed about %.2f ms of each %.2f ms period\n",
               1e3 * s.bus_budget.total_s, 1e3 * gains.control_period_s);
+  std::printf("deploy: stop: %s\n", s.shutdown.c_str());
   for (const std::string& w : s.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return deploy::ended_normally(s.stop_reason) ? 0 : 3;
 }
@@ -145,8 +161,13 @@ int run_record_command(const RecordArgs& a) {
   a.options.validate();
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);
+  const auto keep_log = [&](const plant::ServoLog& log) {
+    plant::write_log_csv(a.out, log);
+    return a.out;
+  };
   deploy::RecordSummary rec;
-  if (const int rc = on_the_bus([&] { rec = deploy::run_record(robot, a.options, g_deploy_stop); }))
+  if (const int rc =
+          on_the_bus([&] { rec = deploy::run_record(robot, a.options, g_deploy_stop); }, keep_log))
     return rc;
   const plant::ServoLog& log = rec.log;
   const bool complete = rec.stop_reason == deploy::StopReason::kCompleted;
@@ -154,6 +175,7 @@ int run_record_command(const RecordArgs& a) {
   std::printf("record: %s on %s, %zu samples -> %s%s%s\n", a.options.excitation.c_str(),
               robot.source.c_str(), log.size(), a.out.c_str(),
               complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
+  std::printf("record: stop: %s\n", rec.shutdown.c_str());
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return complete ? 0 : 3;  // an incomplete recording is not what was asked for
 }
@@ -166,7 +188,10 @@ Runner add_record_command(CLI::App& app) {
       "record",
       "Record excitation trajectories in kinematic mode (goal = trajectory) over Dynamixel "
       "Protocol 2.0 and write a log ready for `smc identify` (SPEC §7 CSV with metadata).");
-  sub->add_option("--port", args->options.port, "Serial port (or a virtual-bus link)")->required();
+  sub->add_option("--port", args->options.port,
+                  "Serial port (or a virtual-bus link), locked for the run: a second master on it "
+                  "is refused")
+      ->required();
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   sub->add_option("--excitation", args->options.excitation, "multisine | chirp | steps")
       ->capture_default_str();
@@ -180,7 +205,10 @@ Runner add_record_command(CLI::App& app) {
       ->delimiter(',');
   sub->add_option("--hold", args->options.hold_s, "Steps: time per step [s]")
       ->capture_default_str();
-  sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
+  sub->add_option("--baud", args->options.baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   sub->add_option("--sample-period", args->options.sample_period_s, "Read/write period [s]")
       ->capture_default_str();
   output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)->capture_default_str();
@@ -195,9 +223,15 @@ Runner add_deploy_command(CLI::App& app) {
       "servo, move to home, run a multi-sine at the file's control period, stop safely on "
       "faults or Ctrl-C. Writes OUT/deploy.csv (SPEC §7) and --json a summary.");
   sub->add_option("--gains", args->gains, "Gain file (from smc tune)")->required();
-  sub->add_option("--port", args->options.port, "Serial port (or a virtual-bus link)")->required();
+  sub->add_option("--port", args->options.port,
+                  "Serial port (or a virtual-bus link), locked for the run: a second master on it "
+                  "is refused")
+      ->required();
   sub->add_option("--robot", args->robot, "Robot (default: the gain file's provenance.robot)");
-  sub->add_option("--baud", args->options.baud, "Baud rate")->capture_default_str();
+  sub->add_option("--baud", args->options.baud,
+                  "The servos' Baud Rate [bps]: 9600, 57600, 115200, 1000000, 2000000, 3000000, "
+                  "4000000 or 4500000 (the X series' eight)")
+      ->capture_default_str();
   add_trajectory_options(sub, args->path);
   CLI::Option* realtime = sub->add_flag(
       "--realtime", args->realtime,

@@ -94,6 +94,9 @@ TEST(Deploy, TracksOnTheVirtualBusLikeTheSimulationRunner) {
   EXPECT_EQ(s.goals_outside_limits, 0);
   EXPECT_EQ(s.clamped_goals, 0);  // every goal inside the servos' 0..4095
   EXPECT_EQ(s.periods, 3501);     // 2 s to home and 5 s of multi-sine at 2 ms, every one
+  EXPECT_TRUE(s.shutdown_acknowledged) << s.shutdown;
+  EXPECT_EQ(s.shutdown, "holding; watchdog disarmed, acknowledged by servo ID 1, 2, 3");
+  EXPECT_EQ(s.log.metadata.count("stopped"), 0u);  // a complete log is not marked
   EXPECT_EQ(s.overruns, 0);
   EXPECT_EQ(s.timeouts, 0);
   EXPECT_NEAR(s.period_p99_ms, 2.0, 1e-9);  // simulated time: the period is exact
@@ -281,6 +284,8 @@ TEST(Deploy, LateFailureSwitchesTorqueOff) {
     EXPECT_NE(std::string(e.what()).find("servo ID 3 (joint elbow): cannot set torque on"),
               std::string::npos)
         << e.what();
+    // What the switch-off confirmed, and it is all of it (expect_switched_off checks the bus).
+    EXPECT_EQ(e.shutdown(), "torque off and watchdog disarmed, acknowledged by servo ID 1, 2, 3");
   }
   bench.halt();
   bench.expect_switched_off();
@@ -326,6 +331,123 @@ TEST(DeployFaults, AServoThatDisappearsStopsTheRunHoldingTheOthers) {
   EXPECT_NE(s.stop_message.find("missed 5 replies in a row"), std::string::npos) << s.stop_message;
   EXPECT_GT(s.replaced_readings, 0);
   expect_goals_finite_and_within_limits(s, robot);
+  // The stop says what it could confirm: the servo that is gone acknowledged nothing, and its
+  // own Bus Watchdog (25 × 20 ms) is what stops it. The log is marked cut short.
+  std::printf("[ info ] shutdown: %s\n", s.shutdown.c_str());
+  EXPECT_FALSE(s.shutdown_acknowledged);
+  EXPECT_NE(s.shutdown.find("watchdog disarm not acknowledged by servo ID 2;"), std::string::npos)
+      << s.shutdown;
+  EXPECT_NE(s.shutdown.find("what stops servo ID 2 is its own Bus Watchdog (500 ms"),
+            std::string::npos)
+      << s.shutdown;
+  EXPECT_EQ(s.log.metadata.at("stop"), "missed_replies");
+  EXPECT_EQ(s.log.metadata.at("stopped"), s.stop_message);
+}
+
+// The stop's report, case by case: only what a servo acknowledged is claimed, and for a servo
+// that confirmed nothing it says what (if anything) stops it.
+TEST(StopReport, SaysOnlyWhatWasAcknowledged) {
+  StopReport r;
+  r.torque_off = true;
+  r.watchdog_ms = 500;
+  r.servos = {{1, true, true, true}, {2, false, false, true}, {3, false, false, false}};
+  EXPECT_FALSE(r.all_acknowledged());
+  EXPECT_EQ(r.describe(),
+            "torque off acknowledged by servo ID 1; not by servo ID 2, 3; watchdog disarm not "
+            "acknowledged by servo ID 2, 3; what stops servo ID 2 is its own Bus Watchdog (500 "
+            "ms, armed before the run): it halts where it is, torque still on, until its power "
+            "is cut; servo ID 3 did not acknowledge its Bus Watchdog (500 ms) before the run "
+            "either: nothing is known to stop it; cut its power");
+  // Torque off everywhere, one watchdog disarm lost: the servos are off all the same.
+  r.servos = {{1, true, true, true}, {2, true, false, true}};
+  EXPECT_EQ(r.describe(),
+            "torque off acknowledged by servo ID 1, 2; watchdog disarm not acknowledged by servo "
+            "ID 2");
+  // Hold with --watchdog 0 and a port gone: nothing confirmed, nothing stops them.
+  r.torque_off = false;
+  r.watchdog_ms = 0;
+  r.port_error = "/dev/ttyUSB0: write failed: No such device";
+  r.servos = {{1, false, false, false}};
+  EXPECT_EQ(r.describe(),
+            "the port failed (/dev/ttyUSB0: write failed: No such device); nothing the stop "
+            "sent was acknowledged (watchdog disarmed not confirmed on any servo); servo ID 1 had "
+            "no Bus Watchdog armed (--watchdog 0): it holds its last goal with torque on: cut "
+            "its power");
+  r.port_error.clear();
+  r.servos = {{1, false, true, false}};
+  EXPECT_TRUE(r.all_acknowledged());
+  EXPECT_EQ(r.describe(), "holding; watchdog disarmed, acknowledged by servo ID 1");
+}
+
+// The X series' top rate, 4,500,000 bps, has no termios constant: the port sets it through
+// termios2 and a virtual bus configured for it hears the run. The XL330, whose e-manual table
+// stops at 4 Mbps, is refused it before the port is opened.
+TEST(Deploy, RunsAtFourAndAHalfMegabaudWhereTheServosHaveIt) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  dxl::VirtualBusOptions faults;
+  faults.baud = 4500000;
+  Bench bench(faults);
+  const std::atomic<bool> stop{false};
+  DeployOptions o = options(bench.pty.slave_path, 0.5);
+  o.baud = 4500000;
+  const DeploySummary s = run_deploy(gains, robot, o, stop);
+  EXPECT_TRUE(s.completed) << s.stop_message;
+  bench.halt();
+  EXPECT_EQ(bench.bus.stats().baud_mismatches, 0);
+
+  EXPECT_NO_THROW(check_baud_of_servos(robot, 4500000));
+  try {
+    check_baud_of_servos(plant::load_robot("pendulum1"), 4500000);
+    ADD_FAILURE() << "4.5 Mbps accepted for an XL330";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the XL330-M288 of joint pendulum (servo ID 1) has no "
+                                         "such rate (its Baud Rate (8) goes up to 4000000 bps)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(check_baud_of_servos(plant::load_robot("pendulum1"), 4000000));
+}
+
+// The port dies mid-run (the USB adapter unplugged: here the pseudo-terminal's device side
+// closes after 1 s of the run). The error comes as StoppedError that claims nothing it could
+// not confirm: no write of the stop reached a servo, so the servos' own Bus Watchdog, armed
+// before the run, is what stops them. It carries the log up to the fault, marked cut short.
+TEST(DeployFaults, ThePortDiesMidRun) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  Bench bench;
+  const std::atomic<bool> stop{false};
+  Runtime runtime(gains, robot, options(bench.pty.slave_path, 3.0));
+  runtime.start();
+  long periods = 0;
+  try {
+    while (runtime.step(stop)) {
+      if (++periods == 500) {  // 1 s at 2 ms
+        bench.halt();
+        ::close(bench.pty.master_fd);
+        bench.pty.master_fd = -1;
+      }
+    }
+    ADD_FAILURE() << "the run went on without its port";
+  } catch (const StoppedError& e) {
+    std::printf("[ info ] port gone after %ld periods: %s\n[ info ] stopped: %s\n", periods,
+                e.what(), e.shutdown().c_str());
+    EXPECT_NE(std::string(e.what()).find(bench.pty.slave_path), std::string::npos) << e.what();
+    EXPECT_NE(e.shutdown().find("the port failed ("), std::string::npos) << e.shutdown();
+    EXPECT_NE(e.shutdown().find("nothing the stop sent was acknowledged (torque off and watchdog "
+                                "disarmed not confirmed on any servo)"),
+              std::string::npos)
+        << e.shutdown();
+    EXPECT_NE(e.shutdown().find("what stops servo ID 1, 2, 3 is its own Bus Watchdog (500 ms, "
+                                "armed before the run)"),
+              std::string::npos)
+        << e.shutdown();
+    ASSERT_NE(e.log(), nullptr);
+    EXPECT_EQ(static_cast<long>(e.log()->size()), periods);
+    EXPECT_EQ(e.log()->metadata.at("stop"), "error");
+    EXPECT_EQ(e.log()->metadata.at("stopped"), e.what());
+  }
 }
 
 TEST(DeployFaults, APositionSpikeIsReplacedAndTheRunGoesOn) {
