@@ -34,6 +34,13 @@ void DeployOptions::validate() const {
     throw InputError("--timeout-budget", "", fmt::format("{}, expected >= 1", timeout_budget));
   if (watchdog_20ms < 0 || watchdog_20ms > 127)
     throw InputError("--watchdog", "", fmt::format("{}, expected 0..127", watchdog_20ms));
+  if (!(max_goal_rate_rad_s > 0.0) || !(max_goal_rate_s > 0.0 && max_goal_rate_s <= 10.0) ||
+      !(max_saturation_s > 0.0 && max_saturation_s <= 60.0)) {
+    throw InputError("DeployOptions", "",
+                     fmt::format("instability limits {} rad/s for {} s, saturation {} s: "
+                                 "expected > 0 (at most 10 s and 60 s)",
+                                 max_goal_rate_rad_s, max_goal_rate_s, max_saturation_s));
+  }
 }
 
 const char* stop_reason_token(StopReason r) {
@@ -50,6 +57,8 @@ const char* stop_reason_token(StopReason r) {
       return "measurement_fault";
     case StopReason::kNonFiniteGoal:
       return "non_finite_goal";
+    case StopReason::kUnstable:
+      return "unstable";
   }
   return "unknown";
 }
@@ -162,6 +171,49 @@ struct Runtime::Impl {
     return StoppedError(what, torque_guard->report(),
                         std::make_shared<const plant::ServoLog>(std::move(sum.log)));
   }
+  // Whether a joint's goal has swung, or its PWM stayed saturated, beyond the options' limits
+  // (the counts run over consecutive periods; set unstable_why).
+  std::vector<int> fast_periods, saturated_periods;  // (n), sized before the loop
+  std::vector<double> last_goal;                     // (n)
+  bool have_last_goal = false;
+  std::string unstable_why;
+  bool unstable(double t) {
+    if (!have_last_goal) {
+      for (int ji = 0; ji < n; ++ji) last_goal[static_cast<size_t>(ji)] = command.goal_rad[ji];
+      have_last_goal = true;
+      return false;
+    }
+    const int fast_limit =
+        std::max(1, static_cast<int>(std::ceil(options.max_goal_rate_s / period_s - 1e-9)));
+    const int sat_limit =
+        std::max(1, static_cast<int>(std::ceil(options.max_saturation_s / period_s - 1e-9)));
+    for (int ji = 0; ji < n; ++ji) {
+      const auto j = static_cast<size_t>(ji);
+      const double rate = std::abs(command.goal_rad[ji] - last_goal[j]) / period_s;
+      last_goal[j] = command.goal_rad[ji];
+      fast_periods[j] = rate > options.max_goal_rate_rad_s ? fast_periods[j] + 1 : 0;
+      const double duty_max = robot.servos[j].servo.firmware.duty_max();
+      saturated_periods[j] =
+          std::abs(state.duty[ji]) >= duty_max - 1e-3 ? saturated_periods[j] + 1 : 0;
+      const std::string& name = names[j];
+      if (fast_periods[j] >= fast_limit) {
+        unstable_why = fmt::format(
+            "unstable: joint {}'s goal moved faster than {:g} rad/s for {:g} s in a row at t = "
+            "{:.3f} s (last {:.3g} rad/s): check the gains (`smc gains check`)",
+            name, options.max_goal_rate_rad_s, options.max_goal_rate_s, t, rate);
+        return true;
+      }
+      if (saturated_periods[j] >= sat_limit) {
+        unstable_why = fmt::format(
+            "unstable: joint {}'s PWM stayed at its limit for {:g} s in a row at t = {:.3f} s "
+            "(pushing against something, or gains too high: `smc gains check`)",
+            name, options.max_saturation_s, t);
+        return true;
+      }
+    }
+    return false;
+  }
+
   // Ends the run with `reason`; the sentence is made in finish(), outside the loop.
   bool end(StopReason reason) {
     sum.stop_reason = reason;
@@ -218,6 +270,9 @@ Runtime::Runtime(const control::GainFile& gains, const plant::RobotDescription& 
   m.pos_v.assign(n, 0.0);
   m.vel_v.assign(n, 0.0);
   m.duty_v.assign(n, 0.0);
+  m.fast_periods.assign(n, 0);
+  m.saturated_periods.assign(n, 0);
+  m.last_goal.assign(n, 0.0);
   m.en_v.assign(n, 1.0);
   m.vin_v.resize(n);
   for (size_t j = 0; j < n; ++j) m.vin_v[j] = robot.servos[j].servo.supply_voltage_v;
@@ -333,6 +388,7 @@ bool Runtime::step(const std::atomic<bool>& stop) {
         ++m.sum.goals_outside_limits;
     }
     m.servos->write_goals(m.command.goal_rad);
+    if (m.unstable(t)) return m.end(StopReason::kUnstable);
     if (t >= kMoveS + 1.0) {  // the multi-sine, after its fade-in
       m.err_sq += (m.reading.position_rad - m.ref.position_rad).squaredNorm();
       m.err_count += m.n;
@@ -386,6 +442,9 @@ DeploySummary Runtime::finish() {
         break;
       case StopReason::kNonFiniteGoal:
         sum.stop_message = "non-finite goal";
+        break;
+      case StopReason::kUnstable:
+        sum.stop_message = m.unstable_why;
         break;
     }
     sum.completed = sum.stop_reason == StopReason::kCompleted;
@@ -448,7 +507,8 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   s.stop_reason = s.completed ? StopReason::kCompleted : StopReason::kStoppedByUser;
   for (const StopReason r :
        {StopReason::kCompleted, StopReason::kStoppedByUser, StopReason::kMissedReplies,
-        StopReason::kHardwareError, StopReason::kMeasurementFault, StopReason::kNonFiniteGoal}) {
+        StopReason::kHardwareError, StopReason::kMeasurementFault, StopReason::kNonFiniteGoal,
+        StopReason::kUnstable}) {
     if (token == stop_reason_token(r)) s.stop_reason = r;
   }
   j.at("rms_error_rad").get_to(s.rms_error_rad);

@@ -131,6 +131,26 @@ TEST(Deploy, WithDroppedAndCorruptedRepliesKeepsControlOrStopsSafely) {
   EXPECT_LT(bench.bus.plant().position_rad().cwiseAbs().maxCoeff(), 3.2);
 }
 
+TEST(Deploy, UnstableGainsStopTheRunWithinASecondOrSo) {
+  // In range, unstable together (what `smc gains check` fails; deployed here through the
+  // library, as `smc deploy --ignore-screen` would): the loop's own limits stop it.
+  control::GainFile gains =
+      control::load_gain_file(std::string(SMC_SOURCE_DIR) + "/tune/gains/cool3-tdc.gains.yaml");
+  gains.gains["kp"] = {1e9};
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  Bench bench;
+  const std::atomic<bool> stop{false};
+  const DeploySummary s = run_deploy(gains, robot, options(bench.pty.slave_path, 3.0), stop);
+  EXPECT_EQ(s.stop_reason, StopReason::kUnstable);
+  EXPECT_NE(s.stop_message.find("unstable: joint "), std::string::npos) << s.stop_message;
+  std::printf("[ info ] %s after %d periods\n", s.stop_message.c_str(), s.periods);
+  // The saturation limit is 1 s in a row (500 periods), the goal-rate limit 0.1 s: whichever
+  // comes first, within 1.2 s.
+  EXPECT_LT(s.periods, 600) << s.stop_message;
+  // (The tuned files run their whole trajectories without tripping the limits: the other
+  // Deploy tests here expect `completed`.)
+}
+
 TEST(Deploy, HardwareErrorStopsWithItsMessage) {
   const control::GainFile gains = control::load_gain_file(kGains);
   const plant::RobotDescription robot = plant::load_robot("cool3");

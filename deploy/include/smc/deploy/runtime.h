@@ -50,6 +50,13 @@ struct DeployOptions {
   int watchdog_20ms = 25;       // bus watchdog (×20 ms); 0 = off
   bool fast_sync_read = false;  // read with Fast Sync Read (0x8A) instead of Sync Read
   OnStop on_stop = OnStop::kHold;
+  // The loop's own stop for gains that turn out unstable on the arm (the screen of
+  // control/gain_screen.h only checks the nominal model): a joint whose goal moves faster than
+  // max_goal_rate_rad_s for max_goal_rate_s in a row, or whose PWM stays at its limit for
+  // max_saturation_s in a row, stops the run (StopReason::kUnstable).
+  double max_goal_rate_rad_s = 60.0;
+  double max_goal_rate_s = 0.1;
+  double max_saturation_s = 1.0;
 
   // Throws smc::InputError naming the command-line option (`--frequencies: -1 Hz, expected
   // > 0`), so that `smc deploy` refuses it before the port is opened.

@@ -11,10 +11,11 @@ enum class StopReason {
   kHardwareError,     // a servo latched a hardware error (torque is switched off)
   kMeasurementFault,  // the measurement guard faulted (docs/control.md, "Faults")
   kNonFiniteGoal,     // the controller produced a goal that is not finite
+  kUnstable,          // a joint's goal swung or its PWM stayed saturated beyond the limits
 };
 
 // A short token for files: "completed", "stopped_by_user", "missed_replies", "hardware_error",
-// "measurement_fault", "non_finite_goal".
+// "measurement_fault", "non_finite_goal", "unstable".
 const char* stop_reason_token(StopReason reason);
 
 // Whether the run ended as the user wanted it (completed or stopped on request): exit 0.
