@@ -196,8 +196,10 @@ Loop make_loop(const std::string& controller_name, const SimulationSetup& sc, Lo
   try {
     loop.converter = control::make_converter(sc.nominal, setup.converter, setup.lookahead_s);
   } catch (const std::invalid_argument& e) {
-    throw InputError(setup.gains_source.empty() ? "--control-period" : setup.gains_source,
-                     "control_period_s", e.what());
+    // The converter is built from the robot's servos (a zero stiffness, ...) and, with a gain
+    // file, its look-ahead: name the file it came from.
+    throw InputError(setup.gains_source.empty() ? sc.nominal.source : setup.gains_source,
+                     "converter", e.what());
   }
   loop.setup = std::move(setup);
   return loop;
