@@ -255,7 +255,7 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_flag("--fast-sync-read", args->options.fast_sync_read,
                 "Read the servos with Fast Sync Read (0x8A): one reply for all, shorter on the "
                 "line; needs firmware that has it (docs/deploy.md)");
-  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out, {"deploy.csv"})->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   return [args] { return run_deploy_command(*args); };
 }

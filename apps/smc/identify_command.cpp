@@ -241,7 +241,8 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--coverage", args->coverage, "Share of samples the friction bound (2) covers")
       ->capture_default_str();
-  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out,
+             {"identification.yaml"})->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_identify(*args); };

@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <filesystem>
 #include <vector>
 
 #include "smc/common/io_guard.h"
@@ -14,6 +15,7 @@ struct Marked {
   const std::string* value;
   OutputPath::Kind kind;
   std::string may_replace;
+  std::vector<std::string> files;  // directory outputs: the fixed names written there
 };
 
 std::vector<Marked>& marked() {
@@ -37,6 +39,13 @@ void collect(const CLI::App& app, std::vector<InputPath>& inputs,
     }
     if (m) {
       outputs.push_back({name_of(o), *m->value, m->kind, m->may_replace});
+      if (!m->value->empty()) {
+        for (const std::string& f : m->files) {
+          outputs.push_back({name_of(o) + " (" + f + " in it)",
+                             (std::filesystem::path(*m->value) / f).string(),
+                             OutputPath::Kind::kFile, ""});
+        }
+      }
       continue;
     }
     std::vector<std::string> values = o->results();
@@ -52,12 +61,13 @@ void collect(const CLI::App& app, std::vector<InputPath>& inputs,
 
 CLI::Option* output_file(CLI::Option* opt, const std::string& value,
                          const std::string& may_replace) {
-  marked().push_back({opt, &value, OutputPath::Kind::kFile, may_replace});
+  marked().push_back({opt, &value, OutputPath::Kind::kFile, may_replace, {}});
   return opt;
 }
 
-CLI::Option* output_dir(CLI::Option* opt, const std::string& value) {
-  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, ""});
+CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
+                        std::vector<std::string> files) {
+  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, "", std::move(files)});
   return opt;
 }
 

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 namespace smc::app {
 
@@ -13,8 +14,11 @@ namespace smc::app {
 // input option ("--robot", "file") the command edits in place on purpose.
 CLI::Option* output_file(CLI::Option* opt, const std::string& value,
                          const std::string& may_replace = "");
-// `opt` (bound to `value`) names a directory the command writes files into.
-CLI::Option* output_dir(CLI::Option* opt, const std::string& value);
+// `opt` (bound to `value`) names a directory the command writes files into; `files`: the
+// fixed names it writes there (checked as file outputs too: `--out D --json
+// D/identification.yaml` would have one overwrite the other).
+CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
+                        std::vector<std::string> files = {});
 
 // Runs smc::check_io on `command` (the parsed subcommand, and its parsed subcommands): its
 // outputs as marked above, its inputs as every other given or default option value that names
