@@ -190,10 +190,12 @@ Runner add_bus_command(CLI::App& app) {
                   "Emulate a USB adapter's latency timer: replies reach the client in chunks at "
                   "most every S [s] (FTDI default 0.016; 0: off)")
       ->capture_default_str();
-  output_file(sub->add_option("--json", args->json,
+  output_file(sub->add_option(
+                  "--json", args->json,
                   "Write the bus's counters at exit (atomically): packets by instruction, errors "
                   "by kind, refused goal writes by joint, replies dropped/corrupted, baud "
-                  "mismatches"), args->json);
+                  "mismatches"),
+              args->json);
   return [args] { return run_bus(*args); };
 }
 

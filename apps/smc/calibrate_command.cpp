@@ -165,7 +165,9 @@ Runner add_calibrate_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--robot", args->robot, "Robot YAML file to calibrate (not a preset)")
       ->required();
-  output_file(sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)"), args->out, "--robot")->required();
+  output_file(sub->add_option("--out", args->out, "Output robot YAML (may be --robot itself)"),
+              args->out, "--robot")
+      ->required();
   sub->add_flag("--yes", args->yes,
                 "Do not ask for Enter before switching torque off (needed when stdin is not a "
                 "terminal)");

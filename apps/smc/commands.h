@@ -7,9 +7,9 @@
 #include <functional>
 #include <string>
 
+#include "io_options.h"
 #include "smc/common/error.h"
 #include "smc/control/gains_file.h"
-#include "io_options.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::app {

@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "smc/control/gain_screen.h"
 #include "scenario.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/control/gain_screen.h"
 #include "smc/deploy/realtime.h"
 #include "smc/deploy/recorder.h"
 #include "smc/deploy/runtime.h"
@@ -107,12 +107,15 @@ int run_deploy_command(const DeployArgs& a) {
       for (const std::string& w : screen.failures) why += (why.empty() ? "" : "; ") + w;
       if (!a.ignore_screen) {
         throw InputError(a.gains, "gains",
-                         "fails the closed-loop screen on " + robot.name + "'s nominal model: " +
-                             why + " (nothing was moved; `smc gains check` shows the figures; "
+                         "fails the closed-loop screen on " + robot.name +
+                             "'s nominal model: " + why +
+                             " (nothing was moved; `smc gains check` shows the figures; "
                              "--ignore-screen deploys it anyway)");
       }
-      std::fprintf(stderr, "smc: warning: %s fails the closed-loop screen (%s): deployed "
-                           "anyway (--ignore-screen)\n", a.gains.c_str(), why.c_str());
+      std::fprintf(stderr,
+                   "smc: warning: %s fails the closed-loop screen (%s): deployed "
+                   "anyway (--ignore-screen)\n",
+                   a.gains.c_str(), why.c_str());
     }
   }
   std::signal(SIGINT, on_deploy_signal);
@@ -211,7 +214,8 @@ Runner add_record_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--sample-period", args->options.sample_period_s, "Read/write period [s]")
       ->capture_default_str();
-  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)->capture_default_str();
+  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
+      ->capture_default_str();
   return [args] { return run_record_command(*args); };
 }
 
@@ -255,8 +259,10 @@ Runner add_deploy_command(CLI::App& app) {
   sub->add_flag("--fast-sync-read", args->options.fast_sync_read,
                 "Read the servos with Fast Sync Read (0x8A): one reply for all, shorter on the "
                 "line; needs firmware that has it (docs/deploy.md)");
-  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out, {"deploy.csv"})->capture_default_str();
-  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out, {"deploy.csv"})
+      ->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
+              args->json);
   return [args] { return run_deploy_command(*args); };
 }
 

@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 
 #include "commands.h"
 #include "smc/common/atomic_file.h"
@@ -242,8 +242,10 @@ Runner add_identify_command(CLI::App& app) {
   sub->add_option("--coverage", args->coverage, "Share of samples the friction bound (2) covers")
       ->capture_default_str();
   output_dir(sub->add_option("--out", args->out, "Output directory"), args->out,
-             {"identification.yaml"})->capture_default_str();
-  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
+             {"identification.yaml", "*.fit.csv", "*.png"})
+      ->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
+              args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_identify(*args); };
 }

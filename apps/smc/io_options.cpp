@@ -1,8 +1,10 @@
 #include "io_options.h"
 
 #include <sys/stat.h>
+#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <set>
 #include <vector>
 
 #include "smc/common/io_guard.h"
@@ -15,7 +17,7 @@ struct Marked {
   const std::string* value;
   OutputPath::Kind kind;
   std::string may_replace;
-  std::vector<std::string> files;  // directory outputs: the fixed names written there
+  std::vector<std::string> writes;  // directory outputs: the names written there
 };
 
 std::vector<Marked>& marked() {
@@ -23,10 +25,12 @@ std::vector<Marked>& marked() {
   return m;
 }
 
-std::string name_of(const CLI::Option* o) { return o->get_name(); }
+std::string name_of(const CLI::Option* o) {
+  return o->get_name();
+}
 
 bool names_existing_path(const std::string& s) {
-  struct stat st{};
+  struct stat st {};
   return !s.empty() && ::stat(s.c_str(), &st) == 0;
 }
 
@@ -38,14 +42,7 @@ void collect(const CLI::App& app, std::vector<InputPath>& inputs,
       if (k.option == o) m = &k;
     }
     if (m) {
-      outputs.push_back({name_of(o), *m->value, m->kind, m->may_replace});
-      if (!m->value->empty()) {
-        for (const std::string& f : m->files) {
-          outputs.push_back({name_of(o) + " (" + f + " in it)",
-                             (std::filesystem::path(*m->value) / f).string(),
-                             OutputPath::Kind::kFile, ""});
-        }
-      }
+      outputs.push_back({name_of(o), *m->value, m->kind, m->may_replace, m->writes});
       continue;
     }
     std::vector<std::string> values = o->results();
@@ -66,15 +63,61 @@ CLI::Option* output_file(CLI::Option* opt, const std::string& value,
 }
 
 CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
-                        std::vector<std::string> files) {
-  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, "", std::move(files)});
+                        std::vector<std::string> writes) {
+  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, "", std::move(writes)});
   return opt;
+}
+
+// The files a YAML input names: every scalar that is the path of an existing regular file,
+// relative to the YAML's folder (or absolute), two levels deep (robot -> identification).
+void add_named_files(std::vector<InputPath>& inputs) {
+  namespace fs = std::filesystem;
+  std::set<std::string> known;
+  for (const InputPath& in : inputs) known.insert(fs::weakly_canonical(in.path).string());
+  std::vector<std::pair<InputPath, int>> queue;
+  for (const InputPath& in : inputs) queue.push_back({in, 0});
+  for (size_t q = 0; q < queue.size(); ++q) {
+    const auto [in, depth] = queue[q];
+    const fs::path p(in.path);
+    std::error_code ec;
+    if (depth >= 2 || !(p.extension() == ".yaml" || p.extension() == ".yml") ||
+        !fs::is_regular_file(p, ec) || fs::file_size(p, ec) > (1u << 20)) {
+      continue;
+    }
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(in.path);
+    } catch (const YAML::Exception&) {
+      continue;  // the command's reader reports it
+    }
+    std::vector<YAML::Node> stack{root};
+    size_t visited = 0;
+    while (!stack.empty() && ++visited < 10000) {
+      const YAML::Node n = stack.back();
+      stack.pop_back();
+      if (n.IsMap()) {
+        for (const auto& kv : n) stack.push_back(kv.second);
+      } else if (n.IsSequence()) {
+        for (const auto& v : n) stack.push_back(v);
+      } else if (n.IsScalar() && !n.Scalar().empty() && n.Scalar().size() < 4096) {
+        const fs::path named = fs::path(n.Scalar()).is_absolute() ? fs::path(n.Scalar())
+                                                                  : p.parent_path() / n.Scalar();
+        if (!fs::is_regular_file(named, ec)) continue;
+        if (!known.insert(fs::weakly_canonical(named, ec).string()).second) continue;
+        InputPath found{in.what + " (" + n.Scalar() + ", named in " + in.path + ")",
+                        named.string()};
+        inputs.push_back(found);
+        queue.push_back({found, depth + 1});
+      }
+    }
+  }
 }
 
 void check_command_io(const CLI::App& command) {
   std::vector<InputPath> inputs;
   std::vector<OutputPath> outputs;
   collect(command, inputs, outputs);
+  add_named_files(inputs);
   check_io(inputs, outputs);
 }
 

@@ -14,15 +14,17 @@ namespace smc::app {
 // input option ("--robot", "file") the command edits in place on purpose.
 CLI::Option* output_file(CLI::Option* opt, const std::string& value,
                          const std::string& may_replace = "");
-// `opt` (bound to `value`) names a directory the command writes files into; `files`: the
-// fixed names it writes there (checked as file outputs too: `--out D --json
+// `opt` (bound to `value`) names a directory the command writes files into; `writes`: the
+// names it writes there, as fnmatch(3) patterns (OutputPath::writes: `--out D --json
 // D/identification.yaml` would have one overwrite the other).
 CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
-                        std::vector<std::string> files = {});
+                        std::vector<std::string> writes = {});
 
 // Runs smc::check_io on `command` (the parsed subcommand, and its parsed subcommands): its
 // outputs as marked above, its inputs as every other given or default option value that names
-// an existing path. Throws smc::InputError naming the option.
+// an existing path, and every file a YAML input names (a robot's `urdf:` and
+// `identification:`, a batch's `robot:` and `identification:`, relative to that YAML's folder,
+// two levels deep). Throws smc::InputError naming the option.
 void check_command_io(const CLI::App& command);
 
 }  // namespace smc::app

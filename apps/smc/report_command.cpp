@@ -42,7 +42,7 @@ Runner add_report_command(CLI::App& app) {
       "gain, the deployment. Exit 3 when a plot could not be made (the page says which).");
   sub->add_option("DIR", args->dir, "Output directory of the main job or of a stage")->required();
   output_dir(sub->add_option("--out", args->out, "Report directory (default DIR/report)"),
-             args->out, {"index.html"});
+             args->out, {"index.html", "*.png"});
   sub->add_option("--title", args->options.title, "Page title")->capture_default_str();
   sub->add_option("--max-points", args->options.max_points, "Points per plotted series (decimated)")
       ->capture_default_str()

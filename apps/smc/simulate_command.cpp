@@ -20,12 +20,12 @@
 #include "smc/common/error.h"
 #include "smc/control/abnftsmc.h"
 #include "smc/control/closed_loop.h"
+#include "smc/control/control_period.h"
 #include "smc/control/gains_file.h"
 #include "smc/control/run_summary.h"
 #include "smc/plant/log.h"
 #include "smc/plant/recorder.h"
 #include "smc/report/plot.h"
-#include "smc/control/control_period.h"
 
 namespace smc::app {
 namespace {
@@ -207,6 +207,15 @@ Loop make_loop(const std::string& controller_name, const SimulationSetup& sc, Lo
 
 control::ClosedLoopResult run_loop(Loop& loop, const SimulationSetup& sc,
                                    const plant::PlantModel& model) {
+  if (const double bytes = control::closed_loop_record_bytes(sc.trajectory->duration_s(),
+                                                             loop.setup.control_period_s);
+      !(bytes <= control::kMaxClosedLoopRecordBytes)) {
+    throw InputError("--duration", "",
+                     fmt::format("{} s at a {} s control period: {:.0f} MB of records in "
+                                 "memory, more than the {:.0f} MB a closed-loop run may hold",
+                                 sc.trajectory->duration_s(), loop.setup.control_period_s,
+                                 bytes / 1e6, control::kMaxClosedLoopRecordBytes / 1e6));
+  }
   control::ClosedLoopOptions options;
   options.control_period_s = loop.setup.control_period_s;
   return control::run_closed_loop(model, *loop.controller, loop.converter, *sc.trajectory, options);
@@ -368,14 +377,18 @@ Runner add_simulate_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")
       ->capture_default_str();
-  output_file(sub->add_option("--plot", args->plot, "Closed loop: write a PNG plot here (needs gnuplot)"), args->plot);
+  output_file(
+      sub->add_option("--plot", args->plot, "Closed loop: write a PNG plot here (needs gnuplot)"),
+      args->plot);
   sub->add_option("--sample-period", args->sample_period_s,
                   "Open loop: host read/write period, one log row each [s]")
       ->capture_default_str();
   sub->add_option("--torque-off", args->torque_off,
                   "Open loop: torque off during START:END [s] (repeatable; the arm falls freely)");
-  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)->capture_default_str();
-  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
+  output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
+      ->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
+              args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] {
     return args->controller.empty() ? run_open_loop(*args) : run_closed_loop_command(*args);
@@ -397,7 +410,9 @@ Runner add_compare_command(CLI::App& app) {
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")
       ->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Write all metrics as JSON"), args->json);
-  output_dir(sub->add_option("--out-dir", args->out_dir, "Write each controller's log and plot here"), args->out_dir);
+  output_dir(
+      sub->add_option("--out-dir", args->out_dir, "Write each controller's log and plot here"),
+      args->out_dir, {"*.csv", "*.png"});
   return [args] { return run_compare(*args); };
 }
 

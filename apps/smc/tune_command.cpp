@@ -122,8 +122,11 @@ Runner add_tune_command(CLI::App& app) {
       "(SPEC §6). Writes per job OUT/<job>.gains.yaml, a convergence plot and a checkpoint; a "
       "killed run restarted with the same batch and --out resumes from the checkpoint.");
   sub->add_option("--batch", args->batch, "Batch file (YAML, schema smc-batch/1)")->required();
-  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out)->capture_default_str();
-  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"), args->json);
+  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out,
+             {"*.gains.yaml", "*.checkpoint.jsonl", "*.convergence.png"})
+      ->capture_default_str();
+  output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
+              args->json);
   sub->add_option("--threads", args->threads, "Threads evaluating scenarios in parallel")
       ->capture_default_str();
   sub->add_option("--robot", args->robot,

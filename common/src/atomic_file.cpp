@@ -1,7 +1,7 @@
 #include "smc/common/atomic_file.h"
 
-#include <fmt/format.h>
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -66,7 +66,7 @@ std::string read_file(const std::string& path, size_t max_bytes) {
     int fd;
     ~Closer() { ::close(fd); }
   } closer{fd};
-  struct stat st{};
+  struct stat st {};
   if (::fstat(fd, &st) != 0) {
     throw InputError(path, "", std::string("cannot stat: ") + std::strerror(errno));
   }
@@ -94,7 +94,8 @@ std::string read_file(const std::string& path, size_t max_bytes) {
       throw InputError(path, "", std::string("read failed: ") + std::strerror(errno));
     }
     if (n == 0) break;
-    if (out.size() + static_cast<size_t>(n) > max_bytes) throw too_big("more than " + std::to_string(max_bytes));
+    if (out.size() + static_cast<size_t>(n) > max_bytes)
+      throw too_big("more than " + std::to_string(max_bytes));
     out.append(buf, static_cast<size_t>(n));
   }
   return out;

@@ -1,6 +1,7 @@
 #include "smc/common/io_guard.h"
 
 #include <fmt/format.h>
+#include <fnmatch.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -30,7 +31,7 @@ const char* kind_of(mode_t mode) {
 
 // stat(2) through symlinks; nullopt when the path does not exist (or a link dangles).
 std::optional<struct stat> stat_of(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return std::nullopt;
   return st;
 }
@@ -69,36 +70,35 @@ void check_writable_location(const OutputPath& out, const fs::path& dir) {
   }
   if (::access(base.c_str(), W_OK | X_OK) != 0) {
     throw InputError(out.what, "",
-                     fmt::format("{}: cannot be written: directory {}: {}", out.path,
-                                 base.string(), std::strerror(errno)));
+                     fmt::format("{}: cannot be written: directory {}: {}", out.path, base.string(),
+                                 std::strerror(errno)));
   }
 }
 
 }  // namespace
 
 std::string resolve_output_file(const std::string& path) {
-  struct stat lst{};
+  struct stat lst {};
   if (::lstat(path.c_str(), &lst) != 0) return path;  // a new file
   if (S_ISREG(lst.st_mode)) return path;
   if (S_ISLNK(lst.st_mode)) {
     std::error_code ec;
     const fs::path target = fs::canonical(path, ec);
     if (ec) {
-      throw std::runtime_error(
-          fmt::format("{}: a symlink that does not resolve to a file ({}): not replaced", path,
-                      ec.message()));
+      throw std::runtime_error(fmt::format(
+          "{}: a symlink that does not resolve to a file ({}): not replaced", path, ec.message()));
     }
     const auto st = stat_of(target.string());
     if (!st || !S_ISREG(st->st_mode)) {
-      throw std::runtime_error(fmt::format(
-          "{}: a symlink to {}, which is {}: not replaced (outputs are regular files)", path,
-          target.string(), st ? kind_of(st->st_mode) : "missing"));
+      throw std::runtime_error(
+          fmt::format("{}: a symlink to {}, which is {}: not replaced (outputs are regular files)",
+                      path, target.string(), st ? kind_of(st->st_mode) : "missing"));
     }
     return target.string();
   }
-  throw std::runtime_error(fmt::format(
-      "{} is {}, not a regular file: not replaced (outputs are regular files)", path,
-      kind_of(lst.st_mode)));
+  throw std::runtime_error(
+      fmt::format("{} is {}, not a regular file: not replaced (outputs are regular files)", path,
+                  kind_of(lst.st_mode)));
 }
 
 void check_distinct_inputs(const std::vector<InputPath>& inputs) {
@@ -127,7 +127,7 @@ void check_io(const std::vector<InputPath>& inputs, const std::vector<OutputPath
   for (const OutputPath& out : outputs) {
     if (out.path.empty()) continue;
     const bool dir_output = out.kind == OutputPath::Kind::kDirectory;
-    struct stat lst{};
+    struct stat lst {};
     const bool exists = ::lstat(out.path.c_str(), &lst) == 0;
     std::optional<struct stat> st = stat_of(out.path);
     if (exists && !dir_output) {
@@ -172,6 +172,40 @@ void check_io(const std::vector<InputPath>& inputs, const std::vector<OutputPath
       }
     }
     seen.push_back({&out, where, st});
+  }
+  // Files that the directory outputs' own files would overwrite.
+  for (const OutputPath& dir : outputs) {
+    if (dir.path.empty() || dir.kind != OutputPath::Kind::kDirectory || dir.writes.empty())
+      continue;
+    const std::string d = resolved(dir.path);
+    const auto written_as = [&](const std::string& path) -> std::string {
+      const fs::path r(resolved(path));
+      if (r.parent_path().string() != d) return "";
+      const std::string name = r.filename().string();
+      for (const std::string& pattern : dir.writes) {
+        if (::fnmatch(pattern.c_str(), name.c_str(), 0) == 0) return pattern;
+      }
+      return "";
+    };
+    for (const OutputPath& out : outputs) {
+      if (out.path.empty() || out.kind != OutputPath::Kind::kFile) continue;
+      if (const std::string pattern = written_as(out.path); !pattern.empty()) {
+        throw InputError(out.what, "",
+                         fmt::format("{} is where {} writes its own files ({}): one would "
+                                     "overwrite the other; choose a path outside {}",
+                                     out.path, dir.what, pattern, dir.path));
+      }
+    }
+    for (const InputPath& in : inputs) {
+      if (in.path.empty()) continue;
+      if (const std::string pattern = written_as(in.path); !pattern.empty()) {
+        throw InputError(in.what, "",
+                         fmt::format("{} lies in the output directory {} ({}) under a name it "
+                                     "writes there ({}): the run would overwrite it; move it or "
+                                     "choose another output directory",
+                                     in.path, dir.what, dir.path, pattern));
+      }
+    }
   }
 }
 

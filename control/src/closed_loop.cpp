@@ -104,6 +104,13 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
   }
   const double t0 = static_cast<double>(settle_periods) * period;
 
+  if (const double bytes = closed_loop_record_bytes(trajectory.duration_s(), period);
+      !(bytes <= kMaxClosedLoopRecordBytes)) {
+    throw std::invalid_argument(fmt::format(
+        "{} s at a {} s control period: {:.0f} MB of records, more than the {:.0f} MB a run may "
+        "hold (shorten the run or lengthen the period)",
+        trajectory.duration_s(), period, bytes / 1e6, kMaxClosedLoopRecordBytes / 1e6));
+  }
   const long periods = std::lround(std::floor(trajectory.duration_s() / period + 1e-9));
   result.records.reserve(static_cast<size_t>(periods) + 1);
   for (long k = 0; k <= periods && healthy; ++k) {

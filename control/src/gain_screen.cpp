@@ -70,7 +70,8 @@ GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& rob
       rate.push_back(std::isfinite(d) ? std::abs(d) / file.control_period_s : 1e300);
     }
     if (rate.empty()) continue;
-    const auto at = rate.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(rate.size() - 1));
+    const auto at =
+        rate.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(rate.size() - 1));
     std::nth_element(rate.begin(), at, rate.end());
     s.goal_rate_p99_rad_s = std::max(s.goal_rate_p99_rad_s, *at);
   }
@@ -81,8 +82,9 @@ GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& rob
                                      100.0 * limits.max_pwm_saturation));
   }
   if (!(s.goal_rate_p99_rad_s <= limits.max_goal_rate_rad_s)) {
-    s.failures.push_back(fmt::format("the goal moves at {:.3g} rad/s (99th percentile; limit {:.3g})",
-                                     s.goal_rate_p99_rad_s, limits.max_goal_rate_rad_s));
+    s.failures.push_back(
+        fmt::format("the goal moves at {:.3g} rad/s (99th percentile; limit {:.3g})",
+                    s.goal_rate_p99_rad_s, limits.max_goal_rate_rad_s));
   }
   if (!(s.rms_error_rad <= limits.max_rms_error_rad)) {
     s.failures.push_back(fmt::format("the RMS tracking error is {:.3g} mrad (limit {:.3g})",

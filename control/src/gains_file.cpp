@@ -7,13 +7,13 @@
 #include <cstdint>
 #include <set>
 
-#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
+#include "smc/common/strict_yaml.h"
 #include "smc/control/abnftsmc.h"
-#include "smc/control/controller.h"
 #include "smc/control/control_period.h"
+#include "smc/control/controller.h"
 
 namespace smc::control {
 namespace {
@@ -43,7 +43,8 @@ std::string text_of(const YAML::Node& n, const std::string& source, const std::s
 
 }  // namespace
 
-GainFile parse_gain_file(const std::string& text, const std::string& source) {
+namespace {
+GainFile parse_gain_file_unwrapped(const std::string& text, const std::string& source) {
   const YAML::Node root = load_yaml_strict(text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML mapping at the top");
   const std::set<std::string> allowed = {"schema", "controller", "control_period_s", "joints",
@@ -155,6 +156,11 @@ GainFile parse_gain_file(const std::string& text, const std::string& source) {
     }
   }
   return f;
+}
+}  // namespace
+
+GainFile parse_gain_file(const std::string& text, const std::string& source) {
+  return with_yaml_errors(source, [&] { return parse_gain_file_unwrapped(text, source); });
 }
 
 GainFile load_gain_file(const std::string& path) {

@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "smc/common/strict_yaml.h"
 #include "smc/common/error.h"
+#include "smc/common/strict_yaml.h"
 #include "smc/dxl/bus_client.h"
 #include "smc/dxl/control_table.h"
 #include "smc/dxl/serial_port.h"

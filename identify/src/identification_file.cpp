@@ -9,10 +9,10 @@
 #include <filesystem>
 #include <set>
 
-#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
+#include "smc/common/strict_yaml.h"
 
 namespace smc::identify {
 namespace {
@@ -328,7 +328,9 @@ IdentificationFile read_identification_file(const std::string& path) {
   return parse_identification_file(read_file(path), path);
 }
 
-IdentificationFile parse_identification_file(const std::string& text, const std::string& source) {
+namespace {
+IdentificationFile parse_identification_unwrapped(const std::string& text,
+                                                  const std::string& source) {
   const YAML::Node root = load_yaml_strict(text, source);
   const Reader r{source};
   if (!root.IsMap() || !root["schema"] || !root["schema"].IsScalar() ||
@@ -460,6 +462,11 @@ IdentificationFile parse_identification_file(const std::string& text, const std:
     if (p["tool"]) f.tool = r.text(p["tool"], "provenance.tool");
   }
   return f;
+}
+}  // namespace
+
+IdentificationFile parse_identification_file(const std::string& text, const std::string& source) {
+  return with_yaml_errors(source, [&] { return parse_identification_unwrapped(text, source); });
 }
 
 }  // namespace smc::identify

@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
-#include "smc/common/strict_json.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/csv.h"
 #include "smc/common/error.h"
+#include "smc/common/strict_json.h"
 
 namespace smc::identify {
 namespace {
@@ -230,7 +230,8 @@ std::string describe_resampling(const ServoLog& in, double period_s) {
   const double span = in.time_s.back() - in.time_s.front();
   const double out = std::floor(span / period_s + 1e-9) + 1.0;
   return fmt::format(
-      "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {:.0f} every {:g} ms by linear "
+      "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {:.0f} every {:g} ms by "
+      "linear "
       "interpolation",
       in.time_s.size(), 1e3 * lo, 1e3 * hi, 1e3 * span / static_cast<double>(in.time_s.size() - 1),
       out, 1e3 * period_s);

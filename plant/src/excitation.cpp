@@ -32,7 +32,15 @@ std::unique_ptr<Trajectory> make_excitation(const ExcitationSpec& s) {
     if (!(s.hold_s > 0.0 && std::isfinite(s.hold_s))) {
       throw std::invalid_argument(fmt::format("hold_s = {} s, expected > 0", s.hold_s));
     }
-    const int segments = std::max(2, static_cast<int>(std::floor(s.duration_s / s.hold_s)));
+    // One waypoint per segment is held in memory: bounded before any is made (the int cast
+    // of 1e9 segments would also overflow).
+    const double wanted = std::floor(s.duration_s / s.hold_s);
+    if (!(wanted <= 100000.0)) {
+      throw std::invalid_argument(
+          fmt::format("hold_s = {} s over duration_s = {} s: {:.0f} segments, more than 100000",
+                      s.hold_s, s.duration_s, wanted));
+    }
+    const int segments = std::max(2, static_cast<int>(wanted));
     std::vector<std::vector<double>> waypoints(static_cast<size_t>(segments) + 1, s.center_rad);
     for (int k = 1; k < segments; ++k) {
       for (size_t j = 0; j < s.center_rad.size(); ++j) {

@@ -13,10 +13,10 @@
 #include <map>
 #include <set>
 
-#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
+#include "smc/common/strict_yaml.h"
 
 namespace smc::plant {
 namespace {
@@ -735,17 +735,21 @@ ArmModel RobotDescription::arm_with_payload() const {
 
 RobotDescription load_robot_text(const std::string& yaml_text, const std::string& yaml_source,
                                  const std::string& urdf_text, const std::string& urdf_source) {
-  return build(yaml_text, yaml_source,
-               [&](const std::string&) { return std::make_pair(urdf_text, urdf_source); });
+  return with_yaml_errors(yaml_source, [&] {
+    return build(yaml_text, yaml_source,
+                 [&](const std::string&) { return std::make_pair(urdf_text, urdf_source); });
+  });
 }
 
 RobotDescription load_robot_file(const std::string& yaml_path) {
   const std::string text = read_file(yaml_path);
-  return build(text, yaml_path, [&](const std::string& rel) {
-    namespace fs = std::filesystem;
-    fs::path p(rel);
-    if (p.is_relative()) p = fs::path(yaml_path).parent_path() / p;
-    return std::make_pair(read_file(p.string()), p.string());
+  return with_yaml_errors(yaml_path, [&] {
+    return build(text, yaml_path, [&](const std::string& rel) {
+      namespace fs = std::filesystem;
+      fs::path p(rel);
+      if (p.is_relative()) p = fs::path(yaml_path).parent_path() / p;
+      return std::make_pair(read_file(p.string()), p.string());
+    });
   });
 }
 

@@ -1,9 +1,9 @@
 #include <fmt/format.h>
 
 #include "sections.h"
-#include "smc/common/strict_json.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/common/strict_json.h"
 
 namespace smc::report {
 

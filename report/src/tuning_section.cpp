@@ -5,8 +5,8 @@
 #include <fstream>
 
 #include "sections.h"
-#include "smc/common/strict_json.h"
 #include "smc/common/error.h"
+#include "smc/common/strict_json.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
 #include "smc/tune/batch_summary.h"

@@ -19,10 +19,10 @@ namespace {
 namespace fs = std::filesystem;
 
 OutputPath file(std::string what, std::string path, std::string may_replace = "") {
-  return {std::move(what), std::move(path), OutputPath::Kind::kFile, std::move(may_replace)};
+  return {std::move(what), std::move(path), OutputPath::Kind::kFile, std::move(may_replace), {}};
 }
-OutputPath directory(std::string what, std::string path) {
-  return {std::move(what), std::move(path), OutputPath::Kind::kDirectory, ""};
+OutputPath directory(std::string what, std::string path, std::vector<std::string> writes = {}) {
+  return {std::move(what), std::move(path), OutputPath::Kind::kDirectory, "", std::move(writes)};
 }
 
 class IoGuard : public ::testing::Test {
@@ -51,20 +51,23 @@ class IoGuard : public ::testing::Test {
 
 TEST_F(IoGuard, AnOutputThatIsAnInputIsRefusedWhateverItsSpelling) {
   const std::vector<InputPath> in = {{"--logs", input_}};
-  EXPECT_NE(refusal(in, {file("--json", input_)}).find("--json: " + input_ + " is also the input --logs"),
-            std::string::npos);
+  EXPECT_NE(
+      refusal(in, {file("--json", input_)}).find("--json: " + input_ + " is also the input --logs"),
+      std::string::npos);
   // Another spelling of the same path.
   const std::string spelled = (dir_ / "." / "sub" / ".." / "in.csv").string();
   fs::create_directories(dir_ / "sub");
-  EXPECT_NE(refusal(in, {file("--json", spelled)}).find("is also the input --logs"), std::string::npos);
+  EXPECT_NE(refusal(in, {file("--json", spelled)}).find("is also the input --logs"),
+            std::string::npos);
   // A hard link and a symlink to it.
   fs::create_hard_link(input_, at("hard.csv"));
   fs::create_symlink(input_, at("soft.csv"));
-  EXPECT_NE(refusal(in, {file("--out", at("hard.csv"))}).find("is also the input"), std::string::npos);
-  EXPECT_NE(refusal(in, {file("--out", at("soft.csv"))}).find("is also the input"), std::string::npos);
+  EXPECT_NE(refusal(in, {file("--out", at("hard.csv"))}).find("is also the input"),
+            std::string::npos);
+  EXPECT_NE(refusal(in, {file("--out", at("soft.csv"))}).find("is also the input"),
+            std::string::npos);
   // Unless the command edits that input on purpose.
-  EXPECT_EQ(refusal({{"--robot", input_}}, {file("--out", input_, "--robot")}),
-            "");
+  EXPECT_EQ(refusal({{"--robot", input_}}, {file("--out", input_, "--robot")}), "");
   // Another file is fine.
   EXPECT_EQ(refusal(in, {file("--json", at("summary.json"))}), "");
 }
@@ -83,18 +86,41 @@ TEST_F(IoGuard, OutputsThatAreNotRegularFilesAreRefused) {
   EXPECT_NE(refusal({}, {file("--out", at("fifo"))}).find("is a FIFO"), std::string::npos);
   EXPECT_NE(refusal({}, {file("--json", dir_.string())}).find("is a directory"), std::string::npos);
   fs::create_symlink(at("nowhere"), at("dangling"));
-  EXPECT_NE(refusal({}, {file("--out", at("dangling"))}).find("does not resolve"), std::string::npos);
+  EXPECT_NE(refusal({}, {file("--out", at("dangling"))}).find("does not resolve"),
+            std::string::npos);
   fs::create_symlink("/dev/null", at("to-null"));
-  EXPECT_NE(refusal({}, {file("--out", at("to-null"))}).find("a character device"), std::string::npos);
+  EXPECT_NE(refusal({}, {file("--out", at("to-null"))}).find("a character device"),
+            std::string::npos);
   // A directory output that is a file.
-  EXPECT_NE(refusal({}, {directory("--out", input_)})
-                .find("is a regular file, not a directory"),
+  EXPECT_NE(refusal({}, {directory("--out", input_)}).find("is a regular file, not a directory"),
             std::string::npos);
   // write_file_atomic refuses them too, and the device is still a device.
   EXPECT_THROW(write_file_atomic(at("fifo"), "x"), std::runtime_error);
-  struct stat st{};
+  struct stat st {};
   ASSERT_EQ(::lstat(at("fifo").c_str(), &st), 0);
   EXPECT_TRUE(S_ISFIFO(st.st_mode));
+}
+
+TEST_F(IoGuard, FilesInADirectoryOutputUnderTheNamesItWritesAreRefused) {
+  const std::string out = at("od");
+  fs::create_directories(out);
+  const std::vector<OutputPath> cmd = {directory("--out-dir", out, {"*.csv", "*.png"}),
+                                       file("--json", at("od/smc.csv"))};
+  EXPECT_NE(refusal({}, cmd).find("--json: " + at("od/smc.csv") + " is where --out-dir writes"),
+            std::string::npos);
+  // An input there under such a name, even when the directory does not exist yet.
+  std::ofstream(at("od/traj.csv")) << "t,q_cmd.j\n0,0\n";
+  EXPECT_NE(refusal({{"--trajectory", at("od/traj.csv")}}, {directory("--out-dir", out, {"*.csv"})})
+                .find("--trajectory: " + at("od/traj.csv") + " lies in the output directory"),
+            std::string::npos);
+  // Other names, and files beside the directory, are fine.
+  EXPECT_EQ(refusal({{"--trajectory", at("od/traj.txt")}},
+                    {directory("--out-dir", out, {"*.csv"}), file("--json", at("od.json"))}),
+            "");
+  EXPECT_NE(refusal({}, {directory("--out", at("new"), {"identification.yaml"}),
+                         file("--json", at("new/identification.yaml"))})
+                .find("is where --out writes"),
+            std::string::npos);
 }
 
 TEST_F(IoGuard, ASymlinkToARegularFileIsWrittenThrough) {

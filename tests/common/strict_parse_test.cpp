@@ -28,10 +28,13 @@ TEST(StrictYaml, ADuplicateKeyAnywhereIsRefusedWithBothLines) {
   EXPECT_EQ(message([] { load_yaml_strict("a: 1\nb: {x: 1, y: 2}\n", "f.yaml"); }), "");
   EXPECT_EQ(message([] { load_yaml_strict("a: 1\nb: 2\na: 3\n", "f.yaml"); }),
             "f.yaml:3: a: duplicate key (first given on line 1): give each key once");
-  EXPECT_EQ(message([] { load_yaml_strict("jobs:\n  - name: a\n    robot: x\n    robot: y\n", "b.yaml"); }),
+  EXPECT_EQ(message([] {
+              load_yaml_strict("jobs:\n  - name: a\n    robot: x\n    robot: y\n", "b.yaml");
+            }),
             "b.yaml:4: jobs[0].robot: duplicate key (first given on line 3): give each key once");
-  EXPECT_NE(message([] { load_yaml_strict("g: {kp: 1, kp: 2}\n", "g.yaml"); }).find("g.kp: duplicate"),
-            std::string::npos);
+  EXPECT_NE(
+      message([] { load_yaml_strict("g: {kp: 1, kp: 2}\n", "g.yaml"); }).find("g.kp: duplicate"),
+      std::string::npos);
   EXPECT_NE(message([] { load_yaml_strict("a: [1, 2\n", "m.yaml"); }).find("m.yaml:"),
             std::string::npos);
 }
@@ -45,8 +48,9 @@ TEST(StrictYaml, NestedAliasesThatExpandBeyondAMillionNodesAreRefused) {
     for (int k = 1; k < 10; ++k) doc += fmt::format(", {}", p);
     doc += "]\n";
   }
-  EXPECT_NE(message([&] { load_yaml_strict(doc, "bomb.yaml"); }).find("more than 1,000,000 YAML nodes"),
-            std::string::npos);
+  EXPECT_NE(
+      message([&] { load_yaml_strict(doc, "bomb.yaml"); }).find("more than 1,000,000 YAML nodes"),
+      std::string::npos);
 }
 
 TEST(StrictJson, DuplicatesAndOverflowsAreInputErrors) {
@@ -55,14 +59,16 @@ TEST(StrictJson, DuplicatesAndOverflowsAreInputErrors) {
             "x.json: duplicate key 'a' in one object: give each key once");
   EXPECT_NE(message([] { parse_json_strict("{\"a\":\n 1e400}", "x.json"); }).find("x.json"),
             std::string::npos);
-  EXPECT_NE(message([] { parse_json_strict("{\"a\":\n [1,}", "x.json"); }).find("x.json:2: malformed JSON"),
+  EXPECT_NE(message([] {
+              parse_json_strict("{\"a\":\n [1,}", "x.json");
+            }).find("x.json:2: malformed JSON"),
             std::string::npos);
 }
 
 TEST(StrictCsv, TheUsualCausesAreNamed) {
   const std::string body = "t,q\n0,1\n0.5,2\n";
   EXPECT_EQ(parse_csv("\xEF\xBB\xBF" + body, "b.csv").columns[0], "t");  // BOM skipped
-  EXPECT_EQ(parse_csv("t,q\r\n0,1\r\n", "b.csv").rows.size(), 1u);      // CRLF read
+  EXPECT_EQ(parse_csv("t,q\r\n0,1\r\n", "b.csv").rows.size(), 1u);       // CRLF read
   EXPECT_EQ(message([] { parse_csv("t,q\r0,1\r0.5,2\r", "c.csv"); }),
             "c.csv:1: CR-only line endings (classic Mac): convert the file to LF or CRLF");
   EXPECT_NE(message([] { parse_csv("t;q\n0;1\n", "s.csv"); }).find("semicolon-separated"),
@@ -91,7 +97,9 @@ TEST(StrictCsv, AHeaderOfManyColumnsIsReadAndIndexed) {
   EXPECT_EQ(t.columns.size(), 200'000u);
   EXPECT_EQ(t.column_index("c199999"), 199'999);
   EXPECT_EQ(t.column_index("nope"), -1);
-  EXPECT_NE(message([&] { parse_csv(header + ",c7\n", "dup.csv"); }).find("dup.csv:1: c7: duplicate column"),
+  EXPECT_NE(message([&] {
+              parse_csv(header + ",c7\n", "dup.csv");
+            }).find("dup.csv:1: c7: duplicate column"),
             std::string::npos);
 }
 

@@ -26,7 +26,17 @@ long CountAllocations::count() const {
 }
 }  // namespace smc::test
 
+// The sanitizers own malloc: gcc says so with __SANITIZE_*__, clang with __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SMC_SANITIZED_MALLOC 1
+#endif
+#endif
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SMC_SANITIZED_MALLOC 1
+#endif
+
+#ifdef SMC_SANITIZED_MALLOC
 bool smc::test::counts_malloc() {
   return false;
 }

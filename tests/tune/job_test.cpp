@@ -131,7 +131,7 @@ TEST(RunJob, ExportsTheTunedGainsWithProvenance) {
   // comes from the checkpoint and the gain file is left as it was, date included.
   const std::string before = read_file(s.gains_file);
   const auto inode = [&] {
-    struct stat st{};
+    struct stat st {};
     ::stat(s.gains_file.c_str(), &st);
     return st.st_ino;
   };

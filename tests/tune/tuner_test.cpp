@@ -3,8 +3,8 @@
 #include "smc/tune/tuner.h"
 
 #include <gtest/gtest.h>
-#include "smc/common/hash.h"
 #include <nlohmann/json.hpp>
+#include "smc/common/hash.h"
 
 #include <cmath>
 #include <filesystem>

@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <set>
 
-#include "smc/common/strict_yaml.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/common/strict_yaml.h"
+#include "smc/control/control_period.h"
 #include "smc/control/controller.h"
 #include "smc/identify/identification_file.h"
-#include "smc/control/control_period.h"
 
 namespace smc::tune {
 namespace {
@@ -68,7 +68,8 @@ struct Reader {
 
 }  // namespace
 
-std::vector<TuneJob> load_batch(const std::string& path) {
+namespace {
+std::vector<TuneJob> load_batch_unwrapped(const std::string& path) {
   const Reader r{path};
   const YAML::Node root = load_yaml_strict(read_file(path), path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML mapping at the top");
@@ -107,6 +108,16 @@ std::vector<TuneJob> load_batch(const std::string& path) {
       if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
         r.fail(j["name"], w + ".name", "a control character (a newline?) in a job name");
     }
+    for (const char ch : job.name) {
+      const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                      (ch >= '0' && ch <= '9') || ch == '-' || ch == '_' || ch == '.';
+      if (!ok) {
+        r.fail(j["name"], w + ".name",
+               fmt::format("'{}' in a job name: file names take letters, digits, '-', '_' and "
+                           "'.'",
+                           ch));
+      }
+    }
     if (job.name.size() > 100) r.fail(j["name"], w + ".name", "longer than 100 characters");
     job.robot = r.text(j["robot"], w + ".robot");
     if (job.robot.find('/') != std::string::npos || job.robot.find(".yaml") != std::string::npos) {
@@ -122,8 +133,7 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     }
     if (j["control_period_s"]) {
       job.control_period_s = r.number(j["control_period_s"], w + ".control_period_s");
-      if (const std::string p = control::control_period_problem(job.control_period_s);
-          !p.empty()) {
+      if (const std::string p = control::control_period_problem(job.control_period_s); !p.empty()) {
         r.fail(j["control_period_s"], w + ".control_period_s", p);
       }
     }
@@ -199,8 +209,9 @@ std::vector<TuneJob> load_batch(const std::string& path) {
       OodSpec& d = job.ood;
       if (o["count"]) d.count = r.integer(o["count"], ow + ".count");
       if (d.count > kMaxScenarios) {
-        r.fail(o["count"], ow + ".count",
-               fmt::format("{} scenarios: more than the {} a job may have", d.count, kMaxScenarios));
+        r.fail(
+            o["count"], ow + ".count",
+            fmt::format("{} scenarios: more than the {} a job may have", d.count, kMaxScenarios));
       }
       if (o["payload_scale"]) d.payload_scale = r.number(o["payload_scale"], ow + ".payload_scale");
       if (o["latency_s"]) d.latency_s = r.number(o["latency_s"], ow + ".latency_s");
@@ -263,6 +274,11 @@ std::vector<TuneJob> load_batch(const std::string& path) {
     out.push_back(job);
   }
   return out;
+}
+}  // namespace
+
+std::vector<TuneJob> load_batch(const std::string& path) {
+  return with_yaml_errors(path, [&] { return load_batch_unwrapped(path); });
 }
 
 namespace {

@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
+#include <set>
 #include <stdexcept>
 
 #include <unistd.h>
@@ -76,8 +76,9 @@ class Checkpoint {
       if (line.empty()) continue;
       const auto refuse = [&](const std::string& why) {
         throw InputError(path_, line_no, "",
-                         why + ": the checkpoint is corrupt or was edited; delete it to start "
-                               "the job over");
+                         why +
+                             ": the checkpoint is corrupt or was edited; delete it to start "
+                             "the job over");
       };
       nlohmann::json j;
       try {
@@ -99,6 +100,21 @@ class Checkpoint {
       }
       if (!(std::isfinite(cost) && cost >= 0.0)) {
         refuse(fmt::format("cost {} (expected finite and >= 0)", cost));
+      }
+      // The other fields as the tuner writes them (a recomputed check does not make an edited
+      // line plausible).
+      const auto number_at_least_0 = [&](const char* key) {
+        return j.contains(key) && j[key].is_number() && std::isfinite(j[key].get<double>()) &&
+               j[key].get<double>() >= 0.0;
+      };
+      if (!number_at_least_0("rms_error_rad")) refuse("rms_error_rad not a finite number >= 0");
+      if (!j.contains("diverged") || !j["diverged"].is_number_integer() ||
+          j["diverged"].get<long long>() < 0) {
+        refuse("diverged not a whole number >= 0");
+      }
+      if (!j.contains("stage") || !j["stage"].is_string() ||
+          (j["stage"] != "default" && j["stage"] != "global" && j["stage"] != "local")) {
+        refuse("stage not default, global or local");
       }
       for (const double v : x) {
         if (!std::isfinite(v)) refuse("a non-finite x");

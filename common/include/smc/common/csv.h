@@ -10,10 +10,10 @@
 namespace smc {
 
 struct CsvTable {
-  std::map<std::string, std::string> metadata;  // from leading "# key: value" lines
-  std::vector<std::string> columns;             // header names, in file order
-  std::vector<std::vector<double>> rows;        // rows[i][j]: value of columns[j]
-  std::vector<int> row_lines;                   // 1-based file line of each row
+  std::map<std::string, std::string> metadata;         // from leading "# key: value" lines
+  std::vector<std::string> columns;                    // header names, in file order
+  std::vector<std::vector<double>> rows;               // rows[i][j]: value of columns[j]
+  std::vector<int> row_lines;                          // 1-based file line of each row
   std::unordered_map<std::string, int> column_lookup;  // name -> index (parse_csv fills it)
 
   // Index of a column, or -1 when absent (constant time on a parsed table).

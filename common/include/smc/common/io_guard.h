@@ -24,12 +24,18 @@ struct OutputPath {
   // The command edits this input in place on purpose (`gains stamp FILE`, `calibrate --robot R
   // --out R`): an output that is the input named here is allowed.
   std::string may_replace;
+  // A directory output: the names the command writes into it (fnmatch(3) patterns such as
+  // "*.fit.csv", "identification.yaml"). A file output or an input in that directory under
+  // such a name is refused: the command would overwrite it.
+  std::vector<std::string> writes;
 };
 
 // Throws smc::InputError(output.what, ...) before anything is computed or written when
 //   - an output is one of the inputs (same file, compared by device and inode, so hard links
 //     and symlinks are caught; or the same resolved path), unless it names it in may_replace;
 //   - a directory output is an input file, or a file output is an input directory;
+//   - a file output, or an input, lies in a directory output under a name the command writes
+//     there (OutputPath::writes);
 //   - two outputs are the same file or the same directory;
 //   - an existing file output is not a regular file (a directory, a character or block device,
 //     a FIFO, a socket), or a symlink whose target is not one; a symlink to a regular file is

@@ -42,7 +42,8 @@ inline nlohmann::json parse_json_strict(const std::string& text, const std::stri
     throw InputError(source, "", std::string("malformed JSON: ") + e.what());
   }
   if (!duplicate.empty()) {
-    throw InputError(source, "", "duplicate key '" + duplicate + "' in one object: give each key once");
+    throw InputError(source, "",
+                     "duplicate key '" + duplicate + "' in one object: give each key once");
   }
   return doc;
 }

@@ -54,6 +54,19 @@ inline void check_yaml_keys(const YAML::Node& root, const std::string& source) {
   detail::check_yaml_node(root, source, "", visited);
 }
 
+// Runs `read` (a reader walking YAML nodes) with yaml-cpp's own exceptions — a value of the
+// wrong type (`bad conversion`), a map where a scalar was expected — turned into
+// smc::InputError(source, LINE, "", ...), so that they name the file and line too.
+template <typename F>
+auto with_yaml_errors(const std::string& source, F&& read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, e.mark.is_null() ? 0 : e.mark.line + 1, "",
+                     "a value of the wrong type or shape (" + e.msg + ")");
+  }
+}
+
 // YAML::Load with its errors as smc::InputError(source, LINE, "", "malformed YAML: ..."), then
 // check_yaml_keys.
 inline YAML::Node load_yaml_strict(const std::string& text, const std::string& source) {

@@ -84,11 +84,19 @@ struct ClosedLoopResult {
   long missed_cycles = 0;      // periods skipped by `inject`
 };
 
+// The records a run holds in memory are bounded before it starts: at most 512 MiB of them
+// (about 480,000 periods, 16 min at 2 ms; the CSV written from them is as large again).
+inline constexpr double kMaxClosedLoopRecordBytes = 512.0 * 1024 * 1024;
+// What a run along `duration_s` at `control_period_s` holds [bytes].
+inline double closed_loop_record_bytes(double duration_s, double control_period_s) {
+  return (duration_s / control_period_s + 1.0) * static_cast<double>(sizeof(ClosedLoopRecord));
+}
+
 // Runs `controller` on a fresh plant of `model` along `trajectory`, starting with the
 // controller holding the trajectory's first point (see settle_s). Record times are
 // trajectory times. Each period is one ControlLoop::step (control_loop.h) between the plant's
 // measurement and its goal positions; the converter is used when the controller outputs
-// torques.
+// torques. std::invalid_argument when the records would exceed kMaxClosedLoopRecordBytes.
 ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& controller,
                                  const ConverterParams& converter,
                                  const plant::Trajectory& trajectory,

@@ -22,7 +22,7 @@ struct GainScreenLimits {
   double amplitude_rad = 0.4;
   // Fails above these. Tuned files (tune/gains/) stay far below them (docs/deploy.md gives
   // their figures); the unstable files of the refusal catalogue are far above.
-  double max_pwm_saturation = 0.25;  // share of periods at the PWM limit, worst joint
+  double max_pwm_saturation = 0.25;   // share of periods at the PWM limit, worst joint
   double max_goal_rate_rad_s = 60.0;  // 99th percentile of |Δgoal|/L, worst joint [rad/s]
   double max_rms_error_rad = 0.2;     // over all joints [rad]
 
@@ -31,7 +31,7 @@ struct GainScreenLimits {
 
 struct GainScreen {
   bool passed = false;
-  std::vector<std::string> failures;  // one sentence each: figure, limit
+  std::vector<std::string> failures;     // one sentence each: figure, limit
   double pwm_saturation_fraction = 0.0;  // worst joint
   double goal_rate_p99_rad_s = 0.0;      // worst joint [rad/s]
   double rms_error_rad = 0.0;
