@@ -279,7 +279,16 @@ void check_range(const YamlContext& c, const YAML::Node& n, const std::string& f
   }
 }
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+// Plausible upper bounds of a servo's physical parameters (docs/robot-files.md): far above
+// any hobby or industrial servo, far below what makes the simulation meaningless.
+constexpr double kMaxTorqueConstant = 10.0;                       // N·m/A (X series: 0.3..1.5)
+constexpr double kMinResistance = 1e-3, kMaxResistance = 1000.0;  // Ω
+constexpr double kMaxArmature = 1.0;                              // kg·m²
+constexpr double kMaxFriction = 100.0;                            // N·m, N·m·s/rad
+constexpr double kMaxStribeckVelocity = 100.0;                    // rad/s
+constexpr double kMaxDivisor = 65536.0;
+constexpr double kMaxPayloadMass = 1000.0;  // kg
+constexpr double kMaxGravity = 100.0;       // |g| [m/s²]
 
 // Reads the fields present in `n` on top of `servo`. `require_all` demands the physical
 // fields (used for servo model definitions; per-joint overrides may give any subset).
@@ -303,15 +312,16 @@ void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& wh
   field(n, "torque_constant_nm_per_a", where, require_all,
         [&](const YAML::Node& v, const std::string& f) {
           servo.motor.torque_constant_nm_per_a = get_double(c, v, f);
-          check_range(c, v, f, servo.motor.torque_constant_nm_per_a, 0, kInf, true, "N·m/A");
+          check_range(c, v, f, servo.motor.torque_constant_nm_per_a, 0, kMaxTorqueConstant, true,
+                      "N·m/A");
         });
   field(n, "resistance_ohm", where, require_all, [&](const YAML::Node& v, const std::string& f) {
     servo.motor.resistance_ohm = get_double(c, v, f);
-    check_range(c, v, f, servo.motor.resistance_ohm, 0, kInf, true, "Ω");
+    check_range(c, v, f, servo.motor.resistance_ohm, kMinResistance, kMaxResistance, false, "Ω");
   });
   field(n, "armature_kg_m2", where, require_all, [&](const YAML::Node& v, const std::string& f) {
     servo.motor.armature_kg_m2 = get_double(c, v, f);
-    check_range(c, v, f, servo.motor.armature_kg_m2, 0, kInf, false, "kg·m²");
+    check_range(c, v, f, servo.motor.armature_kg_m2, 0, kMaxArmature, false, "kg·m²");
   });
   field(n, "supply_voltage_v", where, require_all, [&](const YAML::Node& v, const std::string& f) {
     servo.supply_voltage_v = get_double(c, v, f);
@@ -323,7 +333,7 @@ void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& wh
   });
   field(n, "velocity_unit_rad_s", where, false, [&](const YAML::Node& v, const std::string& f) {
     servo.velocity_unit_rad_s = get_double(c, v, f);
-    check_range(c, v, f, servo.velocity_unit_rad_s, 0, kInf, true, "rad/s");
+    check_range(c, v, f, servo.velocity_unit_rad_s, 0, 1.0, true, "rad/s");
   });
   field(n, "friction", where, require_all, [&](const YAML::Node& fr, const std::string& fp) {
     check_keys(c, fr, fp,
@@ -331,21 +341,21 @@ void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& wh
     FrictionParams<>& f = servo.motor.friction;
     field(fr, "coulomb_nm", fp, require_all, [&](const YAML::Node& v, const std::string& p) {
       f.coulomb_nm = get_double(c, v, p);
-      check_range(c, v, p, f.coulomb_nm, 0, kInf, false, "N·m");
+      check_range(c, v, p, f.coulomb_nm, 0, kMaxFriction, false, "N·m");
     });
     field(fr, "static_nm", fp, require_all, [&](const YAML::Node& v, const std::string& p) {
       f.static_nm = get_double(c, v, p);
-      check_range(c, v, p, f.static_nm, 0, kInf, false, "N·m");
+      check_range(c, v, p, f.static_nm, 0, kMaxFriction, false, "N·m");
     });
     field(fr, "stribeck_velocity_rad_s", fp, require_all,
           [&](const YAML::Node& v, const std::string& p) {
             f.stribeck_velocity_rad_s = get_double(c, v, p);
-            check_range(c, v, p, f.stribeck_velocity_rad_s, 0, kInf, true, "rad/s");
+            check_range(c, v, p, f.stribeck_velocity_rad_s, 0, kMaxStribeckVelocity, true, "rad/s");
           });
     field(fr, "viscous_nm_s_per_rad", fp, require_all,
           [&](const YAML::Node& v, const std::string& p) {
             f.viscous_nm_s_per_rad = get_double(c, v, p);
-            check_range(c, v, p, f.viscous_nm_s_per_rad, 0, kInf, false, "N·m·s/rad");
+            check_range(c, v, p, f.viscous_nm_s_per_rad, 0, kMaxFriction, false, "N·m·s/rad");
           });
     if (f.static_nm < f.coulomb_nm) {
       fail(c, fr, fp + ".static_nm",
@@ -372,15 +382,15 @@ void read_servo(const YamlContext& c, const YAML::Node& n, const std::string& wh
     });
     field(fw, "p_divisor", fp, false, [&](const YAML::Node& v, const std::string& p) {
       f.p_divisor = get_double(c, v, p);
-      check_range(c, v, p, f.p_divisor, 0, kInf, true, "");
+      check_range(c, v, p, f.p_divisor, 0, kMaxDivisor, true, "");
     });
     field(fw, "i_divisor", fp, false, [&](const YAML::Node& v, const std::string& p) {
       f.i_divisor = get_double(c, v, p);
-      check_range(c, v, p, f.i_divisor, 0, kInf, true, "");
+      check_range(c, v, p, f.i_divisor, 0, kMaxDivisor, true, "");
     });
     field(fw, "d_divisor", fp, false, [&](const YAML::Node& v, const std::string& p) {
       f.d_divisor = get_double(c, v, p);
-      check_range(c, v, p, f.d_divisor, 0, kInf, true, "");
+      check_range(c, v, p, f.d_divisor, 0, kMaxDivisor, true, "");
     });
     field(fw, "pwm_limit_raw", fp, false, [&](const YAML::Node& v, const std::string& p) {
       f.pwm_limit_raw = get_int(c, v, p);
@@ -530,7 +540,7 @@ RigidInertia read_inertia(const YamlContext& c, const YAML::Node& n, const std::
   RigidInertia body;
   if (!n["mass_kg"]) fail(c, n, where + ".mass_kg", "missing required field");
   body.mass_kg = get_double(c, n["mass_kg"], where + ".mass_kg");
-  check_range(c, n["mass_kg"], where + ".mass_kg", body.mass_kg, 0, kInf, false, "kg");
+  check_range(c, n["mass_kg"], where + ".mass_kg", body.mass_kg, 0, kMaxPayloadMass, false, "kg");
   if (n["com_m"]) body.com_m = get_vec3(c, n["com_m"], where + ".com_m");
   if (n["inertia_kg_m2"]) {
     const YAML::Node in = n["inertia_kg_m2"];
@@ -567,8 +577,14 @@ RobotDescription build(
   robot.content_hash = fnv1a64_label(fnv1a64(urdf_text, fnv1a64(yaml_text)));
   robot.name = root["name"] ? root["name"].as<std::string>() : robot.arm.name;
   robot.arm.name = robot.name;
-  if (root["gravity_m_s2"])
+  if (root["gravity_m_s2"]) {
     robot.arm.gravity_m_s2 = get_vec3(c, root["gravity_m_s2"], "gravity_m_s2");
+    if (!(robot.arm.gravity_m_s2.norm() <= kMaxGravity)) {
+      fail(c, root["gravity_m_s2"], "gravity_m_s2",
+           fmt::format("|g| = {} m/s², expected <= {} m/s²", robot.arm.gravity_m_s2.norm(),
+                       kMaxGravity));
+    }
+  }
 
   std::map<std::string, ServoModel> library;
   std::map<std::string, JointIdentification> library_identification;

@@ -139,7 +139,17 @@ TEST(BadRobot, MissingServoField) {
 
 TEST(BadRobot, OutOfRangeAndMisspelledFields) {
   EXPECT_CONTAINS(cool3_error("resistance_ohm: 5.2", "resistance_ohm: -5.2"),
-                  "servos.XM430-W350.resistance_ohm: resistance_ohm = -5.2 Ω, expected > 0 Ω");
+                  "servos.XM430-W350.resistance_ohm: resistance_ohm = -5.2 Ω, expected >= 0.001 Ω "
+                  "and <= 1000 Ω");
+  // Plausible ranges, not only signs (issue 15): a torque constant of 1e300 N·m/A, a
+  // resistance of 1e-300 Ω.
+  EXPECT_NE(std::string(cool3_error("resistance_ohm: 5.2", "resistance_ohm: 1e-300"))
+                .find("expected >= 0.001 Ω and <= 1000 Ω"),
+            std::string::npos);
+  EXPECT_NE(
+      std::string(cool3_error("torque_constant_nm_per_a: 1.78", "torque_constant_nm_per_a: 1e300"))
+          .find("expected > 0 N·m/A and <= 10 N·m/A"),
+      std::string::npos);
   EXPECT_CONTAINS(cool3_error("resistance_ohm: 5.2", "resistance_ohm: abc"),
                   "'abc' is not a number");
   EXPECT_CONTAINS(cool3_error("resistance_ohm: 5.2", "resistance_ohm: .nan"), "is not finite");
