@@ -86,6 +86,11 @@ CsvTable parse_csv(const std::string& input, const std::string& source) {
     ++line_no;
     const std::string t = trim(line);
     if (t.empty()) continue;
+    if (t.rfind("\xEF\xBB\xBF", 0) == 0) {
+      throw InputError(source, line_no, "",
+                       "a UTF-8 byte-order mark inside the file (two files joined?): only the "
+                       "file's first bytes may be one");
+    }
     if (t[0] == '#') {
       if (have_header) continue;  // comments after the header carry no metadata
       const auto colon = t.find(':');

@@ -53,6 +53,14 @@ TEST(StrictYaml, NestedAliasesThatExpandBeyondAMillionNodesAreRefused) {
       std::string::npos);
 }
 
+TEST(StrictYaml, AnAliasInsideItsOwnAnchorIsRefusedNotWalkedForever) {
+  // Found by fuzz_batch_yaml (a stack overflow): yaml-cpp builds the cycle.
+  EXPECT_NE(message([] {
+              load_yaml_strict("a: &x\n  b: *x\n", "cycle.yaml");
+            }).find("nested more than 64 levels deep"),
+            std::string::npos);
+}
+
 TEST(StrictJson, DuplicatesAndOverflowsAreInputErrors) {
   EXPECT_EQ(parse_json_strict(R"({"a": 1, "b": {"a": 2}})", "x.json")["b"]["a"], 2);
   EXPECT_EQ(message([] { parse_json_strict(R"({"a": 1, "a": 2})", "x.json"); }),
@@ -69,6 +77,11 @@ TEST(StrictCsv, TheUsualCausesAreNamed) {
   const std::string body = "t,q\n0,1\n0.5,2\n";
   EXPECT_EQ(parse_csv("\xEF\xBB\xBF" + body, "b.csv").columns[0], "t");  // BOM skipped
   EXPECT_EQ(parse_csv("t,q\r\n0,1\r\n", "b.csv").rows.size(), 1u);       // CRLF read
+  // A BOM anywhere else (found by fuzz_csv: it broke the write-read round trip).
+  EXPECT_NE(message([] {
+              parse_csv("# note\n\xEF\xBB\xBFt,q\n0,1\n", "j.csv");
+            }).find("j.csv:2: a UTF-8 byte-order mark inside the file"),
+            std::string::npos);
   EXPECT_EQ(message([] { parse_csv("t,q\r0,1\r0.5,2\r", "c.csv"); }),
             "c.csv:1: CR-only line endings (classic Mac): convert the file to LF or CRLF");
   EXPECT_NE(message([] { parse_csv("t;q\n0;1\n", "s.csv"); }).find("semicolon-separated"),

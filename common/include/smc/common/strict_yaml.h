@@ -1,6 +1,7 @@
 // YAML as every reader of the toolkit takes it: a key given twice in one map is an error (not
 // "the first one wins", yaml-cpp's behaviour), and a document that expands to more than a
-// million nodes (aliases nested into a "billion laughs") is refused before it is walked.
+// million nodes (aliases nested into a "billion laughs") or nests deeper than 64 levels (an
+// alias inside its own anchor: a cycle) is refused before the readers walk it.
 // Header-only: include it only where yaml-cpp is linked.
 #pragma once
 
@@ -15,17 +16,23 @@
 namespace smc {
 
 inline constexpr std::size_t kMaxYamlNodes = 1'000'000;
+inline constexpr int kMaxYamlDepth = 64;
 
 namespace detail {
 inline void check_yaml_node(const YAML::Node& node, const std::string& source,
-                            const std::string& path, std::size_t& visited) {
+                            const std::string& path, std::size_t& visited, int depth = 0) {
   if (++visited > kMaxYamlNodes) {
     throw InputError(source, node.Mark().line + 1, path,
                      "more than 1,000,000 YAML nodes (aliases expanding?): refused");
   }
+  // An alias inside its own anchor makes a cycle: yaml-cpp builds it, a walk would not end.
+  if (depth > kMaxYamlDepth) {
+    throw InputError(source, node.Mark().line + 1, "",
+                     "nested more than 64 levels deep (an alias inside its own anchor?): refused");
+  }
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
-      check_yaml_node(node[i], source, path + "[" + std::to_string(i) + "]", visited);
+      check_yaml_node(node[i], source, path + "[" + std::to_string(i) + "]", visited, depth + 1);
     }
   } else if (node.IsMap()) {
     std::unordered_map<std::string, int> lines;  // key -> 1-based line
@@ -41,7 +48,7 @@ inline void check_yaml_node(const YAML::Node& node, const std::string& source,
                                "): give each key once");
         }
       }
-      check_yaml_node(a->second, source, child, visited);
+      check_yaml_node(a->second, source, child, visited, depth + 1);
     }
   }
 }
