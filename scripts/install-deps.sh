@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian packages smc-toolkit needs to build, test and run (Debian 12):
-# compilers and libraries, gnuplot for the plots, clang and its runtime for the fuzzers
+# compilers and libraries, gnuplot for the plots, clang and its runtime for the sanitizer builds and the fuzzers
 # (scripts/fuzz.sh), Chromium for the headless check of the report (scripts/check-report.sh).
 set -euo pipefail
 SUDO=""
