@@ -103,8 +103,7 @@ int run_deploy_command(const DeployArgs& a) {
     const control::GainScreen screen = control::screen_gains(gains, robot, limits);
     std::printf("deploy: closed-loop screen: %s\n", screen.describe(limits).c_str());
     if (!screen.passed) {
-      std::string why;
-      for (const std::string& w : screen.failures) why += (why.empty() ? "" : "; ") + w;
+      const std::string why = screen.failure_text();
       if (!a.ignore_screen) {
         throw InputError(a.gains, "gains",
                          "fails the closed-loop screen on " + robot.name +

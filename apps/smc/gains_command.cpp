@@ -42,8 +42,7 @@ int run_gains_check(const GainsArgs& a) {
   std::printf("gains check: closed-loop screen on %s's nominal model, %.0f s multi-sine: %s\n",
               robot.name.c_str(), limits.duration_s, screen.describe(limits).c_str());
   if (!screen.passed) {
-    std::string why;
-    for (const std::string& w : screen.failures) why += (why.empty() ? "" : "; ") + w;
+    const std::string why = screen.failure_text();
     throw InputError(a.file, "gains",
                      "fails the closed-loop screen: " + why +
                          " (every gain is within its range, but together they are not stable "

@@ -54,32 +54,18 @@ void collect(const CLI::App& app, std::vector<InputPath>& inputs,
   for (const CLI::App* sub : app.get_subcommands()) collect(*sub, inputs, outputs);
 }
 
-}  // namespace
-
-CLI::Option* output_file(CLI::Option* opt, const std::string& value,
-                         const std::string& may_replace) {
-  marked().push_back({opt, &value, OutputPath::Kind::kFile, may_replace, {}});
-  return opt;
-}
-
-CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
-                        std::vector<std::string> writes) {
-  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, "", std::move(writes)});
-  return opt;
-}
-
 // The files a YAML input names: every scalar that is the path of an existing regular file,
 // relative to the YAML's folder (or absolute), two levels deep (robot -> identification).
 void add_named_files(std::vector<InputPath>& inputs) {
   namespace fs = std::filesystem;
+  std::error_code ec;
   std::set<std::string> known;
-  for (const InputPath& in : inputs) known.insert(fs::weakly_canonical(in.path).string());
+  for (const InputPath& in : inputs) known.insert(fs::weakly_canonical(in.path, ec).string());
   std::vector<std::pair<InputPath, int>> queue;
   for (const InputPath& in : inputs) queue.push_back({in, 0});
   for (size_t q = 0; q < queue.size(); ++q) {
     const auto [in, depth] = queue[q];
     const fs::path p(in.path);
-    std::error_code ec;
     if (depth >= 2 || !(p.extension() == ".yaml" || p.extension() == ".yml") ||
         !fs::is_regular_file(p, ec) || fs::file_size(p, ec) > (1u << 20)) {
       continue;
@@ -111,6 +97,20 @@ void add_named_files(std::vector<InputPath>& inputs) {
       }
     }
   }
+}
+
+}  // namespace
+
+CLI::Option* output_file(CLI::Option* opt, const std::string& value,
+                         const std::string& may_replace) {
+  marked().push_back({opt, &value, OutputPath::Kind::kFile, may_replace, {}});
+  return opt;
+}
+
+CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
+                        std::vector<std::string> writes) {
+  marked().push_back({opt, &value, OutputPath::Kind::kDirectory, "", std::move(writes)});
+  return opt;
 }
 
 void check_command_io(const CLI::App& command) {

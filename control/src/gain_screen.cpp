@@ -35,6 +35,12 @@ std::string GainScreen::describe(const GainScreenLimits& l) const {
       diverged ? ", diverged" : "");
 }
 
+std::string GainScreen::failure_text() const {
+  std::string out;
+  for (const std::string& f : failures) out += (out.empty() ? "" : "; ") + f;
+  return out;
+}
+
 GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& robot,
                         const GainScreenLimits& limits) {
   limits.validate();

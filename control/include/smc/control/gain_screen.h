@@ -40,6 +40,8 @@ struct GainScreen {
   // "passed: PWM saturated 0.0% (limit 25%), goal rate p99 3.1 rad/s (limit 60), RMS error
   // 4.2 mrad (limit 200)"
   std::string describe(const GainScreenLimits& limits) const;
+  // The failures joined by "; " (empty when passed).
+  std::string failure_text() const;
 };
 
 // Runs the screen. `file` must already pass check_gain_file(file, robot).
