@@ -29,6 +29,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)  # under urdfdom: the URDF's extras
 
 # Warnings for every target of the project (not for the dependencies' headers).
 add_library(smc_warnings INTERFACE)

@@ -22,5 +22,5 @@ smc_add_library(plant
   SOURCES src/arm_model.cpp src/dynamics.cpp src/robot_description.cpp src/presets.cpp
           src/plant.cpp src/bullet_multibody.cpp src/trajectory.cpp src/excitation.cpp src/recorder.cpp src/log.cpp "${_preset_cpp}"
   PUBLIC_DEPS smc::common Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE_DEPS PkgConfig::BULLET64 yaml-cpp urdfdom::urdfdom_model fmt::fmt)
+  PRIVATE_DEPS PkgConfig::BULLET64 yaml-cpp urdfdom::urdfdom_model PkgConfig::TINYXML fmt::fmt)
 target_include_directories(smc_plant PRIVATE src)

@@ -10,6 +10,6 @@ $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends \
   build-essential cmake ninja-build pkg-config git clang-format \
   libeigen3-dev libceres-dev libnlopt-cxx-dev libbullet-dev \
-  libfmt-dev libyaml-cpp-dev libcli11-dev liburdfdom-dev nlohmann-json3-dev \
+  libfmt-dev libyaml-cpp-dev libcli11-dev liburdfdom-dev libtinyxml-dev nlohmann-json3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox \
   clang libclang-rt-14-dev chromium

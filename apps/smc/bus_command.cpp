@@ -38,7 +38,7 @@ struct BusArgs {
 };
 
 int run_bus(const BusArgs& a) {
-  const plant::RobotDescription robot = plant::load_robot(a.robot);
+  const plant::RobotDescription robot = load_robot(a.robot);
   dxl::VirtualBusOptions options = a.faults;
   if (!dxl::xseries::baud_index_of(options.baud)) {
     throw InputError("--baud", "",

@@ -56,6 +56,7 @@ int run_calibrate_command(const CalibrateArgs& a) {
   if (a.out.empty()) throw InputError("--out", "", "no output file");
   const std::string text = read_file(a.robot);
   const plant::RobotDescription robot = plant::load_robot_file(a.robot);
+  print_robot_notes(robot);
   deploy::check_baud_of_servos(robot, a.baud);
   // The rewritten file keeps its `urdf:` line, which must find the same URDF from OUT.
   const std::string urdf_field = YAML::Load(text)["urdf"].as<std::string>();

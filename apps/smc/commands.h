@@ -3,8 +3,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <set>
 #include <string>
 
 #include "io_options.h"
@@ -27,15 +29,30 @@ Runner add_record_command(CLI::App& app);
 Runner add_calibrate_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
 
+// Prints on stderr, once per robot, what its URDF says that the toolkit does not simulate
+// (plant::ArmModel::notes: <dynamics>, <transmission>, ...).
+inline void print_robot_notes(const plant::RobotDescription& robot) {
+  static std::set<std::string> printed;
+  if (!printed.insert(robot.source).second) return;
+  for (const std::string& note : robot.arm.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
+}
+
+// plant::load_robot, and its notes printed.
+inline plant::RobotDescription load_robot(const std::string& name_or_path) {
+  plant::RobotDescription robot = plant::load_robot(name_or_path);
+  print_robot_notes(robot);
+  return robot;
+}
+
 // The robot a gain file is used on: `robot_option` (--robot) if given, else the file's
 // provenance.robot (an unknown one is refused naming the file and that line).
 inline plant::RobotDescription gain_file_robot(const control::GainFile& f,
                                                const std::string& robot_option) {
-  if (!robot_option.empty()) return plant::load_robot(robot_option);
+  if (!robot_option.empty()) return load_robot(robot_option);
   if (!f.provenance.count("robot"))
     throw InputError(f.source, "provenance.robot", "no robot named: pass --robot");
   try {
-    return plant::load_robot(f.provenance.at("robot"));
+    return load_robot(f.provenance.at("robot"));
   } catch (const InputError& e) {
     const auto line = f.field_lines.find("provenance.robot");
     throw InputError(f.source, line == f.field_lines.end() ? 0 : line->second, "provenance.robot",

@@ -159,7 +159,7 @@ struct RecordArgs {
 };
 
 int run_record_command(const RecordArgs& a) {
-  const plant::RobotDescription robot = plant::load_robot(a.robot);
+  const plant::RobotDescription robot = load_robot(a.robot);
   a.options.validate();
   std::signal(SIGINT, on_deploy_signal);
   std::signal(SIGTERM, on_deploy_signal);

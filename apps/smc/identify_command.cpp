@@ -125,7 +125,7 @@ int run_identify(const IdentifyArgs& a) {
     check_distinct_inputs(logs);
   }
   std::optional<plant::RobotDescription> robot;
-  if (!a.robot.empty()) robot = plant::load_robot(a.robot);
+  if (!a.robot.empty()) robot = load_robot(a.robot);
   std::vector<identify::FitLog> train, holdout;
   for (const auto& p : a.logs) train.push_back(load(p, a, robot));
   for (const auto& p : a.holdout) holdout.push_back(load(p, a, robot));

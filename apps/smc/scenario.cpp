@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
+#include "commands.h"
 #include "smc/common/error.h"
 
 namespace smc::app {
@@ -105,7 +107,7 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
   sc.plant = a.plant;
   sc.plant.integrator =
       a.integrator == "euler" ? plant::Integrator::kSemiImplicitEuler : plant::Integrator::kHeun;
-  sc.nominal = plant::load_robot(a.robot);
+  sc.nominal = load_robot(a.robot);
   plant::RobotOverrides{a.kp, a.vin, std::nullopt, a.firmware_rate_hz}.apply(sc.nominal);
   sc.actual = sc.nominal;
   plant::RobotOverrides scale;
@@ -116,8 +118,16 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
   }
   try {
     a.plant.validate();
-  } catch (const std::invalid_argument& e) {
-    throw InputError("options", "", e.what());
+  } catch (const plant::PlantOptionsError& e) {
+    // The option the user typed, for the fields the command line sets.
+    static const std::map<std::string, std::string> kOption = {
+        {"substeps_per_tick", "--substeps"},
+        {"bus_latency_s", "--latency"},
+        {"position_noise_rad", "--position-noise"},
+        {"velocity_noise_rad_s", "--velocity-noise"},
+        {"integrator", "--integrator"}};
+    const auto it = kOption.find(e.field);
+    throw InputError(it != kOption.end() ? it->second : "options", "", e.why);
   }
   sc.trajectory = build_trajectory(a.path, sc.nominal);
   return sc;

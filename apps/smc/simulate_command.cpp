@@ -21,6 +21,7 @@
 #include "smc/control/abnftsmc.h"
 #include "smc/control/closed_loop.h"
 #include "smc/control/control_period.h"
+#include "smc/control/gain_screen.h"
 #include "smc/control/gains_file.h"
 #include "smc/control/run_summary.h"
 #include "smc/plant/log.h"
@@ -273,6 +274,15 @@ int run_closed_loop_command(const SimulateArgs& a) {
     }
   }
   if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");
+  // The closed-loop screen's limits on this run: gains that are unstable here are named before
+  // anyone flies them (`smc deploy` screens the file itself on the nominal model).
+  const control::GainScreen screen = control::judge_closed_loop(r, setup.control_period_s);
+  if (!screen.passed && !r.metrics.diverged) {
+    std::fprintf(stderr,
+                 "smc: warning: this run is beyond the closed-loop screen's limits: %s (`smc "
+                 "gains check` screens a gain file; `smc deploy` refuses one that fails)\n",
+                 screen.failure_text().c_str());
+  }
   if (!a.quiet) {
     std::printf("simulate: %s closed loop on %s (payload x%.2f), %s, %.2f s in %.2f s wall\n",
                 r.controller.c_str(), sc.nominal.source.c_str(),

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -55,6 +56,36 @@ std::function<void(const tune::TuneProgress&)> progress_printer(const tune::Tune
   };
 }
 
+// The console line inside one long evaluation (thousands of scenarios, or long ones): once it
+// has run for 2 s, its scenarios done, every 0.5 s on a terminal and every 10 s otherwise.
+std::function<void(const char*, std::size_t, std::size_t)> scenario_printer(
+    const tune::TuneJob& job, const TuneArgs& a, bool tty) {
+  if (a.quiet) return {};
+  using Clock = std::chrono::steady_clock;
+  struct State {
+    Clock::time_point evaluation_start = Clock::now(), last_print{};
+  };
+  return [name = job.name, tty, state = std::make_shared<State>()](
+             const char* what, std::size_t done, std::size_t total) {
+    const Clock::time_point now = Clock::now();
+    if (done >= total) {  // this evaluation is over: the next one starts now
+      state->evaluation_start = now;
+      return;
+    }
+    const double running = std::chrono::duration<double>(now - state->evaluation_start).count();
+    const double since_print = std::chrono::duration<double>(now - state->last_print).count();
+    if (running < 2.0 || since_print < (tty ? 0.5 : 10.0)) return;
+    state->last_print = now;
+    if (tty) {
+      std::fprintf(stderr, "\r  %s: %s: scenario %zu/%zu, %.0f s into this evaluation      ",
+                   name.c_str(), what, done, total, running);
+    } else {
+      std::fprintf(stderr, "  %s: %s: scenario %zu/%zu, %.0f s into this evaluation\n",
+                   name.c_str(), what, done, total, running);
+    }
+  };
+}
+
 int run_tune(const TuneArgs& a) {
   if (a.threads < 1 || a.threads > 64)
     throw InputError("--threads", "", fmt::format("{}, expected 1..64", a.threads));
@@ -64,7 +95,9 @@ int run_tune(const TuneArgs& a) {
   }
   // Every job checked before the first runs, so that a bad job writes nothing; each is built
   // again when it runs (holding all jobs' simulated arms at once would cost memory).
-  for (size_t i = 0; i < jobs.size(); ++i) tune::prepare_job(jobs[i], i, a.batch, a.threads);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    print_robot_notes(tune::prepare_job(jobs[i], i, a.batch, a.threads).robot);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const bool tty = !a.quiet && ::isatty(STDERR_FILENO);
   tune::BatchSummary summary;
@@ -75,9 +108,11 @@ int run_tune(const TuneArgs& a) {
                   job.controller.c_str(), job.robot.c_str(), job.train_scenarios,
                   job.holdout_scenarios, a.threads);
     }
-    const tune::JobResult r = tune::run_job(
-        job, tune::prepare_job(job, i, a.batch, a.threads),
-        {.out_dir = a.out, .tool = "smc " SMC_VERSION, .progress = progress_printer(job, a, tty)});
+    const tune::JobResult r = tune::run_job(job, tune::prepare_job(job, i, a.batch, a.threads),
+                                            {.out_dir = a.out,
+                                             .tool = "smc " SMC_VERSION,
+                                             .progress = progress_printer(job, a, tty),
+                                             .scenarios = scenario_printer(job, a, tty)});
     if (tty) std::fprintf(stderr, "\n");
     const tune::JobSummary& s = r.summary;
     report::plot_convergence(r.tuning.best_cost_history,

@@ -81,7 +81,7 @@ CsvTable parse_csv(const std::string& input, const std::string& source) {
   std::string line;
   int line_no = 0;
   bool have_header = false;
-  std::map<std::string, int> metadata_lines;
+  std::map<std::string, int>& metadata_lines = table.metadata_lines;
   while (std::getline(in, line)) {
     ++line_no;
     const std::string t = trim(line);
@@ -122,6 +122,7 @@ CsvTable parse_csv(const std::string& input, const std::string& source) {
         }
       }
       have_header = true;
+      table.header_line = line_no;
       continue;
     }
     const auto cells = split(t);

@@ -58,8 +58,13 @@ GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& rob
   const plant::PlantModel model(robot);
   ClosedLoopOptions options;
   options.control_period_s = file.control_period_s;
-  const ClosedLoopResult r = run_closed_loop(model, *controller, converter, *path, options);
+  return judge_closed_loop(run_closed_loop(model, *controller, converter, *path, options),
+                           file.control_period_s, limits);
+}
 
+GainScreen judge_closed_loop(const ClosedLoopResult& r, double control_period_s,
+                             const GainScreenLimits& limits) {
+  limits.validate();
   GainScreen s;
   s.diverged = r.metrics.diverged;
   s.rms_error_rad = r.metrics.rms_error_rad;
@@ -73,7 +78,7 @@ GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& rob
     for (size_t k = 1; k < r.records.size(); ++k) {
       const double d = r.records[k].goal_rad[static_cast<int>(j)] -
                        r.records[k - 1].goal_rad[static_cast<int>(j)];
-      rate.push_back(std::isfinite(d) ? std::abs(d) / file.control_period_s : 1e300);
+      rate.push_back(std::isfinite(d) ? std::abs(d) / control_period_s : 1e300);
     }
     if (rate.empty()) continue;
     const auto at =

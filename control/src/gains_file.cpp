@@ -304,8 +304,13 @@ std::string restamp_gain_file(const std::string& text) {
     if (!is_checksum_line(text, begin)) body.append(text, begin, end - begin);
     begin = end;
   }
-  if (!body.empty() && body.back() != '\n') body += '\n';
-  return body + "checksum: " + gain_file_checksum(body) + "\n";
+  // The file's own line ending (CRLF when its first line has one), so that the stamp does not
+  // mix two.
+  const size_t first_lf = text.find('\n');
+  const std::string eol =
+      first_lf != std::string::npos && first_lf > 0 && text[first_lf - 1] == '\r' ? "\r\n" : "\n";
+  if (!body.empty() && body.back() != '\n') body += eol;
+  return body + "checksum: " + gain_file_checksum(body) + eol;
 }
 
 }  // namespace smc::control

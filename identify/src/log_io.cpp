@@ -28,29 +28,44 @@ void check_angle(double v, const std::string& source, int line, const std::strin
 
 // The plausible range of every physical quantity a log's metadata gives (docs/formats.md):
 // what is outside is a typo or another unit, and would only make the fit fail far from here.
+// A key ending in '.' is a per-joint prefix (kp.<joint>). Keys the fit does not read are
+// bounded too: a log is a record of the run, and a wrong figure in it misleads whoever reads it.
 struct Plausible {
   const char* key;
   double lo, hi;  // lo < v <= hi (lo <= v where zero_allowed)
   bool zero_allowed;
   const char* unit;
+  const char* symbol = "value";  // in the message: "expected 0 < kp <= 16383"
+  const char* note = "";         // after it
+  bool matches(const std::string& k) const {
+    const std::string_view pattern(key);
+    if (pattern.back() == '.') return k.size() > pattern.size() && k.starts_with(pattern);
+    return k == pattern;
+  }
 };
 constexpr Plausible kPlausible[] = {
     {"load_mass_kg", 0.0, 50.0, false, "kg"},
     {"load_length_m", 0.0, 5.0, false, "m"},
     {"load_inertia_kg_m2", 0.0, 10.0, true, "kg·m²"},
     {"vin_v", 0.0, 60.0, false, "V"},
+    {"bus_latency_s", 0.0, 1.0, true, "s"},
+    {"kp.", 0.0, 16383.0, false, "", "kp", " (Position P Gain, raw)"},
+    {"p_divisor.", 0.0, 65536.0, false, "", "divisor"},
+    {"pwm_limit.", 0.0, 885.0, true, "", "PWM Limit", " (raw)"},
+    {"zero_ticks.", -1048575.0, 1048575.0, true, "ticks"},
 };
 constexpr double kMaxSpeedRadS = 1000.0;
 
-void check_plausible(const std::string& key, double v, const std::string& source,
+void check_plausible(const std::string& key, double v, const std::string& source, int line,
                      const std::string& field) {
   for (const Plausible& p : kPlausible) {
-    if (key != p.key) continue;
+    if (!p.matches(key)) continue;
     const bool ok = (p.zero_allowed ? v >= p.lo : v > p.lo) && v <= p.hi;
     if (!ok) {
-      throw InputError(source, field,
-                       fmt::format("{} {}, expected {} {} {} value <= {} {}", v, p.unit, p.lo,
-                                   p.unit, p.zero_allowed ? "<=" : "<", p.hi, p.unit));
+      const std::string unit = *p.unit ? std::string(" ") + p.unit : "";
+      throw InputError(source, line, field,
+                       fmt::format("{:.6g}{}, expected {}{} {} {} <= {}{}{}", v, unit, p.lo, unit,
+                                   p.zero_allowed ? "<=" : "<", p.symbol, p.hi, unit, p.note));
     }
   }
 }
@@ -68,18 +83,22 @@ ServoLog read_log_csv(const std::string& path) {
   const CsvTable table = read_csv_file(path);
   ServoLog log;
   log.metadata = table.metadata;
+  log.metadata_lines = table.metadata_lines;
   // The physical quantities of the metadata, bounded as soon as they are read.
-  for (const Plausible& p : kPlausible) {
-    if (log.metadata.count(p.key)) metadata_number(log, path, p.key);
+  for (const auto& [key, value] : log.metadata) {
+    for (const Plausible& p : kPlausible) {
+      if (p.matches(key)) metadata_number(log, path, key);
+    }
   }
   const int t_col = table.column_index("t");
-  if (t_col < 0) throw InputError(path, 1, "t", "missing time column 't' [s]");
+  if (t_col < 0) throw InputError(path, table.header_line, "t", "missing time column 't' [s]");
   // Joints: every q_cmd.<joint> column.
   for (const std::string& c : table.columns) {
     if (c.rfind("q_cmd.", 0) == 0) log.joint_names.push_back(c.substr(6));
   }
   if (log.joint_names.empty()) {
-    throw InputError(path, 1, "q_cmd.<joint>", "no goal-position column (q_cmd.<joint> [rad])");
+    throw InputError(path, table.header_line, "q_cmd.<joint>",
+                     "no goal-position column (q_cmd.<joint> [rad])");
   }
   struct Cols {
     int goal, pos, vel, pwm, vin, enable;
@@ -89,7 +108,8 @@ ServoLog read_log_csv(const std::string& path) {
     Cols c{table.column_index("q_cmd." + j), table.column_index("q." + j),
            table.column_index("dq." + j),    table.column_index("pwm." + j),
            table.column_index("vin." + j),   table.column_index("torque_enable." + j)};
-    if (c.pos < 0) throw InputError(path, 1, "q." + j, "missing position column [rad]");
+    if (c.pos < 0)
+      throw InputError(path, table.header_line, "q." + j, "missing position column [rad]");
     cols.push_back(c);
   }
   if (table.rows.empty()) throw InputError(path, "", "no data rows");
@@ -162,7 +182,7 @@ ServoLog import_pendulum_json(const std::string& path, const std::string& joint_
   log.metadata["source"] = "xl330-pendulum JSON";
   const auto metadata = [&](const char* key, const char* field) {
     const double v = number(doc, field, "");
-    check_plausible(key, v, path, field);
+    check_plausible(key, v, path, 0, field);
     log.metadata[key] = fmt::format("{}", v);
   };
   metadata("load_mass_kg", "mass");
@@ -252,10 +272,13 @@ ServoLog resample(const ServoLog& in, double period_s, const std::string& source
       }
       throw InputError(
           source, "t",
-          fmt::format("{} samples over {:.6g} s: {:.0f} samples every {:g} s, more than the {:.0f} "
-                      "a log may have (largest gap {:.6g} s after t = {:.6g} s: timestamps in "
-                      "milliseconds, or a gap in the recording?)",
-                      in.time_s.size(), span, samples, period_s, kMaxResampledSamples, gap, at));
+          fmt::format(
+              "{} samples over {:.6g} s: {} samples every {:g} s, more than the {:.0f} "
+              "a log may have (largest gap {:.6g} s after t = {:.6g} s: timestamps in "
+              "milliseconds, or a gap in the recording?)",
+              in.time_s.size(), span,
+              samples < 1e15 ? fmt::format("{:.0f}", samples) : fmt::format("{:.3g}", samples),
+              period_s, kMaxResampledSamples, gap, at));
     }
   }
   ServoLog out;
@@ -316,16 +339,23 @@ double metadata_number(const ServoLog& log, const std::string& source, const std
   const auto it = log.metadata.find(key);
   if (it == log.metadata.end())
     throw InputError(source, "# " + key, "missing metadata line '# " + key + ": <value>'");
+  const auto at = log.metadata_lines.find(key);
+  const int line = at == log.metadata_lines.end() ? 0 : at->second;
   try {
     size_t used = 0;
     const double v = std::stod(it->second, &used);
     if (used != it->second.size() || !std::isfinite(v)) throw std::invalid_argument("bad");
-    check_plausible(key, v, source, "# " + key);
+    check_plausible(key, v, source, line, "# " + key);
     return v;
   } catch (const InputError&) {
     throw;
+  } catch (const std::out_of_range&) {
+    throw InputError(source, line, "# " + key,
+                     "'" + it->second +
+                         "' is beyond what a double holds (magnitude above 1.8e308 or below "
+                         "2.2e-308 but not 0)");
   } catch (const std::exception&) {
-    throw InputError(source, "# " + key, "'" + it->second + "' is not a number");
+    throw InputError(source, line, "# " + key, "'" + it->second + "' is not a number");
   }
 }
 

@@ -23,7 +23,7 @@ namespace smc::plant {
 
 void PlantOptions::validate() const {
   auto bad = [](const std::string& field, const std::string& why) {
-    throw std::invalid_argument("PlantOptions." + field + ": " + why);
+    throw PlantOptionsError(field, why);
   };
   if (substeps_per_tick < 1 || substeps_per_tick > 1000) {
     bad("substeps_per_tick", fmt::format("{}, expected 1..1000", substeps_per_tick));

@@ -2,12 +2,14 @@
 
 #include <console_bridge/console.h>
 #include <fmt/format.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -57,20 +59,46 @@ Eigen::Vector3d to_vector(const urdf::Vector3& v) {
   return {v.x, v.y, v.z};
 }
 
+// Plausible bounds of a URDF's numbers (docs/robot-files.md): far above any arm a servo of
+// this kind moves, far below what makes the simulation meaningless.
+constexpr double kMaxLinkMass = 1000.0;        // kg
+constexpr double kMaxLinkInertia = 1000.0;     // principal moment [kg·m²]
+constexpr double kMaxOffset = 100.0;           // |origin xyz| of a joint or a centre of mass [m]
+constexpr double kMaxJointPosition = 10000.0;  // |lower|, |upper| [rad] (multi-turn: ±1608)
+constexpr double kMaxEffort = 10000.0;         // <limit effort> [N·m]
+
+void check_offset(const urdf::Vector3& v, const std::string& source, int line,
+                  const std::string& field) {
+  const Eigen::Vector3d p{v.x, v.y, v.z};
+  if (!p.allFinite() || !(p.norm() <= kMaxOffset)) {
+    throw InputError(source, line, field,
+                     fmt::format("xyz = ({:.6g}, {:.6g}, {:.6g}) m, expected within {} m of its "
+                                 "frame (a length in mm instead of m?)",
+                                 v.x, v.y, v.z, kMaxOffset));
+  }
+}
+
 // Mass properties of a URDF link in its own frame, validated.
 RigidInertia link_inertia(const urdf::Link& link, const std::string& source, int line) {
   RigidInertia body;
   if (!link.inertial) return body;
   const urdf::Inertial& in = *link.inertial;
   const std::string field = "link '" + link.name + "' inertial";
-  if (!std::isfinite(in.mass) || in.mass < 0.0) {
-    throw InputError(source, line, field + " mass",
-                     fmt::format("mass = {}, expected a finite value >= 0 kg", in.mass));
+  if (!std::isfinite(in.mass) || in.mass < 0.0 || in.mass > kMaxLinkMass) {
+    throw InputError(
+        source, line, field + " mass",
+        fmt::format("mass = {:.6g}, expected a finite value 0..{} kg", in.mass, kMaxLinkMass));
   }
+  check_offset(in.origin.position, source, line, field + " origin");
   Eigen::Matrix3d inertia;
   inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
   if (!inertia.allFinite()) throw InputError(source, line, field + " inertia", "not finite");
   const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
+  if (eig.maxCoeff() > kMaxLinkInertia) {
+    throw InputError(source, line, field + " inertia",
+                     fmt::format("largest principal moment {:.6g} kg·m², expected <= {} kg·m²",
+                                 eig.maxCoeff(), kMaxLinkInertia));
+  }
   const double tol = 1e-12 * std::max(1.0, eig.cwiseAbs().maxCoeff());
   if (eig.minCoeff() < -tol) {
     throw InputError(source, line, field + " inertia",
@@ -89,6 +117,104 @@ RigidInertia link_inertia(const urdf::Link& link, const std::string& source, int
   body.com_m = to_vector(in.origin.position);
   body.inertia_kg_m2 = r * inertia * r.transpose();
   return body;
+}
+
+int count_children(const TiXmlElement& e, const char* tag) {
+  int n = 0;
+  for (const TiXmlElement* c = e.FirstChildElement(tag); c; c = c->NextSiblingElement(tag)) ++n;
+  return n;
+}
+
+// What urdfdom reads silently wrong or not at all: a second <mass> (or <inertia>, <origin>,
+// <limit>, ...) where it takes the first, refused; elements the simulation does not model,
+// kept as notes. `padded` is the NUL-padded text urdfdom accepted.
+void scan_urdf_elements(const std::string& padded, const std::string& source, ArmModel& model) {
+  TiXmlDocument doc;
+  doc.Parse(padded.c_str());
+  const TiXmlElement* robot = doc.RootElement();
+  if (doc.Error() || !robot) return;  // urdfdom parsed it; nothing more to say
+  const auto where = [&](const TiXmlElement& e) { return fmt::format("{}:{}", source, e.Row()); };
+  const auto name_of = [](const TiXmlElement& e) {
+    const char* n = e.Attribute("name");
+    return std::string(n ? n : "");
+  };
+  const auto refuse_twice = [&](const TiXmlElement& e, const std::string& what,
+                                std::initializer_list<const char*> tags) {
+    for (const char* tag : tags) {
+      if (count_children(e, tag) > 1) {
+        throw InputError(source, e.FirstChildElement(tag)->NextSiblingElement(tag)->Row(),
+                         what + " " + tag,
+                         fmt::format("a second <{}>: urdfdom would take the first and ignore "
+                                     "this one; keep one",
+                                     tag));
+      }
+    }
+  };
+  const auto finite_attribute = [&](const TiXmlElement& e, const char* attribute,
+                                    const std::string& what) {
+    const char* text = e.Attribute(attribute);
+    if (!text) return;
+    char* end = nullptr;
+    const double v = std::strtod(text, &end);
+    while (end && *end == ' ') ++end;
+    if (end == text || !end || *end != '\0' || !std::isfinite(v)) {
+      throw InputError(source, e.Row(), what,
+                       fmt::format("{}=\"{}\" is not a finite number (urdfdom would drop the "
+                                   "link's whole <inertial> and simulate it without mass)",
+                                   attribute, text));
+    }
+  };
+  for (const TiXmlElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
+    const std::string tag = e->ValueStr();
+    if (tag == "link") {
+      const std::string what = "link '" + name_of(*e) + "'";
+      refuse_twice(*e, what, {"inertial"});
+      if (const TiXmlElement* in = e->FirstChildElement("inertial")) {
+        refuse_twice(*in, what + " inertial", {"mass", "inertia", "origin"});
+        // urdfdom drops the whole <inertial> of a link whose mass or inertia does not read as
+        // a number ("nan", "heavy"), silently: the link would be simulated without mass.
+        if (const TiXmlElement* m = in->FirstChildElement("mass")) {
+          finite_attribute(*m, "value", what + " inertial mass");
+        }
+        if (const TiXmlElement* i = in->FirstChildElement("inertia")) {
+          for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"}) {
+            finite_attribute(*i, a, what + " inertial inertia");
+          }
+        }
+      }
+    } else if (tag == "joint") {
+      const std::string what = "joint '" + name_of(*e) + "'";
+      refuse_twice(*e, what,
+                   {"origin", "parent", "child", "axis", "limit", "dynamics", "mimic",
+                    "safety_controller", "calibration"});
+      if (const TiXmlElement* d = e->FirstChildElement("dynamics")) {
+        double damping = 0.0, friction = 0.0;
+        d->QueryDoubleAttribute("damping", &damping);
+        d->QueryDoubleAttribute("friction", &friction);
+        if (damping != 0.0 || friction != 0.0) {
+          model.notes.push_back(fmt::format(
+              "{}: {} <dynamics damping=\"{}\" friction=\"{}\"> ignored: a joint's friction "
+              "is its servo's (the robot file's `friction`, or its identification)",
+              where(*d), what, damping, friction));
+        }
+      }
+      if (const TiXmlElement* sc = e->FirstChildElement("safety_controller")) {
+        model.notes.push_back(fmt::format(
+            "{}: {} <safety_controller> ignored: the limits used are <limit lower upper>",
+            where(*sc), what));
+      }
+      if (const TiXmlElement* cal = e->FirstChildElement("calibration")) {
+        model.notes.push_back(fmt::format(
+            "{}: {} <calibration> ignored: a joint's zero is the robot file's `zero_ticks` "
+            "(smc calibrate)",
+            where(*cal), what));
+      }
+    } else if (tag == "transmission" || tag == "gazebo") {
+      model.notes.push_back(fmt::format(
+          "{}: <{}{}> ignored: every joint is driven by its servo, as the robot file says",
+          where(*e), tag, name_of(*e).empty() ? "" : " name=\"" + name_of(*e) + "\""));
+    }
+  }
 }
 
 }  // namespace
@@ -129,6 +255,11 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
 
   ArmModel model;
   model.name = urdf->getName();
+  {
+    std::string padded = urdf_text;
+    padded.append(8, '\0');
+    scan_urdf_elements(padded, source, model);
+  }
   std::set<const urdf::Link*> visited{root.get()};  // a tree reaches every link once
   // Depth-first walk. A fixed joint folds its child into the nearest moving ancestor (or the
   // base); `frame_*` is the pose of the current URDF link in that ancestor's frame.
@@ -148,6 +279,8 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
                                  "' is reached twice: the joints form a loop or the link has "
                                  "two parent joints (a URDF must be a tree)");
           }
+          check_offset(uj->parent_to_joint_origin_transform.position, source, line,
+                       "joint '" + uj->name + "' origin");
           const Eigen::Matrix3d jr =
               frame_r * to_rotation(uj->parent_to_joint_origin_transform.rotation);
           const Eigen::Vector3d jp =
@@ -198,11 +331,27 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
                                fmt::format("lower = {} rad, upper = {} rad, expected lower < upper",
                                            uj->limits->lower, uj->limits->upper));
             }
+            if (!(std::abs(uj->limits->lower) <= kMaxJointPosition &&
+                  std::abs(uj->limits->upper) <= kMaxJointPosition)) {
+              throw InputError(
+                  source, line, "joint '" + uj->name + "' limit",
+                  fmt::format("lower = {:.6g} rad, upper = {:.6g} rad, expected "
+                              "within ±{} rad",
+                              uj->limits->lower, uj->limits->upper, kMaxJointPosition));
+            }
             j.lower_rad = uj->limits->lower;
             j.upper_rad = uj->limits->upper;
           }
           if (uj->limits) {
-            if (uj->limits->effort > 0) j.effort_limit_nm = uj->limits->effort;
+            const double effort = uj->limits->effort;
+            if (!(effort > 0.0 && effort <= kMaxEffort)) {
+              throw InputError(source, line, "joint '" + uj->name + "' limit effort",
+                               fmt::format("effort = {:.6g} N·m, expected 0 < effort <= {} N·m "
+                                           "(the torque the joint may ask of its servo: its "
+                                           "stall torque, or less)",
+                                           effort, kMaxEffort));
+            }
+            j.effort_limit_nm = effort;
           }
           j.link = body;
           model.joints.push_back(j);
@@ -242,8 +391,10 @@ double get_double(const YamlContext& c, const YAML::Node& n, const std::string& 
 
 int get_int(const YamlContext& c, const YAML::Node& n, const std::string& field) {
   const double v = get_double(c, n, field);
-  if (v != std::floor(v) || std::abs(v) > 1e9) {
-    fail(c, n, field, fmt::format("{} is not a whole number", n.Scalar()));
+  if (v != std::floor(v)) fail(c, n, field, fmt::format("{} is not a whole number", n.Scalar()));
+  if (std::abs(v) > 1e9) {
+    fail(c, n, field,
+         fmt::format("{} is beyond ±1e9 (every field this file holds is smaller)", n.Scalar()));
   }
   return static_cast<int>(v);
 }
@@ -272,10 +423,11 @@ void check_range(const YamlContext& c, const YAML::Node& n, const std::string& f
                  double lo, double hi, bool lo_open, const std::string& unit) {
   const bool ok = (lo_open ? v > lo : v >= lo) && v <= hi;
   if (!ok) {
+    const std::string u = unit.empty() ? "" : " " + unit;  // no stray space for a count
     fail(c, n, field,
-         fmt::format("{} = {} {}, expected {} {} {}{}", field.substr(field.rfind('.') + 1), v, unit,
-                     lo_open ? ">" : ">=", lo, unit,
-                     std::isinf(hi) ? "" : fmt::format(" and <= {} {}", hi, unit)));
+         fmt::format("{} = {:.6g}{}, expected {} {}{}{}", field.substr(field.rfind('.') + 1), v, u,
+                     lo_open ? ">" : ">=", lo, u,
+                     std::isinf(hi) ? "" : fmt::format(" and <= {}{}", hi, u)));
   }
 }
 
@@ -570,9 +722,19 @@ RobotDescription build(
          "expected 'schema: smc-robot/1' (the robot file format and its version)");
   }
   if (!root["urdf"]) fail(c, root, "urdf", "missing required field (path to the URDF)");
+  const YAML::Node urdf_node = root["urdf"];
+  if (!urdf_node.IsScalar() || urdf_node.Scalar().empty()) {
+    fail(c, urdf_node, "urdf", "expected the path of the URDF file (relative to this file)");
+  }
   RobotDescription robot;
   robot.source = yaml_source;
-  const auto [urdf_text, urdf_source] = load_urdf(root["urdf"].as<std::string>());
+  std::pair<std::string, std::string> loaded;
+  try {
+    loaded = load_urdf(urdf_node.Scalar());
+  } catch (const InputError& e) {
+    fail(c, urdf_node, "urdf", e.what());
+  }
+  const auto& [urdf_text, urdf_source] = loaded;
   robot.arm = parse_urdf(urdf_text, urdf_source);
   robot.content_hash = fnv1a64_label(fnv1a64(urdf_text, fnv1a64(yaml_text)));
   robot.name = root["name"] ? root["name"].as<std::string>() : robot.arm.name;

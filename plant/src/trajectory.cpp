@@ -331,7 +331,7 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
                                                 const std::vector<std::string>& joint_names) {
   const CsvTable table = read_csv_file(path);
   const int t_col = table.column_index("t");
-  if (t_col < 0) throw InputError(path, 1, "t", "missing time column 't' [s]");
+  if (t_col < 0) throw InputError(path, table.header_line, "t", "missing time column 't' [s]");
   std::vector<int> cols;
   for (const std::string& j : joint_names) {
     int c = table.column_index("q_cmd." + j);
@@ -339,7 +339,7 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
     if (c < 0) c = table.column_index(j);
     if (c < 0) {
       throw InputError(
-          path, 1, "q_cmd." + j,
+          path, table.header_line, "q_cmd." + j,
           "missing column for joint '" + j + "' (q_cmd.<joint>, q_d.<joint> or <joint>)");
     }
     cols.push_back(c);

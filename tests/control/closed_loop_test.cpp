@@ -175,6 +175,35 @@ TEST(GainFile, RoundTripAndRefusals) {
             std::string::npos);
   EXPECT_NE(error("schema: smc-gains/1\ncontroller: tdc\ngains: [1, 2\n").find("malformed YAML"),
             std::string::npos);
+  // A gain named by a sequence, not a name: the field says where, not yaml-cpp's words.
+  const std::string sequence_key =
+      error("schema: smc-gains/1\ncontroller: tdc\ngains: {[kp]: 1}\n");
+  EXPECT_NE(sequence_key.find("g.yaml:3: gains"), std::string::npos) << sequence_key;
+  EXPECT_EQ(sequence_key.find("yaml-cpp"), std::string::npos) << sequence_key;
+}
+
+// A stamp keeps the file's line ending: a CRLF file gets a CRLF checksum line, and checks.
+TEST(GainFile, StampKeepsTheLineEnding) {
+  GainFile f;
+  f.controller = "tdc";
+  f.joint_names = {"a"};
+  f.gains = {{"kp", {100.0}}};
+  std::string crlf;
+  for (const char c : format_gain_file(f)) {
+    if (c == '\n') crlf += '\r';
+    crlf += c;
+  }
+  const std::string stamped = restamp_gain_file(crlf);
+  EXPECT_EQ(stamped.find("\r\n") == std::string::npos, false);
+  size_t bare_lf = 0;
+  for (size_t i = 0; i < stamped.size(); ++i)
+    bare_lf += stamped[i] == '\n' && (i == 0 || stamped[i - 1] != '\r');
+  EXPECT_EQ(bare_lf, 0u) << stamped;
+  EXPECT_TRUE(parse_gain_file(stamped, "g.yaml").has_checksum);
+  // and an LF file stays LF
+  const std::string lf = restamp_gain_file(format_gain_file(f));
+  EXPECT_EQ(lf.find('\r'), std::string::npos);
+  EXPECT_TRUE(parse_gain_file(lf, "g.yaml").has_checksum);
 }
 
 }  // namespace

@@ -140,6 +140,11 @@ TEST_F(BadLogs, EmptyFile) {
 TEST_F(BadLogs, MissingColumn) {
   EXPECT_CONTAINS(error("t,q_cmd.pendulum\n0,0\n"), "q.pendulum: missing position column");
   EXPECT_CONTAINS(error("q_cmd.pendulum,q.pendulum\n0,0\n"), ":1: t: missing time column");
+  // The header's own line, after the metadata; and a metadata figure at its line.
+  EXPECT_CONTAINS(error("# vin_v: 7.4\n# seed: 1\nq_cmd.pendulum,q.pendulum\n0,0\n"),
+                  ":3: t: missing time column");
+  EXPECT_CONTAINS(error("# seed: 1\n# bus_latency_s: 5\nt,q_cmd.pendulum,q.pendulum\n0,0,0\n"),
+                  ":2: # bus_latency_s: 5 s, expected 0 s <= value <= 1 s");
 }
 
 TEST_F(BadLogs, NonMonotonicTime) {

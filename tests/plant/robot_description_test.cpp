@@ -196,6 +196,85 @@ TEST(BadRobot, MissingFiles) {
   fs::remove_all(dir);
 }
 
+// The URDF's numbers held to plausible ranges (docs/robot-files.md), the figure and the likely
+// slip named: a mass in grams, a length in millimetres, limits in degrees, an effort of 0.
+TEST(BadRobot, ImplausibleUrdfNumbers) {
+  EXPECT_CONTAINS(cool3_error("", "", "<mass value=\"0.30\"/>", "<mass value=\"1e300\"/>"),
+                  "link 'upper_arm' inertial mass: mass = 1e+300, expected a finite value "
+                  "0..1000 kg");
+  EXPECT_CONTAINS(cool3_error("", "", "<origin xyz=\"0 0 0.20\" rpy=\"0 0 0\"/>",
+                              "<origin xyz=\"0 0 200\" rpy=\"0 0 0\"/>"),
+                  "joint 'elbow' origin: xyz = (0, 0, 200) m, expected within 100 m");
+  EXPECT_CONTAINS(cool3_error("", "", "<origin xyz=\"0.005 0 0.10\" rpy=\"0 0 0\"/>",
+                              "<origin xyz=\"5 0 1e300\" rpy=\"0 0 0\"/>"),
+                  "link 'upper_arm' inertial origin: xyz = (5, 0, 1e+300) m");
+  EXPECT_CONTAINS(
+      cool3_error("", "", "ixx=\"1.05e-3\" iyy=\"1.05e-3\"", "ixx=\"1.05e5\" iyy=\"1.05e5\""),
+      "link 'upper_arm' inertial inertia: largest principal moment 105000 kg·m², "
+      "expected <= 1000 kg·m²");
+  EXPECT_CONTAINS(
+      cool3_error("", "", "lower=\"-2.5\" upper=\"2.5\"", "lower=\"-143\" upper=\"1e5\""),
+      "joint 'elbow' limit: lower = -143 rad, upper = 100000 rad, expected within "
+      "±10000 rad");
+  EXPECT_CONTAINS(cool3_error("", "", "lower=\"-2.5\" upper=\"2.5\" effort=\"4.1\"",
+                              "lower=\"-2.5\" upper=\"2.5\" effort=\"0\""),
+                  "joint 'elbow' limit effort: effort = 0 N·m, expected 0 < effort <= 10000");
+  EXPECT_EQ(cool3_error("", ""), "");  // the preset itself passes
+}
+
+// A second <mass> (or <limit>, ...) would be ignored by urdfdom: refused at its own line.
+TEST(BadRobot, ASecondElementUrdfdomWouldIgnore) {
+  const std::string two_masses = cool3_error("", "", "<mass value=\"0.30\"/>",
+                                             "<mass value=\"0.30\"/>\n<mass value=\"3.0\"/>");
+  EXPECT_CONTAINS(two_masses, "cool3.urdf:31: link 'upper_arm' inertial mass: a second <mass>");
+  EXPECT_CONTAINS(cool3_error("", "", "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2.5\"",
+                              "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-1\" upper=\"1\" "
+                              "effort=\"1\" velocity=\"1\"/>\n    <limit lower=\"-2.5\""),
+                  "joint 'elbow' limit: a second <limit>");
+}
+
+// What the simulation does not model is kept as a note naming the line, not refused: a URDF
+// from ROS often carries <dynamics> and <transmission>.
+TEST(Urdf, IgnoredElementsBecomeNotes) {
+  const auto files = preset_files("cool3");
+  std::string urdf = replace(files->urdf, "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2.5\"",
+                             "<axis xyz=\"0 1 0\"/>\n    <dynamics damping=\"0.7\" "
+                             "friction=\"0\"/>\n    <safety_controller k_velocity=\"1\"/>\n"
+                             "    <limit lower=\"-2.5\"");
+  urdf = replace(urdf, "</robot>",
+                 "<transmission name=\"elbow_tr\"><type>x</type></transmission>\n</robot>");
+  const RobotDescription r = load_robot_text(files->yaml, "cool3.yaml", urdf, "cool3.urdf");
+  ASSERT_EQ(r.arm.notes.size(), 3u);
+  EXPECT_CONTAINS(r.arm.notes[0],
+                  "cool3.urdf:39: joint 'elbow' <dynamics damping=\"0.7\" "
+                  "friction=\"0\"> ignored: a joint's friction is its servo's");
+  EXPECT_CONTAINS(r.arm.notes[1], "cool3.urdf:40: joint 'elbow' <safety_controller> ignored");
+  EXPECT_CONTAINS(r.arm.notes[2], "<transmission name=\"elbow_tr\"> ignored");
+  // <dynamics> with zeros says nothing the simulation misses.
+  const std::string zeros = replace(files->urdf, "<axis xyz=\"0 1 0\"/>",
+                                    "<axis xyz=\"0 1 0\"/><dynamics damping=\"0\"/>");
+  EXPECT_TRUE(load_robot_text(files->yaml, "cool3.yaml", zeros, "cool3.urdf").arm.notes.empty());
+  EXPECT_TRUE(load_robot("cool3").arm.notes.empty());
+}
+
+// The robot file's `urdf:` field names itself when it is empty or its file cannot be read.
+TEST(BadRobot, UrdfFieldNamedWhenEmptyOrMissing) {
+  EXPECT_CONTAINS(cool3_error("urdf: cool3.urdf", "urdf: \"\""),
+                  "cool3.yaml:5: urdf: expected the path of the URDF file");
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "smc_robot_urdf_field";
+  fs::create_directories(dir);
+  std::ofstream(dir / "r.yaml") << preset_files("cool3")->yaml;
+  try {
+    load_robot((dir / "r.yaml").string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_CONTAINS(e.what(), "r.yaml:5: urdf: ");
+    EXPECT_CONTAINS(e.what(), "cool3.urdf: cannot open file");
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace smc::plant
 

@@ -4,7 +4,9 @@
 #include "smc/tune/job.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/stat.h>
+#include <map>
 
 #include <filesystem>
 #include <fstream>
@@ -95,12 +97,35 @@ TEST(RunJob, ExportsTheTunedGainsWithProvenance) {
   fs::remove_all(out);
   const auto jobs = load_batch(batch.string());
   int calls = 0;
+  // Scenario progress inside each evaluation: (what, done, total), done counting 1..total.
+  std::map<std::string, std::pair<size_t, size_t>> last;  // what -> (done, total)
+  std::map<std::string, size_t> scenario_calls;
+  bool in_order = true;
   const JobResult r =
       run_job(jobs[0], prepare_job(jobs[0], 0, batch.string(), 1),
-              {.out_dir = out.string(), .tool = "smc test", .progress = [&](const TuneProgress&) {
-                 ++calls;
-               }});
+              {.out_dir = out.string(),
+               .tool = "smc test",
+               .progress = [&](const TuneProgress&) { ++calls; },
+               .scenarios =
+                   [&](const char* what, size_t done, size_t total) {
+                     auto& [d, t] = last[what];
+                     in_order = in_order && done == (d % total) + 1 && (t == 0 || t == total);
+                     d = done;
+                     t = total;
+                     ++scenario_calls[what];
+                   }});
   EXPECT_EQ(calls, r.tuning.evaluations);
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(last["training"].second, 1u);  // the small batch's one training scenario
+  // A point the tuner asks twice is not simulated again: at most one call per evaluation.
+  EXPECT_GE(scenario_calls["training"], 2u);
+  EXPECT_LE(scenario_calls["training"], static_cast<size_t>(r.tuning.evaluations));
+  // Held out (1 scenario) and out of distribution (8 by default): each gain set once.
+  for (const char* gains : {"default gains", "tuned gains", "kinematic"}) {
+    EXPECT_EQ(scenario_calls[std::string("held out, ") + gains], 1u) << gains;
+    EXPECT_EQ(scenario_calls[std::string("out of distribution, ") + gains], 8u) << gains;
+  }
+  EXPECT_EQ(scenario_calls.size(), 7u);
   EXPECT_EQ(r.holdout_scenarios, 1u);
   const JobSummary& s = r.summary;
   EXPECT_EQ(s.name, "small");

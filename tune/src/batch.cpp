@@ -52,7 +52,9 @@ struct Reader {
   }
   int integer(const YAML::Node& n, const std::string& field) const {
     const double v = number(n, field);
-    if (v != std::floor(v) || v < 0 || v > 1e7) fail(n, field, "expected a whole number >= 0");
+    if (v != std::floor(v) || v < 0 || v > 1e7) {
+      fail(n, field, fmt::format("{}: expected a whole number 0..10000000", n.Scalar()));
+    }
     return static_cast<int>(v);
   }
   void range(const YAML::Node& n, const std::string& field, double& lo, double& hi) const {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -64,15 +65,22 @@ Evaluation Evaluator::run_case(const Case& c, const control::GainSet& gains) con
   return e;
 }
 
-Evaluation Evaluator::evaluate(const control::GainSet& gains) const {
+Evaluation Evaluator::evaluate(const control::GainSet& gains,
+                               const ScenarioProgress& progress) const {
   std::vector<Evaluation> results(cases_.size());
   std::atomic<size_t> next{0};
   std::exception_ptr error;
   std::atomic<bool> failed{false};
+  std::mutex progress_mutex;
+  size_t done = 0;
   auto worker = [&] {
     for (size_t i = next++; i < cases_.size() && !failed; i = next++) {
       try {
         results[i] = run_case(cases_[i], gains);
+        if (progress) {
+          const std::lock_guard lock(progress_mutex);
+          progress(++done, cases_.size());
+        }
       } catch (...) {
         if (!failed.exchange(true)) error = std::current_exception();
       }

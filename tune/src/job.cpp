@@ -131,12 +131,22 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   tuner_options.checkpoint_path =
       (fs::path(options.out_dir) / (job.name + "." + fingerprint + ".checkpoint.jsonl")).string();
   JobResult r;
-  r.tuning = tune(space, *prepared.train_eval, tuner_options, options.progress);
+  const auto scenarios = [&options](const char* what) -> ScenarioProgress {
+    if (!options.scenarios) return {};
+    return [&options, what](std::size_t done, std::size_t total) {
+      options.scenarios(what, done, total);
+    };
+  };
+  r.tuning =
+      tune(space, *prepared.train_eval, tuner_options, options.progress, scenarios("training"));
   const TuneSummary& s = r.tuning;
   const control::GainSet defaults = space.gains(space.default_point());
-  const Evaluation hold_default = prepared.holdout_eval->evaluate(defaults);
-  const Evaluation hold_tuned = prepared.holdout_eval->evaluate(s.best_gains);
-  const Evaluation hold_kinematic = prepared.kinematic->evaluate({});
+  const Evaluation hold_default =
+      prepared.holdout_eval->evaluate(defaults, scenarios("held out, default gains"));
+  const Evaluation hold_tuned =
+      prepared.holdout_eval->evaluate(s.best_gains, scenarios("held out, tuned gains"));
+  const Evaluation hold_kinematic =
+      prepared.kinematic->evaluate({}, scenarios("held out, kinematic"));
 
   control::GainFile f;
   f.controller = job.controller;
@@ -202,9 +212,12 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   j.holdout_tuned_rms_error_rad = hold_tuned.rms_error_rad;
   j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
   if (prepared.ood_eval) {
-    const Evaluation ood_default = prepared.ood_eval->evaluate(defaults);
-    const Evaluation ood_tuned = prepared.ood_eval->evaluate(s.best_gains);
-    const Evaluation ood_kinematic = prepared.ood_kinematic->evaluate({});
+    const Evaluation ood_default =
+        prepared.ood_eval->evaluate(defaults, scenarios("out of distribution, default gains"));
+    const Evaluation ood_tuned =
+        prepared.ood_eval->evaluate(s.best_gains, scenarios("out of distribution, tuned gains"));
+    const Evaluation ood_kinematic =
+        prepared.ood_kinematic->evaluate({}, scenarios("out of distribution, kinematic"));
     j.ood_default_cost = ood_default.cost;
     j.ood_tuned_cost = ood_tuned.cost;
     j.ood_default_rms_error_rad = ood_default.rms_error_rad;

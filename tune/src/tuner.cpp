@@ -169,6 +169,7 @@ struct Context {
   Checkpoint* checkpoint;
   TuneSummary* summary;
   const std::function<void(const TuneProgress&)>* progress;
+  const ScenarioProgress* scenarios;
   int budget;
   const char* stage;
 };
@@ -179,7 +180,7 @@ double objective(const std::vector<double>& x, std::vector<double>&, void* data)
   const Checkpoint::Hit hit = c.checkpoint->lookup(x, cost);
   const bool cached = hit != Checkpoint::Hit::kMiss;
   if (!cached) {
-    const Evaluation e = c.evaluator->evaluate(c.space->gains(x));
+    const Evaluation e = c.evaluator->evaluate(c.space->gains(x), *c.scenarios);
     cost = e.cost;
     c.checkpoint->append(x, e, c.stage);
   }
@@ -253,7 +254,8 @@ std::string TuneSummary::brief() const {
 
 TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
                  const TuneOptions& options,
-                 const std::function<void(const TuneProgress&)>& progress) {
+                 const std::function<void(const TuneProgress&)>& progress,
+                 const ScenarioProgress& scenarios) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   Checkpoint checkpoint(options.checkpoint_path);
@@ -262,7 +264,7 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
   const int dim = space.dimension();
   const int global_budget = options.global_budget(dim), local_budget = options.local_budget(dim);
   const int budget = 1 + global_budget + local_budget;
-  Context ctx{&space, &evaluator, &checkpoint, &s, &progress, budget, "default"};
+  Context ctx{&space, &evaluator, &checkpoint, &s, &progress, &scenarios, budget, "default"};
   const unsigned d = static_cast<unsigned>(space.dimension());
   std::vector<double> x = space.default_point(), unused;
   s.default_cost = objective(x, unused, &ctx);

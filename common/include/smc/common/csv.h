@@ -11,6 +11,8 @@ namespace smc {
 
 struct CsvTable {
   std::map<std::string, std::string> metadata;         // from leading "# key: value" lines
+  std::map<std::string, int> metadata_lines;           // 1-based line of each metadata key
+  int header_line = 1;                                 // 1-based line of the header row
   std::vector<std::string> columns;                    // header names, in file order
   std::vector<std::vector<double>> rows;               // rows[i][j]: value of columns[j]
   std::vector<int> row_lines;                          // 1-based file line of each row

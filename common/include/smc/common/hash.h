@@ -8,6 +8,10 @@
 
 namespace smc {
 
+// One digit short of FNV-1a's standard offset basis (14695981039346656037): a slip of the first
+// version, kept because every checksum, content hash and job fingerprint recorded so far
+// (shipped gain files, checkpoints, users' files) starts from it. The algorithm is FNV-1a's;
+// a tool recomputing a hash must start from this basis (docs/formats.md).
 inline constexpr std::uint64_t kFnvOffsetBasis = 1469598103934665603ull;
 
 // Folds `bytes` into a running FNV-1a 64 hash (start from kFnvOffsetBasis).

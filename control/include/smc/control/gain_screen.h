@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "smc/control/closed_loop.h"
 #include "smc/control/gains_file.h"
 #include "smc/plant/robot_description.h"
 
@@ -43,6 +44,11 @@ struct GainScreen {
   // The failures joined by "; " (empty when passed).
   std::string failure_text() const;
 };
+
+// The screen's verdict on a closed-loop run that has been made (`smc simulate` judges its own
+// run with it): the limits applied to its records at control period `control_period_s`.
+GainScreen judge_closed_loop(const ClosedLoopResult& run, double control_period_s,
+                             const GainScreenLimits& limits = {});
 
 // Runs the screen. `file` must already pass check_gain_file(file, robot).
 GainScreen screen_gains(const GainFile& file, const plant::RobotDescription& robot,

@@ -51,6 +51,10 @@ struct ArmModel {
   std::string name;
   std::vector<ArmJoint> joints;                   // topological order: joints[i].parent < i
   Eigen::Vector3d gravity_m_s2{0.0, 0.0, -9.81};  // in the base frame
+  // What the URDF says that the toolkit reads but does not simulate ("FILE:LINE: what"):
+  // <dynamics>, <safety_controller>, <calibration>, <transmission>, <gazebo>. The commands
+  // print them as notes.
+  std::vector<std::string> notes;
 
   int dof() const { return static_cast<int>(joints.size()); }
   // Index of the joint with this name, or -1.

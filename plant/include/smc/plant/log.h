@@ -20,6 +20,7 @@ struct JointChannels {
 
 struct ServoLog {
   std::map<std::string, std::string> metadata;  // servo model, firmware gains, load, ...
+  std::map<std::string, int> metadata_lines;    // 1-based line of each key in its CSV (0: none)
   std::vector<std::string> joint_names;         // (n)
   std::vector<double> time_s;                   // t, strictly increasing
   std::vector<JointChannels> joints;            // (n), each channel as long as time_s

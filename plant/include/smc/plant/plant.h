@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -41,8 +42,18 @@ struct PlantOptions {
   // on for the virtual bus, whose arm stands for a real one with torque off (docs/plant.md).
   bool end_stops = false;
 
-  // Throws std::invalid_argument naming the first bad field.
+  // Throws PlantOptionsError naming the first bad field.
   void validate() const;
+};
+
+// A bad PlantOptions field: `field` (e.g. "bus_latency_s") and `why` ("2 s, expected 0..1 s"),
+// so that a command can name its own option; what() is "PlantOptions.<field>: <why>".
+struct PlantOptionsError : std::invalid_argument {
+  PlantOptionsError(std::string field_name, std::string reason)
+      : std::invalid_argument("PlantOptions." + field_name + ": " + reason),
+        field(std::move(field_name)),
+        why(std::move(reason)) {}
+  std::string field, why;
 };
 
 // What the host reads from the bus: values sampled by the firmware one bus latency ago.

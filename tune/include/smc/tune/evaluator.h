@@ -6,6 +6,8 @@
 // does not depend on the thread count.
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +39,10 @@ struct Evaluation {
   int diverged = 0;  // scenarios that diverged
 };
 
+// Called after each scenario of one evaluation, from whichever thread ran it (one call at a
+// time): scenarios done and their number. For the progress of long evaluations.
+using ScenarioProgress = std::function<void(std::size_t done, std::size_t total)>;
+
 class Evaluator {
  public:
   // `nominal` is what the controller knows; each scenario perturbs it for the plant. The
@@ -47,7 +53,7 @@ class Evaluator {
             double control_period_s = 0.002, int threads = 1,
             double assumed_latency_s = control::kAssumedBusLatencyS);
 
-  Evaluation evaluate(const control::GainSet& gains) const;
+  Evaluation evaluate(const control::GainSet& gains, const ScenarioProgress& progress = {}) const;
 
  private:
   struct Case {

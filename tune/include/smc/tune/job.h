@@ -66,6 +66,9 @@ struct JobRunOptions {
   std::string out_dir;       // <job>.gains.yaml and the checkpoint go here (created)
   std::string tool = "smc";  // provenance.tool of the gain file, e.g. "smc 0.1.0"
   std::function<void(const TuneProgress&)> progress;  // after each evaluation; may be empty
+  // Within each evaluation (the tuner's, and the held-out and out-of-distribution scoring
+  // after it: `what` says which), after each scenario: done and total. May be empty.
+  std::function<void(const char* what, std::size_t done, std::size_t total)> scenarios{};
 };
 
 struct JobResult {

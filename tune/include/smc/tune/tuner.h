@@ -68,6 +68,7 @@ int population_rule(int dimension);
 
 TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
                  const TuneOptions& options,
-                 const std::function<void(const TuneProgress&)>& progress = {});
+                 const std::function<void(const TuneProgress&)>& progress = {},
+                 const ScenarioProgress& scenarios = {});
 
 }  // namespace smc::tune
