@@ -19,6 +19,8 @@
 // ROBOTIS-GIT/emanual, published at https://emanual.robotis.com/):
 //   [P2]  docs/en/dxl/protocol2.md            (/docs/en/dxl/protocol2/)
 //   [XM]  docs/en/dxl/x/xm430-w350.md         (/docs/en/dxl/x/xm430-w350/)
+//   [XL]  docs/en/dxl/x/xl330-m288.md, docs/en/dxl/x/xl330-m077.md (the XL330's own table:
+//         control_table.cpp; the rules below are the same pages' includes)
 //   [BW]  _includes/en/dxl/control_table_buswatchdog.md        (XM430 page, Bus Watchdog)
 //   [SRL] _includes/en/dxl/control_table_status_return_lv.md   (XM430 page, Status Return Level)
 //   [GP]  _includes/en/dxl/control_table_goal_position_2.md    (XM430 page, Goal Position)
@@ -159,7 +161,8 @@ VirtualBus::VirtualBus(const plant::PlantModel& model, const VirtualBusOptions& 
     const plant::JointServo& js = robot.servos[j];
     Servo s;
     s.joint = j;
-    factory_reset(s, kResetAll);  // the e-manual's Initial Value column [XM]
+    s.model = &model_table(js.servo.model_name);
+    factory_reset(s, kResetAll);  // the e-manual's Initial Value column [XM] [XL]
     // ... then what a user configured (EEPROM) before this run: ID, speed, return delay, and
     // the PWM Limit of the robot file; the robot file's position gains (RAM) stand for what
     // the runtime writes at start-up (the plant runs them whatever the table says).
@@ -200,13 +203,13 @@ void VirtualBus::set(Servo& s, std::uint16_t a, std::uint8_t size, std::uint32_t
     s.table[a + static_cast<std::uint16_t>(i)] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFF);
 }
 
-// Factory Reset [P2 "Factory Reset"]: the whole table back to the Initial Value column [XM],
-// but the ID (option 0x01) or the ID and the Baud Rate (0x02) kept.
+// Factory Reset [P2 "Factory Reset"]: the whole table back to the Initial Value column of the
+// servo's model [XM] [XL], but the ID (option 0x01) or the ID and the Baud Rate (0x02) kept.
 void VirtualBus::factory_reset(Servo& s, std::uint8_t option) {
   const std::uint8_t id = s.table[kId.address], baud = s.table[kBaudRate.address];
   const std::uint16_t model_no = static_cast<std::uint16_t>(get(s, kModelNumber.address, 2));
   s.table.fill(0);
-  for (const ItemInfo& i : items())
+  for (const ItemInfo& i : s.model->items)
     set(s, i.address, i.size, static_cast<std::uint32_t>(i.factory));
   if (model_no != 0) set(s, kModelNumber.address, 2, model_no);
   reset_ram(s);
@@ -225,17 +228,17 @@ void VirtualBus::reset_for_mode(Servo& s) {
   set(s, kGoalCurrent.address, 2, get(s, kCurrentLimit.address, 2));
 }
 
-// Reboot: RAM (64..661) back to its Initial Value [XM], EEPROM kept; the goal is where the
-// arm is (the servo restarts holding still); a latched hardware error is cleared.
+// Reboot: RAM (64 .. the table's end) back to its Initial Value [XM] [XL], EEPROM kept; the
+// goal is where the arm is (the servo restarts holding still); a latched hardware error is
+// cleared.
 void VirtualBus::reset_ram(Servo& s) {
-  for (const ItemInfo& i : items()) {
+  for (const ItemInfo& i : s.model->items) {
     if (i.address >= kEepromEnd) set(s, i.address, i.size, static_cast<std::uint32_t>(i.factory));
   }
-  for (int n = 0; n < kIndirectCount; ++n) {
-    set(s, static_cast<std::uint16_t>(kIndirectAddress1 + 2 * n), 2,
-        static_cast<std::uint32_t>(kIndirectData1 + n));
-    set(s, static_cast<std::uint16_t>(kIndirectAddress29 + 2 * n), 2,
-        static_cast<std::uint32_t>(kIndirectData29 + n));
+  for (const IndirectBlock& b : s.model->indirect) {
+    for (int n = 0; n < b.count; ++n)
+      set(s, static_cast<std::uint16_t>(b.address + 2 * n), 2,
+          static_cast<std::uint32_t>(b.data + n));
   }
   reset_for_mode(s);
   s.registered.clear();
@@ -304,13 +307,15 @@ void VirtualBus::advance_to(double t) {
         static_cast<std::uint32_t>(static_cast<std::uint16_t>(static_cast<std::int16_t>(
             std::lround(js.direction * m.duty[j] * plant::kPwmFullScaleRaw)))));
     // Present Current (126): the winding current of the DC motor model, i = (duty·V_in −
-    // k_t·ω)/R (k_t and ω joint side, so k_t·ω is the back-EMF), in the XM430-W350's unit of
-    // about 2.69 mA [XM "Current Limit"/"Goal Current"]; signed by the joint's direction.
+    // k_t·ω)/R (k_t and ω joint side, so k_t·ω is the back-EMF), in the model's unit: about
+    // 2.69 mA for the XM430-W350 [XM "Current Limit"/"Goal Current"], about 1 mA for the XL330
+    // [XL "Current Limit"]; signed by the joint's direction. (The XL330 pages note that it
+    // measures the current at its power input, not the motor's phase current; not modelled.)
     const double current_a = (m.duty[j] * sm.supply_voltage_v -
                               sm.motor.torque_constant_nm_per_a * m.velocity_rad_s[j]) /
                              sm.motor.resistance_ohm;
     const double current_raw =
-        std::clamp(js.direction * current_a / kCurrentUnitA, -32768.0, 32767.0);
+        std::clamp(js.direction * current_a / s.model->current_unit_a, -32768.0, 32767.0);
     set(s, kPresentCurrent.address, 2,
         static_cast<std::uint32_t>(
             static_cast<std::uint16_t>(static_cast<std::int16_t>(std::lround(current_raw)))));
@@ -399,23 +404,29 @@ void VirtualBus::answer(Servo& s, std::uint8_t instruction, std::uint8_t error,
 bool VirtualBus::read(const Servo& s, std::uint16_t address, std::uint16_t length,
                       Bytes& out) const {
   out.clear();
-  // (A read past the table's last address, 661: Data Range Error — the e-manual is silent on
-  // reads that overrun the table; reserved bytes inside it read 0, as Dynamixel Wizard's
-  // whole-table reads show.)
-  if (length == 0 || address + length > kTableSize) return false;
+  // (A read past the table's last address, 661 (XM430) or 227 (XL330): Data Range Error — the
+  // e-manual is silent on reads that overrun the table; reserved bytes inside it read 0, as
+  // Dynamixel Wizard's whole-table reads show.)
+  const std::uint16_t size = s.model->size;
+  if (length == 0 || address + length > size) return false;
   for (std::uint16_t a = address; a < address + length; ++a) {
-    std::uint16_t target = a;
-    const bool block29 = a >= kIndirectData29 && a < kIndirectData29 + kIndirectCount;
-    const bool block1 = a >= kIndirectData1 && a < kIndirectData1 + kIndirectCount;
-    if (block1 || block29) {  // Indirect Data n: the byte Indirect Address n names [IND]
-      const auto n = static_cast<std::uint16_t>(a - (block29 ? kIndirectData29 : kIndirectData1));
-      const std::uint16_t at = block29 ? kIndirectAddress29 : kIndirectAddress1;
-      target = static_cast<std::uint16_t>(get(s, static_cast<std::uint16_t>(at + 2 * n), 2));
-      if (target >= kTableSize) target = a;
-    }
+    std::uint16_t target = indirect_target(s, a);
+    if (target >= size) target = a;
     out.push_back(s.table[target]);
   }
   return true;
+}
+
+// The byte Indirect Data n at `a` stands for: the address Indirect Address n holds [IND]; `a`
+// itself for any other address.
+std::uint16_t VirtualBus::indirect_target(const Servo& s, std::uint16_t a) const {
+  for (const IndirectBlock& b : s.model->indirect) {
+    if (a >= b.data && a < b.data + b.count) {
+      const auto n = static_cast<std::uint16_t>(a - b.data);
+      return static_cast<std::uint16_t>(get(s, static_cast<std::uint16_t>(b.address + 2 * n), 2));
+    }
+  }
+  return a;
 }
 
 // A write of `data` at `address`, all or nothing: the error code of the status packet [P2
@@ -429,22 +440,15 @@ bool VirtualBus::read(const Servo& s, std::uint16_t address, std::uint16_t lengt
 // several apply; this order is the one it lists Access Error's causes in.
 std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
                                std::span<const std::uint8_t> data) {
-  if (data.empty() || address + data.size() > kTableSize) return kAccessError;
+  const std::uint16_t size = s.model->size;
+  if (data.empty() || address + data.size() > size) return kAccessError;
   // Where each byte goes.
   std::vector<std::uint16_t>& target = write_targets_;
   target.resize(data.size());
   for (size_t i = 0; i < data.size(); ++i) {
     const auto a = static_cast<std::uint16_t>(address + i);
-    target[i] = a;
-    const bool block29 = a >= kIndirectData29 && a < kIndirectData29 + kIndirectCount;
-    const bool block1 = a >= kIndirectData1 && a < kIndirectData1 + kIndirectCount;
-    if (block1 || block29) {
-      const auto n = static_cast<std::uint16_t>(a - (block29 ? kIndirectData29 : kIndirectData1));
-      target[i] = static_cast<std::uint16_t>(get(
-          s, static_cast<std::uint16_t>((block29 ? kIndirectAddress29 : kIndirectAddress1) + 2 * n),
-          2));
-      if (target[i] < kEepromEnd || target[i] >= kTableSize) return kAccessError;
-    }
+    target[i] = indirect_target(s, a);
+    if (target[i] != a && (target[i] < kEepromEnd || target[i] >= size)) return kAccessError;
   }
   const bool torque = s.table[kTorqueEnable.address] != 0;
   // The items touched, each with its new value assembled from the bytes written to it.
@@ -452,7 +456,7 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
   touched.resize(data.size());
   size_t n_touched = 0;
   for (size_t i = 0; i < data.size(); ++i) {
-    const auto item = item_at(target[i]);
+    const auto item = item_at(*s.model, target[i]);
     if (!item) return kAccessError;  // not defined [P2 "Access Error"]
     if (item->access == Access::kRead) return kAccessError;
     if (item->address < kEepromEnd && torque) return kAccessError;  // ROM lock [XM]
@@ -484,9 +488,9 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
     if (a == kTorqueEnable.address && v == 1 && s.table[kHardwareErrorStatus.address])
       return kResultFail;  // torque cannot come on while a hardware error is latched
     if (v < t.item.min || v > t.item.max) return kDataRangeError;
-    // Operating Mode (11): 0 current, 1 velocity, 3 position, 4 extended position, 5
-    // current-based position, 16 PWM [XM "Operating Mode"]; 2 and 6..15 do not exist.
-    if (a == kOperatingMode.address && !(v == 0 || v == 1 || v == 3 || v == 4 || v == 5 || v == 16))
+    // Items whose e-manual lists separate values (Operating Mode (11): 0, 1, 3, 4, 5, 16 [XM]
+    // [XL]; the XL330's Protocol Type (13): 2, 20, 21, 22 [XL]): the others are refused.
+    if (t.item.values != 0 && (v < 0 || v > 31 || !((t.item.values >> v) & 1u)))
       return kDataRangeError;
     if (is_goal_item(a) && s.table[kBusWatchdog.address] == 0xFF) return kDataRangeError;  // [BW]
     auto limit = [&](Item item) {

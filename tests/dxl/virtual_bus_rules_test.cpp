@@ -1,7 +1,8 @@
 // The virtual bus against the ROBOTIS e-manual: every number below is the e-manual's
-// (ROBOTIS-GIT/emanual docs/en/dxl/x/xm430-w350.md and the _includes it names,
-// docs/en/dxl/protocol2.md for packets and errors), typed in by hand, not read from
-// control_table.h, so that a wrong table there fails here.
+// (ROBOTIS-GIT/emanual docs/en/dxl/x/xm430-w350.md and the _includes it names; for the XL330
+// tests docs/en/dxl/x/xl330-m288.md and docs/en/dxl/x/xl330-m077.md; docs/en/dxl/protocol2.md
+// for packets and errors), typed in by hand, not read from control_table.h, so that a wrong
+// table there fails here.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -19,10 +20,21 @@ namespace {
 
 namespace x = xseries;
 
-plant::PlantModel cool3_model() {
+plant::PlantModel model_of(plant::RobotDescription robot) {
   plant::PlantOptions o;
   o.bus_latency_s = 0.0;
-  return plant::PlantModel(plant::load_robot("cool3"), o);
+  return plant::PlantModel(std::move(robot), o);
+}
+
+plant::PlantModel cool3_model() {
+  return model_of(plant::load_robot("cool3"));
+}
+
+// pendulum1 (one XL330-M288, ID 1), or the same rig with another servo model's name.
+plant::PlantModel pendulum_model(const std::string& servo_model = "XL330-M288") {
+  plant::RobotDescription robot = plant::load_robot("pendulum1");
+  robot.servos[0].servo.model_name = servo_model;
+  return model_of(std::move(robot));
 }
 
 Packet parse(const Bytes& bytes) {
@@ -42,6 +54,7 @@ Bytes le(std::uint32_t v, int size) {
 // A bus and the one-line transactions the tests need.
 struct Bench {
   explicit Bench(VirtualBusOptions o = {}) : model(cool3_model()), bus(model, o) {}
+  Bench(plant::PlantModel m, VirtualBusOptions o) : model(std::move(m)), bus(model, o) {}
   std::vector<Bytes> send(const Bytes& instruction) { return bus.handle(parse(instruction)); }
   // The error code of a Write's status (0xEE when there is no status).
   std::uint8_t write(std::uint8_t id, std::uint16_t address, std::uint32_t v, int size) {
@@ -512,6 +525,164 @@ TEST(VirtualBusRules, PresentCurrentIsTheMotorModelsInTheXm430Unit) {
   EXPECT_NEAR(raw * 0.00269, b.model.robot().servos[1].direction * i_a, 0.00269);  // 2.69 mA
   EXPECT_GT(std::abs(raw), 10);
   EXPECT_EQ(b.read(2, x::kPresentTemperature), 25);  // ambient after 50 ms
+}
+
+// The XL330-M288 has a control table of its own [xl330-m288.md, "Control Table of EEPROM
+// Area" and "Control Table of RAM Area": the Initial Value column].
+TEST(VirtualBusRules, FactoryDefaultsAreTheXl330M288InitialValues) {
+  Bench b(pendulum_model(), {});
+  ASSERT_EQ(parse(b.send(factory_reset(1, kResetAll))[0]).error_code(), kNoError);
+  EXPECT_EQ(b.read(1, 0, 2), 1200);   // Model Number
+  EXPECT_EQ(b.read(1, 7, 1), 1);      // ID
+  EXPECT_EQ(b.read(1, 8, 1), 1);      // Baud Rate 1 = 57,600 bps
+  EXPECT_EQ(b.read(1, 9, 1), 250);    // Return Delay Time
+  EXPECT_EQ(b.read(1, 10, 1), 0);     // Drive Mode
+  EXPECT_EQ(b.read(1, 11, 1), 3);     // Operating Mode 3 = position
+  EXPECT_EQ(b.read(1, 12, 1), 255);   // Secondary ID
+  EXPECT_EQ(b.read(1, 13, 1), 2);     // Protocol Type 2 = Protocol 2.0
+  EXPECT_EQ(b.read(1, 20, 4), 0);     // Homing Offset
+  EXPECT_EQ(b.read(1, 24, 4), 10);    // Moving Threshold
+  EXPECT_EQ(b.read(1, 31, 1), 70);    // Temperature Limit [°C] (XM430: 80)
+  EXPECT_EQ(b.read(1, 32, 2), 70);    // Max Voltage Limit [0.1 V] (XM430: 160)
+  EXPECT_EQ(b.read(1, 34, 2), 35);    // Min Voltage Limit (XM430: 95)
+  EXPECT_EQ(b.read(1, 36, 2), 885);   // PWM Limit
+  EXPECT_EQ(b.read(1, 38, 2), 1750);  // Current Limit [about 1 mA] (XM430: 1193 × 2.69 mA)
+  EXPECT_EQ(b.read(1, 40, 4), 0);     // no Acceleration Limit: reserved bytes read 0
+  EXPECT_EQ(b.read(1, 44, 4), 445);   // Velocity Limit (XM430: 350)
+  EXPECT_EQ(b.read(1, 48, 4), 4095);  // Max Position Limit
+  EXPECT_EQ(b.read(1, 52, 4), 0);     // Min Position Limit
+  EXPECT_EQ(b.read(1, 60, 1), 0);     // Startup Configuration (XL330 only)
+  EXPECT_EQ(b.read(1, 62, 1), 140);   // PWM Slope (XL330 only)
+  EXPECT_EQ(b.read(1, 63, 1), 53);    // Shutdown 0x35 (XM430: 52)
+  // RAM area.
+  EXPECT_EQ(b.read(1, 64, 1), 0);      // Torque Enable
+  EXPECT_EQ(b.read(1, 65, 1), 0);      // LED
+  EXPECT_EQ(b.read(1, 68, 1), 2);      // Status Return Level
+  EXPECT_EQ(b.read(1, 69, 1), 0);      // Registered Instruction
+  EXPECT_EQ(b.read(1, 70, 1), 0);      // Hardware Error Status
+  EXPECT_EQ(b.read(1, 76, 2), 1600);   // Velocity I Gain (XM430: 1920)
+  EXPECT_EQ(b.read(1, 78, 2), 180);    // Velocity P Gain (XM430: 100)
+  EXPECT_EQ(b.read(1, 80, 2), 0);      // Position D Gain
+  EXPECT_EQ(b.read(1, 82, 2), 0);      // Position I Gain
+  EXPECT_EQ(b.read(1, 84, 2), 400);    // Position P Gain (XM430: 800)
+  EXPECT_EQ(b.read(1, 88, 2), 0);      // Feedforward 2nd Gain
+  EXPECT_EQ(b.read(1, 90, 2), 0);      // Feedforward 1st Gain
+  EXPECT_EQ(b.read(1, 98, 1), 0);      // Bus Watchdog
+  EXPECT_EQ(b.read(1, 102, 2), 1750);  // Goal Current: Current Limit (opmode_six_2's note)
+  EXPECT_EQ(b.read(1, 108, 4), 0);     // Profile Acceleration
+  EXPECT_EQ(b.read(1, 112, 4), 0);     // Profile Velocity
+  EXPECT_EQ(b.read(1, 147, 1), 0);     // Backup Ready (XL330 only): no backup
+  // Indirect Address 1..20 at 168..206 hold 208..227; Indirect Data 1..20 at 208..227; the
+  // table ends at 227.
+  EXPECT_EQ(b.read(1, 168, 2), 208);
+  EXPECT_EQ(b.read(1, 170, 2), 209);
+  EXPECT_EQ(b.read(1, 206, 2), 227);
+  EXPECT_EQ(parse(b.send(dxl::read(1, 227, 1))[0]).error_code(), kNoError);
+  EXPECT_EQ(parse(b.send(dxl::read(1, 227, 2))[0]).error_code(), kDataRangeError);
+  EXPECT_EQ(parse(b.send(dxl::read(1, 578, 2))[0]).error_code(), kDataRangeError);
+  // A reboot brings RAM back to the same values.
+  ASSERT_EQ(b.write(1, 78, 50, 2), kNoError);
+  ASSERT_EQ(b.write(1, 62, 200, 1), kNoError);  // PWM Slope: EEPROM, kept
+  b.send(dxl::reboot(1));
+  EXPECT_EQ(b.read(1, 78, 2), 180);
+  EXPECT_EQ(b.read(1, 62, 1), 200);
+}
+
+// The XL330-M077 [xl330-m077.md]: the M288's table but these Initial Values.
+TEST(VirtualBusRules, FactoryDefaultsAreTheXl330M077InitialValues) {
+  Bench b(pendulum_model("XL330-M077"), {});
+  ASSERT_EQ(parse(b.send(factory_reset(1, kResetAll))[0]).error_code(), kNoError);
+  EXPECT_EQ(b.read(1, 0, 2), 1190);   // Model Number
+  EXPECT_EQ(b.read(1, 44, 4), 1620);  // Velocity Limit
+  EXPECT_EQ(b.read(1, 76, 2), 400);   // Velocity I Gain
+  EXPECT_EQ(b.read(1, 78, 2), 40);    // Velocity P Gain
+  EXPECT_EQ(b.read(1, 82, 2), 400);   // Position I Gain
+  EXPECT_EQ(b.read(1, 84, 2), 400);   // Position P Gain
+  EXPECT_EQ(b.read(1, 38, 2), 1750);  // Current Limit
+  EXPECT_EQ(b.read(1, 31, 1), 70);    // Temperature Limit
+  EXPECT_EQ(b.read(1, 63, 1), 53);    // Shutdown
+  EXPECT_EQ(b.read(1, 206, 2), 227);  // Indirect Address 20
+}
+
+// The XL330's Range column [xl330-m288.md] and the errors of a write outside it [P2 "Error"].
+TEST(VirtualBusRules, TheXl330RefusesValuesOutsideItsOwnRanges) {
+  Bench b(pendulum_model(), {});
+  // Wider than the XM430's: Velocity Limit 0 ~ 2,047 (XM430 0 ~ 1,023), Current Limit
+  // 0 ~ 1,750 (XM430 0 ~ 1,193).
+  EXPECT_EQ(b.write(1, x::kVelocityLimit, 2047), kNoError);
+  EXPECT_EQ(b.write(1, x::kVelocityLimit, 2048), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kCurrentLimit, 1750), kNoError);
+  EXPECT_EQ(b.write(1, x::kCurrentLimit, 1751), kDataRangeError);
+  // Narrower: voltage limits 31 ~ 70 (3.1 ~ 7.0 V), Baud Rate 0 ~ 6, Drive Mode 0 ~ 5.
+  EXPECT_EQ(b.write(1, x::kMaxVoltageLimit, 71), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kMinVoltageLimit, 30), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kMinVoltageLimit, 31), kNoError);
+  EXPECT_EQ(b.write(1, x::kMaxVoltageLimit, 95), kDataRangeError);  // the XM430's minimum
+  EXPECT_EQ(b.write(1, x::kBaudRate, 7), kDataRangeError);          // no 4.5 Mbps
+  EXPECT_EQ(b.write(1, x::kBaudRate, 6), kNoError);  // 4 Mbps (the line hears every speed)
+  EXPECT_EQ(b.write(1, x::kDriveMode, 6), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kDriveMode, 5), kNoError);
+  EXPECT_EQ(b.write(1, x::kTemperatureLimit, 101), kDataRangeError);
+  // Protocol Type: 2, 20 (S.BUS), 21 (iBUS), 22 (RC-PWM) [protocolversion]; no Protocol 1.0.
+  EXPECT_EQ(b.write(1, x::kProtocolType, 1), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kProtocolType, 3), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kProtocolType, 22), kNoError);
+  EXPECT_EQ(b.write(1, x::kProtocolType, 2), kNoError);
+  // The XL330's own items: Startup Configuration "3" (bits 0, 1), PWM Slope 1 ~ 255, Backup
+  // Ready read-only.
+  EXPECT_EQ(b.write(1, x::kStartupConfiguration, 4), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kStartupConfiguration, 3), kNoError);
+  EXPECT_EQ(b.write(1, x::kPwmSlope, 0), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kPwmSlope, 255), kNoError);
+  EXPECT_EQ(b.write(1, x::kBackupReady, 1), kAccessError);
+  // Items it lacks: Acceleration Limit (40), the XM430's Indirect items 21..56.
+  EXPECT_EQ(b.write(1, x::kAccelerationLimit, 100), kAccessError);
+  EXPECT_EQ(b.write(1, 578, 634, 2), kAccessError);  // XM430 Indirect Address 29: beyond 227
+  // Operating Mode: 0, 1, 3, 4, 5 (current-based position), 16 [opmode_six_2].
+  EXPECT_EQ(b.write(1, x::kOperatingMode, 2), kDataRangeError);
+  EXPECT_EQ(b.write(1, x::kOperatingMode, 5), kNoError);
+  EXPECT_EQ(b.write(1, x::kOperatingMode, 16), kNoError);
+  EXPECT_EQ(b.write(1, x::kOperatingMode, 3), kNoError);
+  // Indirect Address n: 64 ~ 227.
+  EXPECT_EQ(b.write(1, 168, 228, 2), kDataRangeError);
+  EXPECT_EQ(b.write(1, 168, 63, 2), kDataRangeError);
+  EXPECT_EQ(b.write(1, 168, 65, 2), kNoError);  // LED at Indirect Data 1 (208)
+  EXPECT_EQ(b.write(1, 208, 1, 1), kNoError);
+  EXPECT_EQ(b.read(1, x::kLed), 1);
+}
+
+// Goals against the XL330's limits [xl330-m288.md: Goal Current ± Current Limit(38), Goal
+// Velocity ± Velocity Limit(44)] → Data Limit Error; beyond the item's range → Data Range Error.
+TEST(VirtualBusRules, TheXl330GoalsAreBoundByItsOwnLimits) {
+  Bench b(pendulum_model(), {});
+  ASSERT_EQ(parse(b.send(factory_reset(1, kResetAll))[0]).error_code(), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalCurrent, 1750), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalCurrent, static_cast<std::uint32_t>(-1750) & 0xFFFF), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalCurrent, 1751), kDataRangeError);
+  ASSERT_EQ(b.write(1, x::kCurrentLimit, 1000), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalCurrent, 1001), kDataLimitError);
+  EXPECT_EQ(b.write(1, x::kGoalVelocity, 445), kNoError);  // factory Velocity Limit
+  EXPECT_EQ(b.write(1, x::kGoalVelocity, 446), kDataLimitError);
+  ASSERT_EQ(b.write(1, x::kVelocityLimit, 2047), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalVelocity, 2047), kNoError);
+  EXPECT_EQ(b.write(1, x::kGoalVelocity, 2048), kDataRangeError);
+  // Goal Position: 0 ~ 4,095 in mode 3 as for every X series [goal_position_2].
+  EXPECT_EQ(b.write(1, x::kGoalPosition, 4096), kDataLimitError);
+}
+
+TEST(VirtualBusRules, PresentCurrentOfTheXl330IsInMilliamperes) {
+  Bench b(pendulum_model(), {});
+  ASSERT_EQ(b.write(1, x::kTorqueEnable, 1), kNoError);
+  ASSERT_EQ(b.write(1, x::kGoalPosition, 2048 + 600), kNoError);
+  b.bus.advance_to(0.05);
+  const plant::ServoModel& sm = b.model.robot().servos[0].servo;
+  const plant::Measurement& m = b.bus.plant().measurement();
+  const double i_a =
+      (m.duty[0] * sm.supply_voltage_v - sm.motor.torque_constant_nm_per_a * m.velocity_rad_s[0]) /
+      sm.motor.resistance_ohm;
+  const auto raw = static_cast<std::int16_t>(b.read(1, x::kPresentCurrent));
+  EXPECT_NEAR(raw * 0.001, b.model.robot().servos[0].direction * i_a, 0.001);  // about 1 mA
+  EXPECT_GT(std::abs(raw), 10);
 }
 
 TEST(LineTiming, BytesReturnDelayAndUsbLatency) {

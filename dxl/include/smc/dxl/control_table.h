@@ -1,11 +1,17 @@
-// The Dynamixel X-series control table (SPEC §8), as the XM430-W350 e-manual lists it:
-// addresses, sizes, access (R / RW), EEPROM or RAM, value ranges and factory values.
+// The Dynamixel X-series control table (SPEC §8): addresses, sizes, access (R / RW), EEPROM or
+// RAM, value ranges and factory values, one table per servo model the virtual bus emulates.
 //
-// Source: ROBOTIS e-manual, XM430-W350, "Control Table of EEPROM Area" and "Control Table of
-// RAM Area" (https://emanual.robotis.com/docs/en/dxl/x/xm430-w350/, repository
-// ROBOTIS-GIT/emanual docs/en/dxl/x/xm430-w350.md and the _includes/en/dxl/control_table_*.md
-// pages it includes). The virtual bus uses this table for every X-series model it emulates
-// (only the Model Number differs): the XL330's other factory values are not emulated.
+// Sources: the ROBOTIS e-manual (https://emanual.robotis.com/, repository ROBOTIS-GIT/emanual),
+// "Control Table of EEPROM Area" and "Control Table of RAM Area" of
+//   [XM]    docs/en/dxl/x/xm430-w350.md (/docs/en/dxl/x/xm430-w350/),
+//   [XL288] docs/en/dxl/x/xl330-m288.md (/docs/en/dxl/x/xl330-m288/),
+//   [XL077] docs/en/dxl/x/xl330-m077.md (/docs/en/dxl/x/xl330-m077/),
+// and the _includes/en/dxl/control_table_*.md pages they include. The XL330-M288 and
+// XL330-M077 have tables of their own (dxl/src/control_table.cpp); every other model is
+// emulated with the XM430-W350's table, only its Model Number differs. The Item constants
+// below are the XM430-W350's addresses; the XL330 has the same ones up to 146 (it lacks
+// Acceleration Limit (40) and the Indirect items past 20, and adds Startup Configuration (60),
+// PWM Slope (62) and Backup Ready (147)).
 #pragma once
 
 #include <cstdint>
@@ -43,8 +49,10 @@ inline constexpr Item kVelocityLimit{44, 4};
 // Position mode's goal range [ticks], factory 4095 and 0; not used in extended position mode.
 inline constexpr Item kMaxPositionLimit{48, 4};
 inline constexpr Item kMinPositionLimit{52, 4};
+inline constexpr Item kStartupConfiguration{60, 1};  // XL330 only
+inline constexpr Item kPwmSlope{62, 1};              // XL330 only
 inline constexpr Item kShutdown{63, 1};
-// RAM area (64..661): back to the factory values at a reboot.
+// RAM area (64 .. the table's end): back to the factory values at a reboot.
 inline constexpr Item kTorqueEnable{64, 1};
 inline constexpr Item kLed{65, 1};
 inline constexpr Item kStatusReturnLevel{68, 1};
@@ -69,35 +77,39 @@ inline constexpr Item kMoving{122, 1};
 inline constexpr Item kMovingStatus{123, 1};
 inline constexpr Item kPresentPwm{124, 2};
 inline constexpr Item kPresentLoad{126, 2};      // (XL330 name of the same address)
-inline constexpr Item kPresentCurrent{126, 2};   // about 2.69 mA (XM430-W350)
+inline constexpr Item kPresentCurrent{126, 2};   // ModelTable::current_unit_a
 inline constexpr Item kPresentVelocity{128, 4};  // 0.229 rpm
 inline constexpr Item kPresentPosition{132, 4};  // ticks
 inline constexpr Item kVelocityTrajectory{136, 4};
 inline constexpr Item kPositionTrajectory{140, 4};
 inline constexpr Item kPresentInputVoltage{144, 2};  // 0.1 V
 inline constexpr Item kPresentTemperature{146, 1};   // °C
-// Indirect Address 1..28 at 168 + 2 (n − 1) (factory 224 + n − 1), Indirect Data 1..28 at
-// 224 + n − 1; Indirect Address 29..56 at 578 + 2 (n − 29) (factory 634 + n − 29), Indirect
-// Data 29..56 at 634 + n − 29. Indirect Data n reads and writes the byte Indirect Address n
-// names.
+inline constexpr Item kBackupReady{147, 1};          // XL330 only
+// XM430-W350: Indirect Address 1..28 at 168 + 2 (n − 1) (factory 224 + n − 1), Indirect Data
+// 1..28 at 224 + n − 1; Indirect Address 29..56 at 578 + 2 (n − 29) (factory 634 + n − 29),
+// Indirect Data 29..56 at 634 + n − 29. Indirect Data n reads and writes the byte Indirect
+// Address n names. (The XL330's one block: ModelTable::indirect.)
 inline constexpr std::uint16_t kIndirectAddress1 = 168, kIndirectData1 = 224;
 inline constexpr std::uint16_t kIndirectAddress29 = 578, kIndirectData29 = 634;
 inline constexpr int kIndirectCount = 28;  // per block
 
-inline constexpr std::uint16_t kEepromEnd = 64;   // addresses below are EEPROM
-inline constexpr std::uint16_t kTableSize = 662;  // addresses 0..661
+inline constexpr std::uint16_t kEepromEnd = 64;  // addresses below are EEPROM (every model)
+// The largest table (XM430-W350, addresses 0..661): the storage a servo of any model needs.
+inline constexpr std::uint16_t kTableSize = 662;
 inline constexpr std::uint8_t kPositionMode = 3;
 inline constexpr std::uint8_t kExtendedPositionMode = 4;
 inline constexpr std::int32_t kExtendedPositionRange = 1'048'575;  // ±256 rev (goal position)
 inline constexpr std::uint8_t kOverloadError = 0x20;
-inline constexpr double kCurrentUnitA = 0.00269;  // XM430-W350 Present/Goal Current LSB [A]
+inline constexpr double kCurrentUnitA = 0.00269;     // XM430-W350 Present/Goal Current LSB [A]
+inline constexpr double kXl330CurrentUnitA = 0.001;  // XL330: "about 1 [mA]" [XL288]
 
 enum class Access : std::uint8_t { kRead, kReadWrite };
 
 // One control-table item: where, how wide, who may write it, its value range and factory
-// value (e-manual XM430-W350). `min`/`max` are the Data Range of a write (signed items as
-// signed values); the limit items that bound goals further (Data Limit Error) are checked in
-// the virtual bus's write().
+// value (the model's e-manual page). `min`/`max` are the Data Range of a write (signed items as
+// signed values); `values`, when not 0, narrows it to the values whose bit is set (bit v: value
+// v, for items whose e-manual lists separate values, such as Operating Mode); the limit items
+// that bound goals further (Data Limit Error) are checked in the virtual bus's write().
 struct ItemInfo {
   const char* name;
   std::uint16_t address;
@@ -106,13 +118,31 @@ struct ItemInfo {
   std::int64_t min, max;
   std::int64_t factory;
   bool is_signed;
+  std::uint32_t values = 0;
 };
 
-// Every item of the table, in address order (indirect items excluded: see above).
-std::span<const ItemInfo> items();
-// The item that contains `address`, if any (indirect addresses and data included as 2-byte
-// and 1-byte items).
-std::optional<ItemInfo> item_at(std::uint16_t address);
+// An Indirect block: Indirect Address 1..count at `address` + 2 (n − 1), factory `data` + n − 1,
+// and Indirect Data 1..count at `data` + n − 1.
+struct IndirectBlock {
+  std::uint16_t address, data;
+  int count;
+};
+
+// One servo model's control table: its items and what else differs between models.
+struct ModelTable {
+  const char* name;                         // the e-manual page's model
+  std::span<const ItemInfo> items;          // in address order, indirect items excluded
+  std::span<const IndirectBlock> indirect;  // the Indirect Address/Data blocks
+  std::uint16_t size;                       // addresses 0 .. size − 1
+  double current_unit_a;                    // Goal/Present Current, Current Limit LSB [A]
+};
+
+// The table the virtual bus uses for `model_name` (a robot file's servo model): the
+// XL330-M288's and XL330-M077's own; the XM430-W350's for every other name.
+const ModelTable& model_table(const std::string& model_name);
+// The item of `table` that contains `address`, if any (indirect addresses and data included as
+// 2-byte and 1-byte items).
+std::optional<ItemInfo> item_at(const ModelTable& table, std::uint16_t address);
 
 // Model Number of a servo model name (XM430-W350 1020, XL330-M288 1200, XL430-W250 1060); 0
 // for an unknown name.

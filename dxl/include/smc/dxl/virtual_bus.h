@@ -1,6 +1,8 @@
 // A virtual servo bus: one X-series servo per joint of a simulated arm, answering Protocol
-// 2.0 instructions as strictly as the ROBOTIS e-manual describes them — the whole XM430-W350
-// control table (0..661, indirect items, factory values, R/RW, EEPROM locked with torque on),
+// 2.0 instructions as strictly as the ROBOTIS e-manual describes them — the whole control
+// table of its model (xseries::model_table: the XL330-M288's and XL330-M077's own, the
+// XM430-W350's 0..661 for the others; indirect items, factory values, R/RW, ranges, EEPROM
+// locked with torque on),
 // the status packet's error codes (Data Range, Length, Limit, Access, Instruction), Status
 // Return Level, Bus Watchdog, Reg Write/Action, Bulk Read/Write, Factory Reset, Clear, ID and
 // baud changes — while the Bullet plant moves in time. Fault injection for the runtime's
@@ -114,7 +116,8 @@ class VirtualBus {
   struct Servo {
     std::uint8_t id;
     int joint;
-    std::array<std::uint8_t, xseries::kTableSize> table{};
+    const xseries::ModelTable* model = nullptr;             // its model's items, ranges and units
+    std::array<std::uint8_t, xseries::kTableSize> table{};  // (0 .. model->size − 1 used)
     double last_instruction_s = 0.0;
     Bytes registered;                    // a Reg Write's address (2) and data, until Action
     std::int64_t turn_offset_ticks = 0;  // Clear: multi-turn count dropped [ticks]
@@ -125,6 +128,7 @@ class VirtualBus {
   void set(Servo& s, std::uint16_t address, std::uint8_t size, std::uint32_t value);
   std::uint8_t write(Servo& s, std::uint16_t address, std::span<const std::uint8_t> data);
   bool read(const Servo& s, std::uint16_t address, std::uint16_t length, Bytes& out) const;
+  std::uint16_t indirect_target(const Servo& s, std::uint16_t address) const;
   void reset_ram(Servo& s);
   void reset_for_mode(Servo& s);
   void factory_reset(Servo& s, std::uint8_t option);
