@@ -425,7 +425,7 @@ void check_range(const YamlContext& c, const YAML::Node& n, const std::string& f
   if (!ok) {
     const std::string u = unit.empty() ? "" : " " + unit;  // no stray space for a count
     fail(c, n, field,
-         fmt::format("{} = {:.6g}{}, expected {} {}{}{}", field.substr(field.rfind('.') + 1), v, u,
+         fmt::format("{} = {}{}, expected {} {}{}{}", field.substr(field.rfind('.') + 1), v, u,
                      lo_open ? ">" : ">=", lo, u,
                      std::isinf(hi) ? "" : fmt::format(" and <= {}{}", hi, u)));
   }
