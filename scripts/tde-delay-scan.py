@@ -35,7 +35,7 @@ def run(smc, tmp, controller, gains):
         for k, v in sorted(gains.items()):
             f.write("  %s: %s\n" % (k, v))
         f.write("converter: {kind: dynamic, lookahead_s: 0.003}\n")
-    subprocess.run([smc, "gains", "stamp", path], check=True, capture_output=True)
+    subprocess.run([smc, "gains", "stamp", path, "--robot", "cool3"], check=True, capture_output=True)
     out = os.path.join(tmp, "s.json")
     subprocess.run([smc, "simulate", "--controller", controller, "--gains", path, "--quiet",
                     "--out", os.path.join(tmp, "s.csv"), "--json", out], check=True)
