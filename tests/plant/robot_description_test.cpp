@@ -183,17 +183,7 @@ TEST(BadRobot, MissingFiles) {
   } catch (const InputError& e) {
     EXPECT_CONTAINS(e.what(), "/nonexistent/robot.yaml: neither a preset");
   }
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "smc_robot_missing_urdf";
-  fs::create_directories(dir);
-  std::ofstream(dir / "r.yaml") << preset_files("cool3")->yaml;
-  try {
-    load_robot((dir / "r.yaml").string());
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), "cool3.urdf: cannot open file");
-  }
-  fs::remove_all(dir);
+  // A robot file whose URDF is missing: BadRobot.UrdfFieldNamedWhenEmptyOrMissing.
 }
 
 // The URDF's numbers held to plausible ranges (docs/robot-files.md), the figure and the likely

@@ -131,22 +131,30 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   tuner_options.checkpoint_path =
       (fs::path(options.out_dir) / (job.name + "." + fingerprint + ".checkpoint.jsonl")).string();
   JobResult r;
-  const auto scenarios = [&options](const char* what) -> ScenarioProgress {
+  const auto scenarios = [&options](std::string what) -> ScenarioProgress {
     if (!options.scenarios) return {};
-    return [&options, what](std::size_t done, std::size_t total) {
-      options.scenarios(what, done, total);
+    return [&options, what = std::move(what)](std::size_t done, std::size_t total) {
+      options.scenarios(what.c_str(), done, total);
     };
   };
   r.tuning =
       tune(space, *prepared.train_eval, tuner_options, options.progress, scenarios("training"));
   const TuneSummary& s = r.tuning;
   const control::GainSet defaults = space.gains(space.default_point());
-  const Evaluation hold_default =
-      prepared.holdout_eval->evaluate(defaults, scenarios("held out, default gains"));
-  const Evaluation hold_tuned =
-      prepared.holdout_eval->evaluate(s.best_gains, scenarios("held out, tuned gains"));
-  const Evaluation hold_kinematic =
-      prepared.kinematic->evaluate({}, scenarios("held out, kinematic"));
+  // The default and tuned gains, and kinematic control, on one held-out set.
+  struct Scores {
+    Evaluation default_gains, tuned, kinematic;
+  };
+  const auto score = [&](const std::string& set, const Evaluator& controller,
+                         const Evaluator& kinematic) {
+    return Scores{controller.evaluate(defaults, scenarios(set + ", default gains")),
+                  controller.evaluate(s.best_gains, scenarios(set + ", tuned gains")),
+                  kinematic.evaluate({}, scenarios(set + ", kinematic"))};
+  };
+  const Scores held_out = score("held out", *prepared.holdout_eval, *prepared.kinematic);
+  const Evaluation& hold_default = held_out.default_gains;
+  const Evaluation& hold_tuned = held_out.tuned;
+  const Evaluation& hold_kinematic = held_out.kinematic;
 
   control::GainFile f;
   f.controller = job.controller;
@@ -212,12 +220,10 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   j.holdout_tuned_rms_error_rad = hold_tuned.rms_error_rad;
   j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
   if (prepared.ood_eval) {
-    const Evaluation ood_default =
-        prepared.ood_eval->evaluate(defaults, scenarios("out of distribution, default gains"));
-    const Evaluation ood_tuned =
-        prepared.ood_eval->evaluate(s.best_gains, scenarios("out of distribution, tuned gains"));
-    const Evaluation ood_kinematic =
-        prepared.ood_kinematic->evaluate({}, scenarios("out of distribution, kinematic"));
+    const Scores ood = score("out of distribution", *prepared.ood_eval, *prepared.ood_kinematic);
+    const Evaluation& ood_default = ood.default_gains;
+    const Evaluation& ood_tuned = ood.tuned;
+    const Evaluation& ood_kinematic = ood.kinematic;
     j.ood_default_cost = ood_default.cost;
     j.ood_tuned_cost = ood_tuned.cost;
     j.ood_default_rms_error_rad = ood_default.rms_error_rad;
