@@ -147,6 +147,72 @@ TEST_P(PresetDynamics, JetDerivativeOfTorqueByAccelerationIsTheMassMatrix) {
   }
 }
 
+// InertialParams (the armatures and a payload as parameters of the dynamics, for the
+// whole-arm identification) give the same torques as the model with those values built in
+// (with_payload and ArmJoint::armature_kg_m2), and Jets carry their derivatives: checked
+// against central differences.
+TEST_P(PresetDynamics, InertialParamsMatchTheModelWithThemBuiltIn) {
+  const RobotDescription robot = load_robot(GetParam());
+  const ArmModel arm = robot.arm;
+  const int n = arm.dof();
+  const int k = n - 1;  // the payload on the last link
+  RigidInertia payload;
+  payload.mass_kg = 0.31;
+  payload.com_m = Eigen::Vector3d(0.02, -0.01, 0.05);
+  payload.inertia_kg_m2 = Eigen::Vector3d(2e-4, 3e-4, 1e-4).asDiagonal();
+  ArmModel built = with_payload(arm, k, payload);
+  InertialParams<double> params;
+  params.armature_kg_m2 = JointVectord(n);
+  for (int i = 0; i < n; ++i) {
+    params.armature_kg_m2[i] = 0.001 * (i + 1);
+    built.joints[i].armature_kg_m2 = params.armature_kg_m2[i];
+  }
+  params.payload_joint = k;
+  params.payload_mass_kg = payload.mass_kg;
+  params.payload_com_m = payload.com_m;
+  params.payload_inertia_kg_m2 = payload.inertia_kg_m2;
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 5; ++trial) {
+    JointVectord q, qd, qdd(n);
+    test::random_state(arm, rng, 2.0, q, qd);
+    for (int i = 0; i < n; ++i) qdd[i] = std::uniform_real_distribution<double>(-3.0, 3.0)(rng);
+    const JointVectord expected = inverse_dynamics<double>(built, q, qd, qdd);
+    const JointVectord got = detail::rnea<double>(arm, q, qd, qdd, arm.gravity_m_s2, &params);
+    EXPECT_LT((got - expected).norm(), 1e-12 * (1.0 + expected.norm()));
+    EXPECT_LT((mass_matrix<double>(arm, q, &params) - mass_matrix<double>(built, q)).norm(), 1e-12);
+    // ∂τ/∂(payload mass, com x, armature of joint 0) by Jets against central differences.
+    using Jet = ceres::Jet<double, 3>;
+    InertialParams<Jet> jp;
+    jp.armature_kg_m2 = params.armature_kg_m2.cast<Jet>();
+    jp.armature_kg_m2[0].v[2] = 1.0;
+    jp.payload_joint = k;
+    jp.payload_mass_kg = Jet(payload.mass_kg, 0);
+    jp.payload_com_m = payload.com_m.cast<Jet>();
+    jp.payload_com_m.x().v[1] = 1.0;
+    jp.payload_inertia_kg_m2 = payload.inertia_kg_m2.cast<Jet>();
+    const JointVector<Jet> tj = detail::rnea<Jet>(
+        arm, q.cast<Jet>(), qd.cast<Jet>(), qdd.cast<Jet>(), arm.gravity_m_s2.cast<Jet>(), &jp);
+    const double h = 1e-6;
+    for (int d = 0; d < 3; ++d) {
+      InertialParams<double> up = params, down = params;
+      if (d == 0) {
+        up.payload_mass_kg += h;
+        down.payload_mass_kg -= h;
+      } else if (d == 1) {
+        up.payload_com_m.x() += h;
+        down.payload_com_m.x() -= h;
+      } else {
+        up.armature_kg_m2[0] += h;
+        down.armature_kg_m2[0] -= h;
+      }
+      const JointVectord fd = (detail::rnea<double>(arm, q, qd, qdd, arm.gravity_m_s2, &up) -
+                               detail::rnea<double>(arm, q, qd, qdd, arm.gravity_m_s2, &down)) /
+                              (2 * h);
+      for (int r = 0; r < n; ++r) EXPECT_NEAR(tj[r].v[d], fd[r], 1e-6 * (1.0 + std::abs(fd[r])));
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Presets, PresetDynamics,
                          ::testing::Values("pendulum1", "planar2", "cool3", "arm6"));
 

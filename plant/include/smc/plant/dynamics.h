@@ -37,10 +37,29 @@ Mat3<T> axis_rotation(const Eigen::Vector3d& axis, const T& q) {
   return r;
 }
 
-// RNEA with an explicit gravity vector (zero gravity gives M q̈ + C q̇).
+}  // namespace detail
+
+// Inertial parameters that replace or add to an ArmModel's, in the scalar of the dynamics (so
+// that an identification differentiates through them): every joint's armature (replacing
+// ArmJoint::armature_kg_m2) and a payload rigidly attached to one link (what
+// with_payload(model, payload_joint, ...) adds, in that link's frame).
+template <typename T>
+struct InertialParams {
+  JointVector<T> armature_kg_m2;  // (n)
+  int payload_joint = -1;         // -1: no payload
+  T payload_mass_kg = T(0.0);
+  Eigen::Matrix<T, 3, 1> payload_com_m = Eigen::Matrix<T, 3, 1>::Zero();          // link frame
+  Eigen::Matrix<T, 3, 3> payload_inertia_kg_m2 = Eigen::Matrix<T, 3, 3>::Zero();  // about its COM
+};
+
+namespace detail {
+
+// RNEA with an explicit gravity vector (zero gravity gives M q̈ + C q̇); `params` (may be null)
+// replaces the armatures and adds the payload.
 template <typename T>
 JointVector<T> rnea(const ArmModel& model, const JointVector<T>& q, const JointVector<T>& qd,
-                    const JointVector<T>& qdd, const Vec3<T>& gravity) {
+                    const JointVector<T>& qdd, const Vec3<T>& gravity,
+                    const InertialParams<T>* params = nullptr) {
   const int n = model.dof();
   assert(q.size() == n && qd.size() == n && qdd.size() == n);
   std::array<Mat3<T>, kMaxJoints> rot;  // parent-from-child rotation
@@ -61,9 +80,19 @@ JointVector<T> rnea(const ArmModel& model, const JointVector<T>& q, const JointV
     dv[i] = rt * (dv_p + dw_p.cross(pt) + w_p.cross(w_p.cross(pt)));
     const Vec3<T> c = j.link.com_m.cast<T>();
     const Vec3<T> dvc = dv[i] + dw[i].cross(c) + w[i].cross(w[i].cross(c));
-    const Mat3<T> inertia = j.effective_inertia_kg_m2().cast<T>();
+    const Mat3<T> inertia = params ? Mat3<T>(j.link.inertia_kg_m2.cast<T>() +
+                                             params->armature_kg_m2[i] * a * a.transpose())
+                                   : Mat3<T>(j.effective_inertia_kg_m2().cast<T>());
     f[i] = T(j.link.mass_kg) * dvc;
     nn[i] = inertia * dw[i] + w[i].cross(inertia * w[i]) + c.cross(f[i]);
+    if (params && i == params->payload_joint) {
+      const Vec3<T>& cp = params->payload_com_m;
+      const Mat3<T>& ip = params->payload_inertia_kg_m2;
+      const Vec3<T> fp =
+          params->payload_mass_kg * (dv[i] + dw[i].cross(cp) + w[i].cross(w[i].cross(cp)));
+      f[i] += fp;
+      nn[i] += ip * dw[i] + w[i].cross(ip * w[i]) + cp.cross(fp);
+    }
   }
   JointVector<T> tau(n);
   for (int i = n - 1; i >= 0; --i) {
@@ -103,24 +132,26 @@ JointVector<T> coriolis_torque(const ArmModel& model, const JointVector<T>& q,
   return detail::rnea<T>(model, q, qd, zero, detail::Vec3<T>::Zero());
 }
 
-// Bias torque C(q, q̇) q̇ + G(q) [N·m] (n).
+// Bias torque C(q, q̇) q̇ + G(q) [N·m] (n); `params` as in detail::rnea.
 template <typename T>
-JointVector<T> bias_torque(const ArmModel& model, const JointVector<T>& q,
-                           const JointVector<T>& qd) {
+JointVector<T> bias_torque(const ArmModel& model, const JointVector<T>& q, const JointVector<T>& qd,
+                           const InertialParams<T>* params = nullptr) {
   const JointVector<T> zero = JointVector<T>::Zero(q.size());
-  return detail::rnea<T>(model, q, qd, zero, model.gravity_m_s2.cast<T>());
+  return detail::rnea<T>(model, q, qd, zero, model.gravity_m_s2.cast<T>(), params);
 }
 
-// Joint-space mass matrix M(q) [kg·m²] (n × n), symmetric positive definite.
+// Joint-space mass matrix M(q) [kg·m²] (n × n), symmetric positive definite; `params` as in
+// detail::rnea.
 template <typename T>
-JointMatrix<T> mass_matrix(const ArmModel& model, const JointVector<T>& q) {
+JointMatrix<T> mass_matrix(const ArmModel& model, const JointVector<T>& q,
+                           const InertialParams<T>* params = nullptr) {
   const int n = model.dof();
   JointMatrix<T> m(n, n);
   const JointVector<T> zero = JointVector<T>::Zero(n);
   for (int c = 0; c < n; ++c) {
     JointVector<T> unit = JointVector<T>::Zero(n);
     unit[c] = T(1.0);
-    m.col(c) = detail::rnea<T>(model, q, zero, unit, detail::Vec3<T>::Zero());
+    m.col(c) = detail::rnea<T>(model, q, zero, unit, detail::Vec3<T>::Zero(), params);
   }
   // Symmetrise away rounding differences between the two triangles.
   const JointMatrix<T> sym = (m + m.transpose()) * T(0.5);
