@@ -1,5 +1,7 @@
 #include "smc/plant/plant.h"
 
+#include "smc/plant/dry_friction.h"
+
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <LinearMath/btAlignedObjectArray.h>
 #include <fmt/format.h>
@@ -206,70 +208,6 @@ namespace {
 // The inverse mass matrix used by the friction solve is recomputed once the arm has moved this
 // far from where it was last computed (its entries change by about that fraction).
 constexpr double kInverseMassRefreshRad = 0.01;
-
-// Maximal-dissipation dry friction over one step (SPEC §2 static band): impulses p with
-// |p_i| <= limit_i minimising ½ pᵀ A p + pᵀ v_free, A the inverse mass matrix (a small convex
-// QP). At the optimum v = v_free + A p is zero where |p_i| < limit_i (the joint sticks) and
-// opposes p_i where p_i is at its bound (the joint slides against full friction). Solved by
-// an active-set method: every joint starts sticking; the worst joint whose sticking impulse
-// exceeds its bound slides at the bound; a sliding joint whose velocity would reverse sticks
-// again. Each pass is one small LDLT solve; it ends in one or two passes in practice.
-void solve_dry_friction(const JointMatrixd& a, const JointVectord& v_free,
-                        const JointVectord& limit, JointVectord& impulse,
-                        Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxJoints, 1>& stuck) {
-  const int n = static_cast<int>(v_free.size());
-  impulse.setZero(n);
-  stuck.resize(n);
-  for (int i = 0; i < n; ++i) stuck[i] = limit[i] > 0.0;
-  std::array<int, kMaxJoints> index{};
-  for (int pass = 0; pass < 3 * n + 1; ++pass) {
-    int n_stuck = 0;
-    for (int i = 0; i < n; ++i) {
-      if (stuck[i]) index[n_stuck++] = i;
-    }
-    if (n_stuck > 0) {
-      // A_SS p_S = −(v_free_S + A_SC p_C): the sticking joints end the step at rest.
-      JointMatrixd a_ss(n_stuck, n_stuck);
-      JointVectord rhs(n_stuck);
-      for (int r = 0; r < n_stuck; ++r) {
-        double sum = v_free[index[r]];
-        for (int c = 0; c < n; ++c) {
-          if (!stuck[c]) sum += a(index[r], c) * impulse[c];
-        }
-        rhs[r] = -sum;
-        for (int c = 0; c < n_stuck; ++c) a_ss(r, c) = a(index[r], index[c]);
-      }
-      const JointVectord p = a_ss.ldlt().solve(rhs);
-      for (int r = 0; r < n_stuck; ++r) impulse[index[r]] = p[r];
-    }
-    // The sticking joint that most exceeds its friction bound slides at the bound instead.
-    int worst = -1;
-    double excess = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (stuck[i] && std::abs(impulse[i]) - limit[i] > excess) {
-        excess = std::abs(impulse[i]) - limit[i];
-        worst = i;
-      }
-    }
-    if (worst >= 0) {
-      stuck[worst] = false;
-      impulse[worst] = std::copysign(limit[worst], impulse[worst]);
-      continue;
-    }
-    // A sliding joint whose end velocity would point along its friction impulse has been
-    // over-braked: let it stick again.
-    bool changed = false;
-    for (int i = 0; i < n && !changed; ++i) {
-      if (stuck[i] || limit[i] <= 0.0) continue;
-      const double v = v_free[i] + a.row(i).dot(impulse);
-      if (v * impulse[i] > 1e-15 * std::abs(impulse[i])) {
-        stuck[i] = true;
-        changed = true;
-      }
-    }
-    if (!changed) return;
-  }
-}
 
 }  // namespace
 

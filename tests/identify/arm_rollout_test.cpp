@@ -1,0 +1,177 @@
+// The whole-arm rollout (identify/src/arm_rollout.h) against known truth: the Bullet plant,
+// which integrates the same servo and arm model more finely (Heun, coupled dry friction), run
+// with the robot file's values; and its Jet derivatives against central differences.
+#include "arm_rollout.h"  // identify/src: detail::rollout_arm
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "smc/plant/plant.h"
+#include "smc/plant/recorder.h"
+#include "smc/plant/trajectory.h"
+
+namespace smc::identify::detail {
+namespace {
+
+struct Truth {
+  plant::RobotDescription robot;
+  ArmRolloutSetup setup;
+  ArmFitLog log;
+  std::vector<std::vector<double>> servo;  // the robot file's values, per joint
+  std::vector<double> payload;
+};
+
+// A multi-sine of every cool3 joint on the plant (no latency, no noise: the rollout's read
+// delay is then 0), and the parameters it was made with. `exact`: the plant's semi-implicit
+// Euler integrator (the rollout's) and no whole ticks.
+Truth make_truth(double duration_s, bool exact = false) {
+  Truth t;
+  t.robot = plant::load_robot("cool3");
+  plant::PlantOptions po;
+  po.bus_latency_s = 0.0;
+  if (exact) {
+    po.quantize = false;
+    po.integrator = plant::Integrator::kSemiImplicitEuler;
+  }
+  const plant::PlantModel model(t.robot, po);
+  plant::ExcitationSpec spec;
+  spec.center_rad = t.robot.home_rad;
+  spec.amplitude_rad = plant::excitation_amplitudes(t.robot.arm, 0.4, {});
+  spec.frequencies_hz = {0.3, 0.7, 1.1};
+  spec.duration_s = duration_s;
+  const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), {});
+  const int n = t.robot.arm.dof();
+  t.log.period_s = 0.005;
+  t.log.samples = static_cast<int>(rec.size());
+  for (int j = 0; j < n; ++j) {
+    const plant::JointChannels& c = rec.joints[static_cast<size_t>(j)];
+    t.log.goal_rad.insert(t.log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
+    t.log.position_rad.insert(t.log.position_rad.end(), c.position_rad.begin(),
+                              c.position_rad.end());
+    t.log.supply_v.insert(t.log.supply_v.end(), c.supply_voltage_v.begin(),
+                          c.supply_voltage_v.end());
+    t.log.torque_on.insert(t.log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
+    t.log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
+    const plant::ServoModel& s = t.robot.servos[static_cast<size_t>(j)].servo;
+    t.log.kp.push_back(s.firmware.p_gain_raw);
+    const double kt = s.motor.torque_constant_nm_per_a, r = s.motor.resistance_ohm;
+    const plant::FrictionParams<>& f = s.motor.friction;
+    t.servo.push_back({kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
+                       f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s,
+                       f.viscous_nm_s_per_rad});
+  }
+  for (const plant::JointServo& js : t.robot.servos) t.setup.servos.push_back(js.servo);
+  t.setup.arm = t.robot.arm;
+  t.setup.quantize = !exact;
+  for (plant::ArmJoint& j : t.setup.arm.joints) j.armature_kg_m2 = 0.0;
+  EXPECT_TRUE(t.robot.payload.has_value());
+  t.setup.payload_joint = t.robot.payload->joint_index;
+  t.setup.payload_inertia_kg_m2 = t.robot.payload->inertia.inertia_kg_m2;
+  const Eigen::Vector3d c = t.robot.payload->inertia.com_m;
+  t.payload = {t.robot.payload->inertia.mass_kg, c.x(), c.y(), c.z()};
+  return t;
+}
+
+std::vector<double> rollout(const Truth& t, const std::vector<std::vector<double>>& servo,
+                            const std::vector<double>& payload) {
+  const int n = t.setup.arm.dof();
+  std::vector<const double*> blocks;
+  for (const auto& s : servo) blocks.push_back(s.data());
+  std::vector<double> q0(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = t.log.position(j, 0);
+  std::vector<double> out(static_cast<size_t>(n * t.log.samples));
+  rollout_arm<double>(t.setup, t.log, blocks, payload.data(), 0.0, q0.data(), out.data());
+  return out;
+}
+
+double rms_error(const Truth& t, const std::vector<double>& q, int joint) {
+  double sum = 0.0;
+  for (int k = 0; k < t.log.samples; ++k) {
+    const double e = q[static_cast<size_t>(joint * t.log.samples + k)] - t.log.position(joint, k);
+    sum += e * e;
+  }
+  return std::sqrt(sum / t.log.samples);
+}
+
+// With the true parameters the free rollout follows the plant it models over a 6 s log: what
+// is left is the integrator (Euler against the plant's Heun) and the rounding to whole ticks
+// that then differs (measured: 0.52 / 0.64 / 0.51 mrad RMS). A wrong payload (0.1 kg instead
+// of 0.2) is far further off (measured: 4.4 / 21.5 / 11.8 mrad), so the rollout sees what the
+// fit must identify.
+TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
+  const Truth t = make_truth(6.0);
+  const std::vector<double> q = rollout(t, t.servo, t.payload);
+  std::vector<double> light = t.payload;
+  light[kPayloadMass] *= 0.5;
+  const std::vector<double> q_light = rollout(t, t.servo, light);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double e = rms_error(t, q, j), e_light = rms_error(t, q_light, j);
+    std::printf("[ info ] %s: RMS %.3f mrad with the truth, %.3f mrad with half the payload\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * e_light);
+    EXPECT_LT(e, 1e-3) << "joint " << j;
+  }
+  EXPECT_GT(rms_error(t, q_light, 1), 10.0 * rms_error(t, q, 1));  // the shoulder lifts it
+}
+
+// With the plant's own Euler integrator and no rounding the two compute the same model: what
+// is left is the plant's inverse mass matrix, refreshed every 0.01 rad of motion instead of
+// every step (measured: 0.005 / 0.001 / 0.001 mrad).
+TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
+  const Truth t = make_truth(6.0, true);
+  const std::vector<double> q = rollout(t, t.servo, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
+}
+
+// Jets carry the derivatives of every joint's trajectory: by the payload mass and by the
+// shoulder's α and Coulomb friction, against central differences of the double rollout.
+TEST(ArmRollout, JetDerivativesMatchCentralDifferences) {
+  const Truth t = make_truth(1.0);
+  const int n = t.setup.arm.dof();
+  using Jet = ceres::Jet<double, 3>;
+  std::vector<std::vector<Jet>> servo_j;
+  for (const auto& s : t.servo) servo_j.emplace_back(s.begin(), s.end());
+  servo_j[1][kArmAlpha].v[1] = 1.0;
+  servo_j[1][kArmCoulomb].v[2] = 1.0;
+  std::vector<Jet> payload_j(t.payload.begin(), t.payload.end());
+  payload_j[kPayloadMass].v[0] = 1.0;
+  std::vector<const Jet*> blocks;
+  for (const auto& s : servo_j) blocks.push_back(s.data());
+  std::vector<Jet> q0(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = Jet(t.log.position(j, 0));
+  std::vector<Jet> out(static_cast<size_t>(n * t.log.samples));
+  // Without whole ticks: rounding makes the trajectory piecewise constant in the parameters.
+  ArmRolloutSetup smooth = t.setup;
+  smooth.quantize = false;
+  rollout_arm<Jet>(smooth, t.log, blocks, payload_j.data(), Jet(0.0), q0.data(), out.data());
+  Truth tu = t;
+  tu.setup.quantize = false;
+  const double h[3] = {1e-6, 1e-7, 1e-7};
+  for (int d = 0; d < 3; ++d) {
+    auto servo_up = t.servo, servo_down = t.servo;
+    auto payload_up = t.payload, payload_down = t.payload;
+    if (d == 0) {
+      payload_up[kPayloadMass] += h[d];
+      payload_down[kPayloadMass] -= h[d];
+    } else {
+      const int i = d == 1 ? kArmAlpha : kArmCoulomb;
+      servo_up[1][static_cast<size_t>(i)] += h[d];
+      servo_down[1][static_cast<size_t>(i)] -= h[d];
+    }
+    const std::vector<double> up = rollout(tu, servo_up, payload_up);
+    const std::vector<double> down = rollout(tu, servo_down, payload_down);
+    double worst = 0.0, scale = 0.0;
+    for (size_t i = 0; i < out.size(); ++i) {
+      const double fd = (up[i] - down[i]) / (2 * h[d]);
+      worst = std::max(worst, std::abs(out[i].v[d] - fd));
+      scale = std::max(scale, std::abs(fd));
+    }
+    EXPECT_GT(scale, 0.0) << "parameter " << d << " moves nothing";
+    EXPECT_LT(worst, 1e-4 * scale) << "parameter " << d;
+  }
+}
+
+}  // namespace
+}  // namespace smc::identify::detail
