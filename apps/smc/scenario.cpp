@@ -74,6 +74,14 @@ std::unique_ptr<plant::Trajectory> make_trajectory(const TrajectoryArgs& a,
                      fmt::format("{} rad, expected 0..3.2 rad", a.amplitude_rad));
   }
   if (plant::is_excitation_kind(a.trajectory)) {
+    for (const double f : a.frequencies_hz) {
+      if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
+        throw InputError("--frequencies", "", e);
+    }
+    if (const std::string e = plant::excitation_frequency_error(a.chirp_start_hz, true); !e.empty())
+      throw InputError("--chirp-start", "", e);
+    if (const std::string e = plant::excitation_frequency_error(a.chirp_end_hz); !e.empty())
+      throw InputError("--chirp-end", "", e);
     plant::ExcitationSpec spec{a.trajectory,     robot.home_rad, {},       a.frequencies_hz,
                                a.chirp_start_hz, a.chirp_end_hz, a.hold_s, a.duration_s};
     try {

@@ -30,11 +30,6 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-// A cell as a message quotes it: at most 40 characters.
-std::string quoted(const std::string& c) {
-  return c.size() <= 40 ? "'" + c + "'"
-                        : fmt::format("'{}...' ({} characters)", c.substr(0, 40), c.size());
-}
 
 // A column name as a message's field: at most 40 characters.
 std::string field_name(const std::string& c) {

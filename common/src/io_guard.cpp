@@ -196,6 +196,28 @@ void check_io(const std::vector<InputPath>& inputs, const std::vector<OutputPath
                                      out.path, dir.what, pattern, dir.path));
       }
     }
+    // What is already there under a name the command writes must be replaceable as a file
+    // output is (a regular file, or a symlink to one): a FIFO, a device or a symlink to one
+    // is refused now, before the work, not when the file is written.
+    std::error_code ec;
+    if (fs::is_directory(dir.path, ec)) {
+      int looked = 0;
+      for (auto it = fs::directory_iterator(dir.path, ec); !ec && it != fs::directory_iterator();
+           it.increment(ec)) {
+        if (++looked > 100000) break;  // a directory that large is not ours to scan
+        const std::string name = it->path().filename().string();
+        for (const std::string& pattern : dir.writes) {
+          if (::fnmatch(pattern.c_str(), name.c_str(), 0) != 0) continue;
+          try {
+            (void)resolve_output_file(it->path().string());
+          } catch (const std::runtime_error& e) {
+            throw InputError(dir.what, "",
+                             fmt::format("{} writes {} there: {}", dir.path, pattern, e.what()));
+          }
+          break;
+        }
+      }
+    }
     for (const InputPath& in : inputs) {
       if (in.path.empty()) continue;
       if (const std::string pattern = written_as(in.path); !pattern.empty()) {

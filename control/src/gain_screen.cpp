@@ -67,7 +67,14 @@ GainScreen judge_closed_loop(const ClosedLoopResult& r, double control_period_s,
   limits.validate();
   GainScreen s;
   s.diverged = r.metrics.diverged;
-  s.rms_error_rad = r.metrics.rms_error_rad;
+  // The worst joint's RMS error: a joint without feedback must not hide behind the others.
+  s.rms_error_rad = 0.0;
+  for (size_t j = 0; j < r.metrics.joints.size(); ++j) {
+    if (!(r.metrics.joints[j].rms_error_rad <= s.rms_error_rad)) {
+      s.rms_error_rad = r.metrics.joints[j].rms_error_rad;
+      s.worst_rms_joint = j < r.joint_names.size() ? r.joint_names[j] : "";
+    }
+  }
   s.max_error_rad = r.metrics.max_error_rad;
   for (const JointMetrics& j : r.metrics.joints) {
     s.pwm_saturation_fraction = std::max(s.pwm_saturation_fraction, j.pwm_saturation_fraction);
@@ -98,8 +105,9 @@ GainScreen judge_closed_loop(const ClosedLoopResult& r, double control_period_s,
                     s.goal_rate_p99_rad_s, limits.max_goal_rate_rad_s));
   }
   if (!(s.rms_error_rad <= limits.max_rms_error_rad)) {
-    s.failures.push_back(fmt::format("the RMS tracking error is {:.3g} mrad (limit {:.3g})",
-                                     1e3 * s.rms_error_rad, 1e3 * limits.max_rms_error_rad));
+    s.failures.push_back(
+        fmt::format("the RMS tracking error of joint {} is {:.3g} mrad (limit {:.3g})",
+                    s.worst_rms_joint, 1e3 * s.rms_error_rad, 1e3 * limits.max_rms_error_rad));
   }
   s.passed = s.failures.empty();
   return s;

@@ -282,14 +282,25 @@ bool is_checksum_line(const std::string& text, size_t begin) {
 }
 }  // namespace
 
+// Over the bytes of every line but the checksum's, as if the file had LF line endings and no
+// byte-order mark: a checkout that converts line endings (git's autocrlf) or an editor that
+// adds a BOM changes no value, so it does not break the checksum (an LF file's checksum is the
+// same as before this rule).
 std::string gain_file_checksum(const std::string& text) {
   std::uint64_t h = kFnvOffsetBasis;
-  size_t begin = 0;
+  size_t begin = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   while (begin < text.size()) {
     size_t end = text.find('\n', begin);
     end = end == std::string::npos ? text.size() : end + 1;
-    if (!is_checksum_line(text, begin))
-      h = fnv1a64(std::string_view(text).substr(begin, end - begin), h);
+    if (!is_checksum_line(text, begin)) {
+      std::string_view line = std::string_view(text).substr(begin, end - begin);
+      if (line.size() >= 2 && line.substr(line.size() - 2) == "\r\n") {
+        h = fnv1a64(line.substr(0, line.size() - 2), h);
+        h = fnv1a64("\n", h);
+      } else {
+        h = fnv1a64(line, h);
+      }
+    }
     begin = end;
   }
   return fnv1a64_label(h);

@@ -29,15 +29,14 @@ void RecorderOptions::validate() const {
   if (excitation == "multisine") {
     if (frequencies_hz.empty()) throw InputError("--frequencies", "", "no frequency");
     for (const double f : frequencies_hz) {
-      if (!(f > 0.0 && std::isfinite(f)))
-        throw InputError("--frequencies", "", fmt::format("{} Hz, expected > 0", f));
+      if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
+        throw InputError("--frequencies", "", e);
     }
   }
-  if (!(chirp_start_hz >= 0.0 && chirp_end_hz > 0.0 && std::isfinite(chirp_end_hz))) {
-    throw InputError(
-        "chirp_start_hz, chirp_end_hz", "",
-        fmt::format("{}, {} Hz, expected start >= 0 and end > 0", chirp_start_hz, chirp_end_hz));
-  }
+  if (const std::string e = plant::excitation_frequency_error(chirp_start_hz, true); !e.empty())
+    throw InputError("--chirp-start", "", e);
+  if (const std::string e = plant::excitation_frequency_error(chirp_end_hz); !e.empty())
+    throw InputError("--chirp-end", "", e);
   if (!(hold_s > 0.0 && std::isfinite(hold_s)))
     throw InputError("--hold", "", fmt::format("{} s, expected > 0", hold_s));
   if (!(sample_period_s >= 0.001 && sample_period_s <= 0.1))

@@ -27,8 +27,8 @@ void DeployOptions::validate() const {
     throw InputError("--amplitude", "", fmt::format("{} rad, expected 0..1.5", amplitude_rad));
   if (frequencies_hz.empty()) throw InputError("--frequencies", "", "no frequency");
   for (const double f : frequencies_hz) {
-    if (!(f > 0.0 && std::isfinite(f)))
-      throw InputError("--frequencies", "", fmt::format("{} Hz, expected > 0", f));
+    if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
+      throw InputError("--frequencies", "", e);
   }
   if (timeout_budget < 1)
     throw InputError("--timeout-budget", "", fmt::format("{}, expected >= 1", timeout_budget));

@@ -7,6 +7,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "fit_log_common.h"
 #include "smc/common/error.h"
 #include "smc/identify/log_io.h"
 #include "smc/identify/servo_fit.h"
@@ -47,8 +48,9 @@ void check_supported_servo(const plant::ServoLog& log, const std::string& source
                                "identification simulates",
                                it->second, list));
 }
-// What every load needs: uniform samples, goals, positions, supply (column, or `default_vin`
-// if > 0, or metadata vin_v), torque enable, the firmware gain.
+}  // namespace
+
+namespace detail {
 FitLog fit_log_common(const plant::ServoLog& log, const std::string& source,
                       const std::string& joint, double default_vin) {
   check_supported_servo(log, source, joint);
@@ -83,7 +85,9 @@ FitLog fit_log_common(const plant::ServoLog& log, const std::string& source,
   }
   return f;
 }
-}  // namespace
+}  // namespace detail
+
+using detail::fit_log_common;
 
 FitLog make_fit_log(const plant::ServoLog& log, const std::string& source,
                     const std::string& joint) {

@@ -351,11 +351,11 @@ double metadata_number(const ServoLog& log, const std::string& source, const std
     throw;
   } catch (const std::out_of_range&) {
     throw InputError(source, line, "# " + key,
-                     "'" + it->second +
-                         "' is beyond what a double holds (magnitude above 1.8e308 or below "
+                     quoted(it->second) +
+                         " is beyond what a double holds (magnitude above 1.8e308 or below "
                          "2.2e-308 but not 0)");
   } catch (const std::exception&) {
-    throw InputError(source, line, "# " + key, "'" + it->second + "' is not a number");
+    throw InputError(source, line, "# " + key, quoted(it->second) + " is not a number");
   }
 }
 

@@ -78,10 +78,13 @@ void check_trajectory_fits(const Trajectory& trajectory, const ArmModel& arm,
   }
   if (const auto v = find_limit_violation(trajectory, arm)) {
     const ArmJoint& joint = arm.joints[static_cast<size_t>(v->joint)];
+    const auto figure = [](double x) {  // 3 decimals, and no 300-digit number
+      return std::abs(x) < 1e6 ? fmt::format("{:.3f}", x) : fmt::format("{:.3g}", x);
+    };
     throw InputError(option, joint.name,
-                     fmt::format("spans [{:.3f}, {:.3f}] rad, beyond the joint limits "
-                                 "[{:.3f}, {:.3f}] rad",
-                                 v->lowest_rad, v->highest_rad, joint.lower_rad, joint.upper_rad));
+                     fmt::format("spans [{}, {}] rad, beyond the joint limits [{}, {}] rad",
+                                 figure(v->lowest_rad), figure(v->highest_rad),
+                                 figure(joint.lower_rad), figure(joint.upper_rad)));
   }
 }
 

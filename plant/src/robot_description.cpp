@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <numbers>
 #include <set>
 
 #include "smc/common/atomic_file.h"
@@ -61,11 +62,13 @@ Eigen::Vector3d to_vector(const urdf::Vector3& v) {
 
 // Plausible bounds of a URDF's numbers (docs/robot-files.md): far above any arm a servo of
 // this kind moves, far below what makes the simulation meaningless.
-constexpr double kMaxLinkMass = 1000.0;        // kg
-constexpr double kMaxLinkInertia = 1000.0;     // principal moment [kg·m²]
-constexpr double kMaxOffset = 100.0;           // |origin xyz| of a joint or a centre of mass [m]
-constexpr double kMaxJointPosition = 10000.0;  // |lower|, |upper| [rad] (multi-turn: ±1608)
-constexpr double kMaxEffort = 10000.0;         // <limit effort> [N·m]
+constexpr double kMaxLinkMass = 1000.0;     // kg
+constexpr double kMaxLinkInertia = 1000.0;  // principal moment [kg·m²]
+constexpr double kMaxOffset = 100.0;        // |origin xyz| of a joint or a centre of mass [m]
+// |lower|, |upper| [rad]: two turns each way, what a log may hold (identify refuses positions
+// beyond ±4π rad, the mark of a log in degrees); a joint that turns further is continuous.
+constexpr double kMaxJointPosition = 4.0 * std::numbers::pi;
+constexpr double kMaxEffort = 10000.0;  // <limit effort> [N·m]
 
 void check_offset(const urdf::Vector3& v, const std::string& source, int line,
                   const std::string& field) {
@@ -76,6 +79,31 @@ void check_offset(const urdf::Vector3& v, const std::string& source, int line,
                                  "frame (a length in mm instead of m?)",
                                  v.x, v.y, v.z, kMaxOffset));
   }
+}
+
+// Why an inertia about a body's centre of mass is not a real body's ("" when it is): a negative
+// principal moment, the triangle inequality I1 + I2 >= I3 broken, or beyond kMaxLinkInertia.
+std::string inertia_error(const Eigen::Matrix3d& inertia) {
+  if (!inertia.allFinite()) return "not finite";
+  const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
+  const double tol = 1e-12 * std::max(1.0, eig.cwiseAbs().maxCoeff());
+  if (eig.minCoeff() < -tol) {
+    return fmt::format(
+        "principal moments ({:.3g}, {:.3g}, {:.3g}) kg·m², expected all >= 0 (a "
+        "negative or non-physical inertia)",
+        eig[0], eig[1], eig[2]);
+  }
+  if (eig[0] + eig[1] < eig[2] - tol) {
+    return fmt::format(
+        "principal moments ({:.3g}, {:.3g}, {:.3g}) kg·m² violate the triangle "
+        "inequality I1 + I2 >= I3 of a real body",
+        eig[0], eig[1], eig[2]);
+  }
+  if (eig.maxCoeff() > kMaxLinkInertia) {
+    return fmt::format("largest principal moment {:.6g} kg·m², expected <= {} kg·m²",
+                       eig.maxCoeff(), kMaxLinkInertia);
+  }
+  return "";
 }
 
 // Mass properties of a URDF link in its own frame, validated.
@@ -92,25 +120,8 @@ RigidInertia link_inertia(const urdf::Link& link, const std::string& source, int
   check_offset(in.origin.position, source, line, field + " origin");
   Eigen::Matrix3d inertia;
   inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-  if (!inertia.allFinite()) throw InputError(source, line, field + " inertia", "not finite");
-  const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
-  if (eig.maxCoeff() > kMaxLinkInertia) {
-    throw InputError(source, line, field + " inertia",
-                     fmt::format("largest principal moment {:.6g} kg·m², expected <= {} kg·m²",
-                                 eig.maxCoeff(), kMaxLinkInertia));
-  }
-  const double tol = 1e-12 * std::max(1.0, eig.cwiseAbs().maxCoeff());
-  if (eig.minCoeff() < -tol) {
-    throw InputError(source, line, field + " inertia",
-                     fmt::format("principal moments ({:.3g}, {:.3g}, {:.3g}) kg·m², expected all "
-                                 ">= 0 (a negative or non-physical inertia)",
-                                 eig[0], eig[1], eig[2]));
-  }
-  if (eig[0] + eig[1] < eig[2] - tol) {
-    throw InputError(source, line, field + " inertia",
-                     fmt::format("principal moments ({:.3g}, {:.3g}, {:.3g}) kg·m² violate the "
-                                 "triangle inequality I1 + I2 >= I3 of a real body",
-                                 eig[0], eig[1], eig[2]));
+  if (const std::string e = inertia_error(inertia); !e.empty()) {
+    throw InputError(source, line, field + " inertia", e);
   }
   body.mass_kg = in.mass;
   const Eigen::Matrix3d r = to_rotation(in.origin.rotation);
@@ -335,14 +346,20 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
                   std::abs(uj->limits->upper) <= kMaxJointPosition)) {
               throw InputError(
                   source, line, "joint '" + uj->name + "' limit",
-                  fmt::format("lower = {:.6g} rad, upper = {:.6g} rad, expected "
-                              "within ±{} rad",
+                  fmt::format("lower = {:.6g} rad, upper = {:.6g} rad, expected within ±{:.3f} "
+                              "rad (±4π: two turns; a joint that turns further is a continuous "
+                              "one)",
                               uj->limits->lower, uj->limits->upper, kMaxJointPosition));
             }
             j.lower_rad = uj->limits->lower;
             j.upper_rad = uj->limits->upper;
           }
           if (uj->limits) {
+            if (!(uj->limits->velocity >= 0.0)) {
+              throw InputError(
+                  source, line, "joint '" + uj->name + "' limit velocity",
+                  fmt::format("velocity = {:.6g} rad/s, expected >= 0", uj->limits->velocity));
+            }
             const double effort = uj->limits->effort;
             if (!(effort > 0.0 && effort <= kMaxEffort)) {
               throw InputError(source, line, "joint '" + uj->name + "' limit effort",
@@ -693,7 +710,14 @@ RigidInertia read_inertia(const YamlContext& c, const YAML::Node& n, const std::
   if (!n["mass_kg"]) fail(c, n, where + ".mass_kg", "missing required field");
   body.mass_kg = get_double(c, n["mass_kg"], where + ".mass_kg");
   check_range(c, n["mass_kg"], where + ".mass_kg", body.mass_kg, 0, kMaxPayloadMass, false, "kg");
-  if (n["com_m"]) body.com_m = get_vec3(c, n["com_m"], where + ".com_m");
+  if (n["com_m"]) {
+    body.com_m = get_vec3(c, n["com_m"], where + ".com_m");
+    if (!(body.com_m.norm() <= kMaxOffset)) {
+      fail(c, n["com_m"], where + ".com_m",
+           fmt::format("|com| = {:.6g} m, expected within {} m of the link's frame",
+                       body.com_m.norm(), kMaxOffset));
+    }
+  }
   if (n["inertia_kg_m2"]) {
     const YAML::Node in = n["inertia_kg_m2"];
     const std::string f = where + ".inertia_kg_m2";
@@ -701,9 +725,7 @@ RigidInertia read_inertia(const YamlContext& c, const YAML::Node& n, const std::
     auto g = [&](const char* k) { return in[k] ? get_double(c, in[k], f + "." + k) : 0.0; };
     body.inertia_kg_m2 << g("ixx"), g("ixy"), g("ixz"), g("ixy"), g("iyy"), g("iyz"), g("ixz"),
         g("iyz"), g("izz");
-    const Eigen::Vector3d eig =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(body.inertia_kg_m2).eigenvalues();
-    if (eig.minCoeff() < -1e-15) fail(c, in, f, "not positive semi-definite");
+    if (const std::string e = inertia_error(body.inertia_kg_m2); !e.empty()) fail(c, in, f, e);
   }
   return body;
 }

@@ -275,13 +275,20 @@ class SplineTrajectory final : public Trajectory {
 
 }  // namespace
 
+std::string excitation_frequency_error(double f_hz, bool zero_allowed) {
+  const bool ok = (zero_allowed ? f_hz >= 0.0 : f_hz > 0.0) && f_hz <= kMaxExcitationHz;
+  if (ok) return "";
+  return fmt::format("{:.6g} Hz, expected 0 {} f <= {} Hz", f_hz, zero_allowed ? "<=" : "<",
+                     kMaxExcitationHz);
+}
+
 std::unique_ptr<Trajectory> make_multisine(const MultisineSpec& spec) {
   check_joint_vectors(spec.center_rad, spec.amplitude_rad, "multisine");
   check_duration(spec.duration_s, spec.ramp_s, "multisine");
   if (spec.frequencies_hz.empty()) throw std::invalid_argument("multisine: no frequency");
   for (const double f : spec.frequencies_hz) {
-    if (!(f > 0.0 && std::isfinite(f))) {
-      throw std::invalid_argument(fmt::format("multisine: frequency {} Hz, expected > 0", f));
+    if (const std::string e = excitation_frequency_error(f); !e.empty()) {
+      throw std::invalid_argument("multisine: frequency " + e);
     }
   }
   return std::make_unique<Multisine>(spec);
@@ -290,8 +297,11 @@ std::unique_ptr<Trajectory> make_multisine(const MultisineSpec& spec) {
 std::unique_ptr<Trajectory> make_chirp(const ChirpSpec& spec) {
   check_joint_vectors(spec.center_rad, spec.amplitude_rad, "chirp");
   check_duration(spec.duration_s, spec.ramp_s, "chirp");
-  if (!(spec.start_hz >= 0.0 && spec.end_hz > 0.0 && std::isfinite(spec.end_hz))) {
-    throw std::invalid_argument("chirp: start_hz >= 0 and end_hz > 0 expected");
+  if (const std::string e = excitation_frequency_error(spec.start_hz, true); !e.empty()) {
+    throw std::invalid_argument("chirp: start " + e);
+  }
+  if (const std::string e = excitation_frequency_error(spec.end_hz); !e.empty()) {
+    throw std::invalid_argument("chirp: end " + e);
   }
   return std::make_unique<Chirp>(spec);
 }
@@ -352,6 +362,20 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
     if (!t.empty() && !(tr > t.back())) {
       throw InputError(path, table.row_lines[r], "t",
                        fmt::format("t = {} s does not increase (previous row {} s)", tr, t.back()));
+    }
+    // The spline between rows closer than a microsecond swings far beyond its points, and a
+    // path longer than an hour is more than any command runs (--duration <= 3600 s).
+    if (!t.empty() && tr - t.back() < kMinTrajectoryStepS) {
+      throw InputError(path, table.row_lines[r], "t",
+                       fmt::format("t = {:.9g} s is {:.3g} s after the previous row, expected at "
+                                   "least {} s between rows",
+                                   tr, tr - t.back(), kMinTrajectoryStepS));
+    }
+    if (!t.empty() && tr - t.front() > kMaxTrajectoryDurationS) {
+      throw InputError(path, table.row_lines[r], "t",
+                       fmt::format("t = {:.6g} s: the path lasts more than {} s from its first "
+                                   "row (t = {:.6g} s)",
+                                   tr, kMaxTrajectoryDurationS, t.front()));
     }
     t.push_back(tr);
     for (size_t j = 0; j < cols.size(); ++j) y[j].push_back(table.rows[r][cols[j]]);

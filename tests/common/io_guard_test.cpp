@@ -123,6 +123,28 @@ TEST_F(IoGuard, FilesInADirectoryOutputUnderTheNamesItWritesAreRefused) {
             std::string::npos);
 }
 
+// What a directory output already holds under a name it writes must be replaceable as a file
+// output is: a FIFO there, or a symlink to a device, is refused before the run (it was found
+// only when the file was written, after the work: the arm had moved).
+TEST_F(IoGuard, AFifoOrADeviceLinkUnderANameADirectoryOutputWritesIsRefused) {
+  const std::string out = at("t3");
+  fs::create_directories(out);
+  ASSERT_EQ(::mkfifo(at("t3/quick.gains.yaml").c_str(), 0600), 0);
+  EXPECT_NE(refusal({}, {directory("--out", out, {"*.gains.yaml"})})
+                .find("--out: " + out + " writes *.gains.yaml there: " + at("t3/quick.gains.yaml") +
+                      " is a FIFO, not a regular file"),
+            std::string::npos);
+  const std::string d6 = at("d6");
+  fs::create_directories(d6);
+  fs::create_symlink("/dev/null", at("d6/deploy.csv"));
+  EXPECT_NE(refusal({}, {directory("--out", d6, {"deploy.csv"})}).find("a symlink to /dev/null"),
+            std::string::npos);
+  // Names it does not write are none of its business; a regular file there is replaced.
+  EXPECT_EQ(refusal({}, {directory("--out", out, {"*.csv"})}), "");
+  std::ofstream(at("d6/other.gains.yaml")) << "x\n";
+  EXPECT_EQ(refusal({}, {directory("--out", d6, {"*.gains.yaml"})}), "");
+}
+
 TEST_F(IoGuard, ASymlinkToARegularFileIsWrittenThrough) {
   const std::string target = at("gains.yaml"), link = at("current.yaml");
   std::ofstream(target) << "old\n";

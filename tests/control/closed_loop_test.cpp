@@ -204,6 +204,19 @@ TEST(GainFile, StampKeepsTheLineEnding) {
   const std::string lf = restamp_gain_file(format_gain_file(f));
   EXPECT_EQ(lf.find('\r'), std::string::npos);
   EXPECT_TRUE(parse_gain_file(lf, "g.yaml").has_checksum);
+  // A stamped LF file converted to CRLF (git's autocrlf), or given a BOM, still checks: the
+  // checksum reads the lines as LF without a BOM. An edit of a value still fails.
+  std::string converted;
+  for (const char c : lf) {
+    if (c == '\n') converted += '\r';
+    converted += c;
+  }
+  EXPECT_EQ(gain_file_checksum(converted), gain_file_checksum(lf));
+  EXPECT_TRUE(parse_gain_file(converted, "g.yaml").has_checksum);
+  EXPECT_TRUE(parse_gain_file("\xEF\xBB\xBF" + lf, "g.yaml").has_checksum);
+  std::string edited = lf;
+  edited.replace(edited.find("100"), 3, "101");
+  EXPECT_THROW(parse_gain_file(edited, "g.yaml"), InputError);
 }
 
 }  // namespace

@@ -205,7 +205,10 @@ TEST(BadRobot, ImplausibleUrdfNumbers) {
   EXPECT_CONTAINS(
       cool3_error("", "", "lower=\"-2.5\" upper=\"2.5\"", "lower=\"-143\" upper=\"1e5\""),
       "joint 'elbow' limit: lower = -143 rad, upper = 100000 rad, expected within "
-      "±10000 rad");
+      "±12.566 rad");
+  EXPECT_CONTAINS(cool3_error("", "", "upper=\"2.5\" effort=\"4.1\" velocity=\"4.8\"",
+                              "upper=\"2.5\" effort=\"4.1\" velocity=\"-5\""),
+                  "joint 'elbow' limit velocity: velocity = -5 rad/s, expected >= 0");
   EXPECT_CONTAINS(cool3_error("", "", "lower=\"-2.5\" upper=\"2.5\" effort=\"4.1\"",
                               "lower=\"-2.5\" upper=\"2.5\" effort=\"0\""),
                   "joint 'elbow' limit effort: effort = 0 N·m, expected 0 < effort <= 10000");

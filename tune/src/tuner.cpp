@@ -57,7 +57,15 @@ class Checkpoint {
   explicit Checkpoint(const std::string& path) : path_(path) {
     if (path_.empty()) return;
     std::string text;
-    if (std::filesystem::exists(path_)) text = read_file(path_);
+    std::error_code ec;
+    const auto status = std::filesystem::status(path_, ec);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+      // A FIFO would block the read, a device would be written to.
+      throw InputError(path_, "",
+                       "the checkpoint is not a regular file (a FIFO, a device or a directory): "
+                       "remove it, or tune into another --out");
+    }
+    if (std::filesystem::exists(status)) text = read_file(path_);
     size_t begin = 0;
     int line_no = 0;
     while (begin < text.size()) {

@@ -25,4 +25,21 @@ class InputError : public std::runtime_error {
   std::string field_;
 };
 
+// A value from a file as a message quotes it: 'text', cut to 40 characters with its length
+// ("'1234...' (100000 characters)"), so that a huge cell does not make a huge message.
+inline std::string quoted(const std::string& text) {
+  constexpr size_t kMax = 40;
+  std::string out(1, '\'');
+  if (text.size() <= kMax) {
+    out.append(text);
+    out.push_back('\'');
+    return out;
+  }
+  out.append(text, 0, kMax);
+  out.append("...' (");
+  out.append(std::to_string(text.size()));
+  out.append(" characters)");
+  return out;
+}
+
 }  // namespace smc

@@ -25,7 +25,7 @@ struct GainScreenLimits {
   // their figures); the unstable files of the refusal catalogue are far above.
   double max_pwm_saturation = 0.25;   // share of periods at the PWM limit, worst joint
   double max_goal_rate_rad_s = 60.0;  // 99th percentile of |Δgoal|/L, worst joint [rad/s]
-  double max_rms_error_rad = 0.2;     // over all joints [rad]
+  double max_rms_error_rad = 0.2;     // of the worst joint [rad]
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -35,7 +35,8 @@ struct GainScreen {
   std::vector<std::string> failures;     // one sentence each: figure, limit
   double pwm_saturation_fraction = 0.0;  // worst joint
   double goal_rate_p99_rad_s = 0.0;      // worst joint [rad/s]
-  double rms_error_rad = 0.0;
+  double rms_error_rad = 0.0;            // of the worst joint [rad]
+  std::string worst_rms_joint;           // its name
   double max_error_rad = 0.0;
   bool diverged = false;
   // "passed: PWM saturated 0.0% (limit 25%), goal rate p99 3.1 rad/s (limit 60), RMS error

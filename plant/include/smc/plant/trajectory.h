@@ -80,6 +80,16 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
 
 // An excitation around a centre: the trajectories `smc simulate`/`compare`, `smc record` and
 // `smc deploy` build from their options, one rule for all of them.
+// The highest excitation frequency (multi-sine components, a chirp's end) [Hz]: far above what
+// a position servo follows (a few Hz), far below the 100 Hz Nyquist frequency of a 5 ms log.
+inline constexpr double kMaxExcitationHz = 50.0;
+// A CSV path's rows: at least this far apart [s], and its span at most this long [s].
+inline constexpr double kMinTrajectoryStepS = 1e-6;
+inline constexpr double kMaxTrajectoryDurationS = 3600.0;
+// "" when 0 < f <= kMaxExcitationHz (0 allowed with `zero_allowed`), else why not ("60 Hz,
+// expected 0 < f <= 50 Hz").
+std::string excitation_frequency_error(double f_hz, bool zero_allowed = false);
+
 struct ExcitationSpec {
   std::string kind = "multisine";                      // multisine | chirp | steps | quintic
   std::vector<double> center_rad;                      // c (n)

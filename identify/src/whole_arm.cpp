@@ -1,0 +1,325 @@
+// The whole-arm output-error fit (smc/identify/whole_arm.h): one residual block per log, the
+// arm's free rollout (arm_rollout.h) differentiated by Ceres' Jets through the whole log.
+#include "smc/identify/whole_arm.h"
+
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "arm_rollout.h"
+#include "fit_log_common.h"
+#include "smc/common/error.h"
+
+namespace smc::identify {
+namespace {
+
+using detail::ArmFitLog;
+using detail::ArmRolloutSetup;
+using detail::kArmServoParams;
+
+// The largest arm the fit is compiled for (the Jet holds 8 n + 5 derivatives).
+constexpr int kMaxWholeArmJoints = 6;
+
+ArmRolloutSetup make_setup(const plant::RobotDescription& robot, const WholeArmOptions& o) {
+  ArmRolloutSetup s;
+  for (const plant::JointServo& js : robot.servos) s.servos.push_back(js.servo);
+  s.arm = robot.arm;
+  for (plant::ArmJoint& j : s.arm.joints) j.armature_kg_m2 = 0.0;  // a parameter now
+  if (robot.payload) {
+    s.payload_joint = robot.payload->joint_index;
+    s.payload_inertia_kg_m2 = robot.payload->inertia.inertia_kg_m2;
+  }
+  s.firmware_period_s = o.firmware_period_s;
+  s.quantize = o.quantize;
+  return s;
+}
+
+ArmFitLog make_arm_log(const plant::ServoLog& log, const std::string& source,
+                       const plant::RobotDescription& robot) {
+  ArmFitLog a;
+  a.name = source;
+  const int n = robot.arm.dof();
+  for (int j = 0; j < n; ++j) {
+    const std::string& name = robot.arm.joints[static_cast<size_t>(j)].name;
+    if (std::find(log.joint_names.begin(), log.joint_names.end(), name) == log.joint_names.end()) {
+      throw InputError(source, "q." + name,
+                       fmt::format("the arm's joint '{}' is not in the log (a whole-arm fit "
+                                   "needs every joint's columns)",
+                                   name));
+    }
+    const FitLog f = detail::fit_log_common(
+        log, source, name, robot.servos[static_cast<size_t>(j)].servo.supply_voltage_v);
+    if (j == 0) {
+      a.period_s = f.period_s;
+      a.samples = static_cast<int>(f.position_rad.size());
+    }
+    a.goal_rad.insert(a.goal_rad.end(), f.goal_rad.begin(), f.goal_rad.end());
+    a.position_rad.insert(a.position_rad.end(), f.position_rad.begin(), f.position_rad.end());
+    a.supply_v.insert(a.supply_v.end(), f.supply_v.begin(), f.supply_v.end());
+    a.torque_on.insert(a.torque_on.end(), f.torque_on.begin(), f.torque_on.end());
+    a.velocity0_rad_s.push_back(f.velocity0_rad_s);
+    a.kp.push_back(f.kp);
+  }
+  return a;
+}
+
+template <int N>
+struct ArmResidual {
+  const ArmRolloutSetup* setup;
+  const ArmFitLog* log;
+  template <typename T>
+  bool operator()(const T* servo, const T* payload, const T* read_delay, const T* q0,
+                  T* residual) const {
+    std::vector<const T*> blocks(N);
+    for (int j = 0; j < N; ++j) blocks[static_cast<size_t>(j)] = servo + kArmServoParams * j;
+    const size_t m = static_cast<size_t>(N * log->samples);
+    std::vector<T> out(m);
+    detail::rollout_arm<T>(*setup, *log, blocks, payload, read_delay[0], q0, out.data());
+    for (size_t i = 0; i < m; ++i) residual[i] = out[i] - T(log->position_rad[i]);
+    return true;
+  }
+};
+
+template <int N>
+ceres::CostFunction* make_cost(const ArmRolloutSetup& setup, const ArmFitLog& log) {
+  return new ceres::AutoDiffCostFunction<ArmResidual<N>, ceres::DYNAMIC, kArmServoParams * N,
+                                         detail::kArmPayloadParams, 1, N>(
+      new ArmResidual<N>{&setup, &log}, N * log.samples);
+}
+
+ceres::CostFunction* make_cost(int n, const ArmRolloutSetup& setup, const ArmFitLog& log) {
+  switch (n) {
+    case 1:
+      return make_cost<1>(setup, log);
+    case 2:
+      return make_cost<2>(setup, log);
+    case 3:
+      return make_cost<3>(setup, log);
+    case 4:
+      return make_cost<4>(setup, log);
+    case 5:
+      return make_cost<5>(setup, log);
+    case 6:
+      return make_cost<6>(setup, log);
+    default:
+      return nullptr;
+  }
+}
+
+std::vector<double> servo_start(const plant::RobotDescription& robot) {
+  std::vector<double> p;
+  for (const plant::JointServo& js : robot.servos) {
+    const plant::MotorParams<>& m = js.servo.motor;
+    const double kt = m.torque_constant_nm_per_a, r = m.resistance_ohm;
+    p.insert(p.end(), {kt / r, kt * kt / r, m.armature_kg_m2, m.friction.coulomb_nm,
+                       m.friction.static_nm - m.friction.coulomb_nm,
+                       m.friction.stribeck_velocity_rad_s, m.friction.viscous_nm_s_per_rad});
+  }
+  return p;
+}
+
+std::vector<double> rms_per_joint(const std::vector<double>& q, const ArmFitLog& log, int n) {
+  std::vector<double> out(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    double sum = 0.0;
+    for (int k = 0; k < log.samples; ++k) {
+      const double e = q[static_cast<size_t>(j * log.samples + k)] - log.position(j, k);
+      sum += e * e;
+    }
+    out[static_cast<size_t>(j)] = std::sqrt(sum / log.samples);
+  }
+  return out;
+}
+
+std::vector<double> rollout_double(const ArmRolloutSetup& setup, const ArmFitLog& log,
+                                   const std::vector<double>& servo,
+                                   const std::array<double, 4>& payload, double read_delay_s,
+                                   const std::vector<double>& q0) {
+  const int n = setup.arm.dof();
+  std::vector<const double*> blocks;
+  for (int j = 0; j < n; ++j) blocks.push_back(servo.data() + kArmServoParams * j);
+  std::vector<double> q(static_cast<size_t>(n * log.samples));
+  detail::rollout_arm<double>(setup, log, blocks, payload.data(), read_delay_s, q0.data(),
+                              q.data());
+  return q;
+}
+
+void check_arm(const plant::RobotDescription& robot) {
+  if (robot.arm.dof() > kMaxWholeArmJoints) {
+    throw InputError(robot.source, "joints",
+                     fmt::format("{} joints: the whole-arm fit handles up to {}", robot.arm.dof(),
+                                 kMaxWholeArmJoints));
+  }
+}
+
+}  // namespace
+
+WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
+                          const std::vector<plant::ServoLog>& logs,
+                          const std::vector<std::string>& sources, const WholeArmOptions& o) {
+  check_arm(robot);
+  if (logs.empty()) throw InputError("--logs", "", "no training log");
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = robot.arm.dof();
+  const ArmRolloutSetup setup = make_setup(robot, o);
+  std::vector<ArmFitLog> arm_logs;
+  for (size_t i = 0; i < logs.size(); ++i)
+    arm_logs.push_back(make_arm_log(logs[i], sources[i], robot));
+
+  std::vector<double> servo = servo_start(robot);
+  std::array<double, 4> payload{};
+  const bool has_payload = robot.payload.has_value();
+  if (has_payload) {
+    const Eigen::Vector3d c = robot.payload->inertia.com_m;
+    payload = {robot.payload->inertia.mass_kg, c.x(), c.y(), c.z()};
+  }
+  double read_delay = o.initial_read_delay_s;
+  std::vector<std::vector<double>> q0(arm_logs.size());
+
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (size_t i = 0; i < arm_logs.size(); ++i) {
+    const ArmFitLog& a = arm_logs[i];
+    for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
+    problem.AddResidualBlock(make_cost(n, setup, a), nullptr, servo.data(), payload.data(),
+                             &read_delay, q0[i].data());
+    for (int j = 0; j < n; ++j) {
+      problem.SetParameterLowerBound(q0[i].data(), j,
+                                     a.position(j, 0) - o.initial_position_bound_rad);
+      problem.SetParameterUpperBound(q0[i].data(), j,
+                                     a.position(j, 0) + o.initial_position_bound_rad);
+    }
+  }
+  // Physical bounds; the Stribeck velocity is held at the robot file's (the logs hardly
+  // constrain the width of the dip, and a free one trades against the static excess).
+  std::vector<int> held;
+  for (int j = 0; j < n; ++j) {
+    double* p = servo.data() + kArmServoParams * j;
+    problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmAlpha, 1e-4);
+    problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmBeta, 1e-6);
+    for (int k : {detail::kArmArmature, detail::kArmCoulomb, detail::kArmStaticExcess,
+                  detail::kArmViscous}) {
+      problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + k, 0.0);
+    }
+    (void)p;
+    held.push_back(kArmServoParams * j + detail::kArmStribeckV);
+  }
+  problem.SetManifold(servo.data(), new ceres::SubsetManifold(kArmServoParams * n, held));
+  if (has_payload && o.fit_payload) {
+    problem.SetParameterLowerBound(payload.data(), detail::kPayloadMass, 0.0);
+    for (int k = 1; k < 4; ++k) {
+      problem.SetParameterLowerBound(payload.data(), k, payload[static_cast<size_t>(k)] - 0.5);
+      problem.SetParameterUpperBound(payload.data(), k, payload[static_cast<size_t>(k)] + 0.5);
+    }
+  } else {
+    problem.SetParameterBlockConstant(payload.data());
+  }
+  problem.SetParameterLowerBound(&read_delay, 0, 0.0);
+  problem.SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = o.function_tolerance;
+  so.num_threads = o.num_threads;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  WholeArmFit fit;
+  fit.iterations = static_cast<int>(summary.iterations.size());
+  fit.ceres_report = summary.BriefReport();
+  fit.converged = summary.termination_type == ceres::CONVERGENCE;
+  fit.read_delay_s = read_delay;
+  fit.payload_fitted = has_payload && o.fit_payload;
+  fit.payload_mass_kg = payload[0];
+  fit.payload_com_m = {payload[1], payload[2], payload[3]};
+
+  // Deviations from the Gauss–Newton covariance, scaled by the residuals' variance.
+  size_t residuals = 0;
+  for (const ArmFitLog& a : arm_logs) residuals += static_cast<size_t>(n * a.samples);
+  const int free_params =
+      problem.NumParameters() - static_cast<int>(held.size()) - (fit.payload_fitted ? 0 : 4);
+  const double sigma2 = 2.0 * summary.final_cost /
+                        std::max<double>(1.0, static_cast<double>(residuals) - free_params);
+  ceres::Covariance::Options co;
+  co.num_threads = o.num_threads;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{servo.data(), servo.data()}};
+  if (fit.payload_fitted) blocks.push_back({payload.data(), payload.data()});
+  const bool have_cov = covariance.Compute(blocks, &problem);
+  std::vector<double> cov_servo(static_cast<size_t>(kArmServoParams * n * kArmServoParams * n),
+                                std::numeric_limits<double>::quiet_NaN());
+  std::array<double, 16> cov_payload;
+  cov_payload.fill(std::numeric_limits<double>::quiet_NaN());
+  if (have_cov) {
+    covariance.GetCovarianceBlock(servo.data(), servo.data(), cov_servo.data());
+    if (fit.payload_fitted)
+      covariance.GetCovarianceBlock(payload.data(), payload.data(), cov_payload.data());
+  }
+  const auto stddev = [&](double variance) {
+    return variance >= 0.0 ? std::sqrt(sigma2 * variance)
+                           : std::numeric_limits<double>::quiet_NaN();
+  };
+  for (int j = 0; j < n; ++j) {
+    const double* p = servo.data() + kArmServoParams * j;
+    WholeArmServo s;
+    s.joint = robot.arm.joints[static_cast<size_t>(j)].name;
+    s.alpha_nm_per_v = p[detail::kArmAlpha];
+    s.beta_nm_s_per_rad = p[detail::kArmBeta];
+    s.armature_kg_m2 = p[detail::kArmArmature];
+    s.coulomb_nm = p[detail::kArmCoulomb];
+    s.static_excess_nm = p[detail::kArmStaticExcess];
+    s.stribeck_velocity_rad_s = p[detail::kArmStribeckV];
+    s.viscous_nm_s_per_rad = p[detail::kArmViscous];
+    for (int k = 0; k < kArmServoParams; ++k) {
+      const int idx = kArmServoParams * j + k;
+      s.stddev[static_cast<size_t>(k)] =
+          k == detail::kArmStribeckV
+              ? std::numeric_limits<double>::quiet_NaN()
+              : stddev(cov_servo[static_cast<size_t>(idx * kArmServoParams * n + idx)]);
+    }
+    fit.servos.push_back(s);
+  }
+  if (fit.payload_fitted) {
+    fit.payload_mass_stddev_kg = stddev(cov_payload[0]);
+    for (int k = 0; k < 3; ++k)
+      fit.payload_com_stddev_m[static_cast<size_t>(k)] =
+          stddev(cov_payload[static_cast<size_t>(5 * (k + 1))]);
+  }
+  for (size_t i = 0; i < arm_logs.size(); ++i) {
+    fit.train_rms_rad.push_back(rms_per_joint(
+        rollout_double(setup, arm_logs[i], servo, payload, read_delay, q0[i]), arm_logs[i], n));
+  }
+  fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return fit;
+}
+
+std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                                      const plant::ServoLog& log, const std::string& source,
+                                      const WholeArmOptions& options) {
+  check_arm(robot);
+  const int n = robot.arm.dof();
+  const ArmRolloutSetup setup = make_setup(robot, options);
+  const ArmFitLog a = make_arm_log(log, source, robot);
+  std::vector<double> servo;
+  for (const WholeArmServo& s : fit.servos) {
+    servo.insert(servo.end(),
+                 {s.alpha_nm_per_v, s.beta_nm_s_per_rad, s.armature_kg_m2, s.coulomb_nm,
+                  s.static_excess_nm, s.stribeck_velocity_rad_s, s.viscous_nm_s_per_rad});
+  }
+  const std::array<double, 4> payload = {fit.payload_mass_kg, fit.payload_com_m[0],
+                                         fit.payload_com_m[1], fit.payload_com_m[2]};
+  std::vector<double> q0;
+  for (int j = 0; j < n; ++j) q0.push_back(a.position(j, 0));
+  return rms_per_joint(rollout_double(setup, a, servo, payload, fit.read_delay_s, q0), a, n);
+}
+
+}  // namespace smc::identify
