@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -140,11 +141,15 @@ int run_deploy_command(const DeployArgs& a) {
   s.log_path = log_path;
   const nlohmann::json j = s;
   if (!a.json.empty()) write_file_atomic(a.json, j.dump(2) + "\n");
+  const std::string rms =
+      std::isfinite(s.rms_error_rad)
+          ? fmt::format("{:.2f} mrad", 1e3 * s.rms_error_rad)
+          : std::string("not measured (the run stopped before the reference left the start)");
   std::printf(
-      "deploy: %s after %d periods; RMS error %.2f mrad; loop period p50 %.3f ms, p99 %.3f "
+      "deploy: %s after %d periods; RMS error %s; loop period p50 %.3f ms, p99 %.3f "
       "ms, %d overruns; %d time-outs, %d CRC errors; log %s\n",
-      s.stop_message.c_str(), s.periods, 1e3 * s.rms_error_rad, s.period_p50_ms, s.period_p99_ms,
-      s.overruns, s.timeouts, s.crc_errors, log_path.c_str());
+      s.stop_message.c_str(), s.periods, rms.c_str(), s.period_p50_ms, s.period_p99_ms, s.overruns,
+      s.timeouts, s.crc_errors, log_path.c_str());
   std::printf("deploy: the bus needed about %.2f ms of each %.2f ms period\n",
               1e3 * s.bus_budget.total_s, 1e3 * gains.control_period_s);
   std::printf("deploy: stop: %s\n", s.shutdown.c_str());

@@ -46,6 +46,8 @@ identify::FitLog load(const std::string& path, const IdentifyArgs& a,
   const std::string note = identify::describe_resampling(raw, a.resample_s);
   if (!note.empty() && !a.quiet)
     std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
+  for (const std::string& n : identify::unknown_metadata_notes(raw, path))
+    std::fprintf(stderr, "note: %s\n", n.c_str());
   if (robot) return identify::make_arm_fit_log(log, path, a.joint, *robot);
   return identify::make_fit_log(log, path, a.joint);
 }

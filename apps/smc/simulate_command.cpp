@@ -48,6 +48,7 @@ struct SimulateArgs {
   std::string gains_file;
   std::string converter = "dynamic";
   double control_period_s = 0.002;
+  bool control_period_given = false;  // --control-period on the command line
   std::string plot;
 };
 
@@ -242,6 +243,15 @@ void print_table_row(const control::ClosedLoopResult& r) {
 }
 
 int run_closed_loop_command(const SimulateArgs& a) {
+  if (!a.gains_file.empty() && a.control_period_given) {
+    const control::GainFile f = control::load_gain_file(a.gains_file);
+    if (f.control_period_s != a.control_period_s) {
+      throw InputError("--control-period", "",
+                       fmt::format("{} s, but {} states {} s: gains are tuned for their period; "
+                                   "drop --control-period (or --gains)",
+                                   a.control_period_s, a.gains_file, f.control_period_s));
+    }
+  }
   const SimulationSetup sc = build_setup(a.scenario, kClosedLoopPayloadScale);
   Loop loop =
       make_loop(a.controller, sc,
@@ -335,6 +345,14 @@ int run_compare(const CompareArgs& a) {
                               loop_setup(name, file == gains_for.end() ? "" : file->second,
                                          a.converter, a.control_period_s, sc.nominal),
                               "--controllers " + name));
+    // One period for the whole table: a gain file tuned for another is refused, not run at
+    // its own period under a header that names this one.
+    if (loops.back().setup.control_period_s != a.control_period_s) {
+      throw InputError(file->second, "control_period_s",
+                       fmt::format("{} s, but the comparison runs at {} s (--control-period): "
+                                   "compare at the file's period, or use a file tuned for this one",
+                                   loops.back().setup.control_period_s, a.control_period_s));
+    }
   }
   std::printf("compare: %s (payload x%.2f), %s, %.2f s, control period %.1f ms, %s converter\n",
               sc.nominal.source.c_str(), a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
@@ -385,8 +403,9 @@ Runner add_simulate_command(CLI::App& app) {
   sub->add_option("--gains", args->gains_file, "Gain file (YAML, schema smc-gains/1)");
   sub->add_option("--converter", args->converter, "Torque-to-position converter: static | dynamic")
       ->capture_default_str();
-  sub->add_option("--control-period", args->control_period_s, "Control period [s]")
-      ->capture_default_str();
+  CLI::Option* period = sub->add_option("--control-period", args->control_period_s,
+                                        "Control period [s] (a gain file states its own)")
+                            ->capture_default_str();
   output_file(
       sub->add_option("--plot", args->plot, "Closed loop: write a PNG plot here (needs gnuplot)"),
       args->plot);
@@ -400,7 +419,8 @@ Runner add_simulate_command(CLI::App& app) {
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
               args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
-  return [args] {
+  return [args, period] {
+    args->control_period_given = period->count() > 0;
     return args->controller.empty() ? run_open_loop(*args) : run_closed_loop_command(*args);
   };
 }
@@ -414,7 +434,7 @@ Runner add_compare_command(CLI::App& app) {
       ->delimiter(',');
   sub->add_option("--gains", args->gains_files,
                   "Gain files (smc-gains/1), each used for the controller it names; the others "
-                  "run their default gains")
+                  "run their default gains. Each must state --control-period's period")
       ->check(CLI::ExistingFile);
   sub->add_option("--converter", args->converter, "static | dynamic")->capture_default_str();
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")

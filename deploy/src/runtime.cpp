@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -459,7 +460,10 @@ DeploySummary Runtime::finish() {
     sum.shutdown_acknowledged = report.all_acknowledged();
     if (!sum.completed)
       mark_cut_short(sum.log, stop_reason_token(sum.stop_reason), sum.stop_message);
-    sum.rms_error_rad = m.err_count ? std::sqrt(m.err_sq / static_cast<double>(m.err_count)) : 0.0;
+    // NaN (JSON null) when no period was measured: a run stopped during the move to the start
+    // tracked nothing, which an RMS of 0 would claim as perfect.
+    sum.rms_error_rad = m.err_count ? std::sqrt(m.err_sq / static_cast<double>(m.err_count))
+                                    : std::numeric_limits<double>::quiet_NaN();
     if (!m.periods_ms.empty()) {
       std::vector<double>& p = m.periods_ms;
       std::sort(p.begin(), p.end());
@@ -511,7 +515,8 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
         StopReason::kUnstable}) {
     if (token == stop_reason_token(r)) s.stop_reason = r;
   }
-  j.at("rms_error_rad").get_to(s.rms_error_rad);
+  s.rms_error_rad = j.at("rms_error_rad").is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                                    : j.at("rms_error_rad").get<double>();
   j.at("loop_period_p50_ms").get_to(s.period_p50_ms);
   j.at("loop_period_p99_ms").get_to(s.period_p99_ms);
   j.at("periods").get_to(s.periods);

@@ -37,6 +37,7 @@ struct Plausible {
   const char* unit;
   const char* symbol = "value";  // in the message: "expected 0 < kp <= 16383"
   const char* note = "";         // after it
+  bool whole = false;            // a register: a whole number
   bool matches(const std::string& k) const {
     const std::string_view pattern(key);
     if (pattern.back() == '.') return k.size() > pattern.size() && k.starts_with(pattern);
@@ -49,10 +50,10 @@ constexpr Plausible kPlausible[] = {
     {"load_inertia_kg_m2", 0.0, 10.0, true, "kg·m²"},
     {"vin_v", 0.0, 60.0, false, "V"},
     {"bus_latency_s", 0.0, 1.0, true, "s"},
-    {"kp.", 0.0, 16383.0, false, "", "kp", " (Position P Gain, raw)"},
+    {"kp.", 0.0, 16383.0, false, "", "kp", " (Position P Gain, raw)", true},
     {"p_divisor.", 0.0, 65536.0, false, "", "divisor"},
-    {"pwm_limit.", 0.0, 885.0, true, "", "PWM Limit", " (raw)"},
-    {"zero_ticks.", -1048575.0, 1048575.0, true, "ticks"},
+    {"pwm_limit.", 0.0, 885.0, true, "", "PWM Limit", " (raw)", true},
+    {"zero_ticks.", -1048575.0, 1048575.0, true, "ticks", "value", "", true},
 };
 constexpr double kMaxSpeedRadS = 1000.0;
 
@@ -60,6 +61,10 @@ void check_plausible(const std::string& key, double v, const std::string& source
                      const std::string& field) {
   for (const Plausible& p : kPlausible) {
     if (!p.matches(key)) continue;
+    if (p.whole && std::isfinite(v) && v != std::floor(v)) {
+      throw InputError(source, line, field,
+                       fmt::format("{:.6g}: a register holds a whole number", v));
+    }
     const bool ok = (p.zero_allowed ? v >= p.lo : v > p.lo) && v <= p.hi;
     if (!ok) {
       const std::string unit = *p.unit ? std::string(" ") + p.unit : "";
@@ -188,6 +193,9 @@ ServoLog import_pendulum_json(const std::string& path, const std::string& joint_
   metadata("load_mass_kg", "mass");
   metadata("load_length_m", "length");
   const double kp = number(doc, "kp", "");
+  if (std::isfinite(kp) && kp != std::floor(kp)) {
+    throw InputError(path, "kp", fmt::format("{:.6g}: a register holds a whole number", kp));
+  }
   if (!(kp > 0.0 && kp <= 16383.0)) {
     throw InputError(path, "kp", fmt::format("{}, expected a Position P Gain 0 < kp <= 16383", kp));
   }
@@ -333,6 +341,31 @@ void check_identifiable(const ServoLog& log, const std::string& source,
                                    *hi - *lo, min_excitation_rad));
     }
   }
+}
+
+std::vector<std::string> unknown_metadata_notes(const ServoLog& log, const std::string& source) {
+  // Every key a writer of this toolkit puts in a log (docs/formats.md), exact or per joint.
+  static const char* const kKeys[] = {"load_mass_kg", "load_length_m", "load_inertia_kg_m2",
+                                      "vin_v",        "bus_latency_s", "seed",
+                                      "trajectory",   "robot",         "source",
+                                      "payload",      "excitation",    "stopped",
+                                      "stop",         "gains",         "motor"};
+  static const char* const kPrefixes[] = {"kp.",    "p_divisor.",  "pwm_limit.",
+                                          "servo.", "zero_ticks.", "direction."};
+  std::vector<std::string> notes;
+  for (const auto& [key, value] : log.metadata) {
+    bool known = false;
+    for (const char* k : kKeys) known = known || key == k;
+    for (const char* p : kPrefixes) known = known || key.starts_with(p);
+    if (known) continue;
+    const auto at = log.metadata_lines.find(key);
+    notes.push_back(
+        fmt::format("{}{}: # {}: not a key this toolkit reads or writes (a typo? "
+                    "docs/formats.md lists them); ignored",
+                    source, at == log.metadata_lines.end() ? "" : fmt::format(":{}", at->second),
+                    key.substr(0, 40)));
+  }
+  return notes;
 }
 
 double metadata_number(const ServoLog& log, const std::string& source, const std::string& key) {

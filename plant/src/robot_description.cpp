@@ -139,11 +139,19 @@ int count_children(const TiXmlElement& e, const char* tag) {
 // What urdfdom reads silently wrong or not at all: a second <mass> (or <inertia>, <origin>,
 // <limit>, ...) where it takes the first, refused; elements the simulation does not model,
 // kept as notes. `padded` is the NUL-padded text urdfdom accepted.
-void scan_urdf_elements(const std::string& padded, const std::string& source, ArmModel& model) {
+// Runs before urdfdom, so that malformed XML and numbers that are not numbers are reported at
+// their line (urdfdom keeps no line numbers: "Error parsing Element.", "joint xml is not
+// initialized correctly").
+void scan_urdf_elements(const std::string& padded, const std::string& source,
+                        std::vector<std::string>& notes) {
   TiXmlDocument doc;
   doc.Parse(padded.c_str());
+  if (doc.Error()) {
+    throw InputError(source, doc.ErrorRow(), "",
+                     fmt::format("malformed XML: {} (column {})", doc.ErrorDesc(), doc.ErrorCol()));
+  }
   const TiXmlElement* robot = doc.RootElement();
-  if (doc.Error() || !robot) return;  // urdfdom parsed it; nothing more to say
+  if (!robot) return;  // urdfdom says what is missing
   const auto where = [&](const TiXmlElement& e) { return fmt::format("{}:{}", source, e.Row()); };
   const auto name_of = [](const TiXmlElement& e) {
     const char* n = e.Attribute("name");
@@ -161,19 +169,37 @@ void scan_urdf_elements(const std::string& padded, const std::string& source, Ar
       }
     }
   };
-  const auto finite_attribute = [&](const TiXmlElement& e, const char* attribute,
-                                    const std::string& what) {
+  // Every number of a space-separated list attribute is finite ("1 0 nan" is not).
+  const auto finite_numbers = [&](const TiXmlElement& e, const char* attribute,
+                                  const std::string& what, const char* consequence) {
     const char* text = e.Attribute(attribute);
     if (!text) return;
-    char* end = nullptr;
-    const double v = std::strtod(text, &end);
-    while (end && *end == ' ') ++end;
-    if (end == text || !end || *end != '\0' || !std::isfinite(v)) {
-      throw InputError(source, e.Row(), what,
-                       fmt::format("{}=\"{}\" is not a finite number (urdfdom would drop the "
-                                   "link's whole <inertial> and simulate it without mass)",
-                                   attribute, text));
+    const char* at = text;
+    bool ok = true;
+    int count = 0;
+    for (;;) {
+      while (*at == ' ' || *at == '\t' || *at == '\n' || *at == '\r') ++at;
+      if (*at == '\0') break;
+      char* end = nullptr;
+      const double v = std::strtod(at, &end);
+      if (end == at || !std::isfinite(v)) {
+        ok = false;
+        break;
+      }
+      ++count;
+      at = end;
     }
+    if (!ok || count == 0) {
+      throw InputError(source, e.Row(), what,
+                       fmt::format("{}=\"{}\" is not a finite number{}", attribute,
+                                   std::string(text).substr(0, 40), consequence));
+    }
+  };
+  const auto finite_attribute = [&](const TiXmlElement& e, const char* attribute,
+                                    const std::string& what) {
+    finite_numbers(e, attribute, what,
+                   " (urdfdom would drop the link's whole <inertial> and simulate it without "
+                   "mass)");
   };
   for (const TiXmlElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string tag = e->ValueStr();
@@ -192,36 +218,50 @@ void scan_urdf_elements(const std::string& padded, const std::string& source, Ar
             finite_attribute(*i, a, what + " inertial inertia");
           }
         }
+        if (const TiXmlElement* o = in->FirstChildElement("origin")) {
+          for (const char* a : {"xyz", "rpy"}) finite_numbers(*o, a, what + " inertial origin", "");
+        }
       }
     } else if (tag == "joint") {
       const std::string what = "joint '" + name_of(*e) + "'";
       refuse_twice(*e, what,
                    {"origin", "parent", "child", "axis", "limit", "dynamics", "mimic",
                     "safety_controller", "calibration"});
+      if (const TiXmlElement* o = e->FirstChildElement("origin")) {
+        for (const char* a : {"xyz", "rpy"}) finite_numbers(*o, a, what + " origin", "");
+      }
+      if (const TiXmlElement* ax = e->FirstChildElement("axis")) {
+        finite_numbers(*ax, "xyz", what + " axis", "");
+      }
+      if (const TiXmlElement* l = e->FirstChildElement("limit")) {
+        for (const char* a : {"lower", "upper", "effort", "velocity"}) {
+          finite_numbers(*l, a, what + " limit", "");
+        }
+      }
       if (const TiXmlElement* d = e->FirstChildElement("dynamics")) {
         double damping = 0.0, friction = 0.0;
         d->QueryDoubleAttribute("damping", &damping);
         d->QueryDoubleAttribute("friction", &friction);
         if (damping != 0.0 || friction != 0.0) {
-          model.notes.push_back(fmt::format(
+          notes.push_back(fmt::format(
               "{}: {} <dynamics damping=\"{}\" friction=\"{}\"> ignored: a joint's friction "
               "is its servo's (the robot file's `friction`, or its identification)",
               where(*d), what, damping, friction));
         }
       }
       if (const TiXmlElement* sc = e->FirstChildElement("safety_controller")) {
-        model.notes.push_back(fmt::format(
+        notes.push_back(fmt::format(
             "{}: {} <safety_controller> ignored: the limits used are <limit lower upper>",
             where(*sc), what));
       }
       if (const TiXmlElement* cal = e->FirstChildElement("calibration")) {
-        model.notes.push_back(fmt::format(
+        notes.push_back(fmt::format(
             "{}: {} <calibration> ignored: a joint's zero is the robot file's `zero_ticks` "
             "(smc calibrate)",
             where(*cal), what));
       }
     } else if (tag == "transmission" || tag == "gazebo") {
-      model.notes.push_back(fmt::format(
+      notes.push_back(fmt::format(
           "{}: <{}{}> ignored: every joint is driven by its servo, as the robot file says",
           where(*e), tag, name_of(*e).empty() ? "" : " name=\"" + name_of(*e) + "\""));
     }
@@ -231,6 +271,12 @@ void scan_urdf_elements(const std::string& padded, const std::string& source, Ar
 }  // namespace
 
 ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
+  std::vector<std::string> notes;
+  {
+    std::string padded = urdf_text;  // NUL-padded, as below
+    padded.append(8, '\0');
+    scan_urdf_elements(padded, source, notes);  // may throw: before the handler is installed
+  }
   CaptureOutput capture;
   console_bridge::useOutputHandler(&capture);
   urdf::ModelInterfaceSharedPtr urdf;
@@ -266,11 +312,7 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
 
   ArmModel model;
   model.name = urdf->getName();
-  {
-    std::string padded = urdf_text;
-    padded.append(8, '\0');
-    scan_urdf_elements(padded, source, model);
-  }
+  model.notes = std::move(notes);
   std::set<const urdf::Link*> visited{root.get()};  // a tree reaches every link once
   // Depth-first walk. A fixed joint folds its child into the nearest moving ancestor (or the
   // base); `frame_*` is the pose of the current URDF link in that ancestor's frame.
@@ -674,6 +716,36 @@ IdentifiedServo read_identification(const YamlContext& c, const YAML::Node& node
     if (positive ? !(value > 0.0) : !(value >= 0.0)) {
       refuse(fmt::format("{}parameters.{}.value = {}, expected {} 0 (a non-physical fit)", at(p),
                          name, value, positive ? ">" : ">="));
+    }
+    // The robot file's own plausible ranges: an identified value is held to what the file
+    // could have stated (docs/robot-files.md).
+    const std::map<std::string, std::pair<double, double>> kRange = {
+        {"torque_constant_nm_per_a", {0.0, kMaxTorqueConstant}},
+        {"resistance_ohm", {kMinResistance, kMaxResistance}},
+        {"armature_kg_m2", {0.0, kMaxArmature}},
+        {"coulomb_nm", {0.0, kMaxFriction}},
+        {"static_nm", {0.0, kMaxFriction}},
+        {"viscous_nm_s_per_rad", {0.0, kMaxFriction}},
+        {"stribeck_velocity_rad_s", {0.0, kMaxStribeckVelocity}},
+        {"read_delay_s", {0.0, 1.0}}};
+    if (const auto r = kRange.find(name); r != kRange.end()) {
+      if (value < r->second.first || value > r->second.second) {
+        refuse(fmt::format("{}parameters.{}.value = {}, expected {} .. {} (the robot file's range)",
+                           at(p), name, value, r->second.first, r->second.second));
+      }
+    }
+    if (const YAML::Node sd = p.IsMap() ? p["stddev"] : YAML::Node(); sd && sd.IsScalar()) {
+      double s = 0.0;
+      bool number = true;
+      try {
+        s = sd.as<double>();
+      } catch (const YAML::Exception&) {
+        number = false;
+      }
+      if (!number || s < 0.0) {  // NaN: a deviation the fit could not compute, allowed
+        refuse(fmt::format("{}parameters.{}.stddev: '{}', expected a deviation >= 0", at(sd), name,
+                           sd.Scalar()));
+      }
     }
     if (name == "read_delay_s") {
       out.identification.read_delay_s = value;

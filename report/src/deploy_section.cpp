@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "sections.h"
 #include "smc/common/error.h"
 #include "smc/deploy/runtime.h"
@@ -30,10 +32,11 @@ std::string deploy_section(Stage& rep, const fs::path& dir) {
   std::string h = html_table(
       {"stop", "RMS error [mrad]", "period p50 [ms]", "period p99 [ms]", "periods", "overruns",
        "time-outs", "CRC errors", "goals outside limits"},
-      {{escape_html(s.stop_message), fixed(1e3 * s.rms_error_rad, 2), fixed(s.period_p50_ms, 3),
-        fixed(s.period_p99_ms, 3), fmt::format("{}", s.periods), fmt::format("{}", s.overruns),
-        fmt::format("{}", s.timeouts), fmt::format("{}", s.crc_errors),
-        fmt::format("{}", s.goals_outside_limits)}});
+      {{escape_html(s.stop_message),
+        (std::isfinite(s.rms_error_rad) ? fixed(1e3 * s.rms_error_rad, 2) : std::string("–")),
+        fixed(s.period_p50_ms, 3), fixed(s.period_p99_ms, 3), fmt::format("{}", s.periods),
+        fmt::format("{}", s.overruns), fmt::format("{}", s.timeouts),
+        fmt::format("{}", s.crc_errors), fmt::format("{}", s.goals_outside_limits)}});
   fs::path log = s.log_path;
   if (log.empty() || !fs::exists(log)) log = dir / "deploy" / "deploy.csv";
   if (!fs::exists(log)) return h + "<p class=\"warn\">No deployment log.</p>\n";

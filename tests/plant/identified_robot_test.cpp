@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
 #include "smc/control/controller.h"
@@ -228,6 +229,31 @@ TEST_F(IdentifiedRobot, RefusesWhatCannotBeAServoModel) {
   EXPECT_NE(refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: zero.yaml}\n")
                 .find("parameters.torque_constant_nm_per_a.value = 0, expected > 0"),
             std::string::npos);
+  // Values beyond the robot file's own plausible ranges, and a negative deviation.
+  identify::write_identification_file((dir_ / "huge.yaml").string(),
+                                      identification(1e6, 4.4, 0.0065, 0.06, 0.003));
+  EXPECT_NE(refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: huge.yaml}\n")
+                .find("parameters.torque_constant_nm_per_a.value = 1000000, expected 0 .. 10 "
+                      "(the robot file's range)"),
+            std::string::npos);
+  identify::write_identification_file((dir_ / "late.yaml").string(),
+                                      identification(1.6, 4.4, 0.0065, 0.06, 1e6));
+  EXPECT_NE(refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: late.yaml}\n")
+                .find("parameters.read_delay_s.value = 1000000, expected 0 .. 1"),
+            std::string::npos);
+  {
+    identify::write_identification_file((dir_ / "sd.yaml").string(),
+                                        identification(1.6, 4.4, 0.0065, 0.06, 0.003));
+    std::string sd = read_file((dir_ / "sd.yaml").string());
+    const size_t at = sd.find("stddev: ", sd.find("coulomb_nm"));
+    ASSERT_NE(at, std::string::npos);
+    sd.replace(at, sd.find_first_of(",}", at) - at, "stddev: -5");
+    std::ofstream((dir_ / "sd.yaml").string()) << sd;
+    EXPECT_NE(refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: sd.yaml}\n")
+                  .find("parameters.coulomb_nm.stddev: '-5', expected a deviation >= 0"),
+              std::string::npos)
+        << refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: sd.yaml}\n");
+  }
   // Not an identification at all (a robot file).
   EXPECT_NE(refusal(others + "  shoulder: {servo: XM430-W350, id: 2, identification: robot.yaml}\n")
                 .find("not an identification result"),

@@ -86,8 +86,19 @@ std::string cool3_error(const std::string& yaml_from, const std::string& yaml_to
 #define EXPECT_CONTAINS(haystack, needle) \
   EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
 
+// Malformed XML and numbers that are not numbers at their line, not in urdfdom's words.
 TEST(BadRobot, MalformedUrdf) {
-  EXPECT_CONTAINS(cool3_error("", "", "</robot>", ""), "cool3.urdf: malformed URDF");
+  EXPECT_CONTAINS(cool3_error("", "", "</robot>", ""),
+                  "cool3.urdf:61: malformed XML: Error reading end tag.");
+  EXPECT_CONTAINS(cool3_error("", "", "<child link=\"forearm\"/>",
+                              "<child link=\"forearm\" link=\"forearm\"/>"),
+                  "cool3.urdf:36: malformed XML");
+  EXPECT_CONTAINS(cool3_error("", "", "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2.5\"",
+                              "<axis xyz=\"0 nan 0\"/>\n    <limit lower=\"-2.5\""),
+                  "cool3.urdf:38: joint 'elbow' axis: xyz=\"0 nan 0\" is not a finite number");
+  EXPECT_CONTAINS(
+      cool3_error("", "", "upper=\"2.5\" effort=\"4.1\"", "upper=\"high\" effort=\"4.1\""),
+      "joint 'elbow' limit: upper=\"high\" is not a finite number");
 }
 
 TEST(BadRobot, NegativeMassNamesLinkAndLine) {

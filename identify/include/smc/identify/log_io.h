@@ -42,6 +42,11 @@ ServoLog resample(const ServoLog& log, double period_s, const std::string& sourc
 // resampled to 1201 every 5 ms by linear interpolation".
 std::string describe_resampling(const ServoLog& log, double period_s);
 
+// Notes on metadata keys that no writer of this toolkit uses ("log.csv:4: # load_inertia_kgm2:
+// not a key this toolkit reads or writes ..."): a misspelt optional key is otherwise ignored
+// without a word, and the fit changes.
+std::vector<std::string> unknown_metadata_notes(const ServoLog& log, const std::string& source);
+
 // The common checks of a log about to be fitted: at least `min_samples`, the named joints
 // present, excitation (the goal must move by more than `min_excitation_rad`). Throws
 // smc::InputError naming the log.
