@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -90,8 +91,15 @@ int run_open_loop(const SimulateArgs& a) {
   // A simulation that blew up (a very heavy or stiff arm at a long physics step) is not a log:
   // nothing is written, and the message says what to change.
   for (size_t j = 0; j < log.joints.size(); ++j) {
-    double fastest = 0.0;
-    for (const double v : log.joints[j].velocity_rad_s) fastest = std::max(fastest, std::abs(v));
+    double fastest = 0.0;  // NaN once a velocity or position is not finite
+    for (size_t k = 0; k < log.size(); ++k) {
+      const double v = log.joints[j].velocity_rad_s[k];
+      if (!std::isfinite(v) || !std::isfinite(log.joints[j].position_rad[k])) {
+        fastest = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+      fastest = std::max(fastest, std::abs(v));
+    }
     if (!(fastest <= kDivergedSpeedRadS)) {
       std::fprintf(stderr,
                    "smc: error: the simulation diverged: joint %s reached %.3g rad/s (beyond %.0f "

@@ -70,6 +70,7 @@ GainScreen judge_closed_loop(const ClosedLoopResult& r, double control_period_s,
   // The worst joint's RMS error: a joint without feedback must not hide behind the others.
   s.rms_error_rad = 0.0;
   for (size_t j = 0; j < r.metrics.joints.size(); ++j) {
+    if (std::isnan(s.rms_error_rad)) break;  // a joint that is not finite stays the worst
     if (!(r.metrics.joints[j].rms_error_rad <= s.rms_error_rad)) {
       s.rms_error_rad = r.metrics.joints[j].rms_error_rad;
       s.worst_rms_joint = j < r.joint_names.size() ? r.joint_names[j] : "";

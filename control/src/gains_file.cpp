@@ -18,6 +18,10 @@
 namespace smc::control {
 namespace {
 
+bool is_checksum_line(const std::string& text, size_t begin) {
+  return text.compare(begin, 9, "checksum:") == 0;
+}
+
 int line_of(const YAML::Node& n) {
   return n.IsDefined() ? n.Mark().line + 1 : 0;
 }
@@ -63,7 +67,21 @@ GainFile parse_gain_file_unwrapped(const std::string& text, const std::string& s
   if (root["checksum"]) {
     const std::string stated = text_of(root["checksum"], source, "checksum");
     const std::string actual = gain_file_checksum(text);
-    if (stated != actual) {
+    // A CRLF or BOM file stamped before the checksum read lines as LF: its stamp is over the
+    // raw bytes, and stays valid.
+    const auto raw_bytes = [&text] {
+      std::uint64_t h = kFnvOffsetBasis;
+      size_t begin = 0;
+      while (begin < text.size()) {
+        size_t end = text.find('\n', begin);
+        end = end == std::string::npos ? text.size() : end + 1;
+        if (!is_checksum_line(text, begin))
+          h = fnv1a64(std::string_view(text).substr(begin, end - begin), h);
+        begin = end;
+      }
+      return fnv1a64_label(h);
+    };
+    if (stated != actual && stated != raw_bytes()) {
       throw InputError(source, line_of(root["checksum"]), "checksum",
                        fmt::format("content checksum {} does not match the file ({}): the file is "
                                    "corrupted, truncated or edited by hand (after a deliberate "
@@ -275,12 +293,6 @@ std::string format_gain_file(const GainFile& f) {
   const std::string body = std::string(out.c_str()) + "\n";
   return body + "checksum: " + gain_file_checksum(body) + "\n";
 }
-
-namespace {
-bool is_checksum_line(const std::string& text, size_t begin) {
-  return text.compare(begin, 9, "checksum:") == 0;
-}
-}  // namespace
 
 // Over the bytes of every line but the checksum's, as if the file had LF line endings and no
 // byte-order mark: a checkout that converts line endings (git's autocrlf) or an editor that

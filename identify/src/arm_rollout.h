@@ -120,9 +120,9 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       for (int j = 0; j < n; ++j) {
         const size_t js = static_cast<size_t>(j);
         const bool on = log.torque_on[js * log.samples + k] > 0.5;
-        if (!on) {
+        if (!on) {  // no motor torque; the gearbox's viscous friction acts all the same
           fw[js] = plant::FirmwareState<T>{};
-          tau[j] = T(0.0);
+          tau[j] = -friction[js].viscous_nm_s_per_rad * v[j];
           continue;
         }
         const double tick = firmware[js].rad_per_tick();

@@ -50,7 +50,9 @@ constexpr Plausible kPlausible[] = {
     {"load_inertia_kg_m2", 0.0, 10.0, true, "kg·m²"},
     {"vin_v", 0.0, 60.0, false, "V"},
     {"bus_latency_s", 0.0, 1.0, true, "s"},
-    {"kp.", 0.0, 16383.0, false, "", "kp", " (Position P Gain, raw)", true},
+    // 0 allowed: another joint of the log may hold its position with P = 0; the fitted joint's
+    // gain must be > 0 (fit_log_common).
+    {"kp.", 0.0, 16383.0, true, "", "kp", " (Position P Gain, raw)", true},
     {"p_divisor.", 0.0, 65536.0, false, "", "divisor"},
     {"pwm_limit.", 0.0, 885.0, true, "", "PWM Limit", " (raw)", true},
     {"zero_ticks.", -1048575.0, 1048575.0, true, "ticks", "value", "", true},

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 
 #include "arm_rollout.h"
 #include "fit_log_common.h"
@@ -163,6 +164,15 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                           const std::vector<std::string>& sources, const WholeArmOptions& o) {
   check_arm(robot);
   if (logs.empty()) throw InputError("--logs", "", "no training log");
+  if (sources.size() != logs.size())
+    throw std::invalid_argument("fit_whole_arm: one source name per log expected");
+  if (!(o.initial_position_bound_rad > 0.0) || !(o.max_read_delay_s > 0.0) ||
+      !(o.initial_read_delay_s >= 0.0 && o.initial_read_delay_s <= o.max_read_delay_s) ||
+      !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1) {
+    throw std::invalid_argument(
+        "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
+        "maximum, a firmware period > 0, iterations and threads >= 1");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const int n = robot.arm.dof();
   const ArmRolloutSetup setup = make_setup(robot, o);
@@ -199,14 +209,12 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   // constrain the width of the dip, and a free one trades against the static excess).
   std::vector<int> held;
   for (int j = 0; j < n; ++j) {
-    double* p = servo.data() + kArmServoParams * j;
     problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmAlpha, 1e-4);
     problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmBeta, 1e-6);
     for (int k : {detail::kArmArmature, detail::kArmCoulomb, detail::kArmStaticExcess,
                   detail::kArmViscous}) {
       problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + k, 0.0);
     }
-    (void)p;
     held.push_back(kArmServoParams * j + detail::kArmStribeckV);
   }
   problem.SetManifold(servo.data(), new ceres::SubsetManifold(kArmServoParams * n, held));
@@ -230,6 +238,10 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) {
+    throw std::runtime_error("whole-arm fit: Ceres found no usable solution: " +
+                             summary.BriefReport());
+  }
 
   WholeArmFit fit;
   fit.iterations = static_cast<int>(summary.iterations.size());
@@ -307,6 +319,8 @@ std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::Robot
                                       const WholeArmOptions& options) {
   check_arm(robot);
   const int n = robot.arm.dof();
+  if (static_cast<int>(fit.servos.size()) != n)
+    throw std::invalid_argument("whole_arm_rms_rad: the fit is for another number of joints");
   const ArmRolloutSetup setup = make_setup(robot, options);
   const ArmFitLog a = make_arm_log(log, source, robot);
   std::vector<double> servo;

@@ -403,14 +403,22 @@ ArmModel parse_urdf(const std::string& urdf_text, const std::string& source) {
                   fmt::format("velocity = {:.6g} rad/s, expected >= 0", uj->limits->velocity));
             }
             const double effort = uj->limits->effort;
-            if (!(effort > 0.0 && effort <= kMaxEffort)) {
+            if (effort == 0.0 && uj->type == urdf::Joint::CONTINUOUS) {
+              // ROS URDFs often give a continuous joint <limit effort="0" velocity="0"/>,
+              // meaning "no limit": read so, and said.
+              model.notes.push_back(
+                  fmt::format("{}:{}: joint '{}' <limit effort=\"0\"> read as no torque limit (a "
+                              "continuous joint; the servo's stall torque bounds it)",
+                              source, line, uj->name));
+            } else if (!(effort > 0.0 && effort <= kMaxEffort)) {
               throw InputError(source, line, "joint '" + uj->name + "' limit effort",
                                fmt::format("effort = {:.6g} N·m, expected 0 < effort <= {} N·m "
                                            "(the torque the joint may ask of its servo: its "
                                            "stall torque, or less)",
                                            effort, kMaxEffort));
+            } else {
+              j.effort_limit_nm = effort;
             }
-            j.effort_limit_nm = effort;
           }
           j.link = body;
           model.joints.push_back(j);

@@ -27,7 +27,7 @@ struct Truth {
 // A multi-sine of every cool3 joint on the plant (no latency, no noise: the rollout's read
 // delay is then 0), and the parameters it was made with. `exact`: the plant's semi-implicit
 // Euler integrator (the rollout's) and no whole ticks.
-Truth make_truth(double duration_s, bool exact = false) {
+Truth make_truth(double duration_s, bool exact = false, bool torque_off = false) {
   Truth t;
   t.robot = plant::load_robot("cool3");
   plant::PlantOptions po;
@@ -42,7 +42,11 @@ Truth make_truth(double duration_s, bool exact = false) {
   spec.amplitude_rad = plant::excitation_amplitudes(t.robot.arm, 0.4, {});
   spec.frequencies_hz = {0.3, 0.7, 1.1};
   spec.duration_s = duration_s;
-  const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), {});
+  plant::OpenLoopOptions oo;
+  // Torque off for 0.15 s (the arm falls, friction alone brakes it): where the back-EMF and the
+  // viscous friction part.
+  if (torque_off) oo.torque_off_s = {{3.0, 3.15}};
+  const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), oo);
   const int n = t.robot.arm.dof();
   t.log.period_s = 0.005;
   t.log.samples = static_cast<int>(rec.size());
@@ -116,11 +120,14 @@ TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
   EXPECT_GT(rms_error(t, q_light, 1), 10.0 * rms_error(t, q, 1));  // the shoulder lifts it
 }
 
-// With the plant's own Euler integrator and no rounding the two compute the same model: what
-// is left is the plant's inverse mass matrix, refreshed every 0.01 rad of motion instead of
-// every step (measured: 0.005 / 0.001 / 0.001 mrad).
+// With the plant's own Euler integrator and no rounding the two compute the same model, through
+// a torque-off interval too (the arm falls 0.15 s, friction alone acting: where back-EMF and
+// viscous friction part): what is left is the plant's inverse mass matrix, refreshed every
+// 0.01 rad of motion instead of every step (measured: a few µrad). With the plant's default
+// Heun integrator, that fall costs the Euler rollout 1.96 mrad RMS on the shoulder (0.64
+// without it): the integrator is the rollout's known approximation.
 TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
-  const Truth t = make_truth(6.0, true);
+  const Truth t = make_truth(6.0, true, true);
   const std::vector<double> q = rollout(t, t.servo, t.payload);
   for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
 }

@@ -26,7 +26,10 @@ struct WholeArmServo {
   double static_excess_nm = 0.0;         // τ_s − τ_c
   double stribeck_velocity_rad_s = 0.1;  // v_s
   double viscous_nm_s_per_rad = 0.0;     // b
-  std::array<double, 7> stddev{};        // of the seven above, in their order (NaN: at a bound)
+  // Of the seven above, in their order, from the Gauss–Newton covariance (NaN: the held
+  // Stribeck velocity, or a covariance that could not be computed). A parameter on its bound
+  // gets the unconstrained figure: not yet reported apart, as the one-joint fit does.
+  std::array<double, 7> stddev{};
   double torque_constant_nm_per_a() const { return beta_nm_s_per_rad / alpha_nm_per_v; }
   double resistance_ohm() const { return beta_nm_s_per_rad / (alpha_nm_per_v * alpha_nm_per_v); }
 };
