@@ -461,7 +461,7 @@ Runner add_compare_command(CLI::App& app) {
   sub->add_option("--gains", args->gains_files,
                   "Gain files (smc-gains/1), each used for the controller it names; the others "
                   "run their default gains. Each must state --control-period's period")
-      ->check(CLI::ExistingFile)
+      ->check(CLI::Validator(CLI::ExistingFile).description(""))
       ->type_name("FILE");
   sub->add_option("--converter", args->converter, "static | dynamic")->capture_default_str();
   sub->add_option("--control-period", args->control_period_s, "Control period [s]")
