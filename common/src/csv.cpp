@@ -30,7 +30,6 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-
 // A column name as a message's field: at most 40 characters.
 std::string field_name(const std::string& c) {
   return c.size() <= 40 ? c : c.substr(0, 40) + "...";
