@@ -61,9 +61,13 @@ bool all_plain(const smc::control::GainFile& f) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   const std::string text = smc::fuzz::as_text(data, size);
-  // Checksums are defined on any text; a re-stamped text carries its own checksum.
+  // Checksums are defined on any text; a re-stamped text carries its own checksum, on a line
+  // that ends as the text's first line does (CRLF or LF).
   const std::string restamped = smc::control::restamp_gain_file(text);
-  const std::string stamp = "checksum: " + smc::control::gain_file_checksum(restamped) + "\n";
+  const size_t first_lf = text.find('\n');
+  const bool crlf = first_lf != std::string::npos && first_lf > 0 && text[first_lf - 1] == '\r';
+  const std::string stamp =
+      "checksum: " + smc::control::gain_file_checksum(restamped) + (crlf ? "\r\n" : "\n");
   SMC_FUZZ_CHECK(restamped.size() >= stamp.size() &&
                  restamped.compare(restamped.size() - stamp.size(), stamp.size(), stamp) == 0);
   smc::control::GainFile f;

@@ -15,6 +15,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "read_delay.h"
 #include "smc/plant/arm_model.h"
 #include "smc/plant/dry_friction.h"
 #include "smc/plant/dynamics.h"
@@ -155,22 +156,9 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       store(++t);
     }
   }
-  const T delay_ticks = read_delay_s / dt;
-  double whole;
-  if constexpr (std::is_floating_point_v<T>) {
-    whole = std::floor(delay_ticks);
-  } else {
-    whole = std::floor(delay_ticks.a);
-  }
-  const T frac = delay_ticks - T(whole);
-  const long shift = static_cast<long>(whole);
   for (int j = 0; j < n; ++j) {
-    const T* h = history.data() + static_cast<size_t>(j) * ticks;
-    for (int k = 0; k < log.samples; ++k) {
-      const long i = static_cast<long>(k) * sub - shift;
-      q_out[static_cast<size_t>(j) * log.samples + k] =
-          i <= 0 ? h[0] : h[i] * (T(1.0) - frac) + h[i - 1] * frac;
-    }
+    read_delayed<T>(history.data() + static_cast<size_t>(j) * ticks, log.samples, sub,
+                    read_delay_s / dt, q_out + static_cast<size_t>(j) * log.samples);
   }
 }
 

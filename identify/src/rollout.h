@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "parameter_table.h"
+#include "read_delay.h"
 #include "smc/identify/servo_fit.h"
 #include "smc/plant/dynamics.h"
 #include "smc/plant/friction.h"
@@ -134,25 +135,7 @@ void rollout_physical(const T* p, const T& q0, const FitLog& log, const ServoFit
       ticks.push_back(q);
     }
   }
-  const T delay_ticks = p[kReadDelay] / dt;
-  double whole;
-  if constexpr (std::is_floating_point_v<T>) {
-    whole = std::floor(delay_ticks);
-  } else {
-    whole = std::floor(delay_ticks.a);
-  }
-  const T frac = delay_ticks - T(whole);
-  const long shift = static_cast<long>(whole);
-  for (size_t k = 0; k < n; ++k) {
-    const long i = static_cast<long>(k) * sub - shift;  // tick index at t_k − whole·dt
-    if (i <= 0) {
-      q_out[k] = ticks[0];
-    } else {
-      // Between tick i − 1 and tick i: weight frac toward the older one.
-      q_out[k] = ticks[static_cast<size_t>(i)] * (T(1.0) - frac) +
-                 ticks[static_cast<size_t>(i - 1)] * frac;
-    }
-  }
+  read_delayed<T>(ticks.data(), static_cast<int>(n), sub, p[kReadDelay] / dt, q_out);
 }
 
 // Free rollout of the delayed second-order transfer function; state reset to the measurement
