@@ -22,6 +22,28 @@ bool is_checksum_line(const std::string& text, size_t begin) {
   return text.compare(begin, 9, "checksum:") == 0;
 }
 
+// FNV-1a 64 over every line but the checksum's; `as_lf`: a leading BOM skipped and CRLF read as
+// LF (gain_file_checksum), else the raw bytes (how files were stamped before that rule).
+std::string checksum_of(const std::string& text, bool as_lf) {
+  std::uint64_t h = kFnvOffsetBasis;
+  size_t begin = as_lf && text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  while (begin < text.size()) {
+    size_t end = text.find('\n', begin);
+    end = end == std::string::npos ? text.size() : end + 1;
+    if (!is_checksum_line(text, begin)) {
+      std::string_view line = std::string_view(text).substr(begin, end - begin);
+      if (as_lf && line.size() >= 2 && line.substr(line.size() - 2) == "\r\n") {
+        h = fnv1a64(line.substr(0, line.size() - 2), h);
+        h = fnv1a64("\n", h);
+      } else {
+        h = fnv1a64(line, h);
+      }
+    }
+    begin = end;
+  }
+  return fnv1a64_label(h);
+}
+
 int line_of(const YAML::Node& n) {
   return n.IsDefined() ? n.Mark().line + 1 : 0;
 }
@@ -69,19 +91,7 @@ GainFile parse_gain_file_unwrapped(const std::string& text, const std::string& s
     const std::string actual = gain_file_checksum(text);
     // A CRLF or BOM file stamped before the checksum read lines as LF: its stamp is over the
     // raw bytes, and stays valid.
-    const auto raw_bytes = [&text] {
-      std::uint64_t h = kFnvOffsetBasis;
-      size_t begin = 0;
-      while (begin < text.size()) {
-        size_t end = text.find('\n', begin);
-        end = end == std::string::npos ? text.size() : end + 1;
-        if (!is_checksum_line(text, begin))
-          h = fnv1a64(std::string_view(text).substr(begin, end - begin), h);
-        begin = end;
-      }
-      return fnv1a64_label(h);
-    };
-    if (stated != actual && stated != raw_bytes()) {
+    if (stated != actual && stated != checksum_of(text, false)) {
       throw InputError(source, line_of(root["checksum"]), "checksum",
                        fmt::format("content checksum {} does not match the file ({}): the file is "
                                    "corrupted, truncated or edited by hand (after a deliberate "
@@ -299,23 +309,7 @@ std::string format_gain_file(const GainFile& f) {
 // adds a BOM changes no value, so it does not break the checksum (an LF file's checksum is the
 // same as before this rule).
 std::string gain_file_checksum(const std::string& text) {
-  std::uint64_t h = kFnvOffsetBasis;
-  size_t begin = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  while (begin < text.size()) {
-    size_t end = text.find('\n', begin);
-    end = end == std::string::npos ? text.size() : end + 1;
-    if (!is_checksum_line(text, begin)) {
-      std::string_view line = std::string_view(text).substr(begin, end - begin);
-      if (line.size() >= 2 && line.substr(line.size() - 2) == "\r\n") {
-        h = fnv1a64(line.substr(0, line.size() - 2), h);
-        h = fnv1a64("\n", h);
-      } else {
-        h = fnv1a64(line, h);
-      }
-    }
-    begin = end;
-  }
-  return fnv1a64_label(h);
+  return checksum_of(text, true);
 }
 
 std::string restamp_gain_file(const std::string& text) {
