@@ -148,8 +148,11 @@ struct LoopSetup {
   double lookahead_s;
 };
 
+// `period_given`: the command line stated `control_period_s` (simulate's --control-period;
+// compare's, which the whole table shares): a gain file tuned for another period is refused,
+// not run at its own period or at this one.
 LoopSetup loop_setup(const std::string& controller, const std::string& gains_file,
-                     const std::string& converter, double control_period_s,
+                     const std::string& converter, double control_period_s, bool period_given,
                      const plant::RobotDescription& nominal) {
   LoopSetup s;
   s.control_period_s = control_period_s;
@@ -180,6 +183,12 @@ LoopSetup loop_setup(const std::string& controller, const std::string& gains_fil
             fmt::format("{} joints listed, the robot has {} (names must match in order)",
                         f.joint_names.size(), names.size()));
       }
+    }
+    if (period_given && f.control_period_s != control_period_s) {
+      throw InputError("--control-period", "",
+                       fmt::format("{} s, but {} states {} s: gains are tuned for their period; "
+                                   "give the file's period (or another file)",
+                                   control_period_s, gains_file, f.control_period_s));
     }
     s.gains = f.gains;
     s.gains_source = f.source;
@@ -269,20 +278,11 @@ void print_table_row(const control::ClosedLoopResult& r) {
 }
 
 int run_closed_loop_command(const SimulateArgs& a) {
-  if (!a.gains_file.empty() && a.control_period_given) {
-    const control::GainFile f = control::load_gain_file(a.gains_file);
-    if (f.control_period_s != a.control_period_s) {
-      throw InputError("--control-period", "",
-                       fmt::format("{} s, but {} states {} s: gains are tuned for their period; "
-                                   "drop --control-period (or --gains)",
-                                   a.control_period_s, a.gains_file, f.control_period_s));
-    }
-  }
   const SimulationSetup sc = build_setup(a.scenario, kClosedLoopPayloadScale);
-  Loop loop =
-      make_loop(a.controller, sc,
-                loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s, sc.nominal),
-                "--controller " + a.controller);
+  Loop loop = make_loop(a.controller, sc,
+                        loop_setup(a.controller, a.gains_file, a.converter, a.control_period_s,
+                                   a.control_period_given, sc.nominal),
+                        "--controller " + a.controller);
   const LoopSetup& setup = loop.setup;
   const plant::PlantModel model(sc.actual, sc.plant);
   const auto wall0 = std::chrono::steady_clock::now();
@@ -369,16 +369,8 @@ int run_compare(const CompareArgs& a) {
     const auto file = gains_for.find(name);
     loops.push_back(make_loop(name, sc,
                               loop_setup(name, file == gains_for.end() ? "" : file->second,
-                                         a.converter, a.control_period_s, sc.nominal),
+                                         a.converter, a.control_period_s, true, sc.nominal),
                               "--controllers " + name));
-    // One period for the whole table: a gain file tuned for another is refused, not run at
-    // its own period under a header that names this one.
-    if (loops.back().setup.control_period_s != a.control_period_s) {
-      throw InputError(file->second, "control_period_s",
-                       fmt::format("{} s, but the comparison runs at {} s (--control-period): "
-                                   "compare at the file's period, or use a file tuned for this one",
-                                   loops.back().setup.control_period_s, a.control_period_s));
-    }
   }
   std::printf("compare: %s (payload x%.2f), %s, %.2f s, control period %.1f ms, %s converter\n",
               sc.nominal.source.c_str(), a.scenario.payload_scale.value_or(kClosedLoopPayloadScale),
