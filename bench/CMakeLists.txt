@@ -10,3 +10,6 @@ target_link_libraries(tune_bench PRIVATE smc::tune benchmark::benchmark smc_warn
 add_executable(deploy_bench deploy_bench.cpp)
 target_link_libraries(deploy_bench PRIVATE smc::deploy benchmark::benchmark smc_warnings)
 target_compile_definitions(deploy_bench PRIVATE SMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(identify_bench identify_bench.cpp)
+target_link_libraries(identify_bench PRIVATE smc::identify benchmark::benchmark smc_warnings)
+target_include_directories(identify_bench PRIVATE ${PROJECT_SOURCE_DIR}/identify/src)

@@ -5,10 +5,11 @@
 // servo's parameters, the payload's and the log's initial state at once.
 //
 // It is the plant's model (the same firmware, motor, dynamics and coupled dry-friction impulse,
-// plant::solve_dry_friction), integrated by semi-implicit Euler at the firmware tick (the
-// plant: Heun by default) with the exact inverse mass matrix at every step (the plant's is
-// refreshed every 0.01 rad). ArmRollout.ReproducesThePlantWithTheTrueParameters measures what
-// that costs; with the plant's Euler integrator and without friction it is exact.
+// plant::dry_friction_velocity), integrated by semi-implicit Euler at the firmware tick (the
+// plant: Heun by default) with the exact mass matrix at every step (the composite-rigid-body
+// pass; the plant's inverse mass matrix for the friction is refreshed every 0.01 rad).
+// ArmRollout.ReproducesThePlantWithTheTrueParameters measures what that costs; with the
+// plant's Euler integrator and without friction it is exact. bench/identify_bench times it.
 #pragma once
 
 #include <cmath>
@@ -102,7 +103,7 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                                         p[kArmStribeckV], p[kArmViscous]};
   }
   std::vector<plant::FirmwareState<T>> fw(static_cast<size_t>(n));
-  plant::JointVector<T> q(n), v(n), tau(n), limit(n), impulse(n);
+  plant::JointVector<T> q(n), v(n), tau(n), limit(n);
   Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1> stuck;
   for (int j = 0; j < n; ++j) {
     q[j] = q0[j];
@@ -138,14 +139,10 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       }
       const plant::JointMatrix<T> m = plant::mass_matrix<T>(arm, q, &inertial);
       const plant::JointVector<T> rhs = tau - plant::bias_torque<T>(arm, q, v, &inertial);
-      const Eigen::LLT<plant::JointMatrix<T>> llt(m);
-      const plant::JointVector<T> v_free = v + dt * llt.solve(rhs);
-      const plant::JointMatrix<T> inverse = llt.solve(plant::JointMatrix<T>::Identity(n, n));
       for (int j = 0; j < n; ++j) {
         limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v[j]) * dt;
       }
-      plant::solve_dry_friction<T>(inverse, v_free, limit, impulse, stuck);
-      v = v_free + inverse * impulse;
+      plant::dry_friction_velocity<T>(m, m * v + dt * rhs, limit, v, stuck);
       for (int j = 0; j < n; ++j) {
         if (stuck[j]) {
           v[j] = T(0.0);  // held by stiction: at rest where it was, as the plant holds it

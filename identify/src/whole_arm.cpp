@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -159,6 +160,34 @@ void check_arm(const plant::RobotDescription& robot) {
 
 }  // namespace
 
+double WholeArmServo::torque_constant_stddev() const {
+  // k_t = β/α: ∂/∂α = −β/α², ∂/∂β = 1/α.
+  const double da = -beta_nm_s_per_rad / (alpha_nm_per_v * alpha_nm_per_v),
+               db = 1.0 / alpha_nm_per_v;
+  const double sa = stddev[detail::kArmAlpha], sb = stddev[detail::kArmBeta];
+  return std::sqrt(
+      std::max(0.0, da * da * sa * sa + db * db * sb * sb + 2.0 * da * db * alpha_beta_covariance));
+}
+
+double WholeArmServo::resistance_stddev() const {
+  // R = β/α²: ∂/∂α = −2β/α³, ∂/∂β = 1/α².
+  const double a = alpha_nm_per_v;
+  const double da = -2.0 * beta_nm_s_per_rad / (a * a * a), db = 1.0 / (a * a);
+  const double sa = stddev[detail::kArmAlpha], sb = stddev[detail::kArmBeta];
+  return std::sqrt(
+      std::max(0.0, da * da * sa * sa + db * db * sb * sb + 2.0 * da * db * alpha_beta_covariance));
+}
+
+double WholeArmServo::static_stddev() const {
+  const double sc = stddev[detail::kArmCoulomb], se = stddev[detail::kArmStaticExcess];
+  return std::sqrt(std::max(0.0, sc * sc + se * se + 2.0 * coulomb_static_excess_covariance));
+}
+
+double WholeArmServo::alpha_beta_correlation() const {
+  const double d = stddev[detail::kArmAlpha] * stddev[detail::kArmBeta];
+  return d > 0.0 ? std::clamp(alpha_beta_covariance / d, -1.0, 1.0) : 0.0;
+}
+
 WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                           const std::vector<plant::ServoLog>& logs,
                           const std::vector<std::string>& sources, const WholeArmOptions& o) {
@@ -252,34 +281,84 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.payload_mass_kg = payload[0];
   fit.payload_com_m = {payload[1], payload[2], payload[3]};
 
-  // Deviations from the Gauss–Newton covariance, scaled by the residuals' variance.
+  // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
+  // more Jacobian evaluation), in the tangent space: every servo's six free parameters, the
+  // payload's four (when fitted), the read delay, then each log's initial positions. The
+  // initial positions are nuisance parameters: the covariance of the others is the inverse's
+  // block, which accounts for them.
   size_t residuals = 0;
   for (const ArmFitLog& a : arm_logs) residuals += static_cast<size_t>(n * a.samples);
-  const int free_params =
-      problem.NumParameters() - static_cast<int>(held.size()) - (fit.payload_fitted ? 0 : 4);
-  const double sigma2 = 2.0 * summary.final_cost /
-                        std::max<double>(1.0, static_cast<double>(residuals) - free_params);
-  ceres::Covariance::Options co;
-  co.num_threads = o.num_threads;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{servo.data(), servo.data()}};
-  if (fit.payload_fitted) blocks.push_back({payload.data(), payload.data()});
-  const bool have_cov = covariance.Compute(blocks, &problem);
-  std::vector<double> cov_servo(static_cast<size_t>(kArmServoParams * n * kArmServoParams * n),
-                                std::numeric_limits<double>::quiet_NaN());
-  std::array<double, 16> cov_payload;
-  cov_payload.fill(std::numeric_limits<double>::quiet_NaN());
-  if (have_cov) {
-    covariance.GetCovarianceBlock(servo.data(), servo.data(), cov_servo.data());
-    if (fit.payload_fitted)
-      covariance.GetCovarianceBlock(payload.data(), payload.data(), cov_payload.data());
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks.push_back(servo.data());
+  if (fit.payload_fitted) eo.parameter_blocks.push_back(payload.data());
+  eo.parameter_blocks.push_back(&read_delay);
+  for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
+  eo.num_threads = o.num_threads;
+  ceres::CRSMatrix jac;
+  double cost = 0.0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, &jac);
+  const int cols = jac.num_cols;
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(cols, cols);
+  for (int r = 0; r < jac.num_rows; ++r) {
+    for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
+      for (int y = x; y < jac.rows[r + 1]; ++y) {
+        info(jac.cols[x], jac.cols[y]) += jac.values[x] * jac.values[y];
+      }
+    }
   }
-  const auto stddev = [&](double variance) {
-    return variance >= 0.0 ? std::sqrt(sigma2 * variance)
-                           : std::numeric_limits<double>::quiet_NaN();
+  info = info.selfadjointView<Eigen::Upper>();
+  // Tangent columns → (block, index) of the parameters of interest.
+  std::vector<double*> column_param;
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < kArmServoParams; ++k) {
+      if (k != detail::kArmStribeckV) column_param.push_back(&servo[kArmServoParams * j + k]);
+    }
+  }
+  if (fit.payload_fitted) {
+    for (int k = 0; k < 4; ++k) column_param.push_back(&payload[static_cast<size_t>(k)]);
+  }
+  column_param.push_back(&read_delay);
+  const int p_interest = static_cast<int>(column_param.size());
+  const int free_params = cols;
+  const double sigma2 =
+      2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals) - free_params);
+  fit.residual_rms_rad =
+      std::sqrt(2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals)));
+  // Pseudo-inverse by eigen-decomposition (information below 1e-12 of the largest: a direction
+  // the logs do not inform, reported through the rank).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(info);
+  const Eigen::VectorXd lambda = eig.eigenvalues();
+  const double lmax = lambda.maxCoeff();
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(cols);
+  for (int i = 0; i < cols; ++i) {
+    if (lambda[i] > 1e-12 * lmax) inv[i] = 1.0 / lambda[i];
+  }
+  const Eigen::MatrixXd cov_all =
+      sigma2 * eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+  std::map<const double*, int> column_of;
+  for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;
+  const auto cov = [&](const double* x, const double* y) {
+    return cov_all(column_of.at(x), column_of.at(y));
   };
+  // Identifiability of the parameters of interest: their information with the initial
+  // positions marginalised (the Schur complement), columns scaled by the values (relative
+  // sensitivities), its rank and condition number.
+  {
+    const Eigen::MatrixXd marginal = cov_all.topLeftCorner(p_interest, p_interest);
+    Eigen::VectorXd scale(p_interest);
+    for (int c = 0; c < p_interest; ++c) {
+      scale[c] = std::max(std::abs(*column_param[static_cast<size_t>(c)]), 1e-9);
+    }
+    const Eigen::MatrixXd corr_cov =
+        scale.cwiseInverse().asDiagonal() * marginal * scale.cwiseInverse().asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ce(corr_cov);
+    const Eigen::VectorXd l = ce.eigenvalues();  // relative variances along principal directions
+    const double largest = l.maxCoeff(), smallest = l.minCoeff();
+    for (int i = 0; i < cols; ++i) fit.information_rank += lambda[i] > 1e-12 * lmax ? 1 : 0;
+    fit.information_columns = cols;
+    fit.relative_condition_number =
+        smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();
+  }
   for (int j = 0; j < n; ++j) {
     const double* p = servo.data() + kArmServoParams * j;
     WholeArmServo s;
@@ -292,20 +371,26 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     s.stribeck_velocity_rad_s = p[detail::kArmStribeckV];
     s.viscous_nm_s_per_rad = p[detail::kArmViscous];
     for (int k = 0; k < kArmServoParams; ++k) {
-      const int idx = kArmServoParams * j + k;
-      s.stddev[static_cast<size_t>(k)] =
-          k == detail::kArmStribeckV
-              ? std::numeric_limits<double>::quiet_NaN()
-              : stddev(cov_servo[static_cast<size_t>(idx * kArmServoParams * n + idx)]);
+      s.stddev[static_cast<size_t>(k)] = k == detail::kArmStribeckV
+                                             ? std::numeric_limits<double>::quiet_NaN()
+                                             : std::sqrt(std::max(0.0, cov(p + k, p + k)));
     }
+    const double* a = p + detail::kArmAlpha;
+    const double* be = p + detail::kArmBeta;
+    const double* c = p + detail::kArmCoulomb;
+    const double* e = p + detail::kArmStaticExcess;
+    s.alpha_beta_covariance = cov(a, be);
+    s.coulomb_static_excess_covariance = cov(c, e);
     fit.servos.push_back(s);
   }
   if (fit.payload_fitted) {
-    fit.payload_mass_stddev_kg = stddev(cov_payload[0]);
-    for (int k = 0; k < 3; ++k)
-      fit.payload_com_stddev_m[static_cast<size_t>(k)] =
-          stddev(cov_payload[static_cast<size_t>(5 * (k + 1))]);
+    fit.payload_mass_stddev_kg = std::sqrt(std::max(0.0, cov(&payload[0], &payload[0])));
+    for (int k = 0; k < 3; ++k) {
+      const double* x = &payload[static_cast<size_t>(k + 1)];
+      fit.payload_com_stddev_m[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, cov(x, x)));
+    }
   }
+  fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
   for (size_t i = 0; i < arm_logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(
         rollout_double(setup, arm_logs[i], servo, payload, read_delay, q0[i]), arm_logs[i], n));

@@ -147,6 +147,61 @@ TEST_P(PresetDynamics, JetDerivativeOfTorqueByAccelerationIsTheMassMatrix) {
   }
 }
 
+// The composite-rigid-body mass matrix against its definition, the columns of RNEA (τ for a
+// unit q̈ without velocity or gravity), with armatures and a payload as InertialParams, on
+// every preset and on a branched tree with tilted axes and rotated, offset joints.
+TEST_P(PresetDynamics, CompositeRigidBodyMassMatrixIsTheColumnsOfRnea) {
+  const ArmModel arm = load_robot(GetParam()).arm;
+  const int n = arm.dof();
+  InertialParams<double> params;
+  params.armature_kg_m2 = JointVectord(n);
+  for (int i = 0; i < n; ++i) params.armature_kg_m2[i] = 0.002 * (i + 1);
+  params.payload_joint = n - 1;
+  params.payload_mass_kg = 0.27;
+  params.payload_com_m = Eigen::Vector3d(0.03, -0.02, 0.06);
+  params.payload_inertia_kg_m2 << 3e-4, 1e-5, -2e-5, 1e-5, 2e-4, 3e-5, -2e-5, 3e-5, 1e-4;
+  std::mt19937_64 rng(29);
+  for (int trial = 0; trial < 20; ++trial) {
+    JointVectord q, qd;
+    test::random_state(arm, rng, 0.0, q, qd);
+    const JointMatrixd want = detail::mass_matrix_by_columns<double>(arm, q);
+    EXPECT_LT((mass_matrix<double>(arm, q) - want).norm(), 1e-13 * (1.0 + want.norm()));
+    const JointMatrixd want_p = detail::mass_matrix_by_columns<double>(arm, q, &params);
+    EXPECT_LT((mass_matrix<double>(arm, q, &params) - want_p).norm(),
+              1e-13 * (1.0 + want_p.norm()));
+  }
+}
+
+TEST(Dynamics, CompositeRigidBodyMassMatrixOnABranchedTree) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ArmModel arm;
+  for (int parent : {-1, 0, 0, 1, 2, 2}) {  // link 0 carries two branches
+    ArmJoint j;
+    j.parent = parent;
+    j.axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    j.origin_rotation =
+        Eigen::AngleAxisd(u(rng) * 3.0, Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+            .toRotationMatrix();
+    j.origin_translation_m = 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    j.link.mass_kg = 0.5 + 0.4 * u(rng);
+    j.link.com_m = 0.1 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Matrix3d a = 0.01 * Eigen::Matrix3d::Random();
+    j.link.inertia_kg_m2 = a * a.transpose() + 1e-4 * Eigen::Matrix3d::Identity();
+    j.armature_kg_m2 = 0.001 * (1.0 + u(rng));
+    arm.joints.push_back(j);
+  }
+  for (int trial = 0; trial < 20; ++trial) {
+    JointVectord q(arm.dof());
+    for (int i = 0; i < arm.dof(); ++i) q[i] = 3.0 * u(rng);
+    const JointMatrixd want = detail::mass_matrix_by_columns<double>(arm, q);
+    const JointMatrixd got = mass_matrix<double>(arm, q);
+    EXPECT_LT((got - want).norm(), 1e-13 * (1.0 + want.norm()));
+    EXPECT_EQ(got(3, 2), 0.0);  // joints on different branches do not couple
+    EXPECT_EQ(got(1, 4), 0.0);
+  }
+}
+
 // InertialParams (the armatures and a payload as parameters of the dynamics, for the
 // whole-arm identification) give the same torques as the model with those values built in
 // (with_payload and ArmJoint::armature_kg_m2), and Jets carry their derivatives: checked

@@ -30,8 +30,15 @@ struct WholeArmServo {
   // Stribeck velocity, or a covariance that could not be computed). A parameter on its bound
   // gets the unconstrained figure: not yet reported apart, as the one-joint fit does.
   std::array<double, 7> stddev{};
+  double alpha_beta_covariance = 0.0;             // cov(α, β)
+  double coulomb_static_excess_covariance = 0.0;  // cov(τ_c, τ_s − τ_c)
   double torque_constant_nm_per_a() const { return beta_nm_s_per_rad / alpha_nm_per_v; }
   double resistance_ohm() const { return beta_nm_s_per_rad / (alpha_nm_per_v * alpha_nm_per_v); }
+  // Their deviations by the delta method from α, β and cov(α, β); τ_s's from τ_c and the excess.
+  double torque_constant_stddev() const;
+  double resistance_stddev() const;
+  double static_stddev() const;
+  double alpha_beta_correlation() const;
 };
 
 struct WholeArmOptions {
@@ -51,7 +58,15 @@ struct WholeArmFit {
   bool payload_fitted = false;
   double payload_mass_kg = 0.0, payload_mass_stddev_kg = 0.0;
   std::array<double, 3> payload_com_m{}, payload_com_stddev_m{};  // in the payload link's frame
-  double read_delay_s = 0.0;
+  double read_delay_s = 0.0, read_delay_stddev_s = 0.0;
+  // Identifiability (docs/identify.md, "Whole arm"): the rank of the Gauss–Newton information
+  // JᵀJ over all `information_columns` free parameters (initial positions included;
+  // eigenvalues above 1e-12 of the largest), and the condition number of the covariance of
+  // the servo, payload and delay parameters relative to their values (initial positions
+  // marginalised): √(largest / smallest relative variance along a principal direction).
+  int information_rank = 0, information_columns = 0;
+  double relative_condition_number = 0.0;
+  double residual_rms_rad = 0.0;  // RMS of every training residual at the solution [rad]
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;

@@ -1,11 +1,14 @@
 // The coupled dry friction of an arm over one time step (SPEC §2 static band), templated on
-// the scalar: the plant solves it in double, the whole-arm identification with ceres::Jet
-// (the active set is chosen on the values, the impulses carry the derivatives).
+// the scalar: the plant solves it in double; the whole-arm identification's rollout takes the
+// end velocities from dry_friction_velocity, in ceres::Jet (the active set chosen on the
+// values, in double; the velocities of that set solved once in Jets, which carry the
+// derivatives).
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "smc/plant/types.h"
 
@@ -77,6 +80,63 @@ void solve_dry_friction(const JointMatrix<T>& a, const JointVector<T>& v_free,
     }
     if (!changed) return;
   }
+}
+
+namespace detail {
+
+template <typename T>
+double value_of(const T& x) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return x;
+  } else {
+    return x.a;  // ceres::Jet
+  }
+}
+
+}  // namespace detail
+
+// The velocities an arm ends a step with under coupled dry friction, from its mass matrix M
+// and the momentum it would end the step with without friction, M v_free = M v + dt (τ − h):
+// the active set (which joints stick) from solve_dry_friction on the values, in double; then,
+// with p_C = ∓limit_C on the sliding joints C and v_S = 0 on the sticking ones S,
+//   M_CC v_C = (M v_free)_C + p_C,
+// one Cholesky solve of the sliding joints' block in T (the sticking joints' impulses, which
+// M v = M v_free + p also gives, are not needed). With T a Jet the derivatives are those of
+// the solution for that active set, exact away from a change of the set.
+template <typename T>
+void dry_friction_velocity(const JointMatrix<T>& m, const JointVector<T>& momentum,
+                           const JointVector<T>& limit, JointVector<T>& v,
+                           Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxJoints, 1>& stuck) {
+  const int n = static_cast<int>(momentum.size());
+  JointMatrixd md(n, n);
+  JointVectord bd(n), ld(n), pd(n);
+  for (int r = 0; r < n; ++r) {
+    bd[r] = detail::value_of(momentum[r]);
+    ld[r] = detail::value_of(limit[r]);
+    for (int c = 0; c < n; ++c) md(r, c) = detail::value_of(m(r, c));
+  }
+  const Eigen::LLT<JointMatrixd> llt(md);
+  const JointMatrixd a = llt.solve(JointMatrixd::Identity(n, n));
+  const JointVectord v_free = llt.solve(bd);
+  solve_dry_friction<double>(a, v_free, ld, pd, stuck);
+  std::array<int, kMaxJoints> sliding{};
+  int n_c = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!stuck[i]) sliding[static_cast<size_t>(n_c++)] = i;
+  }
+  v.setZero(n);
+  if (n_c == 0) return;
+  JointMatrix<T> m_cc(n_c, n_c);
+  JointVector<T> rhs(n_c);
+  for (int r = 0; r < n_c; ++r) {
+    const int i = sliding[static_cast<size_t>(r)];
+    rhs[r] = momentum[i];
+    if (pd[i] > 0.0) rhs[r] += limit[i];
+    if (pd[i] < 0.0) rhs[r] -= limit[i];
+    for (int c = 0; c < n_c; ++c) m_cc(r, c) = m(i, sliding[static_cast<size_t>(c)]);
+  }
+  const JointVector<T> v_c = m_cc.llt().solve(rhs);
+  for (int r = 0; r < n_c; ++r) v[sliding[static_cast<size_t>(r)]] = v_c[r];
 }
 
 }  // namespace smc::plant

@@ -1,7 +1,8 @@
 // Rigid-body dynamics of an ArmModel in Eigen, templated on the scalar type (double, or
 // ceres::Jet for automatic derivatives): SPEC eq. (1) without friction,
 //   M(q) q̈ + C(q, q̇) q̇ + G(q) = τ.
-// Recursive Newton–Euler (RNEA) in link frames; the mass matrix by columns of RNEA. The
+// Recursive Newton–Euler (RNEA) in link frames; the mass matrix by the composite-rigid-body
+// algorithm (CRBA). The
 // armature enters through ArmJoint::effective_inertia_kg_m2(). No heap allocation.
 #pragma once
 
@@ -141,22 +142,98 @@ JointVector<T> bias_torque(const ArmModel& model, const JointVector<T>& q, const
 }
 
 // Joint-space mass matrix M(q) [kg·m²] (n × n), symmetric positive definite; `params` as in
-// detail::rnea.
+// detail::rnea. By the composite-rigid-body algorithm: every link's inertia about its origin
+// (mass m, first moment h = m c, rotational inertia Ī about the origin), the composites
+// accumulated from the tip to the base, and M_ij = a_j · n_i(j), the moment about joint j's
+// axis of the force that a unit acceleration of joint i needs from its subtree. One pass of
+// about the cost of one RNEA instead of n (detail::mass_matrix_by_columns, the columns of
+// RNEA, is the reference the tests compare it with).
 template <typename T>
 JointMatrix<T> mass_matrix(const ArmModel& model, const JointVector<T>& q,
                            const InertialParams<T>* params = nullptr) {
+  using detail::Mat3;
+  using detail::Vec3;
+  const int n = model.dof();
+  assert(q.size() == n);
+  std::array<Mat3<T>, kMaxJoints> rot, inertia;  // parent-from-child; Ī about the link origin
+  std::array<Vec3<T>, kMaxJoints> first_moment;  // h = m c [kg·m]
+  std::array<T, kMaxJoints> mass;
+  const Mat3<T> eye = Mat3<T>::Identity();
+  // Ī of a mass m with first moment h about the point it is shifted from, to a point −r away
+  // (r: the old point in the new frame), both in the same axes:
+  //   Ī' = Ī + m (|r|² 1 − r rᵀ) + 2 (r · h) 1 − (r hᵀ + h rᵀ).
+  for (int i = 0; i < n; ++i) {
+    const ArmJoint& j = model.joints[static_cast<size_t>(i)];
+    rot[i] = j.origin_rotation.cast<T>() * detail::axis_rotation(j.axis, q[i]);
+    const Vec3<T> c = j.link.com_m.cast<T>();
+    const Vec3<T> a = j.axis.cast<T>();
+    const T m = T(j.link.mass_kg);
+    Mat3<T> ic = params ? Mat3<T>(j.link.inertia_kg_m2.cast<T>() +
+                                  params->armature_kg_m2[i] * a * a.transpose())
+                        : Mat3<T>(j.effective_inertia_kg_m2().cast<T>());
+    mass[i] = m;
+    first_moment[i] = m * c;
+    inertia[i] = ic + m * (c.dot(c) * eye - c * c.transpose());
+    if (params && i == params->payload_joint) {
+      const Vec3<T>& cp = params->payload_com_m;
+      const T& mp = params->payload_mass_kg;
+      mass[i] += mp;
+      first_moment[i] += mp * cp;
+      inertia[i] += params->payload_inertia_kg_m2 + mp * (cp.dot(cp) * eye - cp * cp.transpose());
+    }
+  }
+  // Composites, tip to base (a child's index is greater than its parent's).
+  for (int i = n - 1; i >= 0; --i) {
+    const int p = model.joints[static_cast<size_t>(i)].parent;
+    if (p < 0) continue;
+    const Vec3<T> r = model.joints[static_cast<size_t>(i)].origin_translation_m.cast<T>();
+    const Vec3<T> h = rot[i] * first_moment[i];
+    mass[p] += mass[i];
+    first_moment[p] += h + mass[i] * r;
+    inertia[p] += rot[i] * inertia[i] * rot[i].transpose() +
+                  mass[i] * (r.dot(r) * eye - r * r.transpose()) + T(2.0) * r.dot(h) * eye -
+                  (r * h.transpose() + h * r.transpose());
+  }
+  JointMatrix<T> m = JointMatrix<T>::Zero(n, n);
+  for (int i = 0; i < n; ++i) {
+    const Vec3<T> a = model.joints[static_cast<size_t>(i)].axis.cast<T>();
+    // The spatial force (moment nn, force f) at link i's origin, in its frame, that a unit
+    // acceleration of joint i needs from the composite of its subtree.
+    Vec3<T> nn = inertia[i] * a;
+    Vec3<T> f = a.cross(first_moment[i]);
+    m(i, i) = a.dot(nn);
+    for (int k = i; model.joints[static_cast<size_t>(k)].parent >= 0;) {
+      const ArmJoint& jk = model.joints[static_cast<size_t>(k)];
+      f = rot[k] * f;
+      nn = rot[k] * nn + jk.origin_translation_m.cast<T>().cross(f);
+      k = jk.parent;
+      m(k, i) = m(i, k) = model.joints[static_cast<size_t>(k)].axis.cast<T>().dot(nn);
+    }
+  }
+  return m;
+}
+
+namespace detail {
+
+// M(q) by columns of RNEA (n passes): the reference for mass_matrix's composite-rigid-body
+// pass.
+template <typename T>
+JointMatrix<T> mass_matrix_by_columns(const ArmModel& model, const JointVector<T>& q,
+                                      const InertialParams<T>* params = nullptr) {
   const int n = model.dof();
   JointMatrix<T> m(n, n);
   const JointVector<T> zero = JointVector<T>::Zero(n);
   for (int c = 0; c < n; ++c) {
     JointVector<T> unit = JointVector<T>::Zero(n);
     unit[c] = T(1.0);
-    m.col(c) = detail::rnea<T>(model, q, zero, unit, detail::Vec3<T>::Zero(), params);
+    m.col(c) = rnea<T>(model, q, zero, unit, Vec3<T>::Zero(), params);
   }
   // Symmetrise away rounding differences between the two triangles.
   const JointMatrix<T> sym = (m + m.transpose()) * T(0.5);
   return sym;
 }
+
+}  // namespace detail
 
 // Forward dynamics: q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q))  [rad/s²] (n).
 template <typename T>
