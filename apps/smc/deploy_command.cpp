@@ -179,9 +179,11 @@ int run_record_command(const RecordArgs& a) {
   const plant::ServoLog& log = rec.log;
   const bool complete = rec.stop_reason == deploy::StopReason::kCompleted;
   plant::write_log_csv(a.out, log);
-  std::printf("record: %s on %s, %zu samples -> %s%s%s\n", a.options.excitation.c_str(),
-              robot.source.c_str(), log.size(), a.out.c_str(),
-              complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
+  std::printf(
+      "record: %s on %s, %zu samples -> %s%s%s\n",
+      a.options.trajectory.empty() ? a.options.excitation.c_str() : a.options.trajectory.c_str(),
+      robot.source.c_str(), log.size(), a.out.c_str(),
+      complete ? "" : "; stopped early: ", complete ? "" : rec.stop_message.c_str());
   std::printf("record: stop: %s\n", rec.shutdown.c_str());
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "smc: warning: %s\n", w.c_str());
   return complete ? 0 : 3;  // an incomplete recording is not what was asked for
@@ -202,6 +204,10 @@ Runner add_record_command(CLI::App& app) {
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   sub->add_option("--excitation", args->options.excitation, "multisine | chirp | steps")
       ->capture_default_str();
+  sub->add_option("--trajectory", args->options.trajectory,
+                  "Run this goal trajectory CSV (t, q_cmd.<joint>... [rad], e.g. `smc excite`'s) "
+                  "instead of --excitation; the arm first moves to its first sample")
+      ->check(CLI::ExistingFile);
   sub->add_option("--joints", args->options.joints, "Move only these joints (the others hold home)")
       ->delimiter(',');
   sub->add_option("--duration", args->options.duration_s, "Excitation duration [s]")

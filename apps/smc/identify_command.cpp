@@ -19,6 +19,7 @@
 #include "smc/identify/identify_summary.h"
 #include "smc/identify/log_io.h"
 #include "smc/identify/model_selection.h"
+#include "smc/identify/whole_arm.h"
 #include "smc/report/plot.h"
 
 namespace smc::app {
@@ -37,6 +38,10 @@ struct IdentifyArgs {
   std::vector<double> segments_s = {0.0, 1.0};  // segment lengths to try (0: whole logs)
   std::string out = "identify-out", json;
   bool quiet = false;
+  bool whole_arm = false;     // --whole-arm: every joint and the payload at once
+  int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
+  bool hold_payload = false;  // --whole-arm: keep the robot file's payload
+  std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
 };
 
 identify::FitLog load(const std::string& path, const IdentifyArgs& a,
@@ -90,7 +95,140 @@ std::vector<std::string> unique_stems(const std::vector<std::string>& paths) {
   return out;
 }
 
+// `smc identify --robot R --whole-arm`: every joint's servo and the payload at once
+// (identify/whole_arm.h); OUT/<joint>.identification.yaml per joint, OUT/whole-arm.yaml and
+// OUT/<log>.fit.csv per log.
+int run_whole_arm(const IdentifyArgs& a) {
+  const auto require = [](bool ok, const char* option, const std::string& expected) {
+    if (!ok) throw InputError(option, "", expected);
+  };
+  require(!a.robot.empty(), "--robot", "--whole-arm needs the arm: a preset or robot YAML");
+  if (!a.single_joint_options.empty()) {
+    throw InputError(a.single_joint_options.front(), "",
+                     "fits one joint; --whole-arm fits every joint of --robot with the stribeck "
+                     "model on the logs as given (leave it out)");
+  }
+  require(a.resample_s > 0.0 && a.resample_s <= 0.1, "--resample",
+          fmt::format("{} s, expected 0 < period <= 0.1 s", a.resample_s));
+  require(a.max_iterations >= 1 && a.max_iterations <= 1000, "--iterations",
+          fmt::format("{}, expected 1..1000", a.max_iterations));
+  {
+    std::vector<InputPath> logs;
+    for (const auto& p : a.logs) logs.push_back({"--logs", p});
+    for (const auto& p : a.holdout) logs.push_back({"--holdout", p});
+    check_distinct_inputs(logs);
+  }
+  const plant::RobotDescription robot = load_robot(a.robot);
+  const auto read = [&](const std::string& path) {
+    const plant::ServoLog raw = identify::read_log(path);
+    const std::string note = identify::describe_resampling(raw, a.resample_s);
+    if (!note.empty() && !a.quiet)
+      std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
+    for (const std::string& n : identify::unknown_metadata_notes(raw, path))
+      std::fprintf(stderr, "note: %s\n", n.c_str());
+    return identify::resample(raw, a.resample_s, path);
+  };
+  std::vector<plant::ServoLog> train, holdout;
+  for (const auto& p : a.logs) train.push_back(read(p));
+  for (const auto& p : a.holdout) holdout.push_back(read(p));
+  identify::WholeArmOptions o;
+  o.max_iterations = a.max_iterations;
+  o.fit_payload = !a.hold_payload;
+  if (!a.quiet) {
+    double seconds = 0.0;
+    for (const plant::ServoLog& l : train) {
+      if (l.size() > 1) seconds += l.time_s.back() - l.time_s.front();
+    }
+    std::fprintf(stderr,
+                 "identify --whole-arm: %d joints of %s, %zu training logs (%.1f s), %zu held "
+                 "out; Levenberg–Marquardt, at most %d iterations ...\n",
+                 robot.arm.dof(), robot.source.c_str(), train.size(), seconds, holdout.size(),
+                 o.max_iterations);
+  }
+  const identify::WholeArmFit fit = identify::fit_whole_arm(robot, train, a.logs, o);
+  std::vector<identify::WholeArmTrace> train_traces, holdout_traces;
+  for (size_t i = 0; i < train.size(); ++i)
+    train_traces.push_back(identify::whole_arm_trace(fit, robot, train[i], a.logs[i], o));
+  for (size_t i = 0; i < holdout.size(); ++i)
+    holdout_traces.push_back(identify::whole_arm_trace(fit, robot, holdout[i], a.holdout[i], o));
+  std::vector<std::string> all = a.logs;
+  all.insert(all.end(), a.holdout.begin(), a.holdout.end());
+  const std::string hash = identify::identification_logs_hash(all);
+  const std::string tool = "smc identify --whole-arm " SMC_VERSION;
+  const std::vector<identify::IdentificationFile> files = identify::whole_arm_identification_files(
+      fit, robot, train_traces, holdout_traces, hash, tool);
+  namespace fs = std::filesystem;
+  fs::create_directories(a.out);
+  std::vector<std::string> names;
+  for (const identify::IdentificationFile& f : files) {
+    names.push_back(f.joint + ".identification.yaml");
+    identify::write_identification_file((fs::path(a.out) / names.back()).string(), f);
+  }
+  write_file_atomic((fs::path(a.out) / "whole-arm.yaml").string(),
+                    identify::format_whole_arm_summary(fit, robot, train_traces, holdout_traces,
+                                                       names, hash, tool));
+  std::vector<std::string> paths = a.logs;
+  paths.insert(paths.end(), a.holdout.begin(), a.holdout.end());
+  const std::vector<std::string> stems = unique_stems(paths);
+  size_t k = 0;
+  for (const auto* set : {&train_traces, &holdout_traces}) {
+    for (const identify::WholeArmTrace& t : *set) {
+      write_file_atomic((fs::path(a.out) / (stems[k++] + ".fit.csv")).string(),
+                        identify::format_whole_arm_trace(t));
+    }
+  }
+  if (!a.json.empty()) {
+    nlohmann::json j;
+    j["schema"] = "smc-whole-arm/1";
+    j["converged"] = fit.converged;
+    j["iterations"] = fit.iterations;
+    j["fit_time_s"] = fit.fit_time_s;
+    j["read_delay_s"] = fit.read_delay_s;
+    j["residual_rms_rad"] = fit.residual_rms_rad;
+    j["relative_condition_number"] = fit.relative_condition_number;
+    if (fit.payload_fitted) {
+      j["payload"] = {{"mass_kg", fit.payload_mass_kg},
+                      {"mass_stddev_kg", fit.payload_mass_stddev_kg},
+                      {"com_m", fit.payload_com_m},
+                      {"com_stddev_m", fit.payload_com_stddev_m}};
+    }
+    for (size_t i = 0; i < fit.servos.size(); ++i) {
+      const identify::WholeArmServo& s = fit.servos[i];
+      j["joints"][s.joint] = {{"identification", (fs::path(a.out) / names[i]).string()},
+                              {"torque_constant_nm_per_a", s.torque_constant_nm_per_a()},
+                              {"torque_constant_stddev", s.torque_constant_stddev()},
+                              {"resistance_ohm", s.resistance_ohm()},
+                              {"resistance_stddev", s.resistance_stddev()},
+                              {"armature_kg_m2", s.armature_kg_m2},
+                              {"coulomb_nm", s.coulomb_nm},
+                              {"static_nm", s.coulomb_nm + s.static_excess_nm},
+                              {"viscous_nm_s_per_rad", s.viscous_nm_s_per_rad}};
+    }
+    for (const auto* set : {&train_traces, &holdout_traces}) {
+      for (const identify::WholeArmTrace& t : *set) {
+        j["logs"].push_back({{"name", t.name},
+                             {"role", set == &train_traces ? "train" : "holdout"},
+                             {"mae_rad", t.mae_rad},
+                             {"rms_rad", t.rms_rad}});
+      }
+    }
+    write_file_atomic(a.json, j.dump(2) + "\n");
+  }
+  if (a.quiet) return 0;
+  std::fputs(identify::format_whole_arm_text(fit, train_traces, holdout_traces).c_str(), stdout);
+  std::printf(
+      "  written: %s/<joint>.identification.yaml (name one in the robot file's "
+      "joints.<joint>.identification), %s/whole-arm.yaml, one fit trace per log\n",
+      a.out.c_str(), a.out.c_str());
+  if (!fit.converged) {
+    std::fprintf(stderr, "identify --whole-arm: the solver stopped before converging (%s)\n",
+                 fit.ceres_report.c_str());
+  }
+  return 0;
+}
+
 int run_identify(const IdentifyArgs& a) {
+  if (a.whole_arm) return run_whole_arm(a);
   const auto require = [](bool ok, const char* option, const std::string& expected) {
     if (!ok) throw InputError(option, "", expected);
   };
@@ -243,13 +381,31 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--coverage", args->coverage, "Share of samples the friction bound (2) covers")
       ->capture_default_str();
-  output_dir(sub->add_option("--out", args->out, "Output directory"), args->out,
-             {"identification.yaml", "*.fit.csv", "*.png"})
+  output_dir(
+      sub->add_option("--out", args->out, "Output directory"), args->out,
+      {"identification.yaml", "*.identification.yaml", "whole-arm.yaml", "*.fit.csv", "*.png"})
       ->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),
               args->json);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
-  return [args] { return run_identify(*args); };
+  sub->add_flag("--whole-arm", args->whole_arm,
+                "With --robot: fit every joint's servo (k_t, R, armature, friction), the payload's "
+                "mass and centre of mass and the read delay at once, through the arm's full "
+                "rigid-body dynamics, to every joint's logged position (docs/identify.md, "
+                "\"Whole arm\"). Writes OUT/<joint>.identification.yaml per joint and "
+                "OUT/whole-arm.yaml");
+  sub->add_option("--iterations", args->max_iterations,
+                  "--whole-arm: Levenberg–Marquardt iterations at most")
+      ->capture_default_str();
+  sub->add_flag("--hold-payload", args->hold_payload,
+                "--whole-arm: keep the robot file's payload instead of fitting it");
+  return [args, sub] {
+    for (const char* o :
+         {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
+      if (sub->count(o) > 0) args->single_joint_options.push_back(o);
+    }
+    return run_identify(*args);
+  };
 }
 
 }  // namespace smc::app

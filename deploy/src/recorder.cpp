@@ -66,7 +66,15 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   spec.chirp_end_hz = o.chirp_end_hz;
   spec.hold_s = o.hold_s;
   spec.duration_s = o.duration_s;
-  const std::unique_ptr<plant::Trajectory> excitation = plant::make_excitation(spec);
+  std::unique_ptr<plant::Trajectory> excitation;
+  if (!o.trajectory.empty()) {
+    std::vector<std::string> names;
+    for (const auto& j : robot.arm.joints) names.push_back(j.name);
+    excitation = plant::load_csv_trajectory(o.trajectory, names);
+    plant::check_trajectory_fits(*excitation, robot.arm, "--trajectory");
+  } else {
+    excitation = plant::make_excitation(spec);
+  }
   if (const auto v = plant::find_limit_violation(*excitation, robot.arm)) {
     const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
     throw InputError("--amplitude", "",
@@ -97,9 +105,15 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   RecordSummary summary;
   try {
     servos.start(state.position_rad, o.watchdog_20ms);
+    // To home, or to where the user's trajectory starts.
+    plant::TrajectorySample start;
+    excitation->sample(0.0, start);
+    const std::vector<double> first =
+        o.trajectory.empty()
+            ? robot.home_rad
+            : std::vector<double>(start.position_rad.data(), start.position_rad.data() + n);
     const auto move = plant::make_quintic(
-        {{std::vector<double>(state.position_rad.data(), state.position_rad.data() + n),
-          robot.home_rad},
+        {{std::vector<double>(state.position_rad.data(), state.position_rad.data() + n), first},
          2.0});
 
     summary.warnings = warnings;
@@ -108,7 +122,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     plant::add_identification_metadata(log, robot);
     add_calibration_metadata(log, robot);
     log.metadata["source"] = "smc record";
-    log.metadata["excitation"] = o.excitation;
+    log.metadata["excitation"] = o.trajectory.empty() ? o.excitation : "csv " + o.trajectory;
     std::vector<double> goal(n), pos(n), vel(n), duty(n), vin(n), enable(n, 1.0);
     for (int j = 0; j < n; ++j) vin[j] = robot.servos[j].servo.supply_voltage_v;
     plant::TrajectorySample ref;

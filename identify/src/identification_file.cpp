@@ -287,7 +287,8 @@ std::string format_identification_text(const IdentificationFile& f) {
               e.unit.c_str(), cv.c_str());
     } else {
       appendf(out, "  %-26s %12.5g   %-10s %s%s\n", e.name.c_str(), e.value,
-              ("at " + e.at_bound + " bound").c_str(), e.unit.c_str(), cv.c_str());
+              (e.at_bound == "held" ? std::string("held") : "at " + e.at_bound + " bound").c_str(),
+              e.unit.c_str(), cv.c_str());
     }
   }
   appendf(out, "  %-40s %10s %10s %8s\n", "log", "MAE", "RMS", "role");
@@ -362,8 +363,8 @@ IdentificationFile parse_identification_unwrapped(const std::string& text,
       e.name = name;
       if (const YAML::Node b = p["at_bound"]) {
         e.at_bound = r.text(b, field + ".at_bound");
-        if (e.at_bound != "lower" && e.at_bound != "upper")
-          r.fail(b, field + ".at_bound", "expected lower or upper");
+        if (e.at_bound != "lower" && e.at_bound != "upper" && e.at_bound != "held")
+          r.fail(b, field + ".at_bound", "expected lower, upper or held");
         if (p["stddev"]) r.fail(p["stddev"], field + ".stddev", "a parameter at a bound has none");
       } else if (!p["stddev"]) {
         r.fail(p, field, "missing stddev (or at_bound)");

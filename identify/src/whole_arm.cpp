@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <memory>
@@ -188,76 +189,167 @@ double WholeArmServo::alpha_beta_correlation() const {
   return d > 0.0 ? std::clamp(alpha_beta_covariance / d, -1.0, 1.0) : 0.0;
 }
 
+namespace {
+
+// The fit's Ceres problem over its own parameter storage (never moved once the residual
+// blocks point into it): every servo's parameters, the payload's, the read delay and each
+// log's initial positions, with their bounds.
+struct WholeArmProblem {
+  int n = 0;
+  ArmRolloutSetup setup;
+  std::vector<ArmFitLog> logs;
+  std::vector<double> servo;
+  std::array<double, 4> payload{};
+  double read_delay = 0.0;
+  std::vector<std::vector<double>> q0;
+  bool fit_payload = false;
+  std::unique_ptr<ceres::Problem> problem;
+
+  WholeArmProblem(const plant::RobotDescription& robot, const std::vector<plant::ServoLog>& in,
+                  const std::vector<std::string>& sources, const WholeArmOptions& o) {
+    check_arm(robot);
+    if (in.empty()) throw InputError("--logs", "", "no training log");
+    if (sources.size() != in.size())
+      throw std::invalid_argument("fit_whole_arm: one source name per log expected");
+    if (!(o.initial_position_bound_rad > 0.0) || !(o.max_read_delay_s > 0.0) ||
+        !(o.initial_read_delay_s >= 0.0 && o.initial_read_delay_s <= o.max_read_delay_s) ||
+        !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1) {
+      throw std::invalid_argument(
+          "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
+          "maximum, a firmware period > 0, iterations and threads >= 1");
+    }
+    n = robot.arm.dof();
+    setup = make_setup(robot, o);
+    for (size_t i = 0; i < in.size(); ++i) logs.push_back(make_arm_log(in[i], sources[i], robot));
+    servo = servo_start(robot);
+    const bool has_payload = robot.payload.has_value();
+    if (has_payload) {
+      const Eigen::Vector3d c = robot.payload->inertia.com_m;
+      payload = {robot.payload->inertia.mass_kg, c.x(), c.y(), c.z()};
+    }
+    fit_payload = has_payload && o.fit_payload;
+    read_delay = o.initial_read_delay_s;
+    q0.resize(logs.size());
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    problem = std::make_unique<ceres::Problem>(po);
+    for (size_t i = 0; i < logs.size(); ++i) {
+      const ArmFitLog& a = logs[i];
+      for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
+      problem->AddResidualBlock(make_cost(n, setup, a), nullptr, servo.data(), payload.data(),
+                                &read_delay, q0[i].data());
+      for (int j = 0; j < n; ++j) {
+        problem->SetParameterLowerBound(q0[i].data(), j,
+                                        a.position(j, 0) - o.initial_position_bound_rad);
+        problem->SetParameterUpperBound(q0[i].data(), j,
+                                        a.position(j, 0) + o.initial_position_bound_rad);
+      }
+    }
+    // Physical bounds; the Stribeck velocity is held at the robot file's (the logs hardly
+    // constrain the width of the dip, and a free one trades against the static excess).
+    std::vector<int> held;
+    for (int j = 0; j < n; ++j) {
+      problem->SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmAlpha, 1e-4);
+      problem->SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmBeta, 1e-6);
+      for (int k : {detail::kArmArmature, detail::kArmCoulomb, detail::kArmStaticExcess,
+                    detail::kArmViscous}) {
+        problem->SetParameterLowerBound(servo.data(), kArmServoParams * j + k, 0.0);
+      }
+      held.push_back(kArmServoParams * j + detail::kArmStribeckV);
+    }
+    problem->SetManifold(servo.data(), new ceres::SubsetManifold(kArmServoParams * n, held));
+    if (fit_payload) {
+      problem->SetParameterLowerBound(payload.data(), detail::kPayloadMass, 0.0);
+      for (int k = 1; k < 4; ++k) {
+        problem->SetParameterLowerBound(payload.data(), k, payload[static_cast<size_t>(k)] - 0.5);
+        problem->SetParameterUpperBound(payload.data(), k, payload[static_cast<size_t>(k)] + 0.5);
+      }
+    } else {
+      problem->SetParameterBlockConstant(payload.data());
+    }
+    problem->SetParameterLowerBound(&read_delay, 0, 0.0);
+    problem->SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
+  }
+
+  size_t residuals() const {
+    size_t r = 0;
+    for (const ArmFitLog& a : logs) r += static_cast<size_t>(n * a.samples);
+    return r;
+  }
+
+  // The parameters of interest in the tangent space's column order: every servo's six free
+  // ones, the payload's four (when fitted), the read delay; the initial positions follow.
+  std::vector<double*> interest() {
+    std::vector<double*> c;
+    for (int j = 0; j < n; ++j) {
+      for (int k = 0; k < kArmServoParams; ++k) {
+        if (k != detail::kArmStribeckV)
+          c.push_back(&servo[static_cast<size_t>(kArmServoParams * j + k)]);
+      }
+    }
+    if (fit_payload) {
+      for (int k = 0; k < 4; ++k) c.push_back(&payload[static_cast<size_t>(k)]);
+    }
+    c.push_back(&read_delay);
+    return c;
+  }
+
+  // Gauss–Newton information JᵀJ at the current values (one Jacobian evaluation) over every
+  // free parameter, interest() first; `cost` gets ½ Σ r².
+  Eigen::MatrixXd information(int threads, double& cost) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks.push_back(servo.data());
+    if (fit_payload) eo.parameter_blocks.push_back(payload.data());
+    eo.parameter_blocks.push_back(&read_delay);
+    for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
+    eo.num_threads = threads;
+    ceres::CRSMatrix jac;
+    problem->Evaluate(eo, &cost, nullptr, nullptr, &jac);
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+    for (int r = 0; r < jac.num_rows; ++r) {
+      for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
+        for (int y = x; y < jac.rows[r + 1]; ++y) {
+          info(jac.cols[x], jac.cols[y]) += jac.values[x] * jac.values[y];
+        }
+      }
+    }
+    return info.selfadjointView<Eigen::Upper>();
+  }
+};
+
+// The information of the parameters of interest (the first p of `info`) with the others
+// marginalised (Schur complement), relative to the values `scale` (columns scaled by them).
+Eigen::MatrixXd relative_marginal_information(const Eigen::MatrixXd& info, int p,
+                                              const Eigen::VectorXd& scale) {
+  const int m = static_cast<int>(info.rows()) - p;
+  Eigen::MatrixXd a = info.topLeftCorner(p, p);
+  if (m > 0) {
+    const Eigen::MatrixXd b = info.topRightCorner(p, m);
+    const Eigen::MatrixXd d = info.bottomRightCorner(m, m);
+    a -= b * d.completeOrthogonalDecomposition().pseudoInverse() * b.transpose();
+  }
+  return scale.asDiagonal() * a * scale.asDiagonal();
+}
+
+Eigen::VectorXd value_scale(const std::vector<double*>& params) {
+  Eigen::VectorXd s(static_cast<Eigen::Index>(params.size()));
+  for (size_t c = 0; c < params.size(); ++c) {
+    s[static_cast<Eigen::Index>(c)] = std::max(std::abs(*params[c]), 1e-9);
+  }
+  return s;
+}
+
+}  // namespace
+
 WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                           const std::vector<plant::ServoLog>& logs,
                           const std::vector<std::string>& sources, const WholeArmOptions& o) {
-  check_arm(robot);
-  if (logs.empty()) throw InputError("--logs", "", "no training log");
-  if (sources.size() != logs.size())
-    throw std::invalid_argument("fit_whole_arm: one source name per log expected");
-  if (!(o.initial_position_bound_rad > 0.0) || !(o.max_read_delay_s > 0.0) ||
-      !(o.initial_read_delay_s >= 0.0 && o.initial_read_delay_s <= o.max_read_delay_s) ||
-      !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1) {
-    throw std::invalid_argument(
-        "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
-        "maximum, a firmware period > 0, iterations and threads >= 1");
-  }
   const auto t0 = std::chrono::steady_clock::now();
-  const int n = robot.arm.dof();
-  const ArmRolloutSetup setup = make_setup(robot, o);
-  std::vector<ArmFitLog> arm_logs;
-  for (size_t i = 0; i < logs.size(); ++i)
-    arm_logs.push_back(make_arm_log(logs[i], sources[i], robot));
-
-  std::vector<double> servo = servo_start(robot);
-  std::array<double, 4> payload{};
-  const bool has_payload = robot.payload.has_value();
-  if (has_payload) {
-    const Eigen::Vector3d c = robot.payload->inertia.com_m;
-    payload = {robot.payload->inertia.mass_kg, c.x(), c.y(), c.z()};
-  }
-  double read_delay = o.initial_read_delay_s;
-  std::vector<std::vector<double>> q0(arm_logs.size());
-
-  ceres::Problem::Options po;
-  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  for (size_t i = 0; i < arm_logs.size(); ++i) {
-    const ArmFitLog& a = arm_logs[i];
-    for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
-    problem.AddResidualBlock(make_cost(n, setup, a), nullptr, servo.data(), payload.data(),
-                             &read_delay, q0[i].data());
-    for (int j = 0; j < n; ++j) {
-      problem.SetParameterLowerBound(q0[i].data(), j,
-                                     a.position(j, 0) - o.initial_position_bound_rad);
-      problem.SetParameterUpperBound(q0[i].data(), j,
-                                     a.position(j, 0) + o.initial_position_bound_rad);
-    }
-  }
-  // Physical bounds; the Stribeck velocity is held at the robot file's (the logs hardly
-  // constrain the width of the dip, and a free one trades against the static excess).
-  std::vector<int> held;
-  for (int j = 0; j < n; ++j) {
-    problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmAlpha, 1e-4);
-    problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + detail::kArmBeta, 1e-6);
-    for (int k : {detail::kArmArmature, detail::kArmCoulomb, detail::kArmStaticExcess,
-                  detail::kArmViscous}) {
-      problem.SetParameterLowerBound(servo.data(), kArmServoParams * j + k, 0.0);
-    }
-    held.push_back(kArmServoParams * j + detail::kArmStribeckV);
-  }
-  problem.SetManifold(servo.data(), new ceres::SubsetManifold(kArmServoParams * n, held));
-  if (has_payload && o.fit_payload) {
-    problem.SetParameterLowerBound(payload.data(), detail::kPayloadMass, 0.0);
-    for (int k = 1; k < 4; ++k) {
-      problem.SetParameterLowerBound(payload.data(), k, payload[static_cast<size_t>(k)] - 0.5);
-      problem.SetParameterUpperBound(payload.data(), k, payload[static_cast<size_t>(k)] + 0.5);
-    }
-  } else {
-    problem.SetParameterBlockConstant(payload.data());
-  }
-  problem.SetParameterLowerBound(&read_delay, 0, 0.0);
-  problem.SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
+  WholeArmProblem wp(robot, logs, sources, o);
+  const int n = wp.n;
+  std::vector<double>& servo = wp.servo;
+  std::array<double, 4>& payload = wp.payload;
+  double& read_delay = wp.read_delay;
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -266,7 +358,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   so.num_threads = o.num_threads;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(so, wp.problem.get(), &summary);
   if (!summary.IsSolutionUsable()) {
     throw std::runtime_error("whole-arm fit: Ceres found no usable solution: " +
                              summary.BriefReport());
@@ -274,54 +366,24 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
 
   WholeArmFit fit;
   fit.iterations = static_cast<int>(summary.iterations.size());
+  fit.final_cost = summary.final_cost;
   fit.ceres_report = summary.BriefReport();
   fit.converged = summary.termination_type == ceres::CONVERGENCE;
   fit.read_delay_s = read_delay;
-  fit.payload_fitted = has_payload && o.fit_payload;
+  fit.payload_fitted = wp.fit_payload;
   fit.payload_mass_kg = payload[0];
   fit.payload_com_m = {payload[1], payload[2], payload[3]};
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
-  // more Jacobian evaluation), in the tangent space: every servo's six free parameters, the
-  // payload's four (when fitted), the read delay, then each log's initial positions. The
-  // initial positions are nuisance parameters: the covariance of the others is the inverse's
-  // block, which accounts for them.
-  size_t residuals = 0;
-  for (const ArmFitLog& a : arm_logs) residuals += static_cast<size_t>(n * a.samples);
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks.push_back(servo.data());
-  if (fit.payload_fitted) eo.parameter_blocks.push_back(payload.data());
-  eo.parameter_blocks.push_back(&read_delay);
-  for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
-  eo.num_threads = o.num_threads;
-  ceres::CRSMatrix jac;
+  // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance
+  // of the others is the inverse's block, which accounts for them.
+  const size_t residuals = wp.residuals();
   double cost = 0.0;
-  problem.Evaluate(eo, &cost, nullptr, nullptr, &jac);
-  const int cols = jac.num_cols;
-  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(cols, cols);
-  for (int r = 0; r < jac.num_rows; ++r) {
-    for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
-      for (int y = x; y < jac.rows[r + 1]; ++y) {
-        info(jac.cols[x], jac.cols[y]) += jac.values[x] * jac.values[y];
-      }
-    }
-  }
-  info = info.selfadjointView<Eigen::Upper>();
-  // Tangent columns → (block, index) of the parameters of interest.
-  std::vector<double*> column_param;
-  for (int j = 0; j < n; ++j) {
-    for (int k = 0; k < kArmServoParams; ++k) {
-      if (k != detail::kArmStribeckV) column_param.push_back(&servo[kArmServoParams * j + k]);
-    }
-  }
-  if (fit.payload_fitted) {
-    for (int k = 0; k < 4; ++k) column_param.push_back(&payload[static_cast<size_t>(k)]);
-  }
-  column_param.push_back(&read_delay);
+  const Eigen::MatrixXd info = wp.information(o.num_threads, cost);
+  const int cols = static_cast<int>(info.rows());
+  const std::vector<double*> column_param = wp.interest();
   const int p_interest = static_cast<int>(column_param.size());
-  const int free_params = cols;
-  const double sigma2 =
-      2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals) - free_params);
+  const double sigma2 = 2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals) - cols);
   fit.residual_rms_rad =
       std::sqrt(2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals)));
   // Pseudo-inverse by eigen-decomposition (information below 1e-12 of the largest: a direction
@@ -331,8 +393,12 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   const double lmax = lambda.maxCoeff();
   Eigen::VectorXd inv = Eigen::VectorXd::Zero(cols);
   for (int i = 0; i < cols; ++i) {
-    if (lambda[i] > 1e-12 * lmax) inv[i] = 1.0 / lambda[i];
+    if (lambda[i] > 1e-12 * lmax) {
+      inv[i] = 1.0 / lambda[i];
+      ++fit.information_rank;
+    }
   }
+  fit.information_columns = cols;
   const Eigen::MatrixXd cov_all =
       sigma2 * eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
   std::map<const double*, int> column_of;
@@ -340,22 +406,11 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   const auto cov = [&](const double* x, const double* y) {
     return cov_all(column_of.at(x), column_of.at(y));
   };
-  // Identifiability of the parameters of interest: their information with the initial
-  // positions marginalised (the Schur complement), columns scaled by the values (relative
-  // sensitivities), its rank and condition number.
   {
-    const Eigen::MatrixXd marginal = cov_all.topLeftCorner(p_interest, p_interest);
-    Eigen::VectorXd scale(p_interest);
-    for (int c = 0; c < p_interest; ++c) {
-      scale[c] = std::max(std::abs(*column_param[static_cast<size_t>(c)]), 1e-9);
-    }
-    const Eigen::MatrixXd corr_cov =
-        scale.cwiseInverse().asDiagonal() * marginal * scale.cwiseInverse().asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ce(corr_cov);
-    const Eigen::VectorXd l = ce.eigenvalues();  // relative variances along principal directions
-    const double largest = l.maxCoeff(), smallest = l.minCoeff();
-    for (int i = 0; i < cols; ++i) fit.information_rank += lambda[i] > 1e-12 * lmax ? 1 : 0;
-    fit.information_columns = cols;
+    // √(largest / smallest eigenvalue) of the relative marginal information.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ce(
+        relative_marginal_information(info, p_interest, value_scale(column_param)));
+    const double largest = ce.eigenvalues().maxCoeff(), smallest = ce.eigenvalues().minCoeff();
     fit.relative_condition_number =
         smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();
   }
@@ -391,21 +446,47 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     }
   }
   fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
-  for (size_t i = 0; i < arm_logs.size(); ++i) {
+  for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(
-        rollout_double(setup, arm_logs[i], servo, payload, read_delay, q0[i]), arm_logs[i], n));
+        rollout_double(wp.setup, wp.logs[i], servo, payload, read_delay, wp.q0[i]), wp.logs[i], n));
   }
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;
 }
 
-std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::RobotDescription& robot,
-                                      const plant::ServoLog& log, const std::string& source,
-                                      const WholeArmOptions& options) {
+WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
+                                          const std::vector<plant::ServoLog>& logs,
+                                          const std::vector<std::string>& sources,
+                                          const WholeArmOptions& options) {
+  WholeArmProblem wp(robot, logs, sources, options);
+  double cost = 0.0;
+  const Eigen::MatrixXd info = wp.information(options.num_threads, cost);
+  const std::vector<double*> interest = wp.interest();
+  const Eigen::MatrixXd rel =
+      relative_marginal_information(info, static_cast<int>(interest.size()), value_scale(interest));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(rel);
+  WholeArmInformation out;
+  out.parameters = static_cast<int>(interest.size());
+  const double largest = eig.eigenvalues().maxCoeff();
+  out.log_det = 0.0;
+  for (Eigen::Index i = 0; i < eig.eigenvalues().size(); ++i) {
+    const double l = eig.eigenvalues()[i];
+    out.log_det += std::log(std::max(l, 1e-300));
+    if (l > 1e-12 * largest) ++out.rank;
+  }
+  const double smallest = eig.eigenvalues().minCoeff();
+  out.condition_number =
+      smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                              const plant::ServoLog& log, const std::string& source,
+                              const WholeArmOptions& options) {
   check_arm(robot);
   const int n = robot.arm.dof();
   if (static_cast<int>(fit.servos.size()) != n)
-    throw std::invalid_argument("whole_arm_rms_rad: the fit is for another number of joints");
+    throw std::invalid_argument("whole_arm_trace: the fit is for another number of joints");
   const ArmRolloutSetup setup = make_setup(robot, options);
   const ArmFitLog a = make_arm_log(log, source, robot);
   std::vector<double> servo;
@@ -418,7 +499,71 @@ std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::Robot
                                          fit.payload_com_m[1], fit.payload_com_m[2]};
   std::vector<double> q0;
   for (int j = 0; j < n; ++j) q0.push_back(a.position(j, 0));
-  return rms_per_joint(rollout_double(setup, a, servo, payload, fit.read_delay_s, q0), a, n);
+  const std::vector<double> q = rollout_double(setup, a, servo, payload, fit.read_delay_s, q0);
+  WholeArmTrace t;
+  t.name = source;
+  t.period_s = a.period_s;
+  t.rms_rad = rms_per_joint(q, a, n);
+  for (int j = 0; j < n; ++j) {
+    t.joints.push_back(robot.arm.joints[static_cast<size_t>(j)].name);
+    const auto row = [&](const std::vector<double>& v) {
+      const auto b = v.begin() + static_cast<std::ptrdiff_t>(j) * a.samples;
+      return std::vector<double>(b, b + a.samples);
+    };
+    t.goal_rad.push_back(row(a.goal_rad));
+    t.measured_rad.push_back(row(a.position_rad));
+    t.model_rad.push_back(row(q));
+    t.kp.push_back(a.kp[static_cast<size_t>(j)]);
+    t.vin_v.push_back(a.supply_v[static_cast<size_t>(j) * a.samples]);
+    double sum = 0.0;
+    for (int k = 0; k < a.samples; ++k) {
+      sum += std::abs(t.model_rad.back()[static_cast<size_t>(k)] -
+                      t.measured_rad.back()[static_cast<size_t>(k)]);
+    }
+    t.mae_rad.push_back(sum / a.samples);
+    // Lag-1 autocorrelation of the residual (0 for white residuals).
+    const std::vector<double>& m = t.model_rad.back();
+    const std::vector<double>& y = t.measured_rad.back();
+    double mean = 0.0;
+    for (int k = 0; k < a.samples; ++k)
+      mean += y[static_cast<size_t>(k)] - m[static_cast<size_t>(k)];
+    mean /= a.samples;
+    double c0 = 0.0, c1 = 0.0;
+    for (int k = 0; k < a.samples; ++k) {
+      const double e = y[static_cast<size_t>(k)] - m[static_cast<size_t>(k)] - mean;
+      c0 += e * e;
+      if (k > 0) {
+        c1 += e * (y[static_cast<size_t>(k - 1)] - m[static_cast<size_t>(k - 1)] - mean);
+      }
+    }
+    t.lag1_autocorrelation.push_back(c0 > 0.0 ? c1 / c0 : 0.0);
+  }
+  return t;
+}
+
+std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                                      const plant::ServoLog& log, const std::string& source,
+                                      const WholeArmOptions& options) {
+  return whole_arm_trace(fit, robot, log, source, options).rms_rad;
+}
+
+std::string format_whole_arm_trace(const WholeArmTrace& t) {
+  std::string out = fmt::format(
+      "# whole-arm fit trace of {}: goal, measured and the fitted arm's "
+      "free rollout per joint [rad]\nt",
+      t.name);
+  for (const std::string& j : t.joints) out += fmt::format(",goal.{0},q.{0},model.{0}", j);
+  out += "\n";
+  const size_t samples = t.goal_rad.empty() ? 0 : t.goal_rad[0].size();
+  for (size_t k = 0; k < samples; ++k) {
+    out += fmt::format("{:.6f}", static_cast<double>(k) * t.period_s);
+    for (size_t j = 0; j < t.joints.size(); ++j) {
+      out += fmt::format(",{:.9g},{:.9g},{:.9g}", t.goal_rad[j][k], t.measured_rad[j][k],
+                         t.model_rad[j][k]);
+    }
+    out += "\n";
+  }
+  return out;
 }
 
 }  // namespace smc::identify

@@ -19,7 +19,10 @@ struct RecorderOptions {
   std::string port;
   int baud = 1000000;
   std::string excitation = "multisine";  // multisine | chirp | steps
-  std::vector<std::string> joints;       // move only these (the others hold home); empty: all
+  // A goal trajectory CSV (t, q_cmd.<joint>..., `smc excite`'s output) run instead of the
+  // excitation; the move before it goes to its first sample instead of home.
+  std::string trajectory;
+  std::vector<std::string> joints;  // move only these (the others hold home); empty: all
   double duration_s = 8.0;
   double amplitude_rad = 0.4;
   std::vector<double> frequencies_hz{0.2, 0.5, 0.9};  // multisine

@@ -91,7 +91,8 @@ struct Estimate {
   double value = 0.0;
   double stddev = 0.0;  // 0 when at_bound is set: a parameter on its bound has no deviation
   // "lower" or "upper": the fit stopped on that bound (the value is the bound, not an
-  // estimate the data pins down); empty otherwise.
+  // estimate the data pins down); "held": not fitted, the starting value kept (the whole-arm
+  // fit's Stribeck velocities); empty otherwise.
   std::string at_bound;
   // The delete-a-fold jackknife over the cross-validation folds (run_identification): how far
   // the value moves when one gain (or log) is left out, sqrt((G−1)/G Σ (θ_g − θ̄)²) over the G

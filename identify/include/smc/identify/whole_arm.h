@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "smc/identify/identification_file.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
 
@@ -43,7 +44,7 @@ struct WholeArmServo {
 
 struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
-  bool quantize = true;              // goal registers and encoders in whole ticks
+  bool quantize = true;     // goal registers and encoders in whole ticks
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   double function_tolerance = 1e-9;
@@ -70,6 +71,7 @@ struct WholeArmFit {
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
+  double final_cost = 0.0;  // ½ Σ r² over every training residual [rad²]
   double fit_time_s = 0.0;
   std::string ceres_report;  // Ceres' brief report
   bool converged = false;
@@ -83,10 +85,68 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                           const std::vector<plant::ServoLog>& logs,
                           const std::vector<std::string>& sources, const WholeArmOptions& options);
 
-// Every joint's RMS error [rad] of the fitted arm's free rollout on `log` (one not trained on:
-// its initial positions are its first samples).
+// How much `logs` inform the whole-arm fit's parameters at the robot file's values (the
+// excitation design's criterion, `smc excite`): the Gauss–Newton information of the servo,
+// payload and read-delay parameters with each log's initial positions marginalised, relative
+// to the values (columns scaled by them, so the figure has no unit).
+struct WholeArmInformation {
+  int parameters = 0;
+  int rank = 0;                   // eigenvalues above 1e-12 of the largest
+  double log_det = 0.0;           // ln det (D-optimality)
+  double condition_number = 0.0;  // √(largest / smallest eigenvalue)
+};
+WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
+                                          const std::vector<plant::ServoLog>& logs,
+                                          const std::vector<std::string>& sources,
+                                          const WholeArmOptions& options);
+
+// The fitted arm's free rollout on one log (its initial positions its first samples, as for a
+// log not trained on), with what it is scored on.
+struct WholeArmTrace {
+  std::string name;
+  double period_s = 0.0;
+  std::vector<std::string> joints;
+  // Per joint, per sample [rad].
+  std::vector<std::vector<double>> goal_rad, measured_rad, model_rad;
+  std::vector<double> kp;                    // per joint, the log's firmware Position P Gain
+  std::vector<double> vin_v;                 // per joint, the first supply sample [V]
+  std::vector<double> mae_rad, rms_rad;      // per joint, of measured − model
+  std::vector<double> lag1_autocorrelation;  // per joint, of the residual
+};
+WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                              const plant::ServoLog& log, const std::string& source,
+                              const WholeArmOptions& options);
+
+// Every joint's RMS error [rad] of whole_arm_trace.
 std::vector<double> whole_arm_rms_rad(const WholeArmFit& fit, const plant::RobotDescription& robot,
                                       const plant::ServoLog& log, const std::string& source,
                                       const WholeArmOptions& options);
+
+// The fit's SPEC §7 fit trace: t, then per joint goal, measured and model [rad].
+std::string format_whole_arm_trace(const WholeArmTrace& trace);
+
+// One smc-identification/1 file per joint (model stribeck, the whole-arm fit's friction
+// model; the Stribeck velocity `at_bound: held`), which a robot file's
+// `joints.<j>.identification`, the tuner and the deployment read as they read a one-joint
+// fit's: k_t, R, armature and friction with their deviations, the shared read delay, the
+// derived α and B_e with their correlation, K_s per training gain, per-log scores.
+std::vector<IdentificationFile> whole_arm_identification_files(
+    const WholeArmFit& fit, const plant::RobotDescription& robot,
+    const std::vector<WholeArmTrace>& train, const std::vector<WholeArmTrace>& holdout,
+    const std::string& logs_hash, const std::string& tool);
+
+// OUT/whole-arm.yaml (schema smc-whole-arm/1, docs/formats.md): the payload, the read delay,
+// the identifiability figures, the solver's, every log's per-joint scores and the per-joint
+// files' names.
+std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                                     const std::vector<WholeArmTrace>& train,
+                                     const std::vector<WholeArmTrace>& holdout,
+                                     const std::vector<std::string>& joint_files,
+                                     const std::string& logs_hash, const std::string& tool);
+
+// What `smc identify --whole-arm` prints: per joint the servo's values ± σ, the payload, the
+// identifiability and every log's per-joint MAE.
+std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
+                                  const std::vector<WholeArmTrace>& holdout);
 
 }  // namespace smc::identify

@@ -1,0 +1,198 @@
+// The whole-arm fit's outputs (smc/identify/whole_arm.h): one identification file per joint,
+// the arm's summary (payload, read delay, identifiability, scores) and the terminal text.
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "smc/identify/whole_arm.h"
+
+namespace smc::identify {
+namespace {
+
+Estimate estimate(const std::string& name, const std::string& unit, double value, double stddev,
+                  bool lower_bound_zero = false) {
+  Estimate e;
+  e.name = name;
+  e.unit = unit;
+  e.value = value;
+  if (lower_bound_zero && value <= 1e-12) {
+    e.at_bound = "lower";
+  } else {
+    e.stddev = std::isfinite(stddev) ? stddev : 0.0;
+  }
+  return e;
+}
+
+double mean(const std::vector<WholeArmTrace>& logs, size_t joint) {
+  if (logs.empty()) return 0.0;
+  double s = 0.0;
+  for (const WholeArmTrace& t : logs) s += t.mae_rad[joint];
+  return s / static_cast<double>(logs.size());
+}
+
+}  // namespace
+
+std::vector<IdentificationFile> whole_arm_identification_files(
+    const WholeArmFit& fit, const plant::RobotDescription& robot,
+    const std::vector<WholeArmTrace>& train, const std::vector<WholeArmTrace>& holdout,
+    const std::string& logs_hash, const std::string& tool) {
+  std::vector<IdentificationFile> files;
+  for (size_t j = 0; j < fit.servos.size(); ++j) {
+    const WholeArmServo& s = fit.servos[j];
+    const plant::ServoModel& servo = robot.servos[j].servo;
+    IdentificationFile f;
+    f.model = ServoModelKind::kStribeck;
+    f.joint = s.joint;
+    f.parameters = {
+        estimate("torque_constant_nm_per_a", "N·m/A", s.torque_constant_nm_per_a(),
+                 s.torque_constant_stddev()),
+        estimate("resistance_ohm", "Ω", s.resistance_ohm(), s.resistance_stddev()),
+        estimate("armature_kg_m2", "kg·m²", s.armature_kg_m2, s.stddev[2], true),
+        estimate("coulomb_nm", "N·m", s.coulomb_nm, s.stddev[3], true),
+        estimate("static_nm", "N·m", s.coulomb_nm + s.static_excess_nm, s.static_stddev()),
+        estimate("stribeck_velocity_rad_s", "rad/s", s.stribeck_velocity_rad_s, 0.0),
+        estimate("viscous_nm_s_per_rad", "N·m·s/rad", s.viscous_nm_s_per_rad, s.stddev[6], true),
+        estimate("read_delay_s", "s", fit.read_delay_s, fit.read_delay_stddev_s, true),
+    };
+    f.parameters[5].at_bound = "held";
+    if (s.static_excess_nm <= 1e-12)
+      f.parameters[4] = estimate("static_nm", "N·m", s.coulomb_nm, 0.0);
+    DerivedConstants d;
+    d.back_emf_damping_nm_s_per_rad = {s.beta_nm_s_per_rad, s.stddev[1]};
+    d.torque_per_volt_nm_per_v = {s.alpha_nm_per_v, s.stddev[0]};
+    d.torque_per_volt_back_emf_correlation = s.alpha_beta_correlation();
+    // SPEC eq. (4): K_s = α V_in kp ticks/rad / (D_kp 885), per training gain.
+    std::set<double> seen;
+    for (const WholeArmTrace& t : train) {
+      if (!seen.insert(t.kp[j]).second) continue;
+      const double scale = t.vin_v[j] * t.kp[j] * servo.ticks_per_rad() /
+                           (servo.firmware.p_divisor * plant::kPwmFullScaleRaw);
+      d.stiffness_nm_per_rad.push_back(
+          {t.kp[j], t.vin_v[j], s.alpha_nm_per_v * scale, s.stddev[0] * scale});
+    }
+    f.derived = d;
+    f.train_mae_rad = mean(train, j);
+    f.holdout_mae_rad = mean(holdout, j);
+    f.cost = fit.final_cost;
+    f.iterations = fit.iterations;
+    f.fit_time_s = fit.fit_time_s;
+    for (const auto* set : {&train, &holdout}) {
+      for (const WholeArmTrace& t : *set) {
+        f.logs.push_back({t.name, set == &train ? "train" : "holdout", t.mae_rad[j],
+                          t.lag1_autocorrelation[j], t.rms_rad[j]});
+      }
+    }
+    f.logs_hash = logs_hash;
+    f.tool = tool;
+    files.push_back(std::move(f));
+  }
+  return files;
+}
+
+std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotDescription& robot,
+                                     const std::vector<WholeArmTrace>& train,
+                                     const std::vector<WholeArmTrace>& holdout,
+                                     const std::vector<std::string>& joint_files,
+                                     const std::string& logs_hash, const std::string& tool) {
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "schema" << YAML::Value << "smc-whole-arm/1";
+  y << YAML::Key << "robot" << YAML::Value << robot.source;
+  y << YAML::Key << "joints" << YAML::Value << YAML::BeginMap;
+  for (size_t j = 0; j < fit.servos.size(); ++j) {
+    y << YAML::Key << fit.servos[j].joint << YAML::Value << YAML::Flow << YAML::BeginMap
+      << YAML::Key << "identification" << YAML::Value << joint_files[j] << YAML::EndMap;
+  }
+  y << YAML::EndMap;
+  if (fit.payload_fitted) {
+    y << YAML::Key << "payload" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "joint" << YAML::Value
+      << robot.arm.joints[static_cast<size_t>(robot.payload->joint_index)].name;
+    y << YAML::Key << "mass_kg" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+      << "value" << YAML::Value << fit.payload_mass_kg << YAML::Key << "stddev" << YAML::Value
+      << fit.payload_mass_stddev_kg << YAML::EndMap;
+    y << YAML::Key << "com_m" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "value"
+      << YAML::Value << YAML::Flow
+      << std::vector<double>(fit.payload_com_m.begin(), fit.payload_com_m.end()) << YAML::Key
+      << "stddev" << YAML::Value << YAML::Flow
+      << std::vector<double>(fit.payload_com_stddev_m.begin(), fit.payload_com_stddev_m.end())
+      << YAML::EndMap;
+    y << YAML::EndMap;
+  }
+  y << YAML::Key << "read_delay_s" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+    << "value" << YAML::Value << fit.read_delay_s << YAML::Key << "stddev" << YAML::Value
+    << fit.read_delay_stddev_s << YAML::EndMap;
+  y << YAML::Key << "identifiability" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "information_rank" << YAML::Value << fit.information_rank;
+  y << YAML::Key << "free_parameters" << YAML::Value << fit.information_columns;
+  y << YAML::Key << "relative_condition_number" << YAML::Value << fit.relative_condition_number;
+  y << YAML::EndMap;
+  y << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "residual_rms_rad" << YAML::Value << fit.residual_rms_rad;
+  y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
+  y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
+  y << YAML::Key << "converged" << YAML::Value << fit.converged;
+  y << YAML::Key << "fit_time_s" << YAML::Value << fit.fit_time_s;
+  y << YAML::EndMap;
+  y << YAML::Key << "logs" << YAML::Value << YAML::BeginSeq;
+  for (const auto* set : {&train, &holdout}) {
+    for (const WholeArmTrace& t : *set) {
+      y << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << t.name << YAML::Key
+        << "role" << YAML::Value << (set == &train ? "train" : "holdout") << YAML::Key << "mae_rad"
+        << YAML::Value << YAML::Flow << t.mae_rad << YAML::Key << "rms_rad" << YAML::Value
+        << YAML::Flow << t.rms_rad << YAML::EndMap;
+    }
+  }
+  y << YAML::EndSeq;
+  y << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "logs_hash" << YAML::Value << logs_hash;
+  y << YAML::Key << "tool" << YAML::Value << tool;
+  y << YAML::EndMap;
+  y << YAML::EndMap;
+  return std::string(y.c_str()) + "\n";
+}
+
+std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
+                                  const std::vector<WholeArmTrace>& holdout) {
+  std::string out = fmt::format(
+      "identify --whole-arm: {} iterations, {:.1f} s, {}; residual RMS {:.2f} mrad; read delay "
+      "{:.2f} ± {:.2f} ms\n",
+      fit.iterations, fit.fit_time_s, fit.converged ? "converged" : "NOT converged",
+      1e3 * fit.residual_rms_rad, 1e3 * fit.read_delay_s, 1e3 * fit.read_delay_stddev_s);
+  out += fmt::format("  {:<12} {:>18} {:>18} {:>18} {:>16} {:>16} {:>18}\n", "joint", "k_t [N·m/A]",
+                     "R [Ω]", "J_a [kg·m²]", "τ_c [N·m]", "τ_s [N·m]", "b [N·m·s/rad]");
+  for (const WholeArmServo& s : fit.servos) {
+    out += fmt::format(
+        "  {:<12} {:>9.4f} ± {:<6.4f} {:>9.4f} ± {:<6.4f} {:>9.3e} ± {:<6.1e} {:>7.4f} ± "
+        "{:<6.4f} {:>7.4f} ± {:<6.4f} {:>9.4f} ± {:<6.4f}\n",
+        s.joint, s.torque_constant_nm_per_a(), s.torque_constant_stddev(), s.resistance_ohm(),
+        s.resistance_stddev(), s.armature_kg_m2, s.stddev[2], s.coulomb_nm, s.stddev[3],
+        s.coulomb_nm + s.static_excess_nm, s.static_stddev(), s.viscous_nm_s_per_rad, s.stddev[6]);
+  }
+  if (fit.payload_fitted) {
+    out += fmt::format(
+        "  payload: {:.4f} ± {:.4f} kg, centre of mass ({:.4f}, {:.4f}, {:.4f}) ± ({:.4f}, "
+        "{:.4f}, {:.4f}) m\n",
+        fit.payload_mass_kg, fit.payload_mass_stddev_kg, fit.payload_com_m[0], fit.payload_com_m[1],
+        fit.payload_com_m[2], fit.payload_com_stddev_m[0], fit.payload_com_stddev_m[1],
+        fit.payload_com_stddev_m[2]);
+  }
+  out += fmt::format(
+      "  identifiability: information rank {} of {}, relative condition number {:.3g}\n",
+      fit.information_rank, fit.information_columns, fit.relative_condition_number);
+  out += fmt::format("  {:<40} {:>8}  MAE per joint [mrad]\n", "log", "role");
+  for (const auto* set : {&train, &holdout}) {
+    for (const WholeArmTrace& t : *set) {
+      std::string row;
+      for (double m : t.mae_rad) row += fmt::format(" {:6.2f}", 1e3 * m);
+      out += fmt::format("  {:<40} {:>8} {}\n", std::filesystem::path(t.name).filename().string(),
+                         set == &train ? "train" : "holdout", row);
+    }
+  }
+  return out;
+}
+
+}  // namespace smc::identify
