@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   add(&smc::app::add_gains_command);
   add(&smc::app::add_bus_command);
   add(&smc::app::add_deploy_command);
+  add(&smc::app::add_excite_command);
   add(&smc::app::add_record_command);
   add(&smc::app::add_calibrate_command);
   add(&smc::app::add_report_command);

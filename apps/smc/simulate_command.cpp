@@ -70,21 +70,7 @@ int run_open_loop(const SimulateArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   plant::OpenLoopOptions record;
   record.sample_period_s = a.sample_period_s;
-  for (const std::string& interval : a.torque_off) {
-    const auto colon = interval.find(':');
-    double start = 0.0, end = 0.0;
-    try {
-      if (colon == std::string::npos) throw std::invalid_argument("no colon");
-      start = std::stod(interval.substr(0, colon));
-      end = std::stod(interval.substr(colon + 1));
-    } catch (const std::exception&) {
-      throw InputError("--torque-off", "", "'" + interval + "', expected START:END in seconds");
-    }
-    if (!(end > start && start >= 0.0)) {
-      throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
-    }
-    record.torque_off_s.emplace_back(start, end);
-  }
+  record.torque_off_s = parse_torque_off(a.torque_off);
   plant::ServoLog log = plant::record_open_loop(model, *sc.trajectory, record);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -469,9 +469,11 @@ WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
   out.parameters = static_cast<int>(interest.size());
   const double largest = eig.eigenvalues().maxCoeff();
   out.log_det = 0.0;
+  // Eigenvalues floored at 1e-12 of the largest: a direction the logs do not inform counts
+  // as that floor, whatever rounding left in it.
   for (Eigen::Index i = 0; i < eig.eigenvalues().size(); ++i) {
     const double l = eig.eigenvalues()[i];
-    out.log_det += std::log(std::max(l, 1e-300));
+    out.log_det += std::log(std::max(l, 1e-12 * largest));
     if (l > 1e-12 * largest) ++out.rank;
   }
   const double smallest = eig.eigenvalues().minCoeff();

@@ -3,6 +3,7 @@
 // safely, never commands a goal outside the limits, and refuses bad setups before any motion.
 #include "smc/deploy/runtime.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -540,6 +541,61 @@ TEST(Record, LogsFromTheVirtualBusIdentifyTheServo) {
               0.02 * truth.torque_constant_nm_per_a / truth.resistance_ohm);
   EXPECT_NEAR(r.parameter("armature_kg_m2").value, truth.armature_kg_m2,
               0.05 * truth.armature_kg_m2);
+}
+
+// `smc record --trajectory` (an `smc excite` design, or any goal CSV): the arm moves to the
+// CSV's first sample, not home, then the log's goals are the CSV's, row for row.
+TEST(Record, RunsAGoalTrajectoryCsvFromItsFirstSample) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::string path = ::testing::TempDir() + "record-trajectory.csv";
+  {
+    std::string csv = "t,q_cmd.base_yaw,q_cmd.shoulder,q_cmd.elbow\n";
+    for (int k = 0; k <= 600; ++k) {  // 3 s: 0.1 rad off home at the start
+      const double t = 0.005 * k, w = 2.0 * 3.14159265358979 * 0.5 * t;
+      csv += fmt::format("{},{},{},{}\n", t, 0.1 + 0.2 * std::sin(w), 0.7 + 0.1 * std::sin(w),
+                         1.0 - 0.15 * std::sin(w));
+    }
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(csv.c_str(), f);
+    std::fclose(f);
+  }
+  LockstepBench bench(robot);
+  RecorderOptions o;
+  o.port = "lockstep";
+  o.trajectory = path;
+  const std::atomic<bool> stop{false};
+  const RecordSummary r = run_record(robot, o, stop, &bench.line);
+  ASSERT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+  const plant::ServoLog& log = r.log;
+  EXPECT_EQ(log.size(), 601u);
+  EXPECT_EQ(log.metadata.at("excitation"), "csv " + path);
+  const std::vector<double> first = {0.1, 0.7, 1.0};
+  for (size_t j = 0; j < 3; ++j) {
+    EXPECT_NEAR(log.joints[j].goal_rad[0], first[j], 1e-9) << j;
+    const double t = log.time_s[300], w = 2.0 * 3.14159265358979 * 0.5 * t;
+    const double want = j == 0 ? 0.1 + 0.2 * std::sin(w)
+                               : (j == 1 ? 0.7 + 0.1 * std::sin(w) : 1.0 - 0.15 * std::sin(w));
+    EXPECT_NEAR(log.joints[j].goal_rad[300], want, 1e-6) << j;
+  }
+  // The 2 s move ended at the first sample, not at home: the base yaw, which carries no gravity
+  // load, is there (0.1 rad; home is 0) within the servo's stiction band, τ_s / K_s = 0.12 /
+  // 18.9 N·m/rad ≈ 6 mrad (measured 6.4 mrad short); the shoulder and elbow sag under the
+  // payload, as a position servo does.
+  EXPECT_NEAR(log.joints[0].position_rad[0], 0.1, 0.015);
+  // A CSV that takes a joint beyond its limits is refused before the bus is touched.
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("t,q_cmd.base_yaw,q_cmd.shoulder,q_cmd.elbow\n0,0,0.6,0.9\n1,0,0.6,9\n", f);
+    std::fclose(f);
+    try {
+      run_record(robot, o, stop, &bench.line);
+      ADD_FAILURE() << "a CSV beyond the limits was run";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--trajectory"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Record, RefusesBadOptionsBeforeTheBusAndSwitchesOffAfterALateFailure) {

@@ -2,16 +2,23 @@
 // (quantised, 2 ms late, 0.5 mrad of noise, as a real arm's) made with servo values and a
 // payload that the robot file does not state (k_t +8%, R −5%, friction ×1.3, armature ×1.2,
 // payload 0.26 kg instead of 0.2 kg, its centre of mass moved by 1.8 cm); held out: steps.
-// The fit starts from the robot file's values. It takes about 2.5 minutes in Release on this
-// machine, so it runs only with SMC_LONG_TESTS=1 (not in CI; issue 16 is not finished: the fit
-// is to become fast enough for the suite).
+// The fit starts from the robot file's values. The full fit takes about 1.5 minutes in Release
+// on this machine, so it runs only with SMC_LONG_TESTS=1 (scripts/whole-arm-validation.sh runs
+// the 60 s study of docs/identify.md); the short tests after it run in CI.
 #include "smc/identify/whole_arm.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
 
+#include "smc/common/error.h"
+#include "smc/identify/excitation_design.h"
+#include "smc/identify/identification_file.h"
 #include "smc/identify/log_io.h"
 #include "smc/plant/plant.h"
 #include "smc/plant/recorder.h"
@@ -105,6 +112,143 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
               0.02)
         << fit.servos[j].joint;
     EXPECT_LT(held[j], 0.003) << fit.servos[j].joint;
+  }
+}
+
+// The deviations of k_t = β/α, R = β/α² and τ_s = τ_c + excess by the delta method, against
+// the closed forms written out by hand.
+TEST(WholeArm, DerivedDeviationsByTheDeltaMethod) {
+  WholeArmServo s;
+  s.alpha_nm_per_v = 0.4;
+  s.beta_nm_s_per_rad = 0.6;
+  s.stddev[0] = 0.01;   // α
+  s.stddev[1] = 0.02;   // β
+  s.stddev[3] = 0.003;  // τ_c
+  s.stddev[4] = 0.004;  // τ_s − τ_c
+  s.alpha_beta_covariance = 0.5 * 0.01 * 0.02;
+  s.coulomb_static_excess_covariance = -0.2 * 0.003 * 0.004;
+  const double da = -0.6 / 0.16, db = 1.0 / 0.4;  // ∂k_t/∂α, ∂k_t/∂β
+  EXPECT_NEAR(s.torque_constant_stddev(),
+              std::sqrt(da * da * 1e-4 + db * db * 4e-4 + 2 * da * db * 1e-4), 1e-12);
+  const double ra = -2.0 * 0.6 / 0.064, rb = 1.0 / 0.16;  // ∂R/∂α, ∂R/∂β
+  EXPECT_NEAR(s.resistance_stddev(),
+              std::sqrt(ra * ra * 1e-4 + rb * rb * 4e-4 + 2 * ra * rb * 1e-4), 1e-12);
+  EXPECT_NEAR(s.static_stddev(), std::sqrt(9e-6 + 16e-6 - 2 * 0.2 * 12e-6), 1e-15);
+  EXPECT_NEAR(s.alpha_beta_correlation(), 0.5, 1e-12);
+}
+
+// Identifiability against what the physics says: with the torque on throughout, the back-EMF
+// damping β and the viscous friction b act as one damping β + b, so the information has a null
+// direction per joint; a torque-off interval (b alone acts) removes them.
+TEST(WholeArm, TorqueOffMakesBackEmfAndViscousFrictionIdentifiable) {
+  const plant::RobotDescription nominal = plant::load_robot("cool3");
+  WholeArmOptions o;
+  const plant::ServoLog on = record(nominal, "multisine", {0.3, 0.7, 1.3}, 1, 4.0);
+  const plant::ServoLog off = record(nominal, "multisine", {0.3, 0.7, 1.3}, 1, 4.0, {{2.0, 2.3}});
+  const WholeArmInformation i_on = whole_arm_information(nominal, {on}, {"on"}, o);
+  const WholeArmInformation i_off = whole_arm_information(nominal, {off}, {"off"}, o);
+  std::printf(
+      "[ info ] torque on throughout: rank %d of %d; with 0.3 s off: rank %d (ln det %.1f "
+      "-> %.1f)\n",
+      i_on.rank, i_on.parameters, i_off.rank, i_on.log_det, i_off.log_det);
+  EXPECT_EQ(i_on.parameters, 23);  // 6 per servo, 4 of the payload, the read delay
+  EXPECT_LE(i_on.rank, i_on.parameters - 3);
+  EXPECT_GE(i_off.rank, i_on.rank + 3);
+  EXPECT_GT(i_off.log_det, i_on.log_det);
+}
+
+// A short fit's outputs: one smc-identification/1 file per joint that reads back equal, that a
+// robot file names as `joints.<j>.identification` (its k_t and friction then replace the
+// servo model's), and a whole-arm summary with the payload.
+TEST(WholeArm, IdentificationFilesFeedTheRobotFile) {
+  const plant::RobotDescription truth = truth_robot();
+  const plant::RobotDescription nominal = plant::load_robot("cool3");
+  const plant::ServoLog log = record(truth, "multisine", {0.3, 0.7, 1.3}, 1, 2.0, {{1.2, 1.4}});
+  WholeArmOptions o;
+  o.max_iterations = 4;
+  const WholeArmFit fit = fit_whole_arm(nominal, {log}, {"ms"}, o);
+  const std::vector<WholeArmTrace> train = {whole_arm_trace(fit, nominal, log, "ms", o)};
+  const std::vector<IdentificationFile> files =
+      whole_arm_identification_files(fit, nominal, train, {}, "fnv1a64:0", "test");
+  ASSERT_EQ(files.size(), 3u);
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "whole-arm-out";
+  std::filesystem::create_directories(dir);
+  for (const IdentificationFile& f : files) {
+    const std::string path = (dir / (f.joint + ".identification.yaml")).string();
+    write_identification_file(path, f);
+    const IdentificationFile back = read_identification_file(path);
+    EXPECT_TRUE(back == f) << f.joint;
+    ASSERT_NE(back.find_parameter("stribeck_velocity_rad_s"), nullptr);
+    EXPECT_EQ(back.find_parameter("stribeck_velocity_rad_s")->at_bound, "held");
+    ASSERT_TRUE(back.derived.has_value());
+    EXPECT_EQ(back.derived->stiffness_nm_per_rad.size(), 1u);
+  }
+  // A robot file that names the shoulder's file.
+  std::filesystem::copy_file(std::string(SMC_SOURCE_DIR) + "/plant/robots/cool3.urdf",
+                             dir / "cool3.urdf", std::filesystem::copy_options::overwrite_existing);
+  std::ifstream in(std::string(SMC_SOURCE_DIR) + "/plant/robots/cool3.yaml");
+  std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string entry = "shoulder: {servo: XM430-W350, id: 2}";
+  ASSERT_NE(yaml.find(entry), std::string::npos);
+  yaml.replace(
+      yaml.find(entry), entry.size(),
+      "shoulder: {servo: XM430-W350, id: 2, identification: shoulder.identification.yaml}");
+  std::ofstream(dir / "robot.yaml") << yaml;
+  const plant::RobotDescription identified = plant::load_robot((dir / "robot.yaml").string());
+  const plant::MotorParams<>& m = identified.servos[1].servo.motor;
+  EXPECT_DOUBLE_EQ(m.torque_constant_nm_per_a, fit.servos[1].torque_constant_nm_per_a());
+  EXPECT_DOUBLE_EQ(m.friction.viscous_nm_s_per_rad, fit.servos[1].viscous_nm_s_per_rad);
+  EXPECT_DOUBLE_EQ(identified.servos[0].servo.motor.torque_constant_nm_per_a,
+                   nominal.servos[0].servo.motor.torque_constant_nm_per_a);  // not named
+  const std::string summary =
+      format_whole_arm_summary(fit, nominal, train, {}, {"a", "b", "c"}, "fnv1a64:0", "test");
+  EXPECT_NE(summary.find("schema: smc-whole-arm/1"), std::string::npos);
+  EXPECT_NE(summary.find("mass_kg"), std::string::npos);
+  EXPECT_NE(summary.find("relative_condition_number"), std::string::npos);
+}
+
+// `smc excite`'s design: inside the joint limits and the servos' no-load speed, every joint on
+// its own harmonics, the kept candidate the most informative, the same draw for the same seed.
+TEST(ExcitationDesign, StaysWithinTheLimitsAndKeepsTheMostInformativeDraw) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  ExcitationDesignOptions o;  // short, for the suite: one 4 s period of 0.25 Hz
+  o.duration_s = 4.0;
+  o.base_frequency_hz = 0.25;
+  o.harmonics_per_joint = 3;
+  o.candidates = 2;
+  o.torque_off_s = {{2.0, 2.3}};
+  const ExcitationDesign d = design_excitation(robot, o);
+  ASSERT_EQ(d.joints.size(), 3u);
+  EXPECT_EQ(d.candidate_log_det.size(), 2u);
+  EXPECT_EQ(d.information.log_det,
+            *std::max_element(d.candidate_log_det.begin(), d.candidate_log_det.end()));
+  std::set<long> harmonics;
+  for (size_t j = 0; j < 3; ++j) {
+    const plant::ArmJoint& jt = robot.arm.joints[j];
+    for (double f : d.frequencies_hz[j])
+      EXPECT_TRUE(harmonics.insert(std::lround(f / o.base_frequency_hz)).second) << f;
+    const std::vector<double>& g = d.goal_rad[j];
+    EXPECT_NEAR(g.front(), robot.home_rad[j], 1e-12);  // faded in and out at home
+    EXPECT_NEAR(g.back(), robot.home_rad[j], 1e-9);
+    const double speed = robot.servos[j].servo.supply_voltage_v /
+                         robot.servos[j].servo.motor.torque_constant_nm_per_a;
+    for (size_t k = 0; k < g.size(); ++k) {
+      ASSERT_GE(g[k], jt.lower_rad);
+      ASSERT_LE(g[k], jt.upper_rad);
+      if (k > 0) {
+        ASSERT_LE(std::abs(g[k] - g[k - 1]) / d.sample_period_s, 0.8 * speed + 1e-9);
+      }
+    }
+  }
+  const ExcitationDesign again = design_excitation(robot, o);
+  EXPECT_EQ(again.goal_rad, d.goal_rad);
+  // Bad options name the option.
+  o.harmonics_per_joint = 0;
+  try {
+    design_excitation(robot, o);
+    ADD_FAILURE() << "0 harmonics accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--harmonics"), std::string::npos) << e.what();
   }
 }
 

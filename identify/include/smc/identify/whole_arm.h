@@ -92,7 +92,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
 struct WholeArmInformation {
   int parameters = 0;
   int rank = 0;                   // eigenvalues above 1e-12 of the largest
-  double log_det = 0.0;           // ln det (D-optimality)
+  double log_det = 0.0;  // ln det (D-optimality), eigenvalues floored at 1e-12 of the largest
   double condition_number = 0.0;  // √(largest / smallest eigenvalue)
 };
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,

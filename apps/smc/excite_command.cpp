@@ -1,0 +1,132 @@
+// `smc excite`: a multi-joint goal trajectory for the whole-arm identification
+// (identify/excitation_design.h), written as a goal CSV that `smc record --trajectory` runs on
+// the arm and `smc simulate --trajectory` on the simulated one.
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "commands.h"
+#include "smc/common/atomic_file.h"
+#include "smc/common/error.h"
+#include "smc/identify/excitation_design.h"
+
+namespace smc::app {
+
+std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals) {
+  std::vector<std::pair<double, double>> out;
+  for (const std::string& interval : intervals) {
+    const auto colon = interval.find(':');
+    double start = 0.0, end = 0.0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      start = std::stod(interval.substr(0, colon));
+      end = std::stod(interval.substr(colon + 1));
+    } catch (const std::exception&) {
+      throw InputError("--torque-off", "", "'" + interval + "', expected START:END in seconds");
+    }
+    if (!(end > start && start >= 0.0)) {
+      throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
+    }
+    out.emplace_back(start, end);
+  }
+  return out;
+}
+
+namespace {
+
+struct ExciteArgs {
+  std::string robot = "cool3";
+  std::string out = "excite.csv";
+  identify::ExcitationDesignOptions options;
+  std::vector<std::string> torque_off;
+  bool quiet = false;
+};
+
+int run_excite(const ExciteArgs& a) {
+  const plant::RobotDescription robot = load_robot(a.robot);
+  identify::ExcitationDesignOptions o = a.options;
+  o.torque_off_s = parse_torque_off(a.torque_off);
+  o.validate();
+  if (!a.quiet) {
+    std::fprintf(stderr,
+                 "excite: %d joints of %s, %.0f s, %d harmonics of %.3g Hz per joint; %d "
+                 "candidates, each scored on a simulated log by the whole-arm fit's information "
+                 "...\n",
+                 robot.arm.dof(), robot.source.c_str(), o.duration_s, o.harmonics_per_joint,
+                 o.base_frequency_hz, o.candidates);
+  }
+  const auto progress = [&](int i, int n, double log_det) {
+    if (!a.quiet) std::fprintf(stderr, "  candidate %d/%d: ln det %.2f\n", i + 1, n, log_det);
+  };
+  const identify::ExcitationDesign d = identify::design_excitation(robot, o, progress);
+  write_file_atomic(a.out, identify::format_goal_csv(d));
+  if (a.quiet) return 0;
+  std::printf(
+      "excite: candidate %d kept: ln det %.2f of the relative information (%d "
+      "parameters, rank %d, condition number %.3g)\n",
+      d.chosen + 1, d.information.log_det, d.information.parameters, d.information.rank,
+      d.information.condition_number);
+  std::printf("  %-12s %-28s %14s %18s\n", "joint", "frequencies [Hz]", "peak [rad]",
+              "peak goal [rad/s]");
+  for (size_t j = 0; j < d.joints.size(); ++j) {
+    std::string f;
+    for (double x : d.frequencies_hz[j]) f += fmt::format("{}{:.3g}", f.empty() ? "" : " ", x);
+    std::printf("  %-12s %-28s %14.3f %18.2f\n", d.joints[j].c_str(), f.c_str(), d.amplitude_rad[j],
+                d.peak_velocity_rad_s[j]);
+  }
+  std::printf("  written: %s (%.0f s, %zu rows); run it with `smc record --trajectory %s`%s\n",
+              a.out.c_str(), d.duration_s, d.time_s.size(), a.out.c_str(),
+              a.torque_off.empty() ? "" : " (or smc simulate with the same --torque-off)");
+  return 0;
+}
+
+}  // namespace
+
+Runner add_excite_command(CLI::App& app) {
+  auto args = std::make_shared<ExciteArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "excite",
+      "Design an excitation for `smc identify --whole-arm`: per joint a sum of harmonics of one "
+      "base frequency on harmonic numbers no other joint uses, within the joint limits and the "
+      "servos' no-load speed, faded in and out; of --candidates random phase draws, the one "
+      "whose simulated log gives the whole-arm fit the most information (largest log det, "
+      "D-optimal) is written as a goal trajectory CSV (t, q_cmd.<joint>...) for `smc record "
+      "--trajectory`.");
+  sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
+  output_file(sub->add_option("--out", args->out, "Goal trajectory CSV"), args->out)
+      ->capture_default_str();
+  sub->add_option("--duration", args->options.duration_s,
+                  "Duration [s], rounded up to whole periods of the base frequency")
+      ->capture_default_str();
+  sub->add_option("--base-frequency", args->options.base_frequency_hz,
+                  "Base frequency f0 [Hz]: every component a multiple of it")
+      ->capture_default_str();
+  sub->add_option("--harmonics", args->options.harmonics_per_joint, "Harmonics per joint")
+      ->capture_default_str();
+  sub->add_option("--amplitude", args->options.max_amplitude_rad,
+                  "Largest excursion from home [rad]")
+      ->capture_default_str();
+  sub->add_option("--limit-fraction", args->options.limit_fraction,
+                  "Excursion at most this share of the room from home to the nearer joint limit")
+      ->capture_default_str();
+  sub->add_option("--velocity-fraction", args->options.velocity_fraction,
+                  "Goal speed at most this share of the servo's no-load speed V/k_t")
+      ->capture_default_str();
+  sub->add_option("--ramp", args->options.ramp_s, "Fade-in and fade-out [s]")
+      ->capture_default_str();
+  sub->add_option("--candidates", args->options.candidates, "Phase draws scored")
+      ->capture_default_str();
+  sub->add_option("--seed", args->options.seed, "Seed of the draws")->capture_default_str();
+  sub->add_option("--sample-period", args->options.sample_period_s,
+                  "Row period of the CSV and of the simulated logs [s]")
+      ->capture_default_str();
+  sub->add_option("--torque-off", args->torque_off,
+                  "Score the design with torque off during START:END [s] (repeatable), as `smc "
+                  "simulate --torque-off` runs it (it separates back-EMF from viscous friction; "
+                  "`smc record` does not switch torque off)");
+  sub->add_flag("--quiet", args->quiet, "Print nothing on success");
+  return [args] { return run_excite(*args); };
+}
+
+}  // namespace smc::app

@@ -1,0 +1,64 @@
+// Excitation design for the whole-arm identification (issue 16, `smc excite`): a multi-joint
+// goal trajectory within the joint and servo limits whose logs inform the whole-arm fit's
+// parameters. Per joint a sum of harmonics of one base frequency, on harmonic numbers no other
+// joint uses (joint j of n: j + 1, j + 1 + n, j + 1 + 2n, ...; the joints' excitations are
+// then orthogonal over a period), faded in and out; among `candidates` random draws of the
+// phases and relative amplitudes, the one whose simulated log (the robot file's arm, the plant
+// model) gives the largest log det of the fit's relative information (whole_arm_information:
+// D-optimal) is kept.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "smc/identify/whole_arm.h"
+#include "smc/plant/robot_description.h"
+
+namespace smc::identify {
+
+struct ExcitationDesignOptions {
+  double duration_s = 20.0;        // rounded up to whole periods of the base frequency
+  double base_frequency_hz = 0.1;  // every component a multiple of it
+  int harmonics_per_joint = 4;
+  // Peak excursion from home: this share of the room to the nearer joint limit, at most
+  // max_amplitude_rad.
+  double limit_fraction = 0.8;
+  double max_amplitude_rad = 0.6;
+  // Peak goal velocity: this share of the joint's velocity limit (URDF), when it has one.
+  double velocity_fraction = 0.8;
+  double ramp_s = 1.0;  // fade-in and fade-out [s]
+  int candidates = 8;
+  std::uint64_t seed = 1;
+  double sample_period_s = 0.005;  // of the written trajectory and the simulated logs [s]
+  // Torque off over [start, end) of the design's simulated logs (as `smc simulate
+  // --torque-off`; the recorded run should use the same), empty for none.
+  std::vector<std::pair<double, double>> torque_off_s;
+  void validate() const;  // smc::InputError naming the option
+};
+
+struct ExcitationDesign {
+  std::vector<std::string> joints;
+  double duration_s = 0.0, sample_period_s = 0.0;
+  std::vector<double> time_s;
+  std::vector<std::vector<double>> goal_rad;        // per joint, per sample
+  std::vector<std::vector<double>> frequencies_hz;  // per joint
+  std::vector<double> amplitude_rad;                // per joint: its peak excursion
+  std::vector<double> peak_velocity_rad_s;          // per joint
+  std::vector<double> candidate_log_det;            // per candidate
+  int chosen = 0;
+  WholeArmInformation information;  // of the chosen candidate
+};
+
+// Progress: candidate i (0-based) of n evaluated, with its log det.
+using DesignProgress = std::function<void(int i, int n, double log_det)>;
+
+ExcitationDesign design_excitation(const plant::RobotDescription& robot,
+                                   const ExcitationDesignOptions& options,
+                                   const DesignProgress& progress = {});
+
+// The goal trajectory CSV (docs/formats.md, "Goal trajectory"): t, q_cmd.<joint>... [rad].
+std::string format_goal_csv(const ExcitationDesign& design);
+
+}  // namespace smc::identify

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""The table of scripts/whole-arm-validation.sh: whole-arm against one-joint fits on the same
+logs, every parameter's error against the truth, the reported deviation against the spread over
+noise seeds, held-out MAE per joint and fit times.
+  scripts/whole-arm-table.py OUT_DIR SEEDS"""
+import json
+import statistics
+import sys
+
+out, seeds = sys.argv[1], int(sys.argv[2])
+joints = ["base_yaw", "shoulder", "elbow"]
+truth = {"torque_constant_nm_per_a": 1.9224, "resistance_ohm": 4.94, "armature_kg_m2": 0.0096,
+         "coulomb_nm": 0.104, "static_nm": 0.156, "viscous_nm_s_per_rad": 0.039}
+short = {"torque_constant_nm_per_a": "k_t", "resistance_ohm": "R", "armature_kg_m2": "J_a",
+         "coulomb_nm": "tau_c", "static_nm": "tau_s", "viscous_nm_s_per_rad": "b"}
+payload_truth = 0.26
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def read_ident(path):
+    # The few fields needed from an smc-identification/1 file: "  name: {value: V, stddev: S"
+    params = {}
+    with open(path) as f:
+        for line in f:
+            s = line.strip()
+            if ": {value:" in s:
+                name, rest = s.split(": {", 1)
+                fields = dict(kv.split(": ", 1) for kv in rest.rstrip("}").split(", "))
+                params[name] = (float(fields["value"]), float(fields.get("stddev", "nan")))
+    return params
+
+
+whole, one = [], []
+for s in range(1, seeds + 1):
+    d = f"{out}/seed{s}"
+    w = load(f"{d}/whole-arm.json")
+    w["params"] = {j: read_ident(f"{d}/whole-arm/{j}.identification.yaml") for j in joints}
+    whole.append(w)
+    one.append({j: load(f"{d}/one-{j}.json") for j in joints})
+
+
+def pct(x, t):
+    return 100.0 * (x / t - 1.0)
+
+
+print(f"## Whole arm against one joint at a time, {seeds} noise seed(s), same logs\n")
+print("Error against the truth, mean over seeds (whole arm | one joint); the whole arm's "
+      "reported deviation against the standard deviation of its estimates over the seeds.\n")
+print("| joint | parameter | truth | whole arm | one joint | whole-arm σ reported | σ over seeds | ratio |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+for j in joints:
+    for name, t in truth.items():
+        wv = [w["params"][j][name][0] for w in whole]
+        ws = [w["params"][j][name][1] for w in whole]
+        ov = [o[j]["parameters"][name]["value"] for o in one]
+        spread = statistics.stdev(wv) if len(wv) > 1 else float("nan")
+        rep = statistics.mean(ws)
+        ratio = rep / spread if spread == spread and spread > 0 else float("nan")
+        print(f"| {j} | {short[name]} | {t:.4g} | {statistics.mean([pct(v, t) for v in wv]):+.1f}% | "
+              f"{statistics.mean([pct(v, t) for v in ov]):+.1f}% | {rep:.3g} | {spread:.3g} | {ratio:.2f} |")
+pm = [w["payload"]["mass_kg"] for w in whole]
+ps = [w["payload"]["mass_stddev_kg"] for w in whole]
+spread = statistics.stdev(pm) if len(pm) > 1 else float("nan")
+print(f"| payload | mass | {payload_truth} | {statistics.mean([pct(v, payload_truth) for v in pm]):+.1f}% | "
+      f"(not fitted) | {statistics.mean(ps):.3g} | {spread:.3g} | "
+      f"{(statistics.mean(ps) / spread) if spread == spread and spread > 0 else float('nan'):.2f} |")
+print("\nHeld-out MAE per joint [mrad], mean over seeds (whole arm | one joint):\n")
+print("| log | " + " | ".join(joints) + " |")
+print("| --- | " + " | ".join("---" for _ in joints) + " |")
+for role_name in ["steps.csv", "chirp.csv"]:
+    cells = []
+    for ji, j in enumerate(joints):
+        wm = [next(l for l in w["logs"] if l["name"].endswith(role_name))["mae_rad"][ji] for w in whole]
+        om = [next(l for l in o[j]["per_log"] if l["name"].endswith(role_name))["mae_rad"] for o in one]
+        cells.append(f"{1e3 * statistics.mean(wm):.2f} \\| {1e3 * statistics.mean(om):.2f}")
+    print(f"| {role_name} | " + " | ".join(cells) + " |")
+print("\nFit time [s] (60 s of training logs), mean over seeds: whole arm "
+      f"{statistics.mean([w['fit_time_s'] for w in whole]):.1f} "
+      f"({statistics.mean([w['iterations'] for w in whole]):.0f} iterations); one joint "
+      + ", ".join(f"{j} {statistics.mean([o[j]['fit_time_s'] for o in one]):.1f}" for j in joints))
+print("Relative condition number of the whole-arm fit: "
+      + ", ".join(f"{w['relative_condition_number']:.3g}" for w in whole))

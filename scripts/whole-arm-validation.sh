@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The whole-arm identification against known truth (docs/identify.md, "Whole arm"): cool3's
+# Bullet plant run with servo values and a payload the robot file does not state (k_t +8%,
+# R −5%, armature +20%, friction +30%, payload 0.26 kg instead of 0.2 kg, its centre of mass
+# moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise. Training: three
+# 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a chirp
+# (other trajectory classes). Every noise seed gives one whole-arm fit and the three one-joint
+# fits (`--robot cool3 --joint J --model stribeck`) on the same logs; the table and the
+# spread over seeds are printed by scripts/whole-arm-table.py.
+#   scripts/whole-arm-validation.sh [--seeds N] [--out DIR] [--smc PATH]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+seeds=3
+out="$root/build/whole-arm-validation"
+smc="$root/build/release/apps/smc"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seeds) seeds="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --smc) smc="$2"; shift 2 ;;
+    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+cp "$root/plant/robots/cool3.urdf" "$out/"
+sed -e 's/mass_kg: 0.2$/mass_kg: 0.26/' -e 's/com_m: \[0, 0, 0.22\]/com_m: [0.01, 0, 0.235]/' \
+  -e 's/torque_constant_nm_per_a: 1.78/torque_constant_nm_per_a: 1.9224/' \
+  -e 's/resistance_ohm: 5.2/resistance_ohm: 4.94/' -e 's/armature_kg_m2: 0.008/armature_kg_m2: 0.0096/' \
+  -e 's/coulomb_nm: 0.08, static_nm: 0.12/coulomb_nm: 0.104, static_nm: 0.156/' \
+  -e 's/viscous_nm_s_per_rad: 0.03/viscous_nm_s_per_rad: 0.039/' \
+  "$root/plant/robots/cool3.yaml" > "$out/truth.yaml"
+grep -q "mass_kg: 0.26" "$out/truth.yaml" || { echo "truth robot not written" >&2; exit 1; }
+# The designs are made on the nominal robot (what a user has before identifying).
+for d in 1 2 3; do
+  extra=()
+  [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
+  "$smc" excite --robot cool3 --duration 20 --seed "$d" --candidates 8 "${extra[@]}" \
+    --out "$out/design$d.csv" --quiet
+done
+for s in $(seq 1 "$seeds"); do
+  dir="$out/seed$s"
+  mkdir -p "$dir"
+  common=(--robot "$out/truth.yaml" --position-noise 0.0005 --latency 0.002 --quiet)
+  "$smc" simulate "${common[@]}" --seed "$((100 * s + 1))" --trajectory "$out/design1.csv" --out "$dir/train1.csv"
+  "$smc" simulate "${common[@]}" --seed "$((100 * s + 2))" --trajectory "$out/design2.csv" --out "$dir/train2.csv"
+  "$smc" simulate "${common[@]}" --seed "$((100 * s + 3))" --trajectory "$out/design3.csv" \
+    --torque-off 12:12.3 --out "$dir/train3.csv"
+  "$smc" simulate "${common[@]}" --seed "$((100 * s + 4))" --trajectory steps --amplitude 0.4 \
+    --hold 0.8 --duration 8 --out "$dir/steps.csv"
+  "$smc" simulate "${common[@]}" --seed "$((100 * s + 5))" --trajectory chirp --amplitude 0.3 \
+    --chirp-start 0.2 --chirp-end 2 --duration 10 --out "$dir/chirp.csv"
+  train=("$dir/train1.csv" "$dir/train2.csv" "$dir/train3.csv")
+  held=("$dir/steps.csv" "$dir/chirp.csv")
+  echo "== seed $s: whole arm"
+  "$smc" identify --robot cool3 --whole-arm --logs "${train[@]}" --holdout "${held[@]}" \
+    --out "$dir/whole-arm" --json "$dir/whole-arm.json" | tee "$dir/whole-arm.txt"
+  for j in base_yaw shoulder elbow; do
+    echo "== seed $s: one joint, $j"
+    "$smc" identify --robot cool3 --joint "$j" --model stribeck --segment 0 \
+      --logs "${train[@]}" --holdout "${held[@]}" --out "$dir/one-$j" \
+      --json "$dir/one-$j.json" --quiet
+  done
+done
+python3 "$root/scripts/whole-arm-table.py" "$out" "$seeds"
