@@ -140,6 +140,11 @@ add_test(NAME cli.identify_cool3_shoulder
 set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
   PASS_REGULAR_EXPRESSION "stribeck model, train MAE [0-9]+\\.[0-9] mrad")
 
+add_test(NAME identify.whole_arm_cli
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/identify/whole_arm_cli.sh $<TARGET_FILE:smc>
+                 ${PROJECT_SOURCE_DIR} ${_out}/whole-arm-cli)
+set_tests_properties(identify.whole_arm_cli PROPERTIES PASS_REGULAR_EXPRESSION "whole-arm cli: ok")
+
 # Tuning.
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp tune/seed_claim_test.cpp
              DEPS smc::tune smc::identify)

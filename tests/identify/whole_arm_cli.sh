@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The whole-arm chain on the command line: smc excite -> smc simulate (the designed goals, torque
+# off a while) -> smc identify --whole-arm (a few iterations) -> the per-joint identification
+# file named in a robot file that smc simulate then runs; and the refusals.
+#   whole_arm_cli.sh SMC SOURCE_DIR OUT_DIR
+set -euo pipefail
+smc="$1" src="$2" out="$3"
+rm -rf "$out" && mkdir -p "$out"
+"$smc" excite --robot cool3 --duration 4 --base-frequency 0.25 --harmonics 3 --candidates 2 \
+  --torque-off 2:2.3 --out "$out/design.csv" --quiet
+head -1 "$out/design.csv" | grep -qx "t,q_cmd.base_yaw,q_cmd.shoulder,q_cmd.elbow"
+common=(--robot cool3 --position-noise 0.0005 --quiet)
+"$smc" simulate "${common[@]}" --trajectory "$out/design.csv" --torque-off 2:2.3 --out "$out/train.csv"
+"$smc" simulate "${common[@]}" --trajectory steps --duration 3 --hold 0.6 --amplitude 0.3 --seed 2 \
+  --out "$out/steps.csv"
+"$smc" identify --robot cool3 --whole-arm --iterations 3 --logs "$out/train.csv" \
+  --holdout "$out/steps.csv" --out "$out/fit" --json "$out/fit.json" > "$out/fit.txt"
+for f in base_yaw shoulder elbow; do test -s "$out/fit/$f.identification.yaml"; done
+test -s "$out/fit/whole-arm.yaml" && test -s "$out/fit/train.fit.csv" && test -s "$out/fit/steps.fit.csv"
+grep -q "schema: smc-whole-arm/1" "$out/fit/whole-arm.yaml"
+grep -q "identifiability: information rank" "$out/fit.txt"
+# A robot file that names the shoulder's identification runs.
+cp "$src/plant/robots/cool3.urdf" "$out/fit/"
+sed 's|shoulder: {servo: XM430-W350, id: 2}|shoulder: {servo: XM430-W350, id: 2, identification: shoulder.identification.yaml}|' \
+  "$src/plant/robots/cool3.yaml" > "$out/fit/robot.yaml"
+grep -q "identification: shoulder.identification.yaml" "$out/fit/robot.yaml"
+"$smc" simulate --robot "$out/fit/robot.yaml" --duration 1 --out "$out/identified.csv" --quiet
+# Refusals: a one-joint option with --whole-arm, --whole-arm without --robot.
+if "$smc" identify --robot cool3 --whole-arm --joint shoulder --logs "$out/train.csv" --out "$out/x" 2> "$out/err1.txt"; then
+  echo "--joint with --whole-arm was accepted"; exit 1
+fi
+grep -q -- "--joint" "$out/err1.txt"
+if "$smc" identify --whole-arm --logs "$out/train.csv" --out "$out/x" 2> "$out/err2.txt"; then
+  echo "--whole-arm without --robot was accepted"; exit 1
+fi
+grep -q -- "--robot" "$out/err2.txt"
+echo "whole-arm cli: ok"
