@@ -206,8 +206,7 @@ Runner add_record_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--trajectory", args->options.trajectory,
                   "Run this goal trajectory CSV (t, q_cmd.<joint>... [rad], e.g. `smc excite`'s) "
-                  "instead of --excitation; the arm first moves to its first sample")
-      ->check(CLI::ExistingFile);
+                  "instead of --excitation; the arm first moves to its first sample");
   sub->add_option("--joints", args->options.joints, "Move only these joints (the others hold home)")
       ->delimiter(',');
   sub->add_option("--duration", args->options.duration_s, "Excitation duration [s]")

@@ -105,8 +105,8 @@ int run_whole_arm(const IdentifyArgs& a) {
   require(!a.robot.empty(), "--robot", "--whole-arm needs the arm: a preset or robot YAML");
   if (!a.single_joint_options.empty()) {
     throw InputError(a.single_joint_options.front(), "",
-                     "fits one joint; --whole-arm fits every joint of --robot with the stribeck "
-                     "model on the logs as given (leave it out)");
+                     "an option of the one-joint fit; --whole-arm fits every joint of --robot "
+                     "with the stribeck model on the logs as given (leave it out)");
   }
   require(a.resample_s > 0.0 && a.resample_s <= 0.1, "--resample",
           fmt::format("{} s, expected 0 < period <= 0.1 s", a.resample_s));
