@@ -141,7 +141,7 @@ TEST(IdentificationFile, RefusesBadFilesNamingFileLineAndField) {
   expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, stddev: 0.1, at_bound: lower}\n",
                  "id.yaml:4: parameters.resistance_ohm.stddev: a parameter at a bound has none");
   expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, at_bound: middle}\n",
-                 "id.yaml:4: parameters.resistance_ohm.at_bound: expected lower or upper");
+                 "id.yaml:4: parameters.resistance_ohm.at_bound: expected lower, upper or held");
   expect_refused(head + "parameters:\n  resistance_ohm: {value: 1, stddev: -0.1}\n",
                  "id.yaml:4: parameters.resistance_ohm.stddev: expected >= 0");
   expect_refused(head + "derived: {torque_per_volt_back_emf_correlation: 1.5}\n",
