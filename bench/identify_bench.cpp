@@ -1,8 +1,7 @@
 // The whole-arm identification's inner loop (issue 16): the mass matrix by the
 // composite-rigid-body pass against n columns of RNEA, in doubles and in the Jets of the cool3
 // fit (8 n + 5 = 29 derivatives), and one free rollout of a 6 s cool3 log with those Jets (what
-// one Jacobian evaluation of the fit costs per log), with the mass matrix once per 5 ms sample
-// (the fit's default) and every 1 ms tick.
+// one Jacobian evaluation of the fit costs per log).
 //   build/release/bench/identify_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
 #include <ceres/jet.h>
@@ -54,7 +53,7 @@ BENCHMARK_CAPTURE(BM_MassMatrixJet29, cool3_composite, "cool3", true);
 BENCHMARK_CAPTURE(BM_MassMatrixJet29, cool3_columns, "cool3", false);
 
 // One Jet rollout of a 6 s multi-sine of cool3 on the plant (1200 samples, 6000 firmware ticks).
-void BM_ArmRolloutJet(benchmark::State& state, bool mass_per_sample) {
+void BM_ArmRolloutJet(benchmark::State& state) {
   using namespace smc::identify::detail;
   const smc::plant::RobotDescription robot = smc::plant::load_robot("cool3");
   const smc::plant::PlantModel model(robot, smc::plant::PlantOptions{});
@@ -70,7 +69,6 @@ void BM_ArmRolloutJet(benchmark::State& state, bool mass_per_sample) {
   log.samples = static_cast<int>(rec.size());
   ArmRolloutSetup setup;
   setup.arm = robot.arm;
-  setup.mass_per_sample = mass_per_sample;
   std::vector<std::vector<Jet>> servo;
   for (int j = 0; j < n; ++j) {
     const smc::plant::JointChannels& c = rec.joints[static_cast<size_t>(j)];
@@ -105,8 +103,7 @@ void BM_ArmRolloutJet(benchmark::State& state, bool mass_per_sample) {
   }
   state.counters["ticks"] = 6000;
 }
-BENCHMARK_CAPTURE(BM_ArmRolloutJet, mass_per_sample, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ArmRolloutJet, mass_per_tick, false)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ArmRolloutJet)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -66,7 +66,6 @@ struct ArmRolloutSetup {
   Eigen::Matrix3d payload_inertia_kg_m2 = Eigen::Matrix3d::Zero();  // about its COM
   double firmware_period_s = 0.001;
   bool quantize = true;
-  bool mass_per_sample = true;  // M(q) once per log sample, not every tick
 };
 
 // Free rollout: q_out (joints × samples, joint-major) from the servo parameters (n blocks of
@@ -118,7 +117,6 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   };
   store(0);
   int t = 0;
-  plant::JointMatrix<T> m(n, n);
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
@@ -139,9 +137,7 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
             plant::motor_torque_nm<T>(motor[js], duty, T(log.supply_v[js * log.samples + k]), v[j]);
         tau[j] -= friction[js].viscous_nm_s_per_rad * v[j];
       }
-      // The mass matrix once per log sample (every `sub` ticks): it moves with q by about the
-      // fraction the arm turns in a sample, and is a third of a tick's work in Jets.
-      if (s == 0 || !setup.mass_per_sample) m = plant::mass_matrix<T>(arm, q, &inertial);
+      const plant::JointMatrix<T> m = plant::mass_matrix<T>(arm, q, &inertial);
       const plant::JointVector<T> rhs = tau - plant::bias_torque<T>(arm, q, v, &inertial);
       for (int j = 0; j < n; ++j) {
         limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v[j]) * dt;

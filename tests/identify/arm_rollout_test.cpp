@@ -126,23 +126,10 @@ TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
 // 0.01 rad of motion instead of every step (measured: a few µrad). With the plant's default
 // Heun integrator, that fall costs the Euler rollout 1.96 mrad RMS on the shoulder (0.64
 // without it): the integrator is the rollout's known approximation.
-//
-// The fit's default refreshes the mass matrix once per 5 ms log sample instead of every 1 ms
-// tick (a third of a tick's work in Jets): against this exact case that costs 0.11 / 0.25 /
-// 0.03 mrad RMS, under the encoder's quantisation noise (1.5 mrad ticks: 0.44 mrad RMS), and
-// nothing visible against the Heun plant (ReproducesThePlantWithTheTrueParameters).
 TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
-  Truth t = make_truth(6.0, true, true);
-  t.setup.mass_per_sample = false;
+  const Truth t = make_truth(6.0, true, true);
   const std::vector<double> q = rollout(t, t.servo, t.payload);
-  t.setup.mass_per_sample = true;
-  const std::vector<double> q_sample = rollout(t, t.servo, t.payload);
-  for (int j = 0; j < t.setup.arm.dof(); ++j) {
-    EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
-    const double e = rms_error(t, q_sample, j);
-    std::printf("[ info ] joint %d: mass matrix per sample: %.3f mrad RMS\n", j, 1e3 * e);
-    EXPECT_LT(e, 5e-4) << "joint " << j;
-  }
+  for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
 }
 
 // Jets carry the derivatives of every joint's trajectory: by the payload mass and by the
