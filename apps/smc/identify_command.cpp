@@ -178,41 +178,11 @@ int run_whole_arm(const IdentifyArgs& a) {
     }
   }
   if (!a.json.empty()) {
-    nlohmann::json j;
-    j["schema"] = "smc-whole-arm/1";
-    j["converged"] = fit.converged;
-    j["iterations"] = fit.iterations;
-    j["fit_time_s"] = fit.fit_time_s;
-    j["read_delay_s"] = fit.read_delay_s;
-    j["residual_rms_rad"] = fit.residual_rms_rad;
-    j["relative_condition_number"] = fit.relative_condition_number;
-    if (fit.payload_fitted) {
-      j["payload"] = {{"mass_kg", fit.payload_mass_kg},
-                      {"mass_stddev_kg", fit.payload_mass_stddev_kg},
-                      {"com_m", fit.payload_com_m},
-                      {"com_stddev_m", fit.payload_com_stddev_m}};
-    }
-    for (size_t i = 0; i < fit.servos.size(); ++i) {
-      const identify::WholeArmServo& s = fit.servos[i];
-      j["joints"][s.joint] = {{"identification", (fs::path(a.out) / names[i]).string()},
-                              {"torque_constant_nm_per_a", s.torque_constant_nm_per_a()},
-                              {"torque_constant_stddev", s.torque_constant_stddev()},
-                              {"resistance_ohm", s.resistance_ohm()},
-                              {"resistance_stddev", s.resistance_stddev()},
-                              {"armature_kg_m2", s.armature_kg_m2},
-                              {"coulomb_nm", s.coulomb_nm},
-                              {"static_nm", s.coulomb_nm + s.static_excess_nm},
-                              {"viscous_nm_s_per_rad", s.viscous_nm_s_per_rad}};
-    }
-    for (const auto* set : {&train_traces, &holdout_traces}) {
-      for (const identify::WholeArmTrace& t : *set) {
-        j["logs"].push_back({{"name", t.name},
-                             {"role", set == &train_traces ? "train" : "holdout"},
-                             {"mae_rad", t.mae_rad},
-                             {"rms_rad", t.rms_rad}});
-      }
-    }
-    write_file_atomic(a.json, j.dump(2) + "\n");
+    std::vector<std::string> paths_out;
+    for (const std::string& name : names) paths_out.push_back((fs::path(a.out) / name).string());
+    write_file_atomic(
+        a.json,
+        identify::whole_arm_json(fit, train_traces, holdout_traces, paths_out).dump(2) + "\n");
   }
   if (a.quiet) return 0;
   std::fputs(identify::format_whole_arm_text(fit, train_traces, holdout_traces).c_str(), stdout);

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -193,6 +195,46 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
     }
   }
   return out;
+}
+
+nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
+                              const std::vector<WholeArmTrace>& holdout,
+                              const std::vector<std::string>& joint_files) {
+  nlohmann::json j;
+  j["schema"] = "smc-whole-arm/1";
+  j["converged"] = fit.converged;
+  j["iterations"] = fit.iterations;
+  j["fit_time_s"] = fit.fit_time_s;
+  j["read_delay_s"] = fit.read_delay_s;
+  j["residual_rms_rad"] = fit.residual_rms_rad;
+  j["relative_condition_number"] = fit.relative_condition_number;
+  if (fit.payload_fitted) {
+    j["payload"] = {{"mass_kg", fit.payload_mass_kg},
+                    {"mass_stddev_kg", fit.payload_mass_stddev_kg},
+                    {"com_m", fit.payload_com_m},
+                    {"com_stddev_m", fit.payload_com_stddev_m}};
+  }
+  for (size_t i = 0; i < fit.servos.size(); ++i) {
+    const WholeArmServo& s = fit.servos[i];
+    j["joints"][s.joint] = {{"identification", joint_files[i]},
+                            {"torque_constant_nm_per_a", s.torque_constant_nm_per_a()},
+                            {"torque_constant_stddev_nm_per_a", s.torque_constant_stddev()},
+                            {"resistance_ohm", s.resistance_ohm()},
+                            {"resistance_stddev_ohm", s.resistance_stddev()},
+                            {"armature_kg_m2", s.armature_kg_m2},
+                            {"coulomb_nm", s.coulomb_nm},
+                            {"static_nm", s.coulomb_nm + s.static_excess_nm},
+                            {"viscous_nm_s_per_rad", s.viscous_nm_s_per_rad}};
+  }
+  for (const auto* set : {&train, &holdout}) {
+    for (const WholeArmTrace& t : *set) {
+      j["logs"].push_back({{"name", t.name},
+                           {"role", set == &train ? "train" : "holdout"},
+                           {"mae_rad", t.mae_rad},
+                           {"rms_rad", t.rms_rad}});
+    }
+  }
+  return j;
 }
 
 }  // namespace smc::identify

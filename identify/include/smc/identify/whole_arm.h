@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "smc/identify/identification_file.h"
 #include "smc/plant/log.h"
 #include "smc/plant/robot_description.h"
@@ -44,7 +46,7 @@ struct WholeArmServo {
 
 struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
-  bool quantize = true;     // goal registers and encoders in whole ticks
+  bool quantize = true;              // goal registers and encoders in whole ticks
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   double function_tolerance = 1e-9;
@@ -91,7 +93,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
 // to the values (columns scaled by them, so the figure has no unit).
 struct WholeArmInformation {
   int parameters = 0;
-  int rank = 0;                   // eigenvalues above 1e-12 of the largest
+  int rank = 0;          // eigenvalues above 1e-12 of the largest
   double log_det = 0.0;  // ln det (D-optimality), eigenvalues floored at 1e-12 of the largest
   double condition_number = 0.0;  // √(largest / smallest eigenvalue)
 };
@@ -143,6 +145,13 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
                                      const std::vector<WholeArmTrace>& holdout,
                                      const std::vector<std::string>& joint_files,
                                      const std::string& logs_hash, const std::string& tool);
+
+// `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
+// fit_time_s, read_delay_s, residual_rms_rad, relative_condition_number, payload (when
+// fitted), per joint its identification file and values, per log its per-joint MAE and RMS.
+nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
+                              const std::vector<WholeArmTrace>& holdout,
+                              const std::vector<std::string>& joint_files);
 
 // What `smc identify --whole-arm` prints: per joint the servo's values ± σ, the payload, the
 // identifiability and every log's per-joint MAE.
