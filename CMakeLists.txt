@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 project(smc VERSION 0.1.0 DESCRIPTION "Torque-level control for position-commanded servo arms"
-        LANGUAGES CXX)
+        LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -30,6 +30,13 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)  # under urdfdom: the URDF's extras
+# MPI (Debian: libopenmpi-dev, openmpi-bin): `mpirun -np N smc tune` (docs/tune.md, "On MPI").
+find_package(MPI COMPONENTS C QUIET)
+option(SMC_WITH_MPI "Build smc tune for MPI (on when MPI is found)" ${MPI_C_FOUND})
+if(SMC_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "SMC_WITH_MPI is ON but MPI was not found (Debian: libopenmpi-dev)")
+endif()
+message(STATUS "smc tune on MPI (SMC_WITH_MPI): ${SMC_WITH_MPI}")
 
 # Warnings for every target of the project (not for the dependencies' headers).
 add_library(smc_warnings INTERFACE)

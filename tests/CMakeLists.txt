@@ -142,6 +142,7 @@ set_tests_properties(cli.identify_cool3_shoulder PROPERTIES
 
 # Tuning.
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp tune/seed_claim_test.cpp
+             tune/distributed_test.cpp
              DEPS smc::tune smc::identify)
 smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp DEPS smc::deploy smc::identify SERIAL)
 # The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
@@ -158,6 +159,22 @@ set_tests_properties(cli.tune_quick PROPERTIES PASS_REGULAR_EXPRESSION "held out
 add_test(NAME tune.resume_after_sigkill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/resume_after_kill.sh $<TARGET_FILE:smc>
                  ${PROJECT_SOURCE_DIR}/tests/tune/resume.yaml ${_out}/tune-resume)
+# On MPI (docs/tune.md, "On MPI"): only with an MPI build and mpirun found.
+find_program(SMC_MPIRUN NAMES mpirun mpiexec)
+if(SMC_WITH_MPI AND SMC_MPIRUN)
+  add_test(NAME tune.mpi_identical_gain_files
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/mpi_identical.sh $<TARGET_FILE:smc>
+                   ${PROJECT_SOURCE_DIR}/tests/tune/mpi.yaml ${_out}/tune-mpi-identical)
+  add_test(NAME tune.mpi_identical_sequential_search
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/mpi_identical.sh $<TARGET_FILE:smc>
+                   ${PROJECT_SOURCE_DIR}/tune/batches/quick.yaml ${_out}/tune-mpi-quick)
+  add_test(NAME tune.mpi_killed_rank_resumes
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/mpi_killed_rank.sh $<TARGET_FILE:smc>
+                   ${PROJECT_SOURCE_DIR}/tests/tune/mpi.yaml ${_out}/tune-mpi-killed)
+  set_tests_properties(tune.mpi_identical_gain_files tune.mpi_identical_sequential_search
+                       tune.mpi_killed_rank_resumes PROPERTIES
+                       ENVIRONMENT "MPIRUN=${SMC_MPIRUN}" RUN_SERIAL TRUE)
+endif()
 add_test(NAME tune.gain_file_refusals
          COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/gain_file_refusals.sh $<TARGET_FILE:smc>
                  ${PROJECT_SOURCE_DIR}/tune/batches/quick.yaml ${_out}/tune-refusals)

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -18,6 +19,7 @@
 #include "smc/report/plot.h"
 #include "smc/tune/batch.h"
 #include "smc/tune/batch_summary.h"
+#include "smc/tune/distributed.h"
 #include "smc/tune/job.h"
 
 namespace smc::app {
@@ -30,6 +32,7 @@ struct TuneArgs {
   std::string out = "tune-out";
   std::string json;
   std::string robot;  // --robot: replaces every job's robot
+  std::string job;    // --job: only this job of the batch
   int threads = 2;
   bool quiet = false;
 };
@@ -86,17 +89,37 @@ std::function<void(const char*, std::size_t, std::size_t)> scenario_printer(
   };
 }
 
-int run_tune(const TuneArgs& a) {
-  if (a.threads < 1 || a.threads > 64)
-    throw InputError("--threads", "", fmt::format("{}, expected 1..64", a.threads));
+// The batch's jobs, with --robot and --job applied.
+std::vector<tune::TuneJob> batch_jobs(const TuneArgs& a) {
   std::vector<tune::TuneJob> jobs = tune::load_batch(a.batch);
   if (!a.robot.empty()) {
     for (tune::TuneJob& job : jobs) job.robot = a.robot;
   }
+  if (!a.job.empty()) {
+    std::vector<std::string> names;
+    for (const tune::TuneJob& job : jobs) names.push_back(job.name);
+    const auto it = std::find(names.begin(), names.end(), a.job);
+    if (it == names.end()) {
+      throw InputError("--job", "",
+                       fmt::format("'{}': no such job in {} (its jobs: {})", a.job, a.batch,
+                                   fmt::join(names, ", ")));
+    }
+    jobs = {jobs[static_cast<size_t>(it - names.begin())]};
+  }
+  return jobs;
+}
+
+int run_batch(const TuneArgs& a, tune::Communicator& comm) {
+  std::vector<tune::TuneJob> jobs = batch_jobs(a);
   // Every job checked before the first runs, so that a bad job writes nothing; each is built
   // again when it runs (holding all jobs' simulated arms at once would cost memory).
   for (size_t i = 0; i < jobs.size(); ++i) {
     print_robot_notes(tune::prepare_job(jobs[i], i, a.batch, a.threads).robot);
+  }
+  const int ranks = comm.size();
+  if (!a.quiet && ranks > 1) {
+    std::printf("tune: %d ranks x %d threads (%s)\n", ranks, a.threads,
+                comm.description().c_str());
   }
   const auto t0 = std::chrono::steady_clock::now();
   const bool tty = !a.quiet && ::isatty(STDERR_FILENO);
@@ -108,11 +131,26 @@ int run_tune(const TuneArgs& a) {
                   job.controller.c_str(), job.robot.c_str(), job.train_scenarios,
                   job.holdout_scenarios, a.threads);
     }
-    const tune::JobResult r = tune::run_job(job, tune::prepare_job(job, i, a.batch, a.threads),
+    if (!a.quiet && ranks > job.train_scenarios && job.optimizer.local_starts == 1 &&
+        job.optimizer.global_algorithm != tune::kLatinHypercube) {
+      std::printf(
+          "  note: %d ranks for %d training scenarios, one candidate at a time: %d ranks idle "
+          "in each round (a batch-evaluating search, optimizer.global: %s, uses them)\n",
+          ranks, job.train_scenarios, ranks - job.train_scenarios, tune::kLatinHypercube);
+    }
+    const tune::PreparedJob prepared = tune::prepare_job(job, i, a.batch, a.threads);
+    std::optional<tune::JobRanks> job_ranks;
+    if (ranks > 1) job_ranks.emplace(comm, i, prepared);
+    const tune::JobResult r = tune::run_job(job, prepared,
                                             {.out_dir = a.out,
                                              .tool = "smc " SMC_VERSION,
                                              .progress = progress_printer(job, a, tty),
-                                             .scenarios = scenario_printer(job, a, tty)});
+                                             .scenarios = scenario_printer(job, a, tty),
+                                             .ranks = job_ranks ? &*job_ranks : nullptr});
+    if (job_ranks) {
+      summary.communication_rounds += job_ranks->rounds();
+      job_ranks->end();
+    }
     if (tty) std::fprintf(stderr, "\n");
     const tune::JobSummary& s = r.summary;
     report::plot_convergence(r.tuning.best_cost_history,
@@ -143,8 +181,62 @@ int run_tune(const TuneArgs& a) {
   }
   summary.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.ranks = ranks;
+  summary.threads_per_rank = a.threads;
+  if (ranks > 1) {
+    summary.communication_s = comm.stats().seconds;
+    // One round's messages alone, of the sizes of a cool3 round: a 13-gain candidate, a
+    // rank's share of 16 scenarios.
+    summary.round_messages_s = tune::time_round(comm, 16 + 13 * sizeof(double),
+                                                6 * ((16 + ranks - 1) / ranks), 200);
+    int evaluations = 0;
+    for (const tune::JobSummary& job : summary.jobs) evaluations += job.evaluations;
+    if (!a.quiet) {
+      std::printf(
+          "tune: rank 0 spent %.3f s in MPI calls over %lld rounds (%.2f ms per evaluation, "
+          "waiting for the other ranks included); one round's messages alone: %.1f us\n",
+          summary.communication_s, summary.communication_rounds,
+          1e3 * summary.communication_s / std::max(1, evaluations),
+          1e6 * summary.round_messages_s);
+    }
+  }
   if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");
   return 0;
+}
+
+// Rank 0 runs the batch; the other ranks evaluate their share of its rounds. An error on rank 0
+// stops the others between rounds; a failed communication ends them all (MPI_Abort) with the
+// checkpoint as it stands: every finished evaluation is in it, and no gain file is half
+// written (they are written atomically).
+int run_tune(const TuneArgs& a) {
+  if (a.threads < 1 || a.threads > 64)
+    throw InputError("--threads", "", fmt::format("{}, expected 1..64", a.threads));
+  const std::unique_ptr<tune::Communicator> comm = tune::world();
+  if (comm->rank() != 0) {
+    std::vector<tune::TuneJob> jobs;
+    try {
+      jobs = batch_jobs(a);
+    } catch (const std::exception&) {
+      // rank 0 reads the same batch, reports the error and stops this rank
+    }
+    return tune::serve(*comm, jobs, a.batch, a.threads);
+  }
+  try {
+    const int code = run_batch(a, *comm);
+    if (comm->size() > 1) tune::stop_ranks(*comm, code);
+    return code;
+  } catch (const tune::CommunicationError& e) {
+    std::fprintf(stderr,
+                 "smc tune: %s\nsmc tune: stopping every rank; the checkpoints in %s hold every "
+                 "finished evaluation: run the same command again (with any number of ranks) to "
+                 "resume\n",
+                 e.what(), a.out.c_str());
+    comm->abort(1);
+  } catch (...) {
+    if (comm->size() > 1) tune::stop_ranks(*comm, 1);
+    throw;
+  }
+  return 1;  // (abort does not return)
 }
 
 }  // namespace
@@ -155,7 +247,9 @@ Runner add_tune_command(CLI::App& app) {
       "tune",
       "Tune controller gains with NLopt against the simulated arm over perturbed scenarios "
       "(SPEC §6). Writes per job OUT/<job>.gains.yaml, a convergence plot and a checkpoint; a "
-      "killed run restarted with the same batch and --out resumes from the checkpoint.");
+      "killed run restarted with the same batch and --out resumes from the checkpoint. Under "
+      "MPI (mpirun -np N smc tune ...) rank 0 runs the batch and every rank evaluates its share "
+      "of the scenarios; the gain files are the same for any N.");
   sub->add_option("--batch", args->batch, "Batch file (YAML, schema smc-batch/1)")->required();
   output_dir(sub->add_option("--out", args->out, "Output directory"), args->out,
              {"*.gains.yaml", "*.checkpoint.jsonl", "*.convergence.png"})
@@ -167,6 +261,8 @@ Runner add_tune_command(CLI::App& app) {
   sub->add_option("--robot", args->robot,
                   "Run every job on this robot instead of the batch's (a preset or a robot YAML, "
                   "e.g. one whose joints name identification files)");
+  sub->add_option("--job", args->job,
+                  "Run only this job of the batch (its name; e.g. one job per Slurm array task)");
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_tune(*args); };
 }

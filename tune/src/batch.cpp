@@ -249,7 +249,7 @@ std::vector<TuneJob> load_batch_unwrapped(const std::string& path) {
       r.keys(o, ow,
              {"global", "global_evaluations", "local", "local_evaluations",
               "global_evaluations_per_dimension", "local_evaluations_per_dimension", "population",
-              "seed", "max_wall_time_s"});
+              "local_starts", "seed", "max_wall_time_s"});
       TuneOptions& t = job.optimizer;
       if (o["global"]) t.global_algorithm = r.text(o["global"], ow + ".global");
       if (o["local"]) t.local_algorithm = r.text(o["local"], ow + ".local");
@@ -264,6 +264,7 @@ std::vector<TuneJob> load_batch_unwrapped(const std::string& path) {
         t.local_evaluations_per_dimension = r.integer(o["local_evaluations_per_dimension"],
                                                       ow + ".local_evaluations_per_dimension");
       if (o["population"]) t.population = r.integer(o["population"], ow + ".population");
+      if (o["local_starts"]) t.local_starts = r.integer(o["local_starts"], ow + ".local_starts");
       if (o["seed"]) t.seed = static_cast<std::uint64_t>(r.integer(o["seed"], ow + ".seed"));
       if (o["max_wall_time_s"])
         t.max_wall_time_s = r.number(o["max_wall_time_s"], ow + ".max_wall_time_s");

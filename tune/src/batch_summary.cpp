@@ -69,6 +69,11 @@ void to_json(json& j, const BatchSummary& s) {
   j = json::object();
   for (const JobSummary& job : s.jobs) j["jobs"].push_back(job);
   j["wall_time_s"] = s.wall_time_s;
+  j["ranks"] = s.ranks;
+  j["threads_per_rank"] = s.threads_per_rank;
+  j["communication_s"] = s.communication_s;
+  j["communication_rounds"] = s.communication_rounds;
+  j["round_messages_s"] = s.round_messages_s;
   if (s.jobs.size() == 1) {
     for (const char* k : {"default_cost", "tuned_cost", "holdout_default_cost",
                           "holdout_tuned_cost", "evaluations"}) {
@@ -82,6 +87,13 @@ void from_json(const json& j, BatchSummary& s) {
   if (j.contains("jobs") && !j.at("jobs").is_null())
     s.jobs = j.at("jobs").get<std::vector<JobSummary>>();
   s.wall_time_s = number(j, "wall_time_s");
+  // (Absent from summaries written before the MPI runs: one process.)
+  s.ranks = j.contains("ranks") ? j.at("ranks").get<int>() : 1;
+  s.threads_per_rank = j.contains("threads_per_rank") ? j.at("threads_per_rank").get<int>() : 1;
+  s.communication_s = j.contains("communication_s") ? number(j, "communication_s") : 0.0;
+  s.communication_rounds =
+      j.contains("communication_rounds") ? j.at("communication_rounds").get<long long>() : 0;
+  s.round_messages_s = j.contains("round_messages_s") ? number(j, "round_messages_s") : 0.0;
 }
 
 }  // namespace smc::tune

@@ -67,35 +67,54 @@ Evaluation Evaluator::run_case(const Case& c, const control::GainSet& gains) con
 
 Evaluation Evaluator::evaluate(const control::GainSet& gains,
                                const ScenarioProgress& progress) const {
-  std::vector<Evaluation> results(cases_.size());
+  std::vector<std::size_t> tasks(cases_.size());
+  for (std::size_t i = 0; i < tasks.size(); ++i) tasks[i] = i;
+  return reduce(evaluate_tasks({gains}, tasks, progress).data());
+}
+
+std::vector<Evaluation> Evaluator::evaluate_tasks(const std::vector<control::GainSet>& candidates,
+                                                  const std::vector<std::size_t>& tasks,
+                                                  const ScenarioProgress& progress) const {
+  const std::size_t n_cases = cases_.size();
+  for (const std::size_t t : tasks) {
+    if (t / n_cases >= candidates.size())
+      throw std::invalid_argument(fmt::format("task {}: no such candidate", t));
+  }
+  std::vector<Evaluation> results(tasks.size());
   std::atomic<size_t> next{0};
   std::exception_ptr error;
   std::atomic<bool> failed{false};
   std::mutex progress_mutex;
   size_t done = 0;
   auto worker = [&] {
-    for (size_t i = next++; i < cases_.size() && !failed; i = next++) {
+    for (size_t i = next++; i < tasks.size() && !failed; i = next++) {
       try {
-        results[i] = run_case(cases_[i], gains);
+        const std::size_t t = tasks[i];
+        results[i] = run_case(cases_[t % n_cases], candidates[t / n_cases]);
         if (progress) {
           const std::lock_guard lock(progress_mutex);
-          progress(++done, cases_.size());
+          progress(++done, tasks.size());
         }
       } catch (...) {
         if (!failed.exchange(true)) error = std::current_exception();
       }
     }
   };
-  const int n_threads = std::min<int>(threads_, static_cast<int>(cases_.size()));
+  const int n_threads = std::min<int>(threads_, static_cast<int>(tasks.size()));
   std::vector<std::thread> pool;
   for (int t = 1; t < n_threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
-  // Deterministic reduction: scenario order, whatever thread ran which.
+  return results;
+}
+
+Evaluation Evaluator::reduce(const Evaluation* per_scenario) const {
+  // Deterministic reduction: scenario order, whatever thread or rank ran which.
   Evaluation total;
   const double n = static_cast<double>(cases_.size());
-  for (const Evaluation& r : results) {
+  for (std::size_t i = 0; i < cases_.size(); ++i) {
+    const Evaluation& r = per_scenario[i];
     total.cost += r.cost / n;
     total.rms_error_rad += r.rms_error_rad / n;
     total.max_error_rad += r.max_error_rad / n;

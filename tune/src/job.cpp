@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <stdexcept>
@@ -11,14 +12,24 @@
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
 #include "smc/control/gains_file.h"
+#include "smc/tune/distributed.h"
 
 namespace smc::tune {
 namespace {
 
 namespace fs = std::filesystem;
 
+// Now, or SOURCE_DATE_EPOCH when it is set (reproducible outputs: the same batch gives
+// byte-identical gain files, e.g. with 1 and 3 MPI ranks).
 std::string utc_date() {
-  const std::time_t now = std::time(nullptr);
+  std::time_t now = std::time(nullptr);
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH"); epoch && *epoch) {
+    char* end = nullptr;
+    const long long v = std::strtoll(epoch, &end, 10);
+    if (*end != '\0' || v < 0)
+      throw InputError("SOURCE_DATE_EPOCH", "", fmt::format("'{}', expected seconds >= 0", epoch));
+    now = static_cast<std::time_t>(v);
+  }
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   return buf;
@@ -42,6 +53,8 @@ std::string job_fingerprint(const TuneJob& j, const std::string& inputs) {
   text += fmt::format("|per-dim {} {}|population {}", j.optimizer.global_evaluations_per_dimension,
                       j.optimizer.local_evaluations_per_dimension, j.optimizer.population);
   text += fmt::format("|latency {}|evaluation r{}", j.assumed_latency_s, kEvaluationRevision);
+  // (Only when set: the fingerprints of batches with one local search are as before.)
+  if (j.optimizer.local_starts != 1) text += fmt::format("|local starts {}", j.optimizer.local_starts);
   if (!inputs.empty()) text += "|inputs " + inputs;
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
@@ -137,8 +150,16 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
       options.scenarios(what.c_str(), done, total);
     };
   };
-  r.tuning =
-      tune(space, *prepared.train_eval, tuner_options, options.progress, scenarios("training"));
+  if (options.ranks) {
+    const ScenarioProgress training = scenarios("training");
+    const BatchObjective evaluate = [&](const std::vector<std::vector<double>>& points) {
+      return options.ranks->evaluate(EvaluatorId::kTraining, points, training);
+    };
+    r.tuning = tune(space, evaluate, tuner_options, options.progress);
+  } else {
+    r.tuning =
+        tune(space, *prepared.train_eval, tuner_options, options.progress, scenarios("training"));
+  }
   const TuneSummary& s = r.tuning;
   const control::GainSet defaults = space.gains(space.default_point());
   // The default and tuned gains, and kinematic control, on one held-out set.
@@ -146,12 +167,21 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
     Evaluation default_gains, tuned, kinematic;
   };
   const auto score = [&](const std::string& set, const Evaluator& controller,
-                         const Evaluator& kinematic) {
+                         const Evaluator& kinematic, EvaluatorId controller_id,
+                         EvaluatorId kinematic_id) {
+    if (options.ranks) {
+      // Both gain sets in one round, then kinematic control (no gains).
+      const auto gains = options.ranks->evaluate(
+          controller_id, {space.default_point(), s.best_point}, scenarios(set + ", gains"));
+      return Scores{gains[0], gains[1],
+                    options.ranks->evaluate(kinematic_id, {{}}, scenarios(set + ", kinematic"))[0]};
+    }
     return Scores{controller.evaluate(defaults, scenarios(set + ", default gains")),
                   controller.evaluate(s.best_gains, scenarios(set + ", tuned gains")),
                   kinematic.evaluate({}, scenarios(set + ", kinematic"))};
   };
-  const Scores held_out = score("held out", *prepared.holdout_eval, *prepared.kinematic);
+  const Scores held_out = score("held out", *prepared.holdout_eval, *prepared.kinematic,
+                                EvaluatorId::kHeldOut, EvaluatorId::kKinematic);
   const Evaluation& hold_default = held_out.default_gains;
   const Evaluation& hold_tuned = held_out.tuned;
   const Evaluation& hold_kinematic = held_out.kinematic;
@@ -220,7 +250,8 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   j.holdout_tuned_rms_error_rad = hold_tuned.rms_error_rad;
   j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
   if (prepared.ood_eval) {
-    const Scores ood = score("out of distribution", *prepared.ood_eval, *prepared.ood_kinematic);
+    const Scores ood = score("out of distribution", *prepared.ood_eval, *prepared.ood_kinematic,
+                           EvaluatorId::kOod, EvaluatorId::kOodKinematic);
     const Evaluation& ood_default = ood.default_gains;
     const Evaluation& ood_tuned = ood.tuned;
     const Evaluation& ood_kinematic = ood.kinematic;

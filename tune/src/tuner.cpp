@@ -10,7 +10,10 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
+#include <condition_variable>
+#include <mutex>
 #include <set>
+#include <thread>
 #include <stdexcept>
 
 #include <unistd.h>
@@ -171,38 +174,199 @@ class Checkpoint {
   std::FILE* out_ = nullptr;
 };
 
-struct Context {
-  const Parametrization* space;
-  const Evaluator* evaluator;
-  Checkpoint* checkpoint;
-  TuneSummary* summary;
-  const std::function<void(const TuneProgress&)>* progress;
-  const ScenarioProgress* scenarios;
-  int budget;
+// One tuning run's bookkeeping: every round of candidates goes through costs(), which takes
+// what the checkpoint holds, evaluates the rest in one call, appends them to the checkpoint
+// and records every candidate in the round's order (so the summary, the best point and the
+// history are the same however the round was evaluated).
+class Run {
+ public:
+  Run(const Parametrization& space, const BatchObjective& evaluate, Checkpoint& checkpoint,
+      TuneSummary& summary, const std::function<void(const TuneProgress&)>& progress, int budget)
+      : space_(space),
+        evaluate_(evaluate),
+        checkpoint_(checkpoint),
+        s_(summary),
+        progress_(progress),
+        budget_(budget) {}
+
+  std::vector<double> costs(const std::vector<std::vector<double>>& points, const char* stage) {
+    std::vector<double> cost(points.size(), 0.0);
+    std::vector<Checkpoint::Hit> hit(points.size(), Checkpoint::Hit::kMiss);
+    std::vector<std::vector<double>> missing;
+    std::map<std::vector<double>, std::size_t> missing_index;
+    std::vector<std::size_t> slot(points.size(), 0);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      hit[i] = checkpoint_.lookup(points[i], cost[i]);
+      if (hit[i] != Checkpoint::Hit::kMiss) continue;
+      const auto [it, added] = missing_index.emplace(points[i], missing.size());
+      if (added) missing.push_back(points[i]);
+      slot[i] = it->second;
+    }
+    if (!missing.empty()) {
+      const std::vector<Evaluation> e = evaluate_(missing);
+      if (e.size() != missing.size())
+        throw std::logic_error("the objective returned the wrong number of evaluations");
+      for (std::size_t m = 0; m < missing.size(); ++m) checkpoint_.append(missing[m], e[m], stage);
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        if (hit[i] == Checkpoint::Hit::kMiss) cost[i] = e[slot[i]].cost;
+      }
+    }
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      ++s_.evaluations;
+      if (hit[i] == Checkpoint::Hit::kFromFile) ++s_.from_checkpoint;
+      if (cost[i] < s_.best_cost) {
+        s_.best_cost = cost[i];
+        s_.best_point = points[i];
+      }
+      s_.best_cost_history.push_back(s_.best_cost);
+      evaluated_.push_back({cost[i], points[i]});
+      if (progress_) {
+        progress_({s_.evaluations, budget_, cost[i], s_.best_cost,
+                   hit[i] != Checkpoint::Hit::kMiss});
+      }
+    }
+    return cost;
+  }
+
+  // The `count` best distinct points evaluated so far, best first (ties: the earlier one).
+  std::vector<std::vector<double>> best_points(std::size_t count) const {
+    std::vector<std::size_t> order(evaluated_.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return evaluated_[a].first < evaluated_[b].first;
+    });
+    std::vector<std::vector<double>> out;
+    std::set<std::vector<double>> seen;
+    for (const std::size_t i : order) {
+      if (out.size() == count) break;
+      if (seen.insert(evaluated_[i].second).second) out.push_back(evaluated_[i].second);
+    }
+    return out;
+  }
+
+  const Parametrization& space() const { return space_; }
+
+ private:
+  const Parametrization& space_;
+  const BatchObjective& evaluate_;
+  Checkpoint& checkpoint_;
+  TuneSummary& s_;
+  const std::function<void(const TuneProgress&)>& progress_;
+  int budget_;
+  std::vector<std::pair<double, std::vector<double>>> evaluated_;  // in evaluation order
+};
+
+// splitmix64 (Steele, Lea, Flood 2014): a portable generator, the same numbers everywhere.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(next() % n); }
+};
+
+// A Latin hypercube of `count` points in [0, 1]^d: in each coordinate, one point per slice
+// of width 1/count (slices shuffled per coordinate, the point uniform within its slice).
+std::vector<std::vector<double>> latin_hypercube(int count, int d, std::uint64_t seed) {
+  SplitMix64 rng{seed ^ 0x5eed1a7e1a7e5eedULL};
+  const auto n = static_cast<std::size_t>(count);
+  std::vector<std::vector<double>> points(n, std::vector<double>(static_cast<std::size_t>(d)));
+  std::vector<std::size_t> slice(n);
+  for (int k = 0; k < d; ++k) {
+    for (std::size_t i = 0; i < n; ++i) slice[i] = i;
+    for (std::size_t i = n; i > 1; --i) std::swap(slice[i - 1], slice[rng.below(i)]);
+    for (std::size_t i = 0; i < n; ++i) {
+      points[i][static_cast<std::size_t>(k)] =
+          (static_cast<double>(slice[i]) + rng.uniform()) / static_cast<double>(n);
+    }
+  }
+  return points;
+}
+
+struct ObjectiveData {
+  Run* run;
   const char* stage;
 };
 
-double objective(const std::vector<double>& x, std::vector<double>&, void* data) {
-  Context& c = *static_cast<Context*>(data);
-  double cost = 0.0;
-  const Checkpoint::Hit hit = c.checkpoint->lookup(x, cost);
-  const bool cached = hit != Checkpoint::Hit::kMiss;
-  if (!cached) {
-    const Evaluation e = c.evaluator->evaluate(c.space->gains(x), *c.scenarios);
-    cost = e.cost;
-    c.checkpoint->append(x, e, c.stage);
-  }
-  TuneSummary& s = *c.summary;
-  ++s.evaluations;
-  if (hit == Checkpoint::Hit::kFromFile) ++s.from_checkpoint;
-  if (cost < s.best_cost) {
-    s.best_cost = cost;
-    s.best_point = x;
-  }
-  s.best_cost_history.push_back(s.best_cost);
-  if (*c.progress) (*c.progress)({s.evaluations, c.budget, cost, s.best_cost, cached});
-  return cost;
+double sequential_objective(const std::vector<double>& x, std::vector<double>&, void* data) {
+  const auto& d = *static_cast<ObjectiveData*>(data);
+  return d.run->costs({x}, d.stage)[0];
 }
+
+// Local searches in lock-step: each runs NLopt on its own thread, its objective posting the
+// point and waiting; the coordinating thread (the caller's: the only one that evaluates, and
+// so the only one that talks to other ranks) evaluates one point of every search still
+// running per round, in the searches' order. Each search sees only its own costs, so the
+// rounds are the same whatever evaluates them.
+class LockStep {
+ public:
+  explicit LockStep(std::size_t searches) : slots_(searches) {}
+
+  // From search k's thread: the cost of x (throws nlopt::forced_stop once the run stops).
+  double cost(std::size_t k, const std::vector<double>& x) {
+    std::unique_lock lock(mutex_);
+    Slot& s = slots_[k];
+    s.point = x;
+    s.waiting = true;
+    changed_.notify_all();
+    changed_.wait(lock, [&] { return !s.waiting || stopping_; });
+    if (s.waiting) throw nlopt::forced_stop();
+    return s.cost;
+  }
+  void finished(std::size_t k) {
+    const std::lock_guard lock(mutex_);
+    slots_[k].done = true;
+    changed_.notify_all();
+  }
+  // From the coordinating thread: runs rounds until every search has finished.
+  void coordinate(Run& run, const char* stage) {
+    for (;;) {
+      std::vector<std::size_t> asking;
+      std::vector<std::vector<double>> points;
+      {
+        std::unique_lock lock(mutex_);
+        changed_.wait(lock, [&] {
+          return std::all_of(slots_.begin(), slots_.end(),
+                             [](const Slot& s) { return s.done || s.waiting; });
+        });
+        for (std::size_t k = 0; k < slots_.size(); ++k) {
+          if (slots_[k].waiting) {
+            asking.push_back(k);
+            points.push_back(slots_[k].point);
+          }
+        }
+      }
+      if (asking.empty()) return;
+      const std::vector<double> costs = run.costs(points, stage);
+      const std::lock_guard lock(mutex_);
+      for (std::size_t i = 0; i < asking.size(); ++i) {
+        slots_[asking[i]].cost = costs[i];
+        slots_[asking[i]].waiting = false;
+      }
+      changed_.notify_all();
+    }
+  }
+  void stop() {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  struct Slot {
+    std::vector<double> point;
+    double cost = 0.0;
+    bool waiting = false, done = false;
+  };
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<Slot> slots_;
+  bool stopping_ = false;
+};
 
 }  // namespace
 
@@ -219,7 +383,7 @@ void TuneOptions::validate() const {
                       name, kind == 'G' ? "global" : "local", kind));
     }
   };
-  check_algorithm(global_algorithm, "global", 'G');
+  if (global_algorithm != kLatinHypercube) check_algorithm(global_algorithm, "global", 'G');
   check_algorithm(local_algorithm, "local", 'L');
   if (global_evaluations < 0 || local_evaluations < 0 || global_budget(1) + local_budget(1) < 1) {
     throw std::invalid_argument("optimizer: evaluation budgets must be >= 0 and not both 0");
@@ -231,6 +395,8 @@ void TuneOptions::validate() const {
   if (population < 0 || population > 100000) {
     throw std::invalid_argument("optimizer.population must be 0 (the rule) .. 100000");
   }
+  if (local_starts < 1 || local_starts > 256)
+    throw std::invalid_argument("optimizer.local_starts must be 1..256");
   if (!(max_wall_time_s > 0.0))
     throw std::invalid_argument("optimizer.max_wall_time_s must be > 0");
 }
@@ -260,10 +426,9 @@ std::string TuneSummary::brief() const {
       100.0 * (best_cost / default_cost - 1.0), wall_time_s, termination);
 }
 
-TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
+TuneSummary tune(const Parametrization& space, const BatchObjective& evaluate,
                  const TuneOptions& options,
-                 const std::function<void(const TuneProgress&)>& progress,
-                 const ScenarioProgress& scenarios) {
+                 const std::function<void(const TuneProgress&)>& progress) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   Checkpoint checkpoint(options.checkpoint_path);
@@ -272,13 +437,15 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
   const int dim = space.dimension();
   const int global_budget = options.global_budget(dim), local_budget = options.local_budget(dim);
   const int budget = 1 + global_budget + local_budget;
-  Context ctx{&space, &evaluator, &checkpoint, &s, &progress, &scenarios, budget, "default"};
+  Run run(space, evaluate, checkpoint, s, progress, budget);
   const unsigned d = static_cast<unsigned>(space.dimension());
-  std::vector<double> x = space.default_point(), unused;
-  s.default_cost = objective(x, unused, &ctx);
-  auto run_stage = [&](const std::string& algorithm, int evaluations, const char* stage) {
-    if (algorithm.empty() || evaluations == 0) return;
-    nlopt::srand(options.seed);  // NLopt's generator is global: seed it for each stage
+  s.default_cost = run.costs({space.default_point()}, "default")[0];
+  const auto note = [&](const char* stage, const std::string& result) {
+    s.termination += fmt::format("{}{}: {}", s.termination.empty() ? "" : "; ", stage, result);
+  };
+  // An NLopt stage from `start` with `evaluations`, its objective `objective(x)`.
+  const auto nlopt_stage = [&](const std::string& algorithm, int evaluations, const char* stage,
+                               std::vector<double> start, nlopt::vfunc objective, void* data) {
     nlopt::opt opt(algorithm.c_str(), d);
     opt.set_lower_bounds(std::vector<double>(d, 0.0));
     opt.set_upper_bounds(std::vector<double>(d, 1.0));
@@ -287,24 +454,100 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
     opt.set_maxtime(options.max_wall_time_s);
     opt.set_xtol_rel(1e-6);
     if (stage[0] == 'l') opt.set_initial_step(0.05);
-    ctx.stage = stage;
-    opt.set_min_objective(objective, &ctx);
-    std::vector<double> start = s.best_point;
+    opt.set_min_objective(objective, data);
     double f = 0.0;
-    nlopt::result r;
     try {
-      r = opt.optimize(start, f);
+      return opt.optimize(start, f);
     } catch (const nlopt::roundoff_limited&) {
-      r = nlopt::XTOL_REACHED;
+      return nlopt::XTOL_REACHED;
     }
-    s.termination +=
-        fmt::format("{}{}: {}", s.termination.empty() ? "" : "; ", stage, result_name(r));
   };
-  run_stage(options.global_algorithm, global_budget, "global");
-  run_stage(options.local_algorithm, local_budget, "local");
+  ObjectiveData global_data{&run, "global"}, local_data{&run, "local"};
+  if (options.global_algorithm == kLatinHypercube && global_budget > 0) {
+    const auto design = latin_hypercube(global_budget, dim, options.seed);
+    for (std::size_t i = 0; i < design.size(); i += kDesignRound) {
+      const std::size_t end = std::min(design.size(), i + kDesignRound);
+      run.costs({design.begin() + static_cast<std::ptrdiff_t>(i),
+                 design.begin() + static_cast<std::ptrdiff_t>(end)},
+                "global");
+    }
+    note("global", fmt::format("design of {} points evaluated", design.size()));
+  } else if (!options.global_algorithm.empty() && global_budget > 0) {
+    nlopt::srand(options.seed);  // NLopt's generator is global: seed it for each stage
+    note("global", result_name(nlopt_stage(options.global_algorithm, global_budget, "global",
+                                           s.best_point, sequential_objective, &global_data)));
+  }
+  if (!options.local_algorithm.empty() && local_budget > 0) {
+    nlopt::srand(options.seed);
+    if (options.local_starts == 1) {
+      note("local", result_name(nlopt_stage(options.local_algorithm, local_budget, "local",
+                                            s.best_point, sequential_objective, &local_data)));
+    } else {
+      const auto starts = run.best_points(static_cast<std::size_t>(options.local_starts));
+      const auto k = static_cast<int>(starts.size());
+      LockStep lock_step(starts.size());
+      struct Search {
+        LockStep* lock_step;
+        std::size_t index;
+        nlopt::result result = nlopt::FAILURE;
+      };
+      std::vector<Search> searches(starts.size());
+      const nlopt::vfunc objective = [](const std::vector<double>& x, std::vector<double>&,
+                                       void* data) {
+        const auto& search = *static_cast<Search*>(data);
+        return search.lock_step->cost(search.index, x);
+      };
+      std::vector<std::thread> threads;
+      for (std::size_t i = 0; i < starts.size(); ++i) {
+        searches[i] = {&lock_step, i};
+        const int evaluations = local_budget / k + (static_cast<int>(i) < local_budget % k);
+        threads.emplace_back([&, i, evaluations] {
+          try {
+            searches[i].result = nlopt_stage(options.local_algorithm, std::max(1, evaluations),
+                                             "local", starts[i], objective, &searches[i]);
+          } catch (const std::exception&) {
+            searches[i].result = nlopt::FORCED_STOP;  // the run stopped (the error is below)
+          }
+          lock_step.finished(i);
+        });
+      }
+      try {
+        lock_step.coordinate(run, "local");
+      } catch (...) {
+        lock_step.stop();
+        for (auto& t : threads) t.join();
+        throw;
+      }
+      for (auto& t : threads) t.join();
+      std::string results;
+      for (const Search& search : searches)
+        results += fmt::format("{}{}", results.empty() ? "" : ", ", result_name(search.result));
+      note("local", fmt::format("{} searches: {}", k, results));
+    }
+  }
   s.best_gains = space.gains(s.best_point);
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;
+}
+
+TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
+                 const TuneOptions& options,
+                 const std::function<void(const TuneProgress&)>& progress,
+                 const ScenarioProgress& scenarios) {
+  const BatchObjective evaluate = [&](const std::vector<std::vector<double>>& points) {
+    // Every scenario of every candidate on the evaluator's threads, then each candidate
+    // reduced as Evaluator::evaluate does.
+    std::vector<control::GainSet> gains;
+    for (const auto& x : points) gains.push_back(space.gains(x));
+    const std::size_t n = evaluator.scenario_count();
+    std::vector<std::size_t> tasks(n * points.size());
+    for (std::size_t t = 0; t < tasks.size(); ++t) tasks[t] = t;
+    const std::vector<Evaluation> results = evaluator.evaluate_tasks(gains, tasks, scenarios);
+    std::vector<Evaluation> out;
+    for (std::size_t k = 0; k < points.size(); ++k) out.push_back(evaluator.reduce(&results[k * n]));
+    return out;
+  };
+  return tune(space, evaluate, options, progress);
 }
 
 }  // namespace smc::tune

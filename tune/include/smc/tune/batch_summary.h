@@ -40,6 +40,14 @@ struct JobSummary {
 struct BatchSummary {
   std::vector<JobSummary> jobs;
   double wall_time_s = 0.0;  // [s] the batch's wall time, preparation and exports included
+  // How it ran (smc/tune/distributed.h): processes, threads in each, and rank 0's
+  // communication: seconds inside MPI calls (waiting for slower ranks included), rounds, and
+  // the time of one round's messages alone (measured after the batch; 0 with one process).
+  int ranks = 1;
+  int threads_per_rank = 1;
+  double communication_s = 0.0;        // [s]
+  long long communication_rounds = 0;  // rounds of candidates sent to the ranks
+  double round_messages_s = 0.0;       // [s]
 };
 
 // JSON of `smc tune --json`. A non-finite number is written as null and read back as NaN.

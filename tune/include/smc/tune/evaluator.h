@@ -55,6 +55,18 @@ class Evaluator {
 
   Evaluation evaluate(const control::GainSet& gains, const ScenarioProgress& progress = {}) const;
 
+  std::size_t scenario_count() const { return cases_.size(); }
+  // Runs (candidate, scenario) tasks on the evaluator's threads: task t is scenario
+  // t % scenario_count() of candidates[t / scenario_count()]. Returns one result per task, in
+  // the order of `tasks`. A task's result depends on its gains and scenario only, whichever
+  // thread or process runs it (a distributed run splits the tasks over ranks this way).
+  std::vector<Evaluation> evaluate_tasks(const std::vector<control::GainSet>& candidates,
+                                         const std::vector<std::size_t>& tasks,
+                                         const ScenarioProgress& progress = {}) const;
+  // One candidate's cost from its scenario_count() per-scenario results (in scenario order):
+  // the mean, summed in scenario order. Every evaluation is reduced by this.
+  Evaluation reduce(const Evaluation* per_scenario) const;
+
  private:
   struct Case {
     std::unique_ptr<plant::PlantModel> model;

@@ -62,6 +62,8 @@ struct PreparedJob {
 PreparedJob prepare_job(const TuneJob& job, std::size_t index, const std::string& batch_path,
                         int threads);
 
+class JobRanks;
+
 struct JobRunOptions {
   std::string out_dir;       // <job>.gains.yaml and the checkpoint go here (created)
   std::string tool = "smc";  // provenance.tool of the gain file, e.g. "smc 0.1.0"
@@ -69,6 +71,9 @@ struct JobRunOptions {
   // Within each evaluation (the tuner's, and the held-out and out-of-distribution scoring
   // after it: `what` says which), after each scenario: done and total. May be empty.
   std::function<void(const char* what, std::size_t done, std::size_t total)> scenarios{};
+  // Every evaluation (tuning and scoring) over these ranks (smc/tune/distributed.h); null:
+  // in this process.
+  JobRanks* ranks = nullptr;
 };
 
 struct JobResult {

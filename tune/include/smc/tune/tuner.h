@@ -1,6 +1,9 @@
 // Gain optimisation with NLopt (SPEC §6): a global stage then a local stage over the unit box
 // of a Parametrization, starting from the documented default gains. Deterministic for a given
-// seed. Every evaluation is appended to a checkpoint (JSON lines); a run restarted on the same
+// seed. The batch-evaluating search (global `latin-hypercube`, then `local_starts` local
+// searches in lock-step rounds) hands the evaluator many candidates at once, which a
+// distributed run (smc/tune/distributed.h) spreads over ranks; its result does not depend on
+// how many ranks or threads evaluate them. Every evaluation is appended to a checkpoint (JSON lines); a run restarted on the same
 // checkpoint replays the optimiser and takes finished evaluations from it instead of running
 // them again, so a killed batch resumes where it stopped and ends with the same result.
 #pragma once
@@ -15,8 +18,15 @@
 
 namespace smc::tune {
 
+// The batch-evaluating global stage: a Latin-hypercube design of the global budget's points
+// over the unit box, seeded by TuneOptions::seed (splitmix64: the same points on every
+// platform), evaluated kDesignRound candidates per round.
+inline constexpr const char* kLatinHypercube = "latin-hypercube";
+inline constexpr int kDesignRound = 32;
+
 struct TuneOptions {
-  std::string global_algorithm = "GN_CRS2_LM";  // NLopt name (GN_DIRECT_L, GN_ISRES, ...) or ""
+  // NLopt name (GN_CRS2_LM, GN_DIRECT_L, GN_ISRES, ...), kLatinHypercube, or "" (none)
+  std::string global_algorithm = "GN_CRS2_LM";
   int global_evaluations = 60;
   std::string local_algorithm = "LN_BOBYQA";  // NLopt name (LN_SBPLX, LN_COBYLA, ...) or ""
   int local_evaluations = 60;
@@ -29,6 +39,10 @@ struct TuneOptions {
   // population_rule(d) (NLopt's own default, 10 (d + 1), would spend a 50-evaluation budget on
   // the initial random population of a 10-gain search).
   int population = 0;
+  // Local searches run at once from the best distinct points found so far (ties: the earlier
+  // evaluation), the local budget split between them; each round evaluates one point of every
+  // search still running, in the searches' order. 1: one search from the best point.
+  int local_starts = 1;
   // The budgets and population for a search of `dimension` gains.
   int global_budget(int dimension) const;
   int local_budget(int dimension) const;
@@ -66,6 +80,16 @@ struct TuneSummary {
 // budget goes to the evolution.
 int population_rule(int dimension);
 
+// Evaluates candidates (points of the unit box) at once: one Evaluation per point, in their
+// order, each a function of its point only. The tuner hands it every round of candidates.
+using BatchObjective =
+    std::function<std::vector<Evaluation>(const std::vector<std::vector<double>>& points)>;
+
+TuneSummary tune(const Parametrization& space, const BatchObjective& evaluate,
+                 const TuneOptions& options,
+                 const std::function<void(const TuneProgress&)>& progress = {});
+
+// The same, evaluating each candidate with `evaluator` in this process.
 TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
                  const TuneOptions& options,
                  const std::function<void(const TuneProgress&)>& progress = {},

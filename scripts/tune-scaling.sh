@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Strong scaling of `smc tune` on MPI (docs/tune.md, "On MPI"): the same batch on 1 rank x 1
+# thread and on 2 ranks x 1 thread, side by side; prints each wall time, the parallel
+# efficiency T1 / (2 T2), rank 0's time in MPI calls per evaluation, the time of one round's
+# messages alone, and checks that both runs wrote byte-identical gain files.
+#   scripts/tune-scaling.sh [--build DIR] [--batch FILE] [--job NAME] [--out DIR]
+# Defaults: build/release, tune/batches/cool3.yaml, every job, build/tune-scaling. A benchmark,
+# not a test: on a loaded machine the figures move.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=build/release; batch=tune/batches/cool3.yaml; job=""; out=build/tune-scaling
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build) build="$2"; shift 2 ;;
+    --batch) batch="$2"; shift 2 ;;
+    --job) job="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    *) echo "usage: $0 [--build DIR] [--batch FILE] [--job NAME] [--out DIR]" >&2; exit 2 ;;
+  esac
+done
+smc="$build/apps/smc"
+[ -x "$smc" ] || { echo "$0: $smc: build it first (cmake --build $build)" >&2; exit 2; }
+source tests/tune/mpi_common.sh
+job_args=(); [ -n "$job" ] && job_args=(--job "$job")
+rm -rf "$out"; mkdir -p "$out"
+run() {  # run NAME RANKS
+  local name="$1" n="$2"
+  local t0 t1
+  t0=$(date +%s.%N)
+  mpi "$n" "$smc" tune --batch "$batch" "${job_args[@]}" --out "$out/$name" --threads 1 \
+    --json "$out/$name.json" --quiet
+  t1=$(date +%s.%N)
+  awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }'
+}
+echo "batch $batch ${job:+job $job }on $(nproc) cores, $(mpirun --version | head -1)"
+t1=$(run np1 1)
+t2=$(run np2 2)
+for f in "$out"/np1/*.gains.yaml; do
+  cmp "$f" "$out/np2/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs"; exit 1; }
+done
+python3 - "$out" "$t1" "$t2" <<'PY'
+import json, sys
+out, t1, t2 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+s1, s2 = (json.load(open(f"{out}/{n}.json")) for n in ("np1", "np2"))
+evals = sum(j["evaluations"] - j["evaluations_from_checkpoint"] for j in s2["jobs"])
+scored = 6 * len(s2["jobs"])  # held-out and out-of-distribution scoring: 6 evaluations a job
+print(f"1 rank  x 1 thread: {t1:8.1f} s (batch {s1['wall_time_s']:.1f} s)")
+print(f"2 ranks x 1 thread: {t2:8.1f} s (batch {s2['wall_time_s']:.1f} s)")
+print(f"speed-up {t1 / t2:.3f}, parallel efficiency {t1 / (2 * t2):.3f} "
+      f"(batch wall times: {s1['wall_time_s'] / (2 * s2['wall_time_s']):.3f})")
+print(f"{evals} tuning evaluations ({evals + scored} with the scoring), "
+      f"{s2['communication_rounds']} rounds; rank 0 in MPI calls {s2['communication_s']:.3f} s: "
+      f"{1e3 * s2['communication_s'] / s2['communication_rounds']:.3f} ms per round "
+      f"(waiting for rank 1 included); one round's messages alone "
+      f"{1e6 * s2['round_messages_s']:.1f} us")
+print("gain files identical")
+PY
