@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -134,7 +136,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
     if (!a.quiet && ranks > job.train_scenarios && job.optimizer.local_starts == 1 &&
         job.optimizer.global_algorithm != tune::kLatinHypercube) {
       std::printf(
-          "  note: %d ranks for %d training scenarios, one candidate at a time: %d ranks idle "
+          "  note: %d ranks for %d training scenarios, one candidate at a time: %d of them idle "
           "in each round (a batch-evaluating search, optimizer.global: %s, uses them)\n",
           ranks, job.train_scenarios, ranks - job.train_scenarios, tune::kLatinHypercube);
     }
@@ -204,6 +206,29 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
   return 0;
 }
 
+// Under mpirun, a rank that dies makes mpirun end the others with SIGTERM: rank 0 says what
+// that means for the outputs before it goes (write(2) only: async-signal-safe), then ends as
+// the signal says.
+char g_sigterm_message[1024];
+std::size_t g_sigterm_message_length = 0;
+extern "C" void on_sigterm(int signal) {
+  [[maybe_unused]] const ssize_t n =
+      ::write(STDERR_FILENO, g_sigterm_message, g_sigterm_message_length);
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
+void explain_sigterm(const std::string& out) {
+  const std::string text = fmt::format(
+      "smc tune (rank 0): stopped by SIGTERM: another rank ended (mpirun names it) or the job "
+      "was cancelled. No gain file is half written; the checkpoints in {} hold every finished "
+      "evaluation: run the same command again, with any number of ranks, to resume\n",
+      out);
+  g_sigterm_message_length = std::min(text.size(), sizeof g_sigterm_message);
+  std::memcpy(g_sigterm_message, text.data(), g_sigterm_message_length);
+  std::signal(SIGTERM, on_sigterm);
+}
+
 // Rank 0 runs the batch; the other ranks evaluate their share of its rounds. An error on rank 0
 // stops the others between rounds; a failed communication ends them all (MPI_Abort) with the
 // checkpoint as it stands: every finished evaluation is in it, and no gain file is half
@@ -221,6 +246,7 @@ int run_tune(const TuneArgs& a) {
     }
     return tune::serve(*comm, jobs, a.batch, a.threads);
   }
+  if (comm->size() > 1) explain_sigterm(a.out);
   try {
     const int code = run_batch(a, *comm);
     if (comm->size() > 1) tune::stop_ranks(*comm, code);

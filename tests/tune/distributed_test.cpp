@@ -108,7 +108,7 @@ TEST(Distributed, ARoundOnOneProcessEqualsTheEvaluatorBitForBit) {
   const auto kinematic = ranks.evaluate(EvaluatorId::kKinematic, {{}});
   EXPECT_EQ(kinematic[0].cost, p.kinematic->evaluate({}).cost);
   EXPECT_THROW(ranks.evaluate(EvaluatorId::kOod, {{}}), std::runtime_error);  // the job has none
-  EXPECT_EQ(ranks.rounds(), 3);
+  EXPECT_EQ(ranks.rounds(), 2);  // the refused round was not sent
 }
 
 }  // namespace

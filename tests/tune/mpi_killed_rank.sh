@@ -36,7 +36,9 @@ wait "$launcher" || status=$?
 killed_lines=$(cat "$work"/killed/*.checkpoint.jsonl | wc -l)
 cat "$work/killed.log"
 [ "$status" -ne 0 ] || { echo "FAIL: exit status 0 after a rank died"; exit 1; }
-grep -q "rank\|process" "$work/killed.log" || { echo "FAIL: no message"; exit 1; }
+grep -q "rank 1 .*exited on signal 9" "$work/killed.log" || { echo "FAIL: mpirun does not name rank 1"; exit 1; }
+grep -q "smc tune (rank 0): stopped .*run the same command again" "$work/killed.log" ||
+  { echo "FAIL: rank 0 does not say how to resume"; exit 1; }
 if ls "$work"/killed/ | grep -q "gains.yaml"; then
   echo "FAIL: a gain file (or its temporary) after the kill"; ls "$work/killed"; exit 1
 fi
