@@ -32,9 +32,10 @@ run() {  # run NAME RANKS
   t1=$(date +%s.%N)
   awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }'
 }
-echo "batch $batch ${job:+job $job }on $(nproc) cores, $(mpirun --version | head -1)"
+echo "batch $batch ${job:+job $job }on $(nproc) cores, $(mpirun --version | head -1); load: $(cut -d' ' -f1-3 /proc/loadavg)"
 t1=$(run np1 1)
 t2=$(run np2 2)
+echo "load after the runs: $(cut -d' ' -f1-3 /proc/loadavg) (other work on the machine slows the 2-rank run most)"
 for f in "$out"/np1/*.gains.yaml; do
   cmp "$f" "$out/np2/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs"; exit 1; }
 done
@@ -54,4 +55,24 @@ print(f"{evals} tuning evaluations ({evals + scored} with the scoring), "
       f"(waiting for rank 1 included); one round's messages alone "
       f"{1e6 * s2['round_messages_s']:.1f} us")
 print("gain files identical")
+# The model (docs/tune.md, "On MPI"): a run on N ranks of one core each takes
+#   T(N) = T0 + t_task * sum over rounds of ceil(tasks_r / N) + rounds * c2 * log2(N)
+# T0 the part that does not divide (preparing the jobs, rank 0's optimiser and files), t_task
+# one (candidate, scenario) simulation, c2 one round's messages on 2 ranks (measured), grown
+# as log2 N (tree broadcast and gather; the messages are a few hundred bytes). T0 and t_task
+# are solved from the two measured runs.
+import math
+rounds = s2["round_tasks"]
+W = sum(t * r for t, r in rounds)
+W2 = sum(math.ceil(t / 2) * r for t, r in rounds)
+R = sum(r for _, r in rounds)
+c2 = s2["round_messages_s"]
+T1, T2 = s1["wall_time_s"], s2["wall_time_s"]
+t_task = (T1 - T2 + R * c2) / (W - W2)
+T0 = T1 - W * t_task
+print(f"model: {W} tasks in {R} rounds (largest {max(t for t, _ in rounds)}), t_task {1e3 * t_task:.2f} ms, "
+      f"T0 {T0:.1f} s, c2 {1e6 * c2:.1f} us")
+for n in (2, 4, 8, 16, 32, 64):
+    tn = T0 + t_task * sum(math.ceil(t / n) * r for t, r in rounds) + R * c2 * math.log2(n)
+    print(f"  N = {n:2d}: T {tn:7.1f} s, speed-up {T1 / tn:5.2f}, efficiency {T1 / (n * tn):.3f}")
 PY

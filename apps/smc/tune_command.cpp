@@ -11,9 +11,10 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
 #include "smc/common/atomic_file.h"
@@ -120,12 +121,12 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
   }
   const int ranks = comm.size();
   if (!a.quiet && ranks > 1) {
-    std::printf("tune: %d ranks x %d threads (%s)\n", ranks, a.threads,
-                comm.description().c_str());
+    std::printf("tune: %d ranks x %d threads (%s)\n", ranks, a.threads, comm.description().c_str());
   }
   const auto t0 = std::chrono::steady_clock::now();
   const bool tty = !a.quiet && ::isatty(STDERR_FILENO);
   tune::BatchSummary summary;
+  std::map<long long, long long> round_tasks;  // over the jobs
   for (size_t i = 0; i < jobs.size(); ++i) {
     const tune::TuneJob& job = jobs[i];
     if (!a.quiet) {
@@ -151,6 +152,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
                                              .ranks = job_ranks ? &*job_ranks : nullptr});
     if (job_ranks) {
       summary.communication_rounds += job_ranks->rounds();
+      for (const auto& [tasks, rounds] : job_ranks->round_tasks()) round_tasks[tasks] += rounds;
       job_ranks->end();
     }
     if (tty) std::fprintf(stderr, "\n");
@@ -185,12 +187,13 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   summary.ranks = ranks;
   summary.threads_per_rank = a.threads;
+  summary.round_tasks.assign(round_tasks.begin(), round_tasks.end());
   if (ranks > 1) {
     summary.communication_s = comm.stats().seconds;
     // One round's messages alone, of the sizes of a cool3 round: a 13-gain candidate, a
     // rank's share of 16 scenarios.
-    summary.round_messages_s = tune::time_round(comm, 16 + 13 * sizeof(double),
-                                                6 * ((16 + ranks - 1) / ranks), 200);
+    summary.round_messages_s =
+        tune::time_round(comm, 16 + 13 * sizeof(double), 6 * ((16 + ranks - 1) / ranks), 200);
     int evaluations = 0;
     for (const tune::JobSummary& job : summary.jobs) evaluations += job.evaluations;
     if (!a.quiet) {
@@ -198,8 +201,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
           "tune: rank 0 spent %.3f s in MPI calls over %lld rounds (%.2f ms per evaluation, "
           "waiting for the other ranks included); one round's messages alone: %.1f us\n",
           summary.communication_s, summary.communication_rounds,
-          1e3 * summary.communication_s / std::max(1, evaluations),
-          1e6 * summary.round_messages_s);
+          1e3 * summary.communication_s / std::max(1, evaluations), 1e6 * summary.round_messages_s);
     }
   }
   if (!a.json.empty()) write_file_atomic(a.json, nlohmann::json(summary).dump(2) + "\n");

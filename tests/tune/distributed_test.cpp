@@ -74,7 +74,8 @@ TEST(Tuner, TheLatinHypercubeHasOnePointInEverySliceOfEveryCoordinate) {
   ASSERT_EQ(design.size(), 20u);
   for (int k = 0; k < s.space.dimension(); ++k) {
     std::set<int> slices;
-    for (const auto& x : design) slices.insert(static_cast<int>(x[static_cast<std::size_t>(k)] * 20));
+    for (const auto& x : design)
+      slices.insert(static_cast<int>(x[static_cast<std::size_t>(k)] * 20));
     EXPECT_EQ(slices.size(), 20u) << "coordinate " << k;
   }
 }

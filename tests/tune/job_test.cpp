@@ -347,8 +347,8 @@ TEST(BatchSummary, JsonHasExactlyTheKeysOfTuneJson) {
   EXPECT_EQ(keys,
             (std::vector<std::string>{"communication_rounds", "communication_s", "default_cost",
                                       "evaluations", "holdout_default_cost", "holdout_tuned_cost",
-                                      "jobs", "ranks", "round_messages_s", "threads_per_rank",
-                                      "tuned_cost", "wall_time_s"}));
+                                      "jobs", "ranks", "round_messages_s", "round_tasks",
+                                      "threads_per_rank", "tuned_cost", "wall_time_s"}));
   keys.clear();
   for (const auto& [k, v] : j["jobs"][0].items()) keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"controller",

@@ -74,6 +74,7 @@ void to_json(json& j, const BatchSummary& s) {
   j["communication_s"] = s.communication_s;
   j["communication_rounds"] = s.communication_rounds;
   j["round_messages_s"] = s.round_messages_s;
+  j["round_tasks"] = s.round_tasks;
   if (s.jobs.size() == 1) {
     for (const char* k : {"default_cost", "tuned_cost", "holdout_default_cost",
                           "holdout_tuned_cost", "evaluations"}) {
@@ -94,6 +95,9 @@ void from_json(const json& j, BatchSummary& s) {
   s.communication_rounds =
       j.contains("communication_rounds") ? j.at("communication_rounds").get<long long>() : 0;
   s.round_messages_s = j.contains("round_messages_s") ? number(j, "round_messages_s") : 0.0;
+  s.round_tasks.clear();
+  if (j.contains("round_tasks"))
+    s.round_tasks = j.at("round_tasks").get<std::vector<std::pair<long long, long long>>>();
 }
 
 }  // namespace smc::tune

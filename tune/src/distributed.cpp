@@ -112,7 +112,9 @@ void time_rounds(Communicator& comm, std::size_t command_bytes, int values_per_r
 
 }  // namespace
 
-void SerialCommunicator::abort(int code) { std::_Exit(code); }
+void SerialCommunicator::abort(int code) {
+  std::_Exit(code);
+}
 
 JobRanks::JobRanks(Communicator& comm, std::size_t index, const PreparedJob& prepared)
     : comm_(comm), prepared_(prepared) {
@@ -138,6 +140,7 @@ std::vector<Evaluation> JobRanks::evaluate(EvaluatorId which,
   ++rounds_;
   candidates_ += static_cast<long long>(points.size());
   const std::size_t total = points.size() * e.scenario_count();
+  ++round_tasks_[static_cast<long long>(total)];
   const std::vector<int> counts = counts_of(comm_.size(), total);
   // Rank 0's share; an error here still completes the round (the other ranks are in it).
   std::vector<double> mine;
@@ -201,8 +204,7 @@ int serve(Communicator& comm, const std::vector<TuneJob>& jobs, const std::strin
         case Command::kBeginJob: {
           const auto index = static_cast<std::size_t>(h.value);
           if (index >= jobs.size()) throw std::runtime_error(fmt::format("no job {}", index));
-          job = std::make_unique<PreparedJob>(
-              prepare_job(jobs[index], index, batch_path, threads));
+          job = std::make_unique<PreparedJob>(prepare_job(jobs[index], index, batch_path, threads));
           const std::string fingerprint = m.substr(sizeof h);
           if (job->fingerprint != fingerprint) {
             throw std::runtime_error(fmt::format(

@@ -54,7 +54,8 @@ std::string job_fingerprint(const TuneJob& j, const std::string& inputs) {
                       j.optimizer.local_evaluations_per_dimension, j.optimizer.population);
   text += fmt::format("|latency {}|evaluation r{}", j.assumed_latency_s, kEvaluationRevision);
   // (Only when set: the fingerprints of batches with one local search are as before.)
-  if (j.optimizer.local_starts != 1) text += fmt::format("|local starts {}", j.optimizer.local_starts);
+  if (j.optimizer.local_starts != 1)
+    text += fmt::format("|local starts {}", j.optimizer.local_starts);
   if (!inputs.empty()) text += "|inputs " + inputs;
   return fmt::format("{:016x}", fnv1a64(text)).substr(0, 10);
 }
@@ -251,7 +252,7 @@ JobResult run_job(const TuneJob& job, const PreparedJob& prepared, const JobRunO
   j.holdout_kinematic_rms_error_rad = hold_kinematic.rms_error_rad;
   if (prepared.ood_eval) {
     const Scores ood = score("out of distribution", *prepared.ood_eval, *prepared.ood_kinematic,
-                           EvaluatorId::kOod, EvaluatorId::kOodKinematic);
+                             EvaluatorId::kOod, EvaluatorId::kOodKinematic);
     const Evaluation& ood_default = ood.default_gains;
     const Evaluation& ood_tuned = ood.tuned;
     const Evaluation& ood_kinematic = ood.kinematic;

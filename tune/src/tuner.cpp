@@ -5,16 +5,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
-#include <condition_variable>
-#include <mutex>
 #include <set>
-#include <thread>
 #include <stdexcept>
+#include <thread>
 
 #include <unistd.h>
 
@@ -221,8 +221,8 @@ class Run {
       s_.best_cost_history.push_back(s_.best_cost);
       evaluated_.push_back({cost[i], points[i]});
       if (progress_) {
-        progress_({s_.evaluations, budget_, cost[i], s_.best_cost,
-                   hit[i] != Checkpoint::Hit::kMiss});
+        progress_(
+            {s_.evaluations, budget_, cost[i], s_.best_cost, hit[i] != Checkpoint::Hit::kMiss});
       }
     }
     return cost;
@@ -493,7 +493,7 @@ TuneSummary tune(const Parametrization& space, const BatchObjective& evaluate,
       };
       std::vector<Search> searches(starts.size());
       const nlopt::vfunc objective = [](const std::vector<double>& x, std::vector<double>&,
-                                       void* data) {
+                                        void* data) {
         const auto& search = *static_cast<Search*>(data);
         return search.lock_step->cost(search.index, x);
       };
@@ -544,7 +544,8 @@ TuneSummary tune(const Parametrization& space, const Evaluator& evaluator,
     for (std::size_t t = 0; t < tasks.size(); ++t) tasks[t] = t;
     const std::vector<Evaluation> results = evaluator.evaluate_tasks(gains, tasks, scenarios);
     std::vector<Evaluation> out;
-    for (std::size_t k = 0; k < points.size(); ++k) out.push_back(evaluator.reduce(&results[k * n]));
+    for (std::size_t k = 0; k < points.size(); ++k)
+      out.push_back(evaluator.reduce(&results[k * n]));
     return out;
   };
   return tune(space, evaluate, options, progress);

@@ -72,9 +72,9 @@ class MpiCommunicator final : public Communicator {
     char text[MPI_MAX_ERROR_STRING];
     int length = 0;
     MPI_Error_string(rc, text, &length);
-    throw CommunicationError(fmt::format(
-        "{} failed on rank {} of {}: {} (another rank has probably died)", call, rank_, size_,
-        std::string(text, static_cast<std::size_t>(length))));
+    throw CommunicationError(
+        fmt::format("{} failed on rank {} of {}: {} (another rank has probably died)", call, rank_,
+                    size_, std::string(text, static_cast<std::size_t>(length))));
   }
   void account(std::chrono::steady_clock::time_point t0, int calls, std::size_t bytes) {
     stats_.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -3,6 +3,8 @@
 
 namespace smc::tune {
 
-std::unique_ptr<Communicator> world() { return std::make_unique<SerialCommunicator>(); }
+std::unique_ptr<Communicator> world() {
+  return std::make_unique<SerialCommunicator>();
+}
 
 }  // namespace smc::tune

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "smc/control/controller.h"
@@ -48,6 +49,8 @@ struct BatchSummary {
   double communication_s = 0.0;        // [s]
   long long communication_rounds = 0;  // rounds of candidates sent to the ranks
   double round_messages_s = 0.0;       // [s]
+  // The rounds by their (candidate, scenario) tasks: {tasks, rounds}, fewest tasks first.
+  std::vector<std::pair<long long, long long>> round_tasks{};
 };
 
 // JSON of `smc tune --json`. A non-finite number is written as null and read back as NaN.

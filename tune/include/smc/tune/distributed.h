@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -90,11 +91,14 @@ class JobRanks {
   void end();
   long long rounds() const { return rounds_; }
   long long candidates() const { return candidates_; }
+  // Rounds by their (candidate, scenario) tasks: tasks -> rounds (the scaling model's input).
+  const std::map<long long, long long>& round_tasks() const { return round_tasks_; }
 
  private:
   Communicator& comm_;
   const PreparedJob& prepared_;
   long long rounds_ = 0, candidates_ = 0;
+  std::map<long long, long long> round_tasks_;
 };
 
 // The other ranks' side: builds the jobs rank 0 names and evaluates its share of each round

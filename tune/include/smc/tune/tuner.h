@@ -3,9 +3,10 @@
 // seed. The batch-evaluating search (global `latin-hypercube`, then `local_starts` local
 // searches in lock-step rounds) hands the evaluator many candidates at once, which a
 // distributed run (smc/tune/distributed.h) spreads over ranks; its result does not depend on
-// how many ranks or threads evaluate them. Every evaluation is appended to a checkpoint (JSON lines); a run restarted on the same
-// checkpoint replays the optimiser and takes finished evaluations from it instead of running
-// them again, so a killed batch resumes where it stopped and ends with the same result.
+// how many ranks or threads evaluate them. Every evaluation is appended to a checkpoint (JSON
+// lines); a run restarted on the same checkpoint replays the optimiser and takes finished
+// evaluations from it instead of running them again, so a killed batch resumes where it stopped and
+// ends with the same result.
 #pragma once
 
 #include <cstdint>
