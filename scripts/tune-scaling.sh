@@ -56,23 +56,24 @@ print(f"{evals} tuning evaluations ({evals + scored} with the scoring), "
       f"{1e6 * s2['round_messages_s']:.1f} us")
 print("gain files identical")
 # The model (docs/tune.md, "On MPI"): a run on N ranks of one core each takes
-#   T(N) = T0 + t_task * sum over rounds of ceil(tasks_r / N) + rounds * c2 * log2(N)
-# T0 the part that does not divide (preparing the jobs, rank 0's optimiser and files), t_task
-# one (candidate, scenario) simulation, c2 one round's messages on 2 ranks (measured), grown
-# as log2 N (tree broadcast and gather; the messages are a few hundred bytes). T0 and t_task
-# are solved from the two measured runs.
+#   T(N) = T0 + t_task * sum over rounds r of ceil(tasks_r / N) + R * c2 * log2(N)
+# T0 what does not divide (preparing the jobs, rank 0's optimiser, checkpoint and files:
+# the 1-rank run's wall time outside its rounds), t_task one (candidate, scenario) simulation
+# (the 1-rank run's time in rounds over its tasks), R rounds, c2 one round's messages on
+# 2 ranks (measured after the 2-rank run), grown as log2 N (tree broadcast and gather of a few
+# hundred bytes). The N = 2 line checks the model against the measured run.
 import math
 rounds = s2["round_tasks"]
 W = sum(t * r for t, r in rounds)
-W2 = sum(math.ceil(t / 2) * r for t, r in rounds)
 R = sum(r for _, r in rounds)
-c2 = s2["round_messages_s"]
+c1, c2 = s1["round_messages_s"], s2["round_messages_s"]
 T1, T2 = s1["wall_time_s"], s2["wall_time_s"]
-t_task = (T1 - T2 + R * c2) / (W - W2)
-T0 = T1 - W * t_task
-print(f"model: {W} tasks in {R} rounds (largest {max(t for t, _ in rounds)}), t_task {1e3 * t_task:.2f} ms, "
-      f"T0 {T0:.1f} s, c2 {1e6 * c2:.1f} us")
+T0 = T1 - s1["rounds_s"]
+t_task = (s1["rounds_s"] - R * c1) / W
+print(f"model: {W} tasks in {R} rounds (at most {max(t for t, _ in rounds)} tasks), "
+      f"t_task {1e3 * t_task:.2f} ms, T0 {T0:.1f} s, c2 {1e6 * c2:.1f} us")
 for n in (2, 4, 8, 16, 32, 64):
     tn = T0 + t_task * sum(math.ceil(t / n) * r for t, r in rounds) + R * c2 * math.log2(n)
-    print(f"  N = {n:2d}: T {tn:7.1f} s, speed-up {T1 / tn:5.2f}, efficiency {T1 / (n * tn):.3f}")
+    check = f" (measured {T2:.1f} s, efficiency {T1 / (2 * T2):.3f})" if n == 2 else ""
+    print(f"  N = {n:2d}: T {tn:7.1f} s, speed-up {T1 / tn:5.2f}, efficiency {T1 / (n * tn):.3f}{check}")
 PY

@@ -143,7 +143,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
     }
     const tune::PreparedJob prepared = tune::prepare_job(job, i, a.batch, a.threads);
     std::optional<tune::JobRanks> job_ranks;
-    if (ranks > 1) job_ranks.emplace(comm, i, prepared);
+    if (comm.distributed()) job_ranks.emplace(comm, i, prepared);
     const tune::JobResult r = tune::run_job(job, prepared,
                                             {.out_dir = a.out,
                                              .tool = "smc " SMC_VERSION,
@@ -152,6 +152,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
                                              .ranks = job_ranks ? &*job_ranks : nullptr});
     if (job_ranks) {
       summary.communication_rounds += job_ranks->rounds();
+      summary.rounds_s += job_ranks->seconds();
       for (const auto& [tasks, rounds] : job_ranks->round_tasks()) round_tasks[tasks] += rounds;
       job_ranks->end();
     }
@@ -188,7 +189,7 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
   summary.ranks = ranks;
   summary.threads_per_rank = a.threads;
   summary.round_tasks.assign(round_tasks.begin(), round_tasks.end());
-  if (ranks > 1) {
+  if (comm.distributed()) {
     summary.communication_s = comm.stats().seconds;
     // One round's messages alone, of the sizes of a cool3 round: a 13-gain candidate, a
     // rank's share of 16 scenarios.
@@ -248,10 +249,10 @@ int run_tune(const TuneArgs& a) {
     }
     return tune::serve(*comm, jobs, a.batch, a.threads);
   }
-  if (comm->size() > 1) explain_sigterm(a.out);
+  if (comm->distributed()) explain_sigterm(a.out);
   try {
     const int code = run_batch(a, *comm);
-    if (comm->size() > 1) tune::stop_ranks(*comm, code);
+    if (comm->distributed()) tune::stop_ranks(*comm, code);
     return code;
   } catch (const tune::CommunicationError& e) {
     std::fprintf(stderr,
@@ -261,7 +262,7 @@ int run_tune(const TuneArgs& a) {
                  e.what(), a.out.c_str());
     comm->abort(1);
   } catch (...) {
-    if (comm->size() > 1) tune::stop_ranks(*comm, 1);
+    if (comm->distributed()) tune::stop_ranks(*comm, 1);
     throw;
   }
   return 1;  // (abort does not return)

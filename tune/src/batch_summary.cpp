@@ -75,6 +75,7 @@ void to_json(json& j, const BatchSummary& s) {
   j["communication_rounds"] = s.communication_rounds;
   j["round_messages_s"] = s.round_messages_s;
   j["round_tasks"] = s.round_tasks;
+  j["rounds_s"] = s.rounds_s;
   if (s.jobs.size() == 1) {
     for (const char* k : {"default_cost", "tuned_cost", "holdout_default_cost",
                           "holdout_tuned_cost", "evaluations"}) {
@@ -95,6 +96,7 @@ void from_json(const json& j, BatchSummary& s) {
   s.communication_rounds =
       j.contains("communication_rounds") ? j.at("communication_rounds").get<long long>() : 0;
   s.round_messages_s = j.contains("round_messages_s") ? number(j, "round_messages_s") : 0.0;
+  s.rounds_s = j.contains("rounds_s") ? number(j, "rounds_s") : 0.0;
   s.round_tasks.clear();
   if (j.contains("round_tasks"))
     s.round_tasks = j.at("round_tasks").get<std::vector<std::pair<long long, long long>>>();

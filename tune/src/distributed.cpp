@@ -126,6 +126,7 @@ JobRanks::JobRanks(Communicator& comm, std::size_t index, const PreparedJob& pre
 std::vector<Evaluation> JobRanks::evaluate(EvaluatorId which,
                                            const std::vector<std::vector<double>>& points,
                                            const ScenarioProgress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
   const Evaluator& e = evaluator_of(prepared_, static_cast<std::int32_t>(which));
   const std::size_t d = points.empty() ? 0 : points[0].size();
   std::vector<double> flat;
@@ -166,6 +167,7 @@ std::vector<Evaluation> JobRanks::evaluate(EvaluatorId which,
   std::vector<Evaluation> out;
   for (std::size_t k = 0; k < points.size(); ++k)
     out.push_back(e.reduce(&per_task[k * e.scenario_count()]));
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

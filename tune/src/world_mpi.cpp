@@ -34,6 +34,7 @@ class MpiCommunicator final : public Communicator {
 
   int rank() const override { return rank_; }
   int size() const override { return size_; }
+  bool distributed() const override { return true; }
 
   void broadcast(std::string& bytes) override {
     const auto t0 = std::chrono::steady_clock::now();

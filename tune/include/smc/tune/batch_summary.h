@@ -49,6 +49,7 @@ struct BatchSummary {
   double communication_s = 0.0;        // [s]
   long long communication_rounds = 0;  // rounds of candidates sent to the ranks
   double round_messages_s = 0.0;       // [s]
+  double rounds_s = 0.0;               // [s] rank 0's wall time in the rounds (compute included)
   // The rounds by their (candidate, scenario) tasks: {tasks, rounds}, fewest tasks first.
   std::vector<std::pair<long long, long long>> round_tasks{};
 };

@@ -39,6 +39,9 @@ class Communicator {
   virtual ~Communicator() = default;
   virtual int rank() const = 0;  // 0 .. size() - 1
   virtual int size() const = 0;  // processes, >= 1
+  // Started by an MPI launcher (even on one rank: the runs of a scaling measurement then take
+  // the same path for every N).
+  virtual bool distributed() const = 0;
   // Rank 0's `bytes` on every rank (collective).
   virtual void broadcast(std::string& bytes) = 0;
   // At rank 0: every rank's `mine` concatenated in rank order, rank r's holding counts[r]
@@ -58,6 +61,7 @@ class SerialCommunicator final : public Communicator {
  public:
   int rank() const override { return 0; }
   int size() const override { return 1; }
+  bool distributed() const override { return false; }
   void broadcast(std::string&) override {}
   std::vector<double> gather(const std::vector<double>& mine, const std::vector<int>&) override {
     return mine;
@@ -90,6 +94,7 @@ class JobRanks {
   // Tells the ranks that the job is over (they drop it).
   void end();
   long long rounds() const { return rounds_; }
+  double seconds() const { return seconds_; }  // [s] rank 0's wall time inside evaluate()
   long long candidates() const { return candidates_; }
   // Rounds by their (candidate, scenario) tasks: tasks -> rounds (the scaling model's input).
   const std::map<long long, long long>& round_tasks() const { return round_tasks_; }
@@ -98,6 +103,7 @@ class JobRanks {
   Communicator& comm_;
   const PreparedJob& prepared_;
   long long rounds_ = 0, candidates_ = 0;
+  double seconds_ = 0.0;
   std::map<long long, long long> round_tasks_;
 };
 
