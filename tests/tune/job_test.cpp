@@ -345,10 +345,10 @@ TEST(BatchSummary, JsonHasExactlyTheKeysOfTuneJson) {
   for (const auto& [k, v] : j.items()) keys.push_back(k);
   // A batch of one job repeats its costs and evaluations at the top level.
   EXPECT_EQ(keys,
-            (std::vector<std::string>{"communication_rounds", "communication_s", "default_cost",
-                                      "evaluations", "holdout_default_cost", "holdout_tuned_cost",
-                                      "jobs", "ranks", "round_messages_s", "round_tasks",
-                                      "threads_per_rank", "tuned_cost", "wall_time_s"}));
+            (std::vector<std::string>{
+                "communication_rounds", "communication_s", "default_cost", "evaluations",
+                "holdout_default_cost", "holdout_tuned_cost", "jobs", "ranks", "round_messages_s",
+                "round_tasks", "rounds_s", "threads_per_rank", "tuned_cost", "wall_time_s"}));
   keys.clear();
   for (const auto& [k, v] : j["jobs"][0].items()) keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"controller",
