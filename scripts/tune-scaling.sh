@@ -3,19 +3,22 @@
 # thread and on 2 ranks x 1 thread, side by side; prints each wall time, the parallel
 # efficiency T1 / (2 T2), rank 0's time in MPI calls per evaluation, the time of one round's
 # messages alone, and checks that both runs wrote byte-identical gain files.
-#   scripts/tune-scaling.sh [--build DIR] [--batch FILE] [--job NAME] [--out DIR]
-# Defaults: build/release, tune/batches/cool3.yaml, every job, build/tune-scaling. A benchmark,
-# not a test: on a loaded machine the figures move.
+#   scripts/tune-scaling.sh [--build DIR] [--batch FILE] [--job NAME] [--out DIR] [--repeat K]
+# Defaults: build/release, tune/batches/cool3.yaml, every job, build/tune-scaling, 1. A
+# benchmark, not a test: other work on the machine slows the 2-rank run most (each round waits
+# for both ranks), so with --repeat K the two runs alternate K times and each keeps its
+# fastest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=build/release; batch=tune/batches/cool3.yaml; job=""; out=build/tune-scaling
+build=build/release; batch=tune/batches/cool3.yaml; job=""; out=build/tune-scaling; repeat=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --build) build="$2"; shift 2 ;;
     --batch) batch="$2"; shift 2 ;;
     --job) job="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    *) echo "usage: $0 [--build DIR] [--batch FILE] [--job NAME] [--out DIR]" >&2; exit 2 ;;
+    --repeat) repeat="$2"; shift 2 ;;
+    *) echo "usage: $0 [--build DIR] [--batch FILE] [--job NAME] [--out DIR] [--repeat K]" >&2; exit 2 ;;
   esac
 done
 smc="$build/apps/smc"
@@ -23,34 +26,41 @@ smc="$build/apps/smc"
 source tests/tune/mpi_common.sh
 job_args=(); [ -n "$job" ] && job_args=(--job "$job")
 rm -rf "$out"; mkdir -p "$out"
-run() {  # run NAME RANKS
+run() {  # run NAME RANKS: into OUT/NAME, its summary OUT/NAME.json
   local name="$1" n="$2"
-  local t0 t1
-  t0=$(date +%s.%N)
+  rm -rf "${out:?}/$name"
   mpi "$n" "$smc" tune --batch "$batch" "${job_args[@]}" --out "$out/$name" --threads 1 \
     --json "$out/$name.json" --quiet
-  t1=$(date +%s.%N)
-  awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }'
+}
+keep_fastest() {  # keep_fastest NAME TRY: OUT/NAME.json becomes TRY's if it is faster
+  local name="$1" try="$2"
+  if [ ! -e "$out/$name.json" ] || python3 -c "import json, sys
+a, b = (json.load(open(f))['wall_time_s'] for f in sys.argv[1:])
+sys.exit(0 if b < a else 1)" "$out/$name.json" "$out/$try.json"; then
+    rm -rf "${out:?}/$name"; mv "$out/$try" "$out/$name"; mv "$out/$try.json" "$out/$name.json"
+  fi
+  rm -rf "${out:?}/$try" "$out/$try.json"
 }
 echo "batch $batch ${job:+job $job }on $(nproc) cores, $(mpirun --version | head -1); load: $(cut -d' ' -f1-3 /proc/loadavg)"
-t1=$(run np1 1)
-t2=$(run np2 2)
-echo "load after the runs: $(cut -d' ' -f1-3 /proc/loadavg) (other work on the machine slows the 2-rank run most)"
+for k in $(seq 1 "$repeat"); do
+  run try1 1; keep_fastest np1 try1
+  run try2 2; keep_fastest np2 try2
+  echo "  run $k of $repeat done; load: $(cut -d' ' -f1-3 /proc/loadavg)"
+done
 for f in "$out"/np1/*.gains.yaml; do
   cmp "$f" "$out/np2/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs"; exit 1; }
 done
-python3 - "$out" "$t1" "$t2" <<'PY'
+python3 - "$out" <<'PY'
 import json, sys
-out, t1, t2 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+out = sys.argv[1]
 s1, s2 = (json.load(open(f"{out}/{n}.json")) for n in ("np1", "np2"))
+T1, T2 = s1["wall_time_s"], s2["wall_time_s"]
 evals = sum(j["evaluations"] - j["evaluations_from_checkpoint"] for j in s2["jobs"])
-scored = 6 * len(s2["jobs"])  # held-out and out-of-distribution scoring: 6 evaluations a job
-print(f"1 rank  x 1 thread: {t1:8.1f} s (batch {s1['wall_time_s']:.1f} s)")
-print(f"2 ranks x 1 thread: {t2:8.1f} s (batch {s2['wall_time_s']:.1f} s)")
-print(f"speed-up {t1 / t2:.3f}, parallel efficiency {t1 / (2 * t2):.3f} "
-      f"(batch wall times: {s1['wall_time_s'] / (2 * s2['wall_time_s']):.3f})")
-print(f"{evals} tuning evaluations ({evals + scored} with the scoring), "
-      f"{s2['communication_rounds']} rounds; rank 0 in MPI calls {s2['communication_s']:.3f} s: "
+print(f"1 rank  x 1 thread: {T1:8.1f} s")
+print(f"2 ranks x 1 thread: {T2:8.1f} s")
+print(f"speed-up {T1 / T2:.3f}, parallel efficiency {T1 / (2 * T2):.3f}")
+print(f"{evals} tuning evaluations, {s2['communication_rounds']} rounds (scoring included); "
+      f"rank 0 in MPI calls {s2['communication_s']:.3f} s: "
       f"{1e3 * s2['communication_s'] / s2['communication_rounds']:.3f} ms per round "
       f"(waiting for rank 1 included); one round's messages alone "
       f"{1e6 * s2['round_messages_s']:.1f} us")
@@ -61,7 +71,7 @@ print("gain files identical")
 # the 1-rank run's wall time outside its rounds), t_task one (candidate, scenario) simulation
 # (the 1-rank run's time in rounds over its tasks), R rounds, c2 one round's messages on
 # 2 ranks (measured after the 2-rank run), grown as log2 N (tree broadcast and gather of a few
-# hundred bytes). The N = 2 line checks the model against the measured run.
+# kilobytes at most). The N = 2 line checks the model against the measured run.
 import math
 rounds = s2["round_tasks"]
 W = sum(t * r for t, r in rounds)
