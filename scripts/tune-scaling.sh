@@ -3,6 +3,8 @@
 # thread and on 2 ranks x 1 thread, side by side; prints each wall time, the parallel
 # efficiency T1 / (2 T2), rank 0's time in MPI calls per evaluation, the time of one round's
 # messages alone, and checks that both runs wrote byte-identical gain files.
+# The same batch on 1 rank x 2 threads too: what the two cores give at that moment without
+# MPI (the ceiling for 2 ranks).
 #   scripts/tune-scaling.sh [--build DIR] [--batch FILE] [--job NAME] [--out DIR] [--repeat K]
 # Defaults: build/release, tune/batches/cool3.yaml, every job, build/tune-scaling, 1. A
 # benchmark, not a test: other work on the machine slows the 2-rank run most (each round waits
@@ -26,10 +28,10 @@ smc="$build/apps/smc"
 source tests/tune/mpi_common.sh
 job_args=(); [ -n "$job" ] && job_args=(--job "$job")
 rm -rf "$out"; mkdir -p "$out"
-run() {  # run NAME RANKS: into OUT/NAME, its summary OUT/NAME.json
-  local name="$1" n="$2"
+run() {  # run NAME RANKS THREADS: into OUT/NAME, its summary OUT/NAME.json
+  local name="$1" n="$2" threads="$3"
   rm -rf "${out:?}/$name"
-  mpi "$n" "$smc" tune --batch "$batch" "${job_args[@]}" --out "$out/$name" --threads 1 \
+  mpi "$n" "$smc" tune --batch "$batch" "${job_args[@]}" --out "$out/$name" --threads "$threads" \
     --json "$out/$name.json" --quiet
 }
 keep_fastest() {  # keep_fastest NAME TRY: OUT/NAME.json becomes TRY's if it is faster
@@ -43,22 +45,27 @@ sys.exit(0 if b < a else 1)" "$out/$name.json" "$out/$try.json"; then
 }
 echo "batch $batch ${job:+job $job }on $(nproc) cores, $(mpirun --version | head -1); load: $(cut -d' ' -f1-3 /proc/loadavg)"
 for k in $(seq 1 "$repeat"); do
-  run try1 1; keep_fastest np1 try1
-  run try2 2; keep_fastest np2 try2
+  run try1 1 1; keep_fastest np1 try1
+  run try2 2 1; keep_fastest np2 try2
+  run try3 1 2; keep_fastest threads2 try3
   echo "  run $k of $repeat done; load: $(cut -d' ' -f1-3 /proc/loadavg)"
 done
 for f in "$out"/np1/*.gains.yaml; do
-  cmp "$f" "$out/np2/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs"; exit 1; }
+  for other in np2 threads2; do
+    cmp "$f" "$out/$other/$(basename "$f")" || { echo "FAIL: $other: $(basename "$f") differs"; exit 1; }
+  done
 done
 python3 - "$out" <<'PY'
 import json, sys
 out = sys.argv[1]
-s1, s2 = (json.load(open(f"{out}/{n}.json")) for n in ("np1", "np2"))
-T1, T2 = s1["wall_time_s"], s2["wall_time_s"]
+s1, s2, st = (json.load(open(f"{out}/{n}.json")) for n in ("np1", "np2", "threads2"))
+T1, T2, Tt = s1["wall_time_s"], s2["wall_time_s"], st["wall_time_s"]
 evals = sum(j["evaluations"] - j["evaluations_from_checkpoint"] for j in s2["jobs"])
 print(f"1 rank  x 1 thread: {T1:8.1f} s")
 print(f"2 ranks x 1 thread: {T2:8.1f} s")
-print(f"speed-up {T1 / T2:.3f}, parallel efficiency {T1 / (2 * T2):.3f}")
+print(f"1 rank  x 2 threads: {Tt:7.1f} s (the same two cores shared by threads, no MPI)")
+print(f"speed-up {T1 / T2:.3f}, parallel efficiency {T1 / (2 * T2):.3f} "
+      f"(2 threads: {T1 / (2 * Tt):.3f}; 2 ranks against 2 threads: {Tt / T2:.3f})")
 print(f"{evals} tuning evaluations, {s2['communication_rounds']} rounds (scoring included); "
       f"rank 0 in MPI calls {s2['communication_s']:.3f} s: "
       f"{1e3 * s2['communication_s'] / s2['communication_rounds']:.3f} ms per round "
