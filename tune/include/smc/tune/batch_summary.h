@@ -7,6 +7,7 @@
 #include <cmath>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "smc/control/controller.h"
@@ -40,6 +41,17 @@ struct JobSummary {
 struct BatchSummary {
   std::vector<JobSummary> jobs;
   double wall_time_s = 0.0;  // [s] the batch's wall time, preparation and exports included
+  // How it ran (smc/tune/distributed.h): processes, threads in each, and rank 0's
+  // communication: seconds inside MPI calls (waiting for slower ranks included), rounds, and
+  // the time of one round's messages alone (measured after the batch; 0 with one process).
+  int ranks = 1;
+  int threads_per_rank = 1;
+  double communication_s = 0.0;        // [s]
+  long long communication_rounds = 0;  // rounds of candidates sent to the ranks
+  double round_messages_s = 0.0;       // [s]
+  double rounds_s = 0.0;               // [s] rank 0's wall time in the rounds (compute included)
+  // The rounds by their (candidate, scenario) tasks: {tasks, rounds}, fewest tasks first.
+  std::vector<std::pair<long long, long long>> round_tasks{};
 };
 
 // JSON of `smc tune --json`. A non-finite number is written as null and read back as NaN.
