@@ -105,7 +105,7 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
   // The issue's targets that the fit reaches: every k_t within 2% (measured 0.02-0.8%) and the
   // held-out steps within 3 mrad RMS on every joint (measured 1.56-1.66; the one-joint fits:
   // 5 to 71 mrad). Not reached yet, so not asserted (issue 16): the payload within 2%
-  // (measured +4.1%, 0.2706 kg; the file said 0.2) and R within 2% (measured −1.6 to −2.6%).
+  // (measured +4.7%, 0.2722 kg; the file said 0.2) and R within 2% (measured −1.8 to −2.8%).
   for (size_t j = 0; j < fit.servos.size(); ++j) {
     EXPECT_LT(relative(fit.servos[j].torque_constant_nm_per_a(),
                        truth.servos[j].servo.motor.torque_constant_nm_per_a),
