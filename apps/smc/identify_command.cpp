@@ -42,6 +42,7 @@ struct IdentifyArgs {
   int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
+  std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
 };
 
 identify::FitLog load(const std::string& path, const IdentifyArgs& a,
@@ -199,6 +200,10 @@ int run_whole_arm(const IdentifyArgs& a) {
 
 int run_identify(const IdentifyArgs& a) {
   if (a.whole_arm) return run_whole_arm(a);
+  if (!a.whole_arm_options.empty()) {
+    throw InputError(a.whole_arm_options.front(), "",
+                     "an option of --whole-arm (add it, or leave this out)");
+  }
   const auto require = [](bool ok, const char* option, const std::string& expected) {
     if (!ok) throw InputError(option, "", expected);
   };
@@ -373,6 +378,9 @@ Runner add_identify_command(CLI::App& app) {
     for (const char* o :
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
+    }
+    for (const char* o : {"--iterations", "--hold-payload"}) {
+      if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);
   };

@@ -205,6 +205,9 @@ struct WholeArmProblem {
   bool fit_payload = false;
   std::unique_ptr<ceres::Problem> problem;
 
+  // The residual blocks point into the members: never copied or moved.
+  WholeArmProblem(const WholeArmProblem&) = delete;
+  WholeArmProblem& operator=(const WholeArmProblem&) = delete;
   WholeArmProblem(const plant::RobotDescription& robot, const std::vector<plant::ServoLog>& in,
                   const std::vector<std::string>& sources, const WholeArmOptions& o) {
     check_arm(robot);

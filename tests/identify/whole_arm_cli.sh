@@ -25,7 +25,8 @@ sed 's|shoulder: {servo: XM430-W350, id: 2}|shoulder: {servo: XM430-W350, id: 2,
   "$src/plant/robots/cool3.yaml" > "$out/fit/robot.yaml"
 grep -q "identification: shoulder.identification.yaml" "$out/fit/robot.yaml"
 "$smc" simulate --robot "$out/fit/robot.yaml" --duration 1 --out "$out/identified.csv" --quiet
-# Refusals: a one-joint option with --whole-arm, --whole-arm without --robot.
+# Refusals: a one-joint option with --whole-arm, --whole-arm without --robot, a whole-arm option
+# without it; none leaves an output behind.
 if "$smc" identify --robot cool3 --whole-arm --joint shoulder --logs "$out/train.csv" --out "$out/x" 2> "$out/err1.txt"; then
   echo "--joint with --whole-arm was accepted"; exit 1
 fi
@@ -34,4 +35,9 @@ if "$smc" identify --whole-arm --logs "$out/train.csv" --out "$out/x" 2> "$out/e
   echo "--whole-arm without --robot was accepted"; exit 1
 fi
 grep -q -- "--robot" "$out/err2.txt"
+if "$smc" identify --robot cool3 --joint shoulder --iterations 5 --logs "$out/train.csv" --out "$out/x" 2> "$out/err3.txt"; then
+  echo "--iterations without --whole-arm was accepted"; exit 1
+fi
+grep -q -- "--iterations: an option of --whole-arm" "$out/err3.txt"
+test ! -e "$out/x"
 echo "whole-arm cli: ok"
