@@ -30,9 +30,6 @@ Runner add_calibrate_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
 Runner add_excite_command(CLI::App& app);
 
-// `--torque-off START:END` intervals [s] (simulate, excite); smc::InputError naming the option.
-std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals);
-
 // Prints on stderr, once per robot, what its URDF says that the toolkit does not simulate
 // (plant::ArmModel::notes: <dynamics>, <transmission>, ...).
 inline void print_robot_notes(const plant::RobotDescription& robot) {

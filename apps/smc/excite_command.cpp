@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <cstdio>
-#include <stdexcept>
 
 #include "commands.h"
 #include "smc/common/atomic_file.h"
@@ -12,26 +11,6 @@
 #include "smc/identify/excitation_design.h"
 
 namespace smc::app {
-
-std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals) {
-  std::vector<std::pair<double, double>> out;
-  for (const std::string& interval : intervals) {
-    const auto colon = interval.find(':');
-    double start = 0.0, end = 0.0;
-    try {
-      if (colon == std::string::npos) throw std::invalid_argument("no colon");
-      start = std::stod(interval.substr(0, colon));
-      end = std::stod(interval.substr(colon + 1));
-    } catch (const std::exception&) {
-      throw InputError("--torque-off", "", "'" + interval + "', expected START:END in seconds");
-    }
-    if (!(end > start && start >= 0.0)) {
-      throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
-    }
-    out.emplace_back(start, end);
-  }
-  return out;
-}
 
 namespace {
 

@@ -5,8 +5,10 @@
 
 #include <filesystem>
 #include <set>
+#include <stdexcept>
 #include <vector>
 
+#include "smc/common/error.h"
 #include "smc/common/io_guard.h"
 
 namespace smc::app {
@@ -119,6 +121,27 @@ void check_command_io(const CLI::App& command) {
   collect(command, inputs, outputs);
   add_named_files(inputs);
   check_io(inputs, outputs);
+}
+
+// `--torque-off START:END` intervals [s] (simulate, excite).
+std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals) {
+  std::vector<std::pair<double, double>> out;
+  for (const std::string& interval : intervals) {
+    const auto colon = interval.find(':');
+    double start = 0.0, end = 0.0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      start = std::stod(interval.substr(0, colon));
+      end = std::stod(interval.substr(colon + 1));
+    } catch (const std::exception&) {
+      throw InputError("--torque-off", "", "'" + interval + "', expected START:END in seconds");
+    }
+    if (!(end > start && start >= 0.0)) {
+      throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
+    }
+    out.emplace_back(start, end);
+  }
+  return out;
 }
 
 }  // namespace smc::app

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace smc::app {
@@ -25,6 +26,9 @@ CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
 // an existing path, and every file a YAML input names (a robot's `urdf:` and
 // `identification:`, a batch's `robot:` and `identification:`, relative to that YAML's folder,
 // two levels deep). Throws smc::InputError naming the option.
+// `--torque-off START:END` intervals [s] (simulate, excite); smc::InputError naming the option.
+std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals);
+
 void check_command_io(const CLI::App& command);
 
 }  // namespace smc::app

@@ -128,6 +128,13 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     max_speed[static_cast<size_t>(j)] =
         o.velocity_fraction * s.supply_voltage_v / s.motor.torque_constant_nm_per_a;
   }
+  // Every candidate runs on the same plant: what a real arm shows the fit (whole ticks, a read
+  // delay), the robot file's values.
+  const plant::PlantModel model(robot, plant::PlantOptions{});
+  plant::OpenLoopOptions oo;
+  oo.sample_period_s = o.sample_period_s;
+  oo.torque_off_s = o.torque_off_s;
+  const WholeArmOptions wo;
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> phase(0.0, kTwoPi), weight(0.5, 1.0);
   ExcitationDesign best;
@@ -167,13 +174,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     }
     const HarmonicTrajectory trajectory(joints, duration, o.ramp_s);
     plant::check_trajectory_fits(trajectory, robot.arm, "--amplitude");
-    plant::PlantOptions po;  // what a real arm shows the fit: whole ticks, a read delay
-    const plant::PlantModel model(robot, po);
-    plant::OpenLoopOptions oo;
-    oo.sample_period_s = o.sample_period_s;
-    oo.torque_off_s = o.torque_off_s;
     const plant::ServoLog log = plant::record_open_loop(model, trajectory, oo);
-    WholeArmOptions wo;
     const WholeArmInformation info =
         whole_arm_information(robot, {log}, {fmt::format("candidate {}", c + 1)}, wo);
     scores.push_back(info.log_det);

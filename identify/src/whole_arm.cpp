@@ -508,7 +508,6 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
   WholeArmTrace t;
   t.name = source;
   t.period_s = a.period_s;
-  t.rms_rad = rms_per_joint(q, a, n);
   for (int j = 0; j < n; ++j) {
     t.joints.push_back(robot.arm.joints[static_cast<size_t>(j)].name);
     const auto row = [&](const std::vector<double>& v) {
@@ -520,28 +519,15 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
     t.model_rad.push_back(row(q));
     t.kp.push_back(a.kp[static_cast<size_t>(j)]);
     t.vin_v.push_back(a.supply_v[static_cast<size_t>(j) * a.samples]);
-    double sum = 0.0;
-    for (int k = 0; k < a.samples; ++k) {
-      sum += std::abs(t.model_rad.back()[static_cast<size_t>(k)] -
-                      t.measured_rad.back()[static_cast<size_t>(k)]);
-    }
-    t.mae_rad.push_back(sum / a.samples);
-    // Lag-1 autocorrelation of the residual (0 for white residuals).
-    const std::vector<double>& m = t.model_rad.back();
-    const std::vector<double>& y = t.measured_rad.back();
-    double mean = 0.0;
-    for (int k = 0; k < a.samples; ++k)
-      mean += y[static_cast<size_t>(k)] - m[static_cast<size_t>(k)];
-    mean /= a.samples;
-    double c0 = 0.0, c1 = 0.0;
-    for (int k = 0; k < a.samples; ++k) {
-      const double e = y[static_cast<size_t>(k)] - m[static_cast<size_t>(k)] - mean;
-      c0 += e * e;
-      if (k > 0) {
-        c1 += e * (y[static_cast<size_t>(k - 1)] - m[static_cast<size_t>(k - 1)] - mean);
-      }
-    }
-    t.lag1_autocorrelation.push_back(c0 > 0.0 ? c1 / c0 : 0.0);
+    // The one-joint fit's scores (MAE, RMS, residual whiteness) of this joint's rollout.
+    FitLog joint_log;
+    joint_log.name = source;
+    joint_log.position_rad = t.measured_rad.back();
+    joint_log.torque_on = row(a.torque_on);
+    const LogScore sc = score_rollout(t.model_rad.back(), joint_log, ServoModelKind::kStribeck);
+    t.mae_rad.push_back(sc.mae_rad);
+    t.rms_rad.push_back(sc.rms_rad);
+    t.lag1_autocorrelation.push_back(sc.lag1_autocorrelation);
   }
   return t;
 }

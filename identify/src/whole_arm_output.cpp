@@ -66,14 +66,18 @@ std::vector<IdentificationFile> whole_arm_identification_files(
     d.back_emf_damping_nm_s_per_rad = {s.beta_nm_s_per_rad, s.stddev[1]};
     d.torque_per_volt_nm_per_v = {s.alpha_nm_per_v, s.stddev[0]};
     d.torque_per_volt_back_emf_correlation = s.alpha_beta_correlation();
-    // SPEC eq. (4): K_s = α V_in kp ticks/rad / (D_kp 885), per training gain.
+    // SPEC eq. (4) per training gain, with the fitted k_t and R (K_s ∝ α: σ scales with α's).
+    plant::ServoModel fitted = servo;
+    fitted.motor.torque_constant_nm_per_a = s.torque_constant_nm_per_a();
+    fitted.motor.resistance_ohm = s.resistance_ohm();
     std::set<double> seen;
     for (const WholeArmTrace& t : train) {
       if (!seen.insert(t.kp[j]).second) continue;
-      const double scale = t.vin_v[j] * t.kp[j] * servo.ticks_per_rad() /
-                           (servo.firmware.p_divisor * plant::kPwmFullScaleRaw);
+      fitted.firmware.p_gain_raw = static_cast<int>(std::lround(t.kp[j]));
+      fitted.supply_voltage_v = t.vin_v[j];
+      const double k_s = plant::stiffness_nm_per_rad(fitted);
       d.stiffness_nm_per_rad.push_back(
-          {t.kp[j], t.vin_v[j], s.alpha_nm_per_v * scale, s.stddev[0] * scale});
+          {t.kp[j], t.vin_v[j], k_s, k_s * s.stddev[0] / s.alpha_nm_per_v});
     }
     f.derived = d;
     f.train_mae_rad = mean(train, j);
