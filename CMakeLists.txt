@@ -37,6 +37,29 @@ if(SMC_WITH_MPI AND NOT MPI_C_FOUND)
   message(FATAL_ERROR "SMC_WITH_MPI is ON but MPI was not found (Debian: libopenmpi-dev)")
 endif()
 message(STATUS "smc tune on MPI (SMC_WITH_MPI): ${SMC_WITH_MPI}")
+# The Python module (Debian: pybind11-dev, python3-dev, python3-numpy; docs/python.md). Debian's
+# own python3 by default (/usr/bin/python3: the one whose python3-numpy and python3-pytest the
+# install script installs), not whichever python3 comes first on PATH; -DPython_EXECUTABLE=...
+# picks another.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the smc module")
+endif()
+find_package(Python 3.9 COMPONENTS Interpreter Development.Module QUIET)
+set(smc_python_found OFF)
+if(Python_FOUND)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(pybind11_FOUND)
+    set(smc_python_found ON)
+  endif()
+endif()
+option(SMC_BUILD_PYTHON "Build the smc Python module (on when pybind11 and Python are found)"
+       ${smc_python_found})
+if(SMC_BUILD_PYTHON AND NOT smc_python_found)
+  message(FATAL_ERROR "SMC_BUILD_PYTHON is ON but pybind11 or Python's headers were not found "
+                      "(Debian: pybind11-dev python3-dev)")
+endif()
+message(STATUS "smc Python module (SMC_BUILD_PYTHON): ${SMC_BUILD_PYTHON}")
 
 # Warnings for every target of the project (not for the dependencies' headers).
 add_library(smc_warnings INTERFACE)
@@ -82,6 +105,9 @@ add_subdirectory(dxl)
 add_subdirectory(deploy)
 add_subdirectory(report)
 add_subdirectory(apps)
+if(SMC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SMC_BUILD_TESTS)
   enable_testing()

@@ -55,9 +55,6 @@ struct SimulateArgs {
 
 // ---------------------------------------------------------------- open loop
 
-// Faster than this, an open-loop run has diverged (identify refuses such logs too: ±1000 rad/s).
-constexpr double kDivergedSpeedRadS = 1000.0;
-
 int run_open_loop(const SimulateArgs& a) {
   // At most 10 kHz: the firmware runs at 1 kHz, faster rows only cost memory.
   if (!(a.sample_period_s >= 1e-4 && a.sample_period_s <= 1.0)) {
@@ -76,25 +73,10 @@ int run_open_loop(const SimulateArgs& a) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   // A simulation that blew up (a very heavy or stiff arm at a long physics step) is not a log:
   // nothing is written, and the message says what to change.
-  for (size_t j = 0; j < log.joints.size(); ++j) {
-    double fastest = 0.0;  // NaN once a velocity or position is not finite
-    for (size_t k = 0; k < log.size(); ++k) {
-      const double v = log.joints[j].velocity_rad_s[k];
-      if (!std::isfinite(v) || !std::isfinite(log.joints[j].position_rad[k])) {
-        fastest = std::numeric_limits<double>::quiet_NaN();
-        break;
-      }
-      fastest = std::max(fastest, std::abs(v));
-    }
-    if (!(fastest <= kDivergedSpeedRadS)) {
-      std::fprintf(stderr,
-                   "smc: error: the simulation diverged: joint %s reached %.3g rad/s (beyond %.0f "
-                   "rad/s); the physics step (%.3g ms) is too long for this arm: raise "
-                   "--substeps; nothing written\n",
-                   log.joint_names[j].c_str(), fastest, kDivergedSpeedRadS,
-                   1e3 * model.physics_step_s());
-      return 3;
-    }
+  if (const std::string diverged = plant::open_loop_divergence(log, model.physics_step_s());
+      !diverged.empty()) {
+    std::fprintf(stderr, "smc: error: %s (--substeps); nothing written\n", diverged.c_str());
+    return 3;
   }
   log.metadata["source"] = "smc simulate";
   log.metadata["trajectory"] = a.scenario.path.trajectory;

@@ -4,7 +4,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace smc::plant {
@@ -150,6 +152,27 @@ void from_json(const nlohmann::json& j, OpenLoopSummary& s) {
   j.at("rms_goal_error_rad").get_to(s.rms_goal_error_rad);
   j.at("max_goal_error_rad").get_to(s.max_goal_error_rad);
   j.at("pwm_saturation_fraction").get_to(s.pwm_saturation_fraction);
+}
+
+std::string open_loop_divergence(const ServoLog& log, double physics_step_s) {
+  for (size_t j = 0; j < log.joints.size(); ++j) {
+    double fastest = 0.0;  // NaN once a velocity or position is not finite
+    for (size_t k = 0; k < log.size(); ++k) {
+      const double v = log.joints[j].velocity_rad_s[k];
+      if (!std::isfinite(v) || !std::isfinite(log.joints[j].position_rad[k])) {
+        fastest = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+      fastest = std::max(fastest, std::abs(v));
+    }
+    if (!(fastest <= kDivergedSpeedRadS)) {
+      return fmt::format(
+          "the simulation diverged: joint {} reached {:.3g} rad/s (beyond {:.0f} rad/s); the "
+          "physics step ({:.3g} ms) is too long for this arm: raise the substeps",
+          log.joint_names[j], fastest, kDivergedSpeedRadS, 1e3 * physics_step_s);
+    }
+  }
+  return "";
 }
 
 }  // namespace smc::plant

@@ -33,6 +33,14 @@ void add_identification_metadata(ServoLog& log, const RobotDescription& robot);
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
                           const OpenLoopOptions& options);
 
+// Faster than this, an open-loop run has diverged (identify refuses such logs too) [rad/s].
+inline constexpr double kDivergedSpeedRadS = 1000.0;
+
+// Empty when every reading of `log` is finite and slower than kDivergedSpeedRadS; else the
+// sentence that says which joint blew up and what to change (a physics step of
+// `physics_step_s` too long for the arm): `smc simulate` and smc.simulate refuse such a log.
+std::string open_loop_divergence(const ServoLog& log, double physics_step_s);
+
 // `smc simulate --json` (open loop): how well the servos followed their goals, from what the
 // host read — each reading against the goal written the sample before.
 struct OpenLoopJointSummary {

@@ -78,6 +78,13 @@ std::unique_ptr<Trajectory> make_quintic(const QuinticSpec& spec);
 std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
                                                 const std::vector<std::string>& joint_names);
 
+// The same natural cubic spline through samples given in memory: `position_rad[j][k]` of joint j
+// at `time_s[k]` (strictly increasing, at least kMinTrajectoryStepS apart, at most
+// kMaxTrajectoryDurationS long); time is counted from time_s[0]. std::invalid_argument naming
+// the index of a bad sample.
+std::unique_ptr<Trajectory> make_sampled_trajectory(
+    const std::vector<double>& time_s, const std::vector<std::vector<double>>& position_rad);
+
 // An excitation around a centre: the trajectories `smc simulate`/`compare`, `smc record` and
 // `smc deploy` build from their options, one rule for all of them.
 // The highest excitation frequency (multi-sine components, a chirp's end) [Hz]: far above what
