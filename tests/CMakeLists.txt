@@ -276,3 +276,21 @@ set_tests_properties(crash.sigkill_leaves_old_or_complete_files PROPERTIES RUN_S
 add_test(NAME docs.cli_reference_matches_help
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/gen-cli-docs.sh --check $<TARGET_FILE:smc>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The Python module (docs/python.md): pytest on each part, against the command line and the
+# C++ (tests/python). One ctest entry per file so that they share the two cores; pytest's exit
+# code 5 (no test collected) fails the entry like any other.
+if(SMC_BUILD_PYTHON)
+  # The C++ example that streams a reference to the runtime: the referee of test_deploy.py.
+  add_executable(stream_reference_example ${PROJECT_SOURCE_DIR}/examples/consumer/stream_reference.cpp)
+  target_link_libraries(stream_reference_example PRIVATE smc::deploy smc::dxl smc::control
+                                                         smc::plant smc_warnings)
+  foreach(part robot plant control identify tune deploy stubs)
+    add_test(NAME python.${part}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     ${PROJECT_SOURCE_DIR}/tests/python/test_${part}.py)
+    set_tests_properties(python.${part} PROPERTIES
+      TIMEOUT 900
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SMC_BIN=$<TARGET_FILE:smc>;SMC_SOURCE_DIR=${PROJECT_SOURCE_DIR};SMC_STREAM_REFERENCE=$<TARGET_FILE:stream_reference_example>;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

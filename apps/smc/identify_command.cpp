@@ -276,18 +276,8 @@ int run_identify(const IdentifyArgs& a) {
   const identify::ServoFitResult& best = result.best();
   namespace fs = std::filesystem;
   fs::create_directories(a.out);
-  identify::IdentificationFile file = identify::make_identification_file(
-      best, a.joint, result.stiffness, result.bound, identify::identification_logs_hash(all),
-      "smc identify " SMC_VERSION);
-  const identify::IdentifyCandidate& chosen = result.candidates[result.chosen];
-  file.cv_scheme = chosen.cv.scheme;
-  file.cv_mae_rad = chosen.cv.mae_rad;
-  if (chosen.cv.available()) {
-    file.prediction_band =
-        identify::PredictionBandSummary{result.band.coverage_target, result.band.model_error_rad,
-                                        result.band.model_error_growth_per_rad,
-                                        result.band.cv_coverage, result.band_holdout_coverage};
-  }
+  const identify::IdentificationFile file = identify::make_identification_file(
+      result, a.joint, identify::identification_logs_hash(all), "smc identify " SMC_VERSION);
   identify::write_identification_file((fs::path(a.out) / "identification.yaml").string(), file);
   std::vector<const identify::FitLog*> fitted;
   for (const auto* set : {&train, &holdout}) {

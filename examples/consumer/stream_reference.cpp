@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
       stream->push(ref);
     } while (runtime.step(stop));
     const smc::deploy::DeploySummary s = runtime.finish();
-    std::printf("stream_reference: %s, %ld references pushed, %d periods, RMS error %.2f mrad\n",
+    std::printf("stream_reference: %s, %ld references pushed, %d periods, RMS error %.6f mrad\n",
                 s.stop_message.c_str(), stream->pushed(), s.periods, 1e3 * s.rms_error_rad);
     return s.completed ? 0 : 1;
   } catch (const std::exception& e) {

@@ -123,6 +123,22 @@ ModelFitSummary summarize_candidate(const IdentifyCandidate& c, bool scored_hold
   return s;
 }
 
+IdentificationFile make_identification_file(const IdentifyRunResult& run, const std::string& joint,
+                                            const std::string& logs_hash, const std::string& tool) {
+  IdentificationFile file =
+      make_identification_file(run.best(), joint, run.stiffness, run.bound, logs_hash, tool);
+  const IdentifyCandidate& chosen = run.candidates[run.chosen];
+  file.cv_scheme = chosen.cv.scheme;
+  file.cv_mae_rad = chosen.cv.mae_rad;
+  if (chosen.cv.available()) {
+    file.prediction_band =
+        PredictionBandSummary{run.band.coverage_target, run.band.model_error_rad,
+                              run.band.model_error_growth_per_rad, run.band.cv_coverage,
+                              run.band_holdout_coverage};
+  }
+  return file;
+}
+
 IdentifySummary make_identify_summary(const IdentifyRunResult& run, const IdentificationFile& file,
                                       const std::string& out_dir) {
   IdentifySummary s;

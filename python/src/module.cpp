@@ -71,6 +71,7 @@ PYBIND11_MODULE(_core, m) {
       "like). Robots and their dynamics, the simulated arm, controllers and converters, "
       "identification, tuning, gain and identification files, the virtual bus and the "
       "deployment runtime. Units are in every name: _rad, _rad_s, _nm, _s, ...";
+  m.attr("__version__") = SMC_VERSION;
   bind_errors(m);
   bind_robot(m);
   bind_plant(m);

@@ -76,6 +76,12 @@ struct IdentifySummary {
 // scores are reported).
 ModelFitSummary summarize_candidate(const IdentifyCandidate& candidate, bool scored_holdout);
 
+// The identification file of a run, what `smc identify` and smc.identify write: the chosen
+// fit with its stiffness table and friction bound, the cross-validation it was chosen by and
+// its prediction band (with folds), and the provenance.
+IdentificationFile make_identification_file(const IdentifyRunResult& run, const std::string& joint,
+                                            const std::string& logs_hash, const std::string& tool);
+
 // The summary of a run: every candidate, the chosen one, what was derived from it.
 IdentifySummary make_identify_summary(const IdentifyRunResult& run, const IdentificationFile& file,
                                       const std::string& out_dir);

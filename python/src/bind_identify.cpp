@@ -1,0 +1,342 @@
+// Identification (smc::identify): `smc identify` on log files, ServoLog objects or arrays, and
+// identification files.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common.h"
+#include "smc/common/error.h"
+#include "smc/common/hash.h"
+#include "smc/identify/identification_file.h"
+#include "smc/identify/identify_run.h"
+#include "smc/identify/identify_summary.h"
+#include "smc/identify/log_io.h"
+#include "smc/identify/model_selection.h"
+#include "smc/identify/parameters.h"
+
+namespace smc::python {
+
+namespace {
+
+using identify::IdentificationFile;
+
+py::dict estimate_dict(const identify::Estimate& e) {
+  py::dict d;
+  d["name"] = e.name;
+  d["unit"] = e.unit;
+  d["value"] = e.value;
+  d["stddev"] = e.stddev;
+  d["at_bound"] = e.at_bound;
+  d["cv_stddev"] = e.cv_stddev;
+  return d;
+}
+
+py::object derived_dict(const IdentificationFile& f) {
+  if (!f.derived) return py::none();
+  const identify::DerivedConstants& c = *f.derived;
+  py::dict d;
+  d["back_emf_damping_nm_s_per_rad"] =
+      py::make_tuple(c.back_emf_damping_nm_s_per_rad.value, c.back_emf_damping_nm_s_per_rad.stddev);
+  d["torque_per_volt_nm_per_v"] =
+      py::make_tuple(c.torque_per_volt_nm_per_v.value, c.torque_per_volt_nm_per_v.stddev);
+  d["torque_per_volt_back_emf_correlation"] = c.torque_per_volt_back_emf_correlation;
+  py::list stiffness;
+  for (const identify::StiffnessEntry& s : c.stiffness_nm_per_rad) {
+    py::dict e;
+    e["kp"] = s.kp;
+    e["vin_v"] = s.vin_v;
+    e["value"] = s.value_nm_per_rad;
+    e["stddev"] = s.stddev_nm_per_rad;
+    stiffness.append(e);
+  }
+  d["stiffness_nm_per_rad"] = stiffness;
+  return d;
+}
+
+py::object bound_dict(const IdentificationFile& f) {
+  if (!f.friction_bound) return py::none();
+  const identify::FrictionBound& b = *f.friction_bound;
+  py::dict d;
+  d["v0_nm"] = b.v0_nm;
+  d["v1_nm_per_rad"] = b.v1_nm_per_rad;
+  d["v2_nm_s2_per_rad2"] = b.v2_nm_s2_per_rad2;
+  d["coverage_target"] = b.coverage_target;
+  d["coverage_achieved"] = b.coverage_achieved;
+  return d;
+}
+
+py::object band_dict(const IdentificationFile& f) {
+  if (!f.prediction_band) return py::none();
+  const identify::PredictionBandSummary& b = *f.prediction_band;
+  py::dict d;
+  d["coverage_target"] = b.coverage_target;
+  d["model_error_rad"] = b.model_error_rad;
+  d["model_error_growth_per_rad"] = b.model_error_growth_per_rad;
+  d["cv_coverage"] = b.cv_coverage;
+  d["holdout_coverage"] = b.holdout_coverage;
+  return d;
+}
+
+// One input log: a path (read as `smc identify` reads it) or a ServoLog, resampled; its name
+// (the path, or log<i>) and the bytes its provenance hash covers (the file, or its CSV text).
+struct InputLog {
+  std::string name;
+  plant::ServoLog log;
+  std::string bytes;
+};
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+InputLog input_log(const py::handle& item, const std::string& role, size_t index,
+                   double resample_s) {
+  InputLog in;
+  plant::ServoLog raw;
+  if (py::isinstance<plant::ServoLog>(item)) {
+    raw = item.cast<plant::ServoLog>();
+    in.name = fmt::format("{}{}", role, index);
+    in.bytes = plant::format_log_csv(raw);
+  } else {
+    in.name = py::str(py::module_::import("os").attr("fspath")(item));
+    raw = identify::read_log(in.name);
+    in.bytes = file_bytes(in.name);
+  }
+  in.log = identify::resample(raw, resample_s, in.name);
+  return in;
+}
+
+struct IdentifyResult {
+  IdentificationFile file;
+  identify::IdentifyRunResult run;
+  py::object summary;
+};
+
+}  // namespace
+
+void bind_identify(py::module_& m) {
+  py::class_<IdentificationFile>(
+      m, "IdentificationFile",
+      "An identification (schema smc-identification/1, docs/formats.md): the chosen model's "
+      "parameters ± σ, the derived converter constants, the friction bound, the scores, the "
+      "per-log MAE and the provenance")
+      .def_property_readonly("model",
+                             [](const IdentificationFile& f) { return identify::model_name(f.model); })
+      .def_readonly("joint", &IdentificationFile::joint)
+      .def_property_readonly(
+          "parameters",
+          [](const IdentificationFile& f) {
+            py::list l;
+            for (const identify::Estimate& e : f.parameters) l.append(estimate_dict(e));
+            return l;
+          },
+          "Dicts of name, unit, value, stddev, at_bound ('lower', 'upper', 'held' or ''), "
+          "cv_stddev, in the fit's order")
+      .def(
+          "parameter",
+          [](const IdentificationFile& f, const std::string& name) {
+            const identify::Estimate* e = f.find_parameter(name);
+            if (!e) throw py::key_error(name);
+            return estimate_dict(*e);
+          },
+          py::arg("name"), "One parameter's dict (KeyError if the model has none of that name)")
+      .def_property_readonly("derived", &derived_dict,
+                             "B_e, α = k_t/R (value, stddev) and the K_s table (physical models)")
+      .def_property_readonly("friction_bound", &bound_dict, "SPEC eq. (2) envelope or None")
+      .def_property_readonly("prediction_band", &band_dict)
+      .def_readonly("train_mae_rad", &IdentificationFile::train_mae_rad)
+      .def_readonly("holdout_mae_rad", &IdentificationFile::holdout_mae_rad)
+      .def_readonly("cv_scheme", &IdentificationFile::cv_scheme)
+      .def_readonly("cv_mae_rad", &IdentificationFile::cv_mae_rad)
+      .def_readonly("cost", &IdentificationFile::cost)
+      .def_readonly("iterations", &IdentificationFile::iterations)
+      .def_readonly("fit_time_s", &IdentificationFile::fit_time_s)
+      .def_readonly("covariance_inflation", &IdentificationFile::covariance_inflation)
+      .def_property_readonly("logs",
+                             [](const IdentificationFile& f) {
+                               py::list l;
+                               for (const identify::ScoredLog& s : f.logs) {
+                                 py::dict d;
+                                 d["name"] = s.name;
+                                 d["role"] = s.role;
+                                 d["mae_rad"] = s.mae_rad;
+                                 d["rms_rad"] = s.rms_rad;
+                                 d["residual_lag1_autocorrelation"] = s.residual_lag1_autocorrelation;
+                                 l.append(d);
+                               }
+                               return l;
+                             },
+                             "Per log: name, role (train or holdout), mae_rad, rms_rad, whiteness")
+      .def_readonly("logs_hash", &IdentificationFile::logs_hash)
+      .def_readonly("tool", &IdentificationFile::tool)
+      .def_readonly("source", &IdentificationFile::source, "The file it was read from")
+      .def_readonly("content_hash", &IdentificationFile::content_hash)
+      .def("to_yaml", &identify::format_identification_file)
+      .def("to_text", &identify::format_identification_text, "What `smc identify` prints")
+      .def(
+          "write",
+          [](const IdentificationFile& f, const std::string& path) {
+            identify::write_identification_file(path, f);
+          },
+          py::arg("path"), "Writes the file atomically")
+      .def("__eq__", [](const IdentificationFile& a, const IdentificationFile& b) { return a == b; })
+      .def("__repr__", [](const IdentificationFile& f) {
+        return fmt::format("<smc.IdentificationFile {} of {}, train MAE {:.2f} mrad>",
+                           identify::model_name(f.model), f.joint, 1e3 * f.train_mae_rad);
+      });
+  m.def("read_identification_file", &identify::read_identification_file, py::arg("path"),
+        "InputError naming file, line and field");
+  m.def("parse_identification_file", &identify::parse_identification_file, py::arg("text"),
+        py::arg("source") = "<string>");
+
+  py::class_<IdentifyResult>(m, "IdentifyResult", "What identify() returns")
+      .def_readonly("file", &IdentifyResult::file,
+                    "The identification (what `smc identify` writes to OUT/identification.yaml)")
+      .def_readonly("summary", &IdentifyResult::summary, "As `smc identify --json` writes it")
+      .def_property_readonly("selected_by",
+                             [](const IdentifyResult& r) { return r.run.selected_by; })
+      .def_property_readonly(
+          "candidates",
+          [](const IdentifyResult& r) {
+            py::list l;
+            for (size_t i = 0; i < r.run.candidates.size(); ++i) {
+              const identify::IdentifyCandidate& c = r.run.candidates[i];
+              py::dict d;
+              d["label"] = c.label();
+              d["train_mae_rad"] = c.fit.train_mae_rad;
+              d["cv_scheme"] = c.cv.scheme;
+              d["cv_mae_rad"] = c.cv.available() ? py::cast(c.cv.mae_rad) : py::none();
+              d["fit_time_s"] = c.fit.fit_time_s;
+              d["chosen"] = i == r.run.chosen;
+              l.append(d);
+            }
+            return l;
+          },
+          "Every candidate tried (label, train_mae_rad, cv_scheme, cv_mae_rad, fit_time_s, "
+          "chosen), in order");
+
+  m.def(
+      "identify",
+      [](const py::sequence& logs, const py::sequence& holdout, const std::string& model,
+         const std::string& joint, std::optional<plant::RobotDescription> robot,
+         double resample_s, double p_divisor, const std::vector<std::string>& losses,
+         const std::vector<double>& segments_s, double coverage, const py::object& progress) {
+        const auto require = [](bool ok, const char* field, const std::string& expected) {
+          if (!ok) throw InputError(field, "", expected);
+        };
+        require(py::len(logs) > 0, "logs", "at least one training log is required");
+        require(!segments_s.empty(), "segments_s", "expected at least one length");
+        for (const double seg : segments_s) {
+          require(seg >= 0.0 && seg <= 3600.0, "segments_s",
+                  fmt::format("{} s, expected 0 (off) or a positive length", seg));
+        }
+        require(!losses.empty(), "losses", "expected squares, huber or both");
+        std::vector<bool> robust;
+        for (const std::string& l : losses) {
+          require(l == "squares" || l == "huber", "losses",
+                  fmt::format("'{}', expected squares or huber", l));
+          robust.push_back(l == "huber");
+        }
+        require(coverage > 0.5 && coverage < 1.0, "coverage",
+                fmt::format("{}, expected 0.5 < coverage < 1", coverage));
+        require(p_divisor > 0.0 && std::isfinite(p_divisor), "p_divisor",
+                fmt::format("{}, expected > 0", p_divisor));
+        require(resample_s > 0.0 && resample_s <= 0.1, "resample_s",
+                fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
+        identify::IdentifyRunOptions run;
+        try {
+          run.models = identify::candidate_models(model);
+        } catch (const std::invalid_argument& e) {
+          throw InputError("model", "", e.what());
+        }
+        run.fit.p_divisor = p_divisor;
+        if (robot) identify::use_robot_servo(*robot, joint, run.fit);
+        run.robust_losses = robust;
+        run.segments_s = segments_s;
+        run.coverage = coverage;
+        std::vector<InputLog> inputs;
+        std::vector<identify::FitLog> train, held;
+        std::vector<std::string> names;
+        const auto add = [&](const py::sequence& set, const char* role,
+                             std::vector<identify::FitLog>& out) {
+          size_t i = 0;
+          for (const py::handle item : set) {
+            InputLog in = input_log(item, role, i++, resample_s);
+            for (const std::string& n : names) {
+              if (n == in.name && !py::isinstance<plant::ServoLog>(item)) {
+                throw InputError(role, "", "'" + in.name + "' is given twice (a log both trained "
+                                           "on and held out would make the held-out score a "
+                                           "training score)");
+              }
+            }
+            names.push_back(in.name);
+            out.push_back(robot ? identify::make_arm_fit_log(in.log, in.name, joint, *robot)
+                                : identify::make_fit_log(in.log, in.name, joint));
+            inputs.push_back(std::move(in));
+          }
+        };
+        add(logs, "logs", train);
+        add(holdout, "holdout", held);
+        std::uint64_t h = kFnvOffsetBasis;
+        for (const InputLog& in : inputs) h = fnv1a64(in.bytes, h);
+        const std::string logs_hash = fnv1a64_label(h);
+
+        // The progress callback runs on this thread with the GIL; an exception it raises
+        // stops the run and is raised again here.
+        std::optional<py::error_already_set> callback_error;
+        identify::IdentifyProgress on_progress;
+        if (!progress.is_none()) {
+          on_progress = [&](const identify::IdentifyCandidate& c,
+                            const identify::ServoFitResult* fit) {
+            if (callback_error) return;
+            py::gil_scoped_acquire acquire;
+            try {
+              py::dict d;
+              d["label"] = c.label();
+              d["done"] = fit != nullptr;
+              d["train_mae_rad"] = fit ? py::cast(fit->train_mae_rad) : py::none();
+              d["cv_mae_rad"] =
+                  fit && c.cv.available() ? py::cast(c.cv.mae_rad) : py::none();
+              progress(d);
+            } catch (py::error_already_set& e) {
+              callback_error = std::move(e);
+              throw std::runtime_error("the progress callback raised");
+            }
+          };
+        }
+        IdentifyResult result;
+        try {
+          py::gil_scoped_release release;
+          result.run = identify::run_identification(train, held, run, on_progress);
+        } catch (const std::runtime_error&) {
+          if (callback_error) throw *callback_error;
+          throw;
+        }
+        result.file = identify::make_identification_file(result.run, joint, logs_hash,
+                                                         "smc.identify " SMC_VERSION);
+        result.summary = to_python(nlohmann::json(identify::make_identify_summary(result.run, result.file, "")));
+        return result;
+      },
+      py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),
+      py::arg("model") = "load-dependent", py::arg("joint") = "pendulum",
+      py::arg("robot") = py::none(), py::arg("resample_s") = 0.005, py::arg("p_divisor") = 256.0,
+      py::arg("losses") = std::vector<std::string>{"squares"},
+      py::arg("segments_s") = std::vector<double>{0.0, 1.0}, py::arg("coverage") = 0.99,
+      py::arg("progress") = py::none(),
+      "`smc identify` (one joint): every candidate (model × segment length × loss) "
+      "cross-validated on the training logs, the lowest CV MAE kept, then the held-out logs "
+      "scored once. logs and holdout: paths (SPEC §7 CSV or the shared JSON logs) or "
+      "ServoLog objects (ServoLog.from_arrays for arrays). model: a name, several separated "
+      "by commas, or 'all'. robot: the load is that arm's joint instead of the log's "
+      "pendulum. progress(dict) is called before and after each candidate. The GIL is "
+      "released while it fits.");
+}
+
+}  // namespace smc::python

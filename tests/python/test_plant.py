@@ -1,0 +1,82 @@
+"""The simulated arm from Python: smc.simulate gives the same log as `smc simulate` (to the
+last digit), a Plant stepped from Python follows its goals, and with the servos off and no
+friction it conserves the energy the Eigen dynamics compute (Bullet against Eigen)."""
+
+import numpy as np
+import pytest
+
+import smc
+from conftest import run_cli
+
+
+def test_simulate_matches_the_command_line(tmp_path, smc_bin, cool3):
+    out = tmp_path / "cli.csv"
+    run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", "chirp", "--duration", 2,
+            "--position-noise", 0.001, "--seed", 7, "--out", out, "--quiet")
+    cli = smc.read_log(str(out))
+    trajectory = smc.excitation(cool3, "chirp", duration_s=2.0)
+    log, summary = smc.simulate(cool3, trajectory,
+                                options=smc.PlantOptions(position_noise_rad=0.001, seed=7))
+    assert len(log) == len(cli) > 300
+    for channel in ("time_s", "goal_rad", "position_rad", "velocity_rad_s", "duty"):
+        np.testing.assert_array_equal(getattr(log, channel), getattr(cli, channel), err_msg=channel)
+    assert summary["joints"][1]["name"] == "shoulder"
+    error = log.position_rad[1:] - log.goal_rad[:-1]
+    assert summary["rms_goal_error_rad"] == pytest.approx(np.sqrt(np.mean(error ** 2)), rel=1e-9)
+
+
+def test_log_round_trip(tmp_path, cool3):
+    log, _ = smc.simulate(cool3, smc.excitation(cool3, duration_s=0.5))
+    path = tmp_path / "log.csv"
+    log.write_csv(str(path))
+    back = smc.read_log(str(path))
+    np.testing.assert_array_equal(back.position_rad, log.position_rad)
+    assert back.metadata["kp.shoulder"] == log.metadata["kp.shoulder"]
+    again = smc.ServoLog.from_arrays(log.time_s, log.joint_names, log.goal_rad, log.position_rad,
+                                     velocity_rad_s=log.velocity_rad_s, metadata=log.metadata)
+    np.testing.assert_array_equal(again.goal_rad, log.goal_rad)
+    with pytest.raises(ValueError, match=r"goal_rad: shape \(3, 3\), expected"):
+        smc.ServoLog.from_arrays(log.time_s, log.joint_names, np.zeros((3, 3)), log.position_rad)
+
+
+def test_plant_follows_goals(cool3):
+    p = smc.Plant(cool3)
+    p.reset(cool3.home_rad)
+    goal = cool3.home_rad + np.array([0.2, -0.1, 0.15])
+    p.set_goal_positions(goal)
+    p.advance_to(2.0)
+    assert p.time_s == pytest.approx(2.0, abs=p.physics_step_s)
+    m = p.measurement()
+    # Position mode with gravity: within a few ticks of the goal (the P gain's steady error).
+    assert np.max(np.abs(m["position_rad"] - goal)) < 0.03
+    assert m["sample_time_s"] == pytest.approx(p.time_s - 0.002, abs=1e-9)
+
+
+def test_energy_conserved_without_servos_and_friction(cool3):
+    options = smc.PlantOptions(servos_enabled=False, friction_enabled=False, quantize=False,
+                               substeps_per_tick=4)
+    p = smc.Plant(cool3, options)
+    q0 = np.array([0.0, 0.9, 0.4])
+    p.reset(q0, np.array([1.0, 0.0, 0.0]))
+
+    def energy():
+        return (cool3.kinetic_energy_j(p.position_rad, p.velocity_rad_s)
+                + cool3.potential_energy_j(p.position_rad))
+
+    e0 = energy()
+    swing = 0.0
+    for k in range(1, 11):
+        p.advance_to(0.1 * k)
+        swing = max(swing, abs(cool3.potential_energy_j(p.position_rad) - cool3.potential_energy_j(q0)))
+        assert energy() == pytest.approx(e0, abs=1e-4 * swing + 1e-9)
+    assert swing > 0.01  # it moved: the check means something
+
+
+def test_plant_options_are_checked(cool3):
+    with pytest.raises(ValueError, match="bus_latency_s"):
+        smc.PlantOptions(bus_latency_s=2.0)
+    with pytest.raises(smc.InputError, match="integrator"):
+        smc.PlantOptions(integrator="rk4")
+    with pytest.raises(smc.InputError) as e:
+        smc.simulate(cool3, smc.excitation(cool3), sample_period_s=0.0)
+    assert e.value.source == "sample_period_s"
