@@ -1,5 +1,11 @@
 #include "smc/plant/log.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
 #include "smc/common/atomic_file.h"
 #include "smc/common/csv.h"
 
@@ -32,12 +38,35 @@ void ServoLog::reserve(size_t samples) {
 }
 
 std::string format_log_csv(const ServoLog& log) {
+  // q_cmd and q are required; the other channels are written where every joint has them (a
+  // JSON log, or one made from arrays, may lack some: their columns are left out, as a CSV
+  // without them reads back).
+  using Channel = std::vector<double> JointChannels::*;
+  static constexpr std::pair<const char*, Channel> kChannels[] = {
+      {"q_cmd.", &JointChannels::goal_rad},       {"q.", &JointChannels::position_rad},
+      {"dq.", &JointChannels::velocity_rad_s},    {"pwm.", &JointChannels::duty},
+      {"vin.", &JointChannels::supply_voltage_v}, {"torque_enable.", &JointChannels::torque_enable}};
+  std::vector<Channel> written;
+  for (const auto& [prefix, channel] : kChannels) {
+    bool complete = true;
+    for (const JointChannels& ch : log.joints) complete = complete && (ch.*channel).size() == log.size();
+    if (complete || channel == &JointChannels::goal_rad || channel == &JointChannels::position_rad) {
+      if (!complete) {
+        throw std::invalid_argument(fmt::format("format_log_csv: {} has {} samples, the log {}",
+                                                prefix, (log.joints.front().*channel).size(),
+                                                log.size()));
+      }
+      written.push_back(channel);
+    }
+  }
   CsvTable table;
   table.metadata = log.metadata;
   table.columns.push_back("t");
   for (const std::string& j : log.joint_names) {
-    for (const char* c : {"q_cmd.", "q.", "dq.", "pwm.", "vin.", "torque_enable."}) {
-      table.columns.push_back(c + j);
+    for (const auto& [prefix, channel] : kChannels) {
+      if (std::find(written.begin(), written.end(), channel) != written.end()) {
+        table.columns.push_back(prefix + j);
+      }
     }
   }
   table.rows.reserve(log.size());
@@ -46,8 +75,7 @@ std::string format_log_csv(const ServoLog& log) {
     row.reserve(table.columns.size());
     row.push_back(log.time_s[k]);
     for (const JointChannels& ch : log.joints) {
-      row.insert(row.end(), {ch.goal_rad[k], ch.position_rad[k], ch.velocity_rad_s[k], ch.duty[k],
-                             ch.supply_voltage_v[k], ch.torque_enable[k]});
+      for (const Channel c : written) row.push_back((ch.*c)[k]);
     }
     table.rows.push_back(std::move(row));
   }

@@ -84,7 +84,8 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
 OpenLoopSummary summarize_open_loop(const ServoLog& log, const RobotDescription& robot) {
   OpenLoopSummary summary;
   const int n = robot.arm.dof();
-  const double samples = static_cast<double>(log.size());
+  // Each reading against the goal of the sample before: size − 1 pairs (none in a one-row log).
+  const double samples = std::max(1.0, static_cast<double>(log.size()) - 1.0);
   double total_sq = 0.0, total_max = 0.0, total_sat = 0.0;
   for (int j = 0; j < n; ++j) {
     const auto js = static_cast<size_t>(j);

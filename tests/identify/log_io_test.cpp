@@ -42,6 +42,24 @@ TEST(PendulumJson, ImportsRawAndProcessedLogs) {
   EXPECT_NO_THROW(make_fit_log(even, "raw", "pendulum"));
 }
 
+// A JSON log lacks channels a CSV may have (its velocity, ...): its CSV leaves them out and
+// reads back with the same samples (it crashed before: every channel was written).
+TEST(PendulumJson, ItsCsvLeavesOutTheChannelsItLacks) {
+  const ServoLog p = read_log(dataset("processed", "2026-01-15_10h28m17"));
+  const std::string text = plant::format_log_csv(p);
+  const auto path = std::filesystem::temp_directory_path() / "smc_json_as_csv.csv";
+  { std::ofstream(path) << text; }
+  const ServoLog back = read_log(path.string());
+  std::filesystem::remove(path);
+  ASSERT_EQ(back.size(), p.size());
+  EXPECT_EQ(back.joints[0].position_rad, p.joints[0].position_rad);
+  EXPECT_EQ(back.joints[0].goal_rad, p.joints[0].goal_rad);
+  EXPECT_EQ(back.joints[0].torque_enable, p.joints[0].torque_enable);
+  ServoLog broken = p;
+  broken.joints[0].goal_rad.pop_back();
+  EXPECT_THROW(plant::format_log_csv(broken), std::invalid_argument);
+}
+
 TEST(Resample, TheSamplesALogImpliesAreBoundedBeforeAnyIsMade) {
   ServoLog log;
   log.joint_names = {"pendulum"};

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -136,6 +137,31 @@ TEST_F(CsvTrajectory, BadFilesNameFileLineAndColumn) {
             std::string::npos);
   EXPECT_NE(message("smc_t5.csv", "t,a\n0,1\n").find("at least two rows"), std::string::npos);
   EXPECT_THROW(load_csv_trajectory("/nonexistent/traj.csv", {"a"}), InputError);
+}
+
+// Samples given in memory: the spline passes its knots, its derivatives are consistent, and
+// bad samples are refused naming their index.
+TEST(Trajectory, SampledInMemory) {
+  const std::vector<double> t{1.0, 1.5, 2.0, 3.0};
+  const std::vector<std::vector<double>> q{{0.0, 0.2, -0.1, 0.3}, {1.0, 1.0, 1.0, 1.0}};
+  const auto traj = make_sampled_trajectory(t, q);
+  EXPECT_EQ(traj->dof(), 2);
+  EXPECT_DOUBLE_EQ(traj->duration_s(), 2.0);
+  TrajectorySample s;
+  for (size_t k = 0; k < t.size(); ++k) {
+    traj->sample(t[k] - t[0], s);
+    EXPECT_NEAR(s.position_rad[0], q[0][k], 1e-12);
+    EXPECT_NEAR(s.position_rad[1], 1.0, 1e-12);
+  }
+  expect_consistent_derivatives(*traj);
+  EXPECT_THROW(make_sampled_trajectory({0.0, 0.1, 0.1}, {{0.0, 0.0, 0.0}}), std::invalid_argument);
+  try {
+    make_sampled_trajectory({0.0, 0.1, 0.2}, {{0.0, NAN, 0.0}});
+    ADD_FAILURE() << "a NaN sample was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("position_rad[1, 0]"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(make_sampled_trajectory({0.0, 0.1}, {{0.0}}), std::invalid_argument);
 }
 
 }  // namespace

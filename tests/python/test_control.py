@@ -25,9 +25,13 @@ def test_closed_loop_matches_the_command_line(tmp_path, smc_bin, cool3):
         np.testing.assert_array_equal(r["goal_rad"][:, j], cli[f"q_cmd.{name}"])
         np.testing.assert_array_equal(r["torque_desired_nm"][:, j], cli[f"tau_d.{name}"])
     err = r["position_rad"] - r["reference_rad"]
-    assert r["summary"]["run"]["rms_error_rad"] == pytest.approx(np.sqrt(np.mean(err ** 2)), rel=1e-9)
+    assert r["summary"]["rms_error_rad"] == pytest.approx(np.sqrt(np.mean(err ** 2)), rel=1e-9)
     assert r["summary"]["payload_scale"] == 1.5
-    assert r["summary"]["converter_lookahead_s"] == gains.lookahead_s or gains.lookahead_s is None
+    # The converter is told the file's lookahead, else the rule with the assumed 2 ms latency:
+    # never the plant's own (hidden) latency.
+    rule = 0.002 + gains.control_period_s / 2
+    assert r["summary"]["converter_lookahead_s"] == pytest.approx(
+        gains.lookahead_s if gains.lookahead_s is not None else rule)
 
 
 def test_python_loop_is_the_cpp_runner(cool3):

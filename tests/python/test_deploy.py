@@ -85,4 +85,4 @@ def test_reference_callback_error_stops_safely(cool3):
 
     with pytest.raises(RuntimeError, match="sensor gone"):
         smc.deploy(gains, cool3, bus=bus, duration_s=2.0, reference=bad)
-    assert bus.stats()["packets_by_instruction"]["sync write"] > 0
+    assert bus.stats()["packets_by_instruction"]["sync_write"] > 50  # it ran, then stopped

@@ -47,8 +47,13 @@ def test_plant_follows_goals(cool3):
     p.advance_to(2.0)
     assert p.time_s == pytest.approx(2.0, abs=p.physics_step_s)
     m = p.measurement()
-    # Position mode with gravity: within a few ticks of the goal (the P gain's steady error).
-    assert np.max(np.abs(m["position_rad"] - goal)) < 0.03
+    # At rest SPEC eq. (4) holds gravity: K_s (goal − q) = G(q), so q = goal − G(q) / K_s, up
+    # to the dry friction's band (static friction / K_s) and a tick.
+    q = m["position_rad"]
+    at_rest = goal - cool3.gravity_torque_nm(q) / cool3.stiffness_nm_per_rad
+    band = 0.12 / cool3.stiffness_nm_per_rad + 2 * np.pi / 4096
+    assert np.all(np.abs(q - at_rest) <= band)
+    assert np.max(np.abs(q - goal)) > 2 * band[1]  # gravity shows: the check means something
     assert m["sample_time_s"] == pytest.approx(p.time_s - 0.002, abs=1e-9)
 
 

@@ -221,6 +221,44 @@ TEST(Evaluator, ParallelEvaluationsEqualTheSerialOneBitForBit) {
   }
 }
 
+// A progress callback that throws stops the run there, in every stage and with the
+// callback's own exception (NLopt turns an objective's exception into a forced stop that
+// GN_CRS2_LM does not heed: the run went on to its budget, and wrote its gains, before).
+TEST(Tuner, AnExceptionFromTheProgressCallbackStopsTheRun) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const Parametrization space("abnftsmc", robot);
+  struct Stop : std::runtime_error {
+    Stop() : std::runtime_error("stopped by the caller") {}
+  };
+  for (const int stop_at : {3, 12}) {  // in the global stage, in the local stage
+    for (const int starts : {1, 3}) {
+      int evaluated = 0;
+      const BatchObjective bowl = [&](const std::vector<std::vector<double>>& points) {
+        std::vector<Evaluation> out;
+        for (const auto& x : points) {
+          ++evaluated;
+          double c = 0.0;
+          for (const double v : x) c += (v - 0.3) * (v - 0.3);
+          out.push_back({c, 0.0, 0.0, 0.0, 0.0, 0});
+        }
+        return out;
+      };
+      TuneOptions o;
+      o.global_evaluations = 8;
+      o.local_evaluations = 12;
+      o.local_starts = starts;
+      int last = 0;
+      const auto progress = [&](const TuneProgress& p) {
+        last = p.evaluation;
+        if (p.evaluation == stop_at) throw Stop();
+      };
+      EXPECT_THROW(tune(space, bowl, o, progress), Stop) << stop_at << " " << starts;
+      EXPECT_EQ(last, stop_at) << "evaluations went on after the stop";
+      EXPECT_LE(evaluated, stop_at + 8) << "at most the stopped round was evaluated";
+    }
+  }
+}
+
 int checkpoint_lines(const std::filesystem::path& path) {
   std::ifstream in(path);
   int lines = 0;

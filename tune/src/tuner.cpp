@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include <chrono>
+#include <exception>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -189,7 +190,25 @@ class Run {
         progress_(progress),
         budget_(budget) {}
 
+  // An error in a round (an evaluation, the checkpoint, the progress callback: a caller that
+  // stops the run) ends the run: NLopt turns an objective's exception into a forced stop that
+  // some algorithms do not heed, so every later round throws it again before evaluating
+  // anything, and rethrow_if_stopped() raises it after each NLopt stage.
   std::vector<double> costs(const std::vector<std::vector<double>>& points, const char* stage) {
+    if (stopped_) std::rethrow_exception(stopped_);
+    try {
+      return costs_unchecked(points, stage);
+    } catch (...) {
+      stopped_ = std::current_exception();
+      throw;
+    }
+  }
+  void rethrow_if_stopped() const {
+    if (stopped_) std::rethrow_exception(stopped_);
+  }
+
+  std::vector<double> costs_unchecked(const std::vector<std::vector<double>>& points,
+                                      const char* stage) {
     std::vector<double> cost(points.size(), 0.0);
     std::vector<Checkpoint::Hit> hit(points.size(), Checkpoint::Hit::kMiss);
     std::vector<std::vector<double>> missing;
@@ -254,6 +273,7 @@ class Run {
   const std::function<void(const TuneProgress&)>& progress_;
   int budget_;
   std::vector<std::pair<double, std::vector<double>>> evaluated_;  // in evaluation order
+  std::exception_ptr stopped_;  // the error that ended the run (costs())
 };
 
 // splitmix64 (Steele, Lea, Flood 2014): a portable generator, the same numbers everywhere.
@@ -456,11 +476,17 @@ TuneSummary tune(const Parametrization& space, const BatchObjective& evaluate,
     if (stage[0] == 'l') opt.set_initial_step(0.05);
     opt.set_min_objective(objective, data);
     double f = 0.0;
+    nlopt::result result = nlopt::XTOL_REACHED;
     try {
-      return opt.optimize(start, f);
+      result = opt.optimize(start, f);
     } catch (const nlopt::roundoff_limited&) {
-      return nlopt::XTOL_REACHED;
+      result = nlopt::XTOL_REACHED;
+    } catch (...) {
+      run.rethrow_if_stopped();  // the objective's own error, not NLopt's "nlopt failure"
+      throw;
     }
+    run.rethrow_if_stopped();
+    return result;
   };
   ObjectiveData global_data{&run, "global"}, local_data{&run, "local"};
   if (options.global_algorithm == kLatinHypercube && global_budget > 0) {

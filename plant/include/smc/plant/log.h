@@ -34,7 +34,9 @@ struct ServoLog {
   size_t size() const { return time_s.size(); }
 };
 
-// The CSV text of a log (columns in the order above, numbers that read back exactly).
+// The CSV text of a log (columns in the order above, numbers that read back exactly); a channel
+// some joint lacks (a JSON log has no dq, vin, ...) is left out. std::invalid_argument when q_cmd
+// or q is not as long as the log.
 std::string format_log_csv(const ServoLog& log);
 
 // Writes the log atomically (a partial file is never left behind).
