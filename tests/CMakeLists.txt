@@ -293,4 +293,11 @@ if(SMC_BUILD_PYTHON)
       TIMEOUT 900
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SMC_BIN=$<TARGET_FILE:smc>;SMC_SOURCE_DIR=${PROJECT_SOURCE_DIR};SMC_STREAM_REFERENCE=$<TARGET_FILE:stream_reference_example>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  # The example runs end to end and writes its plots.
+  add_test(NAME python.example_identify_and_tune
+           COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
+                   ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/identify_and_tune.py
+                   --out ${_out}/identify-and-tune)
+  set_tests_properties(python.example_identify_and_tune PROPERTIES
+    TIMEOUT 900 PASS_REGULAR_EXPRESSION "written: .*tuned-vs-default.png, xl330-holdout.png")
 endif()

@@ -443,6 +443,8 @@ class IdentifyResult:
     def selected_by(self) -> str: ...
     @property
     def candidates(self) -> list[dict[str, Any]]: ...
+    def rollout(self, log: LogInput) -> dict[str, Array]:
+        """The chosen model's free rollout and 95% band on a log."""
 
 LogInput = Union[str, "PathLike[str]", ServoLog]
 

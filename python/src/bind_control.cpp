@@ -376,6 +376,20 @@ void bind_control(py::module_& m) {
           py::arg("input"), py::arg("output"),
           "One control period: reads `input`, fills `output` in place (no allocation)");
 
+  // For bench/python_overhead.py: the same step called `iterations` times from C++, so that
+  // the cost of calling it from Python can be told apart [s in all].
+  m.def(
+      "_step_repeatedly",
+      [](PyController& c, const ControlInput& in, ControlOutput& out, long iterations) {
+        for (const auto* v : {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd, &in.previous_torque_nm}) {
+          check_size(*v, c.n, "ControlInput");
+        }
+        py::gil_scoped_release release;
+        const auto t0 = std::chrono::steady_clock::now();
+        for (long i = 0; i < iterations; ++i) c.controller->step(in, out);
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("controller"), py::arg("input"), py::arg("output"), py::arg("iterations"));
   m.def(
       "make_controller",
       [](const std::string& name, const RobotDescription& robot, const py::dict& gains,
@@ -518,6 +532,16 @@ void bind_control(py::module_& m) {
                              [](const PyControlLoop& l) { return mask_array(l.command.at_limit); })
       .def("fault", [](const PyControlLoop& l) { return l.loop->fault(); },
            "The guard's fault as a sentence (empty without one)");
+  // For bench/python_overhead.py: step() on the loop's last reference and reading, from C++.
+  m.def(
+      "_loop_step_repeatedly",
+      [](PyControlLoop& l, long iterations) {
+        py::gil_scoped_release release;
+        const auto t0 = std::chrono::steady_clock::now();
+        for (long i = 0; i < iterations; ++i) l.loop->step(l.reference, l.measurement, l.command);
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("loop"), py::arg("iterations"));
 
   py::class_<GainFile>(m, "GainFile",
                        "A gain file (SPEC §7, schema smc-gains/1): controller, control period, "

@@ -16,6 +16,7 @@
 #include "smc/identify/log_io.h"
 #include "smc/identify/model_selection.h"
 #include "smc/identify/parameters.h"
+#include "smc/identify/servo_fit.h"
 
 namespace smc::python {
 
@@ -117,7 +118,37 @@ struct IdentifyResult {
   IdentificationFile file;
   identify::IdentifyRunResult run;
   py::object summary;
+  // How the logs were read, for rollout(): the joint, the arm (if any), the resampling.
+  std::string joint;
+  std::optional<plant::RobotDescription> robot;
+  double resample_s = 0.005;
 };
+
+// The chosen model's free rollout on a log (read and resampled as the fit's logs were), with
+// its 95% band: what the plots of `smc identify` show.
+py::dict rollout(const IdentifyResult& r, const py::handle& log) {
+  const InputLog in = input_log(log, "log", 0, r.resample_s);
+  const identify::FitLog fit_log = r.robot ? identify::make_arm_fit_log(in.log, in.name, r.joint, *r.robot)
+                                           : identify::make_fit_log(in.log, in.name, r.joint);
+  std::vector<double> model;
+  identify::PredictionBand band;
+  {
+    py::gil_scoped_release release;
+    model = identify::simulate_fit(r.run.best(), fit_log, r.run.best_options());
+    band = identify::prediction_band(r.run.best(), fit_log, r.run.best_options());
+  }
+  std::vector<double> time(fit_log.goal_rad.size());
+  for (size_t k = 0; k < time.size(); ++k) time[k] = static_cast<double>(k) * fit_log.period_s;
+  py::dict d;
+  d["time_s"] = to_array(time);
+  d["goal_rad"] = to_array(fit_log.goal_rad);
+  d["measured_rad"] = to_array(fit_log.position_rad);
+  d["model_rad"] = to_array(model);
+  d["lower_rad"] = to_array(band.lower_rad);
+  d["upper_rad"] = to_array(band.upper_rad);
+  d["torque_on"] = to_array(fit_log.torque_on);
+  return d;
+}
 
 }  // namespace
 
@@ -220,7 +251,11 @@ void bind_identify(py::module_& m) {
             return l;
           },
           "Every candidate tried (label, train_mae_rad, cv_scheme, cv_mae_rad, fit_time_s, "
-          "chosen), in order");
+          "chosen), in order")
+      .def("rollout", &rollout, py::arg("log"),
+           "The chosen model's free rollout on a log (a path or a ServoLog, read as the fit's "
+           "logs were): dict of time_s, goal_rad, measured_rad, model_rad, lower_rad and "
+           "upper_rad (its 95% band), torque_on");
 
   m.def(
       "identify",
@@ -319,6 +354,9 @@ void bind_identify(py::module_& m) {
           if (callback_error) throw *callback_error;
           throw;
         }
+        result.joint = joint;
+        result.robot = robot;
+        result.resample_s = resample_s;
         result.file = identify::make_identification_file(result.run, joint, logs_hash,
                                                          "smc.identify " SMC_VERSION);
         result.summary = to_python(nlohmann::json(identify::make_identify_summary(result.run, result.file, "")));

@@ -56,6 +56,17 @@ def test_servo_log_objects_give_the_same_fit(python_fit):
     assert r.candidates[0]["chosen"]
 
 
+def test_rollout_scores_as_the_file_says(python_fit):
+    """The rollout is the free simulation the file's per-log MAE was computed from."""
+    for log, scored in zip(TRAIN + HOLDOUT, python_fit.file.logs):
+        r = python_fit.rollout(log)
+        assert r["model_rad"].shape == r["measured_rad"].shape == r["time_s"].shape
+        mae = np.mean(np.abs(r["model_rad"] - r["measured_rad"]))
+        assert mae == pytest.approx(scored["mae_rad"], rel=1e-6), scored["name"]
+        inside = np.mean((r["lower_rad"] <= r["measured_rad"]) & (r["measured_rad"] <= r["upper_rad"]))
+        assert inside > 0.5  # the band is about the model, not a line on it
+
+
 def test_gil_is_released_while_fitting():
     ticks = []
     done = threading.Event()
