@@ -414,6 +414,9 @@ bool Runtime::step(const std::atomic<bool>& stop) {
 
 DeploySummary Runtime::finish() {
   Impl& m = *impl_;
+  // The caller stopped stepping before the run ended (an exception in its loop, Ctrl-C
+  // between two steps): the run was stopped, as by the stop flag, not completed.
+  if (m.running) m.sum.stop_reason = StopReason::kStoppedByUser;
   m.running = false;
   try {
     DeploySummary& sum = m.sum;

@@ -39,6 +39,19 @@ struct PyRuntime {
   std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
   plant::TrajectorySample reference;
 
+  py::object result;  // finish()'s (summary, log), once finished
+
+  // A runtime dropped while it runs (an exception in the caller's loop, Ctrl-C between two
+  // steps) stops the servos safely as configured, as finish() would.
+  ~PyRuntime() {
+    if (started && !finished && runtime) {
+      try {
+        runtime->finish();
+      } catch (...) {  // nothing to report to from a destructor: the servos were told to stop
+      }
+    }
+  }
+
   double now_s() const {
     if (bus) return bus->line->now_s();
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -99,14 +112,17 @@ std::unique_ptr<PyRuntime> make_runtime(const control::GainFile& gains,
   return r;
 }
 
-py::tuple finish(PyRuntime& r) {
+py::object finish(PyRuntime& r) {
+  if (r.finished) return r.result;
+  if (!r.started) throw std::logic_error("Runtime.finish: call start() first");
   deploy::DeploySummary s;
   {
     py::gil_scoped_release release;
     s = r.runtime->finish();
   }
   r.finished = true;
-  return py::make_tuple(to_python(nlohmann::json(s)), s.log);
+  r.result = py::make_tuple(to_python(nlohmann::json(s)), s.log);
+  return r.result;
 }
 
 // One period, the GIL released while the runtime waits and talks to the bus. Ctrl-C asks the
@@ -200,7 +216,18 @@ void bind_deploy(py::module_& m) {
       .def("step", &step,
            "One period; False once the run is over. Ctrl-C stops it safely. StoppedError "
            "after a bus error (the servos were switched off)")
-      .def("finish", &finish, "Stops safely; returns (summary dict as `smc deploy --json`, ServoLog)")
+      .def("finish", &finish,
+           "Stops safely; returns (summary dict as `smc deploy --json`, ServoLog). Again: the "
+           "same result")
+      .def("__enter__", [](py::object self) { return self; })
+      .def(
+          "__exit__",
+          [](PyRuntime& r, const py::object&, const py::object&, const py::object&) {
+            if (r.started && !r.finished) finish(r);
+            return false;
+          },
+          "Leaving a `with` block stops the servos safely if the run is not finished (an "
+          "exception, Ctrl-C); finish() then returns the summary")
       .def("now_s", &PyRuntime::now_s,
            "The runtime's clock [s]: the virtual line's time, or seconds since start()")
       .def_property_readonly("total_periods",

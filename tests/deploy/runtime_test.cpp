@@ -795,6 +795,24 @@ TEST(Deploy, FollowsAReferenceStreamFedEveryPeriod) {
   EXPECT_EQ(s.clamped_goals, 0);
 }
 
+// A caller that stops stepping before the end (an exception in its loop, Ctrl-C between two
+// steps: the Python module's `with` block) and finishes: a stopped run, not a completed one,
+// and the servos told to hold and acknowledging it.
+TEST(Deploy, FinishingBeforeTheEndIsAStopNotACompletion) {
+  const control::GainFile gains = control::load_gain_file(kGains);
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  LockstepBench bench(robot);
+  Runtime runtime(gains, robot, options("lockstep", 1.0), &bench.line);
+  runtime.start();
+  const std::atomic<bool> stop{false};
+  for (int k = 0; k < 100; ++k) ASSERT_TRUE(runtime.step(stop));
+  const DeploySummary s = runtime.finish();
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.stop_reason, StopReason::kStoppedByUser);
+  EXPECT_EQ(s.periods, 100);
+  EXPECT_TRUE(s.shutdown_acknowledged) << s.shutdown;
+}
+
 // `smc deploy --trajectory` forms reach the runtime as a plant::Trajectory: a quintic through
 // the home posture, lockstep, tracked like the simulation runner tracks it.
 TEST(Deploy, RunsAGivenTrajectoryAfterMovingToItsStart) {
