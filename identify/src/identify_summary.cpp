@@ -131,10 +131,9 @@ IdentificationFile make_identification_file(const IdentifyRunResult& run, const 
   file.cv_scheme = chosen.cv.scheme;
   file.cv_mae_rad = chosen.cv.mae_rad;
   if (chosen.cv.available()) {
-    file.prediction_band =
-        PredictionBandSummary{run.band.coverage_target, run.band.model_error_rad,
-                              run.band.model_error_growth_per_rad, run.band.cv_coverage,
-                              run.band_holdout_coverage};
+    file.prediction_band = PredictionBandSummary{run.band.coverage_target, run.band.model_error_rad,
+                                                 run.band.model_error_growth_per_rad,
+                                                 run.band.cv_coverage, run.band_holdout_coverage};
   }
   return file;
 }

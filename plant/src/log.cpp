@@ -43,14 +43,19 @@ std::string format_log_csv(const ServoLog& log) {
   // without them reads back).
   using Channel = std::vector<double> JointChannels::*;
   static constexpr std::pair<const char*, Channel> kChannels[] = {
-      {"q_cmd.", &JointChannels::goal_rad},       {"q.", &JointChannels::position_rad},
-      {"dq.", &JointChannels::velocity_rad_s},    {"pwm.", &JointChannels::duty},
-      {"vin.", &JointChannels::supply_voltage_v}, {"torque_enable.", &JointChannels::torque_enable}};
+      {"q_cmd.", &JointChannels::goal_rad},
+      {"q.", &JointChannels::position_rad},
+      {"dq.", &JointChannels::velocity_rad_s},
+      {"pwm.", &JointChannels::duty},
+      {"vin.", &JointChannels::supply_voltage_v},
+      {"torque_enable.", &JointChannels::torque_enable}};
   std::vector<Channel> written;
   for (const auto& [prefix, channel] : kChannels) {
     bool complete = true;
-    for (const JointChannels& ch : log.joints) complete = complete && (ch.*channel).size() == log.size();
-    if (complete || channel == &JointChannels::goal_rad || channel == &JointChannels::position_rad) {
+    for (const JointChannels& ch : log.joints)
+      complete = complete && (ch.*channel).size() == log.size();
+    if (complete || channel == &JointChannels::goal_rad ||
+        channel == &JointChannels::position_rad) {
       if (!complete) {
         throw std::invalid_argument(fmt::format("format_log_csv: {} has {} samples, the log {}",
                                                 prefix, (log.joints.front().*channel).size(),

@@ -337,8 +337,8 @@ std::unique_ptr<Trajectory> make_quintic(const QuinticSpec& spec) {
   return std::make_unique<Quintic>(spec);
 }
 
-std::unique_ptr<Trajectory> make_sampled_trajectory(const std::vector<double>& time_s,
-                                                    const std::vector<std::vector<double>>& position_rad) {
+std::unique_ptr<Trajectory> make_sampled_trajectory(
+    const std::vector<double>& time_s, const std::vector<std::vector<double>>& position_rad) {
   if (time_s.size() < 2) throw std::invalid_argument("time_s: needs at least two samples");
   if (position_rad.empty() || position_rad.size() > static_cast<size_t>(kMaxJoints)) {
     throw std::invalid_argument(
@@ -350,24 +350,23 @@ std::unique_ptr<Trajectory> make_sampled_trajectory(const std::vector<double>& t
     }
     if (k > 0 && !(time_s[k] - time_s[k - 1] >= kMinTrajectoryStepS)) {
       throw std::invalid_argument(
-          fmt::format("time_s[{}] = {:.9g} s: expected at least {} s after the previous sample",
-                      k, time_s[k], kMinTrajectoryStepS));
+          fmt::format("time_s[{}] = {:.9g} s: expected at least {} s after the previous sample", k,
+                      time_s[k], kMinTrajectoryStepS));
     }
     if (time_s[k] - time_s.front() > kMaxTrajectoryDurationS) {
-      throw std::invalid_argument(fmt::format(
-          "time_s[{}] = {:.6g} s: the path lasts more than {} s", k, time_s[k],
-          kMaxTrajectoryDurationS));
+      throw std::invalid_argument(
+          fmt::format("time_s[{}] = {:.6g} s: the path lasts more than {} s", k, time_s[k],
+                      kMaxTrajectoryDurationS));
     }
   }
   for (size_t j = 0; j < position_rad.size(); ++j) {
     if (position_rad[j].size() != time_s.size()) {
-      throw std::invalid_argument(fmt::format("position_rad: joint {} has {} samples, time_s {}",
-                                              j, position_rad[j].size(), time_s.size()));
+      throw std::invalid_argument(fmt::format("position_rad: joint {} has {} samples, time_s {}", j,
+                                              position_rad[j].size(), time_s.size()));
     }
     for (size_t k = 0; k < time_s.size(); ++k) {
       if (!std::isfinite(position_rad[j][k])) {
-        throw std::invalid_argument(
-            fmt::format("position_rad[{}, {}]: not a finite number", k, j));
+        throw std::invalid_argument(fmt::format("position_rad[{}, {}]: not a finite number", k, j));
       }
     }
   }

@@ -70,7 +70,9 @@ ConverterKind parse_kind(const std::string& kind, const char* field) {
   throw InputError(field, "", "'" + kind + "', expected static or dynamic");
 }
 
-const char* kind_name(ConverterKind k) { return k == ConverterKind::kStatic ? "static" : "dynamic"; }
+const char* kind_name(ConverterKind k) {
+  return k == ConverterKind::kStatic ? "static" : "dynamic";
+}
 
 // A controller with what Python needs to check its calls: its joint count and period.
 struct PyController {
@@ -143,8 +145,8 @@ LoopParts loop_parts(const RobotDescription& nominal, const std::string& control
     lookahead = f.lookahead_s;
   } else {
     const GainSet set = gains.is_none() ? GainSet{} : to_gain_set(gains.cast<py::dict>());
-    parts.controller = build_controller(controller.empty() ? "abnftsmc" : controller, nominal,
-                                        set, control_period_s.value_or(0.002));
+    parts.controller = build_controller(controller.empty() ? "abnftsmc" : controller, nominal, set,
+                                        control_period_s.value_or(0.002));
   }
   const double period = parts.controller.control_period_s;
   parts.converter = control::make_converter(
@@ -166,8 +168,7 @@ void check_size(const JointVectord& v, int n, const char* name) {
 template <JointVectord ControlInput::*field>
 void input_field(py::class_<ControlInput>& c, const char* name, const char* doc) {
   c.def_property(
-      name,
-      [](py::object self) { return view(self.cast<ControlInput&>().*field, self); },
+      name, [](py::object self) { return view(self.cast<ControlInput&>().*field, self); },
       [name](ControlInput& in, const DoubleArray& a) {
         in.*field = to_joints(a, static_cast<int>((in.*field).size()), name);
       },
@@ -199,8 +200,8 @@ struct PyControlLoop {
   PyControlLoop(const RobotDescription& robot, PyController c, control::ConverterParams conv)
       : controller(std::move(c)), converter(std::move(conv)), n(robot.arm.dof()) {
     if (controller.n != n) {
-      throw std::invalid_argument(fmt::format("controller: {} joints, the robot has {}",
-                                              controller.n, n));
+      throw std::invalid_argument(
+          fmt::format("controller: {} joints, the robot has {}", controller.n, n));
     }
     loop = std::make_unique<control::ControlLoop>(robot.arm, *controller.controller, converter,
                                                   controller.control_period_s);
@@ -212,10 +213,14 @@ struct PyControlLoop {
 
 const char* status_name(control::LoopStatus s) {
   switch (s) {
-    case control::LoopStatus::kOk: return "ok";
-    case control::LoopStatus::kRepaired: return "repaired";
-    case control::LoopStatus::kFault: return "fault";
-    case control::LoopStatus::kNonFiniteGoal: return "non-finite-goal";
+    case control::LoopStatus::kOk:
+      return "ok";
+    case control::LoopStatus::kRepaired:
+      return "repaired";
+    case control::LoopStatus::kFault:
+      return "fault";
+    case control::LoopStatus::kNonFiniteGoal:
+      return "non-finite-goal";
   }
   return "unknown";
 }
@@ -299,17 +304,18 @@ void bind_control(py::module_& m) {
       m, "ControlInput",
       "What a controller sees each period. Its arrays are views into the input: fill them in "
       "place (inp.q[:] = q_rad) and no memory is allocated per period.");
-  input.def(py::init([](int n) {
-              if (n < 1 || n > plant::kMaxJoints) {
-                throw std::invalid_argument(
-                    fmt::format("n: {}, expected 1..{}", n, plant::kMaxJoints));
-              }
-              ControlInput in;
-              in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm =
-                  in.previous_saturated = JointVectord::Zero(n);
-              return in;
-            }),
-            py::arg("n"), "Zeros for n joints")
+  input
+      .def(py::init([](int n) {
+             if (n < 1 || n > plant::kMaxJoints) {
+               throw std::invalid_argument(
+                   fmt::format("n: {}, expected 1..{}", n, plant::kMaxJoints));
+             }
+             ControlInput in;
+             in.q_d = in.qd_d = in.qdd_d = in.q = in.qd = in.previous_torque_nm =
+                 in.previous_saturated = JointVectord::Zero(n);
+             return in;
+           }),
+           py::arg("n"), "Zeros for n joints")
       .def_readwrite("time_s", &ControlInput::time_s, "Time of the period [s]");
   input_field<&ControlInput::q_d>(input, "q_d", "Reference position [rad] (n)");
   input_field<&ControlInput::qd_d>(input, "qd_d", "Reference velocity [rad/s] (n)");
@@ -341,16 +347,17 @@ void bind_control(py::module_& m) {
 
   py::class_<PyController>(m, "Controller",
                            "A controller of SPEC §4 or a baseline, one step() per control period")
-      .def_property_readonly("name",
-                             [](const PyController& c) { return std::string(c.controller->name()); })
-      .def_property_readonly("outputs_torque",
-                             [](const PyController& c) { return c.controller->outputs_torque(); },
-                             "True: torque_nm goes through a converter; False: goal_rad as is")
+      .def_property_readonly(
+          "name", [](const PyController& c) { return std::string(c.controller->name()); })
+      .def_property_readonly(
+          "outputs_torque", [](const PyController& c) { return c.controller->outputs_torque(); },
+          "True: torque_nm goes through a converter; False: goal_rad as is")
       .def_property_readonly("dof", [](const PyController& c) { return c.n; })
       .def_property_readonly("control_period_s",
                              [](const PyController& c) { return c.control_period_s; })
-      .def_property_readonly("gains", [](const PyController& c) { return to_dict(c.gains); },
-                             "The gains it was built with (the defaults fill what was not given)")
+      .def_property_readonly(
+          "gains", [](const PyController& c) { return to_dict(c.gains); },
+          "The gains it was built with (the defaults fill what was not given)")
       .def(
           "reset",
           [](PyController& c, const DoubleArray& q_rad, const DoubleArray& qd_rad_s) {
@@ -362,11 +369,12 @@ void bind_control(py::module_& m) {
       .def(
           "step",
           [](PyController& c, const ControlInput& in, ControlOutput& out) {
-            for (const auto* v : {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd,
-                                  &in.previous_torque_nm}) {
+            for (const auto* v :
+                 {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd, &in.previous_torque_nm}) {
               check_size(*v, c.n, "ControlInput");
             }
-            if (in.previous_saturated.size() != 0) check_size(in.previous_saturated, c.n, "ControlInput");
+            if (in.previous_saturated.size() != 0)
+              check_size(in.previous_saturated, c.n, "ControlInput");
             for (auto* v : {&out.torque_nm, &out.expected_acceleration_rad_s2, &out.goal_rad,
                             &out.sliding, &out.switching_gain}) {
               check_size(*v, c.n, "ControlOutput");
@@ -381,7 +389,8 @@ void bind_control(py::module_& m) {
   m.def(
       "_step_repeatedly",
       [](PyController& c, const ControlInput& in, ControlOutput& out, long iterations) {
-        for (const auto* v : {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd, &in.previous_torque_nm}) {
+        for (const auto* v :
+             {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd, &in.previous_torque_nm}) {
           check_size(*v, c.n, "ControlInput");
         }
         py::gil_scoped_release release;
@@ -406,22 +415,26 @@ void bind_control(py::module_& m) {
 
   py::class_<PyConverter>(m, "Converter",
                           "A torque-to-position converter of SPEC §3 (static or dynamic)")
-      .def(py::init(&build_converter), py::arg("robot"), py::arg("kind") = "dynamic",
-           py::kw_only(), py::arg("lookahead_s") = py::none(), py::arg("control_period_s") = 0.002,
+      .def(py::init(&build_converter), py::arg("robot"), py::arg("kind") = "dynamic", py::kw_only(),
+           py::arg("lookahead_s") = py::none(), py::arg("control_period_s") = 0.002,
            "K_s, B_e, band and limits from the robot's servos; lookahead_s by default the rule "
            "with the assumed 2 ms bus latency: latency + control_period_s / 2")
-      .def_property_readonly("kind", [](const PyConverter& c) { return std::string(kind_name(c.params.kind)); })
-      .def_property_readonly("lookahead_s", [](const PyConverter& c) { return c.params.lookahead_s; })
+      .def_property_readonly(
+          "kind", [](const PyConverter& c) { return std::string(kind_name(c.params.kind)); })
+      .def_property_readonly("lookahead_s",
+                             [](const PyConverter& c) { return c.params.lookahead_s; })
       .def_property_readonly("stiffness_nm_per_rad",
                              [](const PyConverter& c) {
                                std::vector<double> v;
-                               for (const auto& j : c.params.joints) v.push_back(j.stiffness_nm_per_rad);
+                               for (const auto& j : c.params.joints)
+                                 v.push_back(j.stiffness_nm_per_rad);
                                return to_array(v);
                              })
       .def_property_readonly("damping_nm_s_per_rad",
                              [](const PyConverter& c) {
                                std::vector<double> v;
-                               for (const auto& j : c.params.joints) v.push_back(j.damping_nm_s_per_rad);
+                               for (const auto& j : c.params.joints)
+                                 v.push_back(j.damping_nm_s_per_rad);
                                return to_array(v);
                              })
       .def_property_readonly("band_rad",
@@ -435,9 +448,10 @@ void bind_control(py::module_& m) {
           [](PyConverter& c, const DoubleArray& torque_nm, const DoubleArray& q_rad,
              const DoubleArray& qd_rad_s, const DoubleArray& acceleration_rad_s2) {
             const int n = static_cast<int>(c.params.joints.size());
-            control::convert_torque(c.params, to_joints(torque_nm, n, "torque_nm"),
-                                    to_joints(q_rad, n, "q_rad"), to_joints(qd_rad_s, n, "qd_rad_s"),
-                                    to_joints(acceleration_rad_s2, n, "acceleration_rad_s2"), c.out);
+            control::convert_torque(
+                c.params, to_joints(torque_nm, n, "torque_nm"), to_joints(q_rad, n, "q_rad"),
+                to_joints(qd_rad_s, n, "qd_rad_s"),
+                to_joints(acceleration_rad_s2, n, "acceleration_rad_s2"), c.out);
             py::dict d;
             d["goal_rad"] = to_array(c.out.goal_rad);
             d["achieved_torque_nm"] = to_array(c.out.achieved_torque_nm);
@@ -507,16 +521,19 @@ void bind_control(py::module_& m) {
           "One period on the servos' reading (NaN where a servo did not answer): returns 'ok', "
           "'repaired' (the guard replaced readings), 'fault' or 'non-finite-goal' (stop: hold or "
           "switch off). The command is in goal_rad, torque_desired_nm, ... until the next step")
-      .def_property_readonly("goal_rad",
-                             [](py::object self) { return view(self.cast<PyControlLoop&>().command.goal_rad, self); },
-                             "Goal positions to send [rad] (view)")
+      .def_property_readonly(
+          "goal_rad",
+          [](py::object self) { return view(self.cast<PyControlLoop&>().command.goal_rad, self); },
+          "Goal positions to send [rad] (view)")
       .def_property_readonly("torque_desired_nm",
                              [](py::object self) {
-                               return view(self.cast<PyControlLoop&>().command.torque_desired_nm, self);
+                               return view(self.cast<PyControlLoop&>().command.torque_desired_nm,
+                                           self);
                              })
       .def_property_readonly("torque_achieved_nm",
                              [](py::object self) {
-                               return view(self.cast<PyControlLoop&>().command.torque_achieved_nm, self);
+                               return view(self.cast<PyControlLoop&>().command.torque_achieved_nm,
+                                           self);
                              })
       .def_property_readonly("sliding_rad",
                              [](py::object self) {
@@ -524,14 +541,17 @@ void bind_control(py::module_& m) {
                              })
       .def_property_readonly("switching_gain_rad_s2",
                              [](py::object self) {
-                               return view(self.cast<PyControlLoop&>().command.switching_gain_rad_s2, self);
+                               return view(
+                                   self.cast<PyControlLoop&>().command.switching_gain_rad_s2, self);
                              })
-      .def_property_readonly("converter_saturated",
-                             [](const PyControlLoop& l) { return mask_array(l.command.converter_saturated); })
+      .def_property_readonly(
+          "converter_saturated",
+          [](const PyControlLoop& l) { return mask_array(l.command.converter_saturated); })
       .def_property_readonly("at_limit",
                              [](const PyControlLoop& l) { return mask_array(l.command.at_limit); })
-      .def("fault", [](const PyControlLoop& l) { return l.loop->fault(); },
-           "The guard's fault as a sentence (empty without one)");
+      .def(
+          "fault", [](const PyControlLoop& l) { return l.loop->fault(); },
+          "The guard's fault as a sentence (empty without one)");
   // For bench/python_overhead.py: step() on the loop's last reference and reading, from C++.
   m.def(
       "_loop_step_repeatedly",
@@ -563,8 +583,7 @@ void bind_control(py::module_& m) {
              return control::parse_gain_file(control::format_gain_file(f), f.source);
            }),
            py::arg("controller"), py::arg("gains") = py::dict(), py::kw_only(),
-           py::arg("control_period_s") = 0.002,
-           py::arg("joint_names") = std::vector<std::string>{},
+           py::arg("control_period_s") = 0.002, py::arg("joint_names") = std::vector<std::string>{},
            py::arg("converter_kind") = py::none(), py::arg("lookahead_s") = py::none(),
            py::arg("provenance") = std::map<std::string, std::string>{})
       .def_readonly("controller", &GainFile::controller)
@@ -608,9 +627,9 @@ void bind_control(py::module_& m) {
          std::optional<double> control_period_s, double payload_scale,
          const plant::PlantOptions& options) {
         if (trajectory.dof() != robot.arm.dof()) {
-          throw InputError("trajectory", "",
-                           fmt::format("{} joints, the robot has {}", trajectory.dof(),
-                                       robot.arm.dof()));
+          throw InputError(
+              "trajectory", "",
+              fmt::format("{} joints, the robot has {}", trajectory.dof(), robot.arm.dof()));
         }
         plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");
         LoopParts parts = loop_parts(robot, controller, gains, converter, control_period_s);

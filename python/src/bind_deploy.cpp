@@ -64,14 +64,12 @@ deploy::OnStop parse_on_stop(const std::string& s) {
   throw InputError("on_stop", "", "'" + s + "', expected hold or torque-off");
 }
 
-std::unique_ptr<PyRuntime> make_runtime(const control::GainFile& gains,
-                                        const plant::RobotDescription& robot,
-                                        std::shared_ptr<PyVirtualBus> bus, const std::string& port,
-                                        int baud, double duration_s, double amplitude_rad,
-                                        const std::vector<double>& frequencies_hz,
-                                        std::shared_ptr<plant::Trajectory> trajectory,
-                                        bool stream_reference, const std::string& on_stop,
-                                        int timeout_budget, int watchdog_20ms, bool fast_sync_read) {
+std::unique_ptr<PyRuntime> make_runtime(
+    const control::GainFile& gains, const plant::RobotDescription& robot,
+    std::shared_ptr<PyVirtualBus> bus, const std::string& port, int baud, double duration_s,
+    double amplitude_rad, const std::vector<double>& frequencies_hz,
+    std::shared_ptr<plant::Trajectory> trajectory, bool stream_reference,
+    const std::string& on_stop, int timeout_budget, int watchdog_20ms, bool fast_sync_read) {
   if (!bus && port.empty()) {
     throw InputError("port", "", "give a serial port (port='/dev/ttyUSB0') or bus=VirtualBus(...)");
   }
@@ -96,14 +94,16 @@ std::unique_ptr<PyRuntime> make_runtime(const control::GainFile& gains,
   o.fast_sync_read = fast_sync_read;
   if (stream_reference) {
     if (!(duration_s > 0.0 && duration_s <= 3600.0)) {
-      throw InputError("duration_s", "", fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
+      throw InputError("duration_s", "",
+                       fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
     }
     plant::JointVectord home(r->n);
     for (int j = 0; j < r->n; ++j) home[j] = robot.home_rad[static_cast<size_t>(j)];
     r->stream = std::make_shared<deploy::ReferenceStream>(robot.arm, home, duration_s);
     o.trajectory = r->stream;
     r->reference.position_rad = home;
-    r->reference.velocity_rad_s = r->reference.acceleration_rad_s2 = plant::JointVectord::Zero(r->n);
+    r->reference.velocity_rad_s = r->reference.acceleration_rad_s2 =
+        plant::JointVectord::Zero(r->n);
   } else if (trajectory) {
     o.trajectory = trajectory;
   }
@@ -146,42 +146,48 @@ void bind_deploy(py::module_& m) {
       "Dynamixel X-series servos on a simulated line: the robot's simulated arm behind an "
       "emulated Protocol 2.0 control table, in lockstep with the runtime (deterministic, "
       "without hardware). One deployment per bus.")
-      .def(py::init([](const plant::RobotDescription& robot, const plant::PlantOptions& options,
-                       double drop_reply_probability, double corrupt_probability,
-                       std::optional<std::vector<double>> initial_position_rad, std::uint64_t seed,
-                       int baud) {
-             auto b = std::make_shared<PyVirtualBus>();
-             b->model = std::make_unique<plant::PlantModel>(robot, options);
-             dxl::VirtualBusOptions o;
-             o.drop_reply_probability = drop_reply_probability;
-             o.corrupt_probability = corrupt_probability;
-             if (initial_position_rad) o.initial_position_rad = *initial_position_rad;
-             o.seed = seed;
-             o.baud = baud;
-             o.validate();
-             b->bus = std::make_unique<dxl::VirtualBus>(*b->model, o);
-             b->line = std::make_unique<dxl::SimulatedLine>(*b->bus, baud);
-             return b;
-           }),
-           py::arg("robot"), py::kw_only(),
-           py::arg("options") = [] {
-             plant::PlantOptions o;
-             o.bus_latency_s = 0.0;  // the line is the latency
-             return o;
-           }(),
-           py::arg("drop_reply_probability") = 0.0, py::arg("corrupt_probability") = 0.0,
-           py::arg("initial_position_rad") = py::none(), py::arg("seed") = 1,
-           py::arg("baud") = 1000000,
-           "options: the arm's PlantOptions (bus_latency_s 0 by default: the line is the "
-           "latency); faults: each reply lost or corrupted with a probability")
-      .def_property_readonly("time_s", [](const PyVirtualBus& b) { return b.bus->time_s(); },
-                             "Plant time [s]")
-      .def_property_readonly("position_rad",
-                             [](const PyVirtualBus& b) { return to_array(b.bus->plant().position_rad()); },
-                             "The arm's true position [rad] (for checking; the runtime never sees it)")
-      .def("stats", [](const PyVirtualBus& b) {
-        return py::module_::import("json").attr("loads")(b.bus->stats_json());
-      }, "What the bus saw (packets by instruction, errors, dropped replies, ...)");
+      .def(
+          py::init([](const plant::RobotDescription& robot, const plant::PlantOptions& options,
+                      double drop_reply_probability, double corrupt_probability,
+                      std::optional<std::vector<double>> initial_position_rad, std::uint64_t seed,
+                      int baud) {
+            auto b = std::make_shared<PyVirtualBus>();
+            b->model = std::make_unique<plant::PlantModel>(robot, options);
+            dxl::VirtualBusOptions o;
+            o.drop_reply_probability = drop_reply_probability;
+            o.corrupt_probability = corrupt_probability;
+            if (initial_position_rad) o.initial_position_rad = *initial_position_rad;
+            o.seed = seed;
+            o.baud = baud;
+            o.validate();
+            b->bus = std::make_unique<dxl::VirtualBus>(*b->model, o);
+            b->line = std::make_unique<dxl::SimulatedLine>(*b->bus, baud);
+            return b;
+          }),
+          py::arg("robot"), py::kw_only(),
+          py::arg("options") =
+              [] {
+                plant::PlantOptions o;
+                o.bus_latency_s = 0.0;  // the line is the latency
+                return o;
+              }(),
+          py::arg("drop_reply_probability") = 0.0, py::arg("corrupt_probability") = 0.0,
+          py::arg("initial_position_rad") = py::none(), py::arg("seed") = 1,
+          py::arg("baud") = 1000000,
+          "options: the arm's PlantOptions (bus_latency_s 0 by default: the line is the "
+          "latency); faults: each reply lost or corrupted with a probability")
+      .def_property_readonly(
+          "time_s", [](const PyVirtualBus& b) { return b.bus->time_s(); }, "Plant time [s]")
+      .def_property_readonly(
+          "position_rad",
+          [](const PyVirtualBus& b) { return to_array(b.bus->plant().position_rad()); },
+          "The arm's true position [rad] (for checking; the runtime never sees it)")
+      .def(
+          "stats",
+          [](const PyVirtualBus& b) {
+            return py::module_::import("json").attr("loads")(b.bus->stats_json());
+          },
+          "What the bus saw (packets by instruction, errors, dropped replies, ...)");
 
   py::class_<PyRuntime>(
       m, "Runtime",
@@ -237,7 +243,8 @@ void bind_deploy(py::module_& m) {
           [](PyRuntime& r, const DoubleArray& q_rad, const DoubleArray& qd_rad_s,
              const DoubleArray& qdd_rad_s2) {
             if (!r.stream) {
-              throw std::logic_error("push_reference: the runtime was made without stream_reference=True");
+              throw std::logic_error(
+                  "push_reference: the runtime was made without stream_reference=True");
             }
             r.reference.position_rad = to_joints(q_rad, r.n, "q_rad");
             r.reference.velocity_rad_s = to_joints(qd_rad_s, r.n, "qd_rad_s");

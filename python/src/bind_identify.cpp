@@ -128,8 +128,9 @@ struct IdentifyResult {
 // its 95% band: what the plots of `smc identify` show.
 py::dict rollout(const IdentifyResult& r, const py::handle& log) {
   const InputLog in = input_log(log, "log", 0, r.resample_s);
-  const identify::FitLog fit_log = r.robot ? identify::make_arm_fit_log(in.log, in.name, r.joint, *r.robot)
-                                           : identify::make_fit_log(in.log, in.name, r.joint);
+  const identify::FitLog fit_log =
+      r.robot ? identify::make_arm_fit_log(in.log, in.name, r.joint, *r.robot)
+              : identify::make_fit_log(in.log, in.name, r.joint);
   std::vector<double> model;
   identify::PredictionBand band;
   {
@@ -158,8 +159,8 @@ void bind_identify(py::module_& m) {
       "An identification (schema smc-identification/1, docs/formats.md): the chosen model's "
       "parameters ± σ, the derived converter constants, the friction bound, the scores, the "
       "per-log MAE and the provenance")
-      .def_property_readonly("model",
-                             [](const IdentificationFile& f) { return identify::model_name(f.model); })
+      .def_property_readonly(
+          "model", [](const IdentificationFile& f) { return identify::model_name(f.model); })
       .def_readonly("joint", &IdentificationFile::joint)
       .def_property_readonly(
           "parameters",
@@ -190,21 +191,22 @@ void bind_identify(py::module_& m) {
       .def_readonly("iterations", &IdentificationFile::iterations)
       .def_readonly("fit_time_s", &IdentificationFile::fit_time_s)
       .def_readonly("covariance_inflation", &IdentificationFile::covariance_inflation)
-      .def_property_readonly("logs",
-                             [](const IdentificationFile& f) {
-                               py::list l;
-                               for (const identify::ScoredLog& s : f.logs) {
-                                 py::dict d;
-                                 d["name"] = s.name;
-                                 d["role"] = s.role;
-                                 d["mae_rad"] = s.mae_rad;
-                                 d["rms_rad"] = s.rms_rad;
-                                 d["residual_lag1_autocorrelation"] = s.residual_lag1_autocorrelation;
-                                 l.append(d);
-                               }
-                               return l;
-                             },
-                             "Per log: name, role (train or holdout), mae_rad, rms_rad, whiteness")
+      .def_property_readonly(
+          "logs",
+          [](const IdentificationFile& f) {
+            py::list l;
+            for (const identify::ScoredLog& s : f.logs) {
+              py::dict d;
+              d["name"] = s.name;
+              d["role"] = s.role;
+              d["mae_rad"] = s.mae_rad;
+              d["rms_rad"] = s.rms_rad;
+              d["residual_lag1_autocorrelation"] = s.residual_lag1_autocorrelation;
+              l.append(d);
+            }
+            return l;
+          },
+          "Per log: name, role (train or holdout), mae_rad, rms_rad, whiteness")
       .def_readonly("logs_hash", &IdentificationFile::logs_hash)
       .def_readonly("tool", &IdentificationFile::tool)
       .def_readonly("source", &IdentificationFile::source, "The file it was read from")
@@ -217,7 +219,8 @@ void bind_identify(py::module_& m) {
             identify::write_identification_file(path, f);
           },
           py::arg("path"), "Writes the file atomically")
-      .def("__eq__", [](const IdentificationFile& a, const IdentificationFile& b) { return a == b; })
+      .def("__eq__",
+           [](const IdentificationFile& a, const IdentificationFile& b) { return a == b; })
       .def("__repr__", [](const IdentificationFile& f) {
         return fmt::format("<smc.IdentificationFile {} of {}, train MAE {:.2f} mrad>",
                            identify::model_name(f.model), f.joint, 1e3 * f.train_mae_rad);
@@ -260,8 +263,8 @@ void bind_identify(py::module_& m) {
   m.def(
       "identify",
       [](const py::sequence& logs, const py::sequence& holdout, const std::string& model,
-         const std::string& joint, std::optional<plant::RobotDescription> robot,
-         double resample_s, double p_divisor, const std::vector<std::string>& losses,
+         const std::string& joint, std::optional<plant::RobotDescription> robot, double resample_s,
+         double p_divisor, const std::vector<std::string>& losses,
          const std::vector<double>& segments_s, double coverage, const py::object& progress) {
         const auto require = [](bool ok, const char* field, const std::string& expected) {
           if (!ok) throw InputError(field, "", expected);
@@ -306,9 +309,11 @@ void bind_identify(py::module_& m) {
             InputLog in = input_log(item, role, i++, resample_s);
             for (const std::string& n : names) {
               if (n == in.name && !py::isinstance<plant::ServoLog>(item)) {
-                throw InputError(role, "", "'" + in.name + "' is given twice (a log both trained "
-                                           "on and held out would make the held-out score a "
-                                           "training score)");
+                throw InputError(role, "",
+                                 "'" + in.name +
+                                     "' is given twice (a log both trained "
+                                     "on and held out would make the held-out score a "
+                                     "training score)");
               }
             }
             names.push_back(in.name);
@@ -337,8 +342,7 @@ void bind_identify(py::module_& m) {
               d["label"] = c.label();
               d["done"] = fit != nullptr;
               d["train_mae_rad"] = fit ? py::cast(fit->train_mae_rad) : py::none();
-              d["cv_mae_rad"] =
-                  fit && c.cv.available() ? py::cast(c.cv.mae_rad) : py::none();
+              d["cv_mae_rad"] = fit && c.cv.available() ? py::cast(c.cv.mae_rad) : py::none();
               progress(d);
             } catch (py::error_already_set& e) {
               callback_error = std::move(e);
@@ -359,7 +363,8 @@ void bind_identify(py::module_& m) {
         result.resample_s = resample_s;
         result.file = identify::make_identification_file(result.run, joint, logs_hash,
                                                          "smc.identify " SMC_VERSION);
-        result.summary = to_python(nlohmann::json(identify::make_identify_summary(result.run, result.file, "")));
+        result.summary =
+            to_python(nlohmann::json(identify::make_identify_summary(result.run, result.file, "")));
         return result;
       },
       py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),

@@ -115,7 +115,8 @@ void bind_plant(py::module_& m) {
       .def(py::init<const plant::RobotDescription&, const PlantOptions&>(), py::arg("robot"),
            py::arg("options") = PlantOptions{})
       .def_property_readonly("dof", [](const PyPlant& p) { return p.n; })
-      .def_property_readonly("physics_step_s", [](const PyPlant& p) { return p.model->physics_step_s(); })
+      .def_property_readonly("physics_step_s",
+                             [](const PyPlant& p) { return p.model->physics_step_s(); })
       .def_property_readonly("firmware_rate_hz",
                              [](const PyPlant& p) { return p.model->firmware_rate_hz(); })
       .def(
@@ -138,8 +139,7 @@ void bind_plant(py::module_& m) {
           "set_torque_enabled",
           [](PyPlant& p, int joint, bool enabled) {
             if (joint < 0 || joint >= p.n) {
-              throw std::invalid_argument(
-                  fmt::format("joint: {}, expected 0..{}", joint, p.n - 1));
+              throw std::invalid_argument(fmt::format("joint: {}, expected 0..{}", joint, p.n - 1));
             }
             p.plant->set_torque_enabled(joint, enabled);
           },
@@ -165,9 +165,9 @@ void bind_plant(py::module_& m) {
           "What the host reads now (sampled one bus latency ago): dict of sample_time_s, "
           "position_rad, velocity_rad_s, duty")
       .def_property_readonly("time_s", [](const PyPlant& p) { return p.plant->time_s(); })
-      .def_property_readonly("position_rad",
-                             [](const PyPlant& p) { return to_array(p.plant->position_rad()); },
-                             "True position [rad] (a controller must not see it)")
+      .def_property_readonly(
+          "position_rad", [](const PyPlant& p) { return to_array(p.plant->position_rad()); },
+          "True position [rad] (a controller must not see it)")
       .def_property_readonly("velocity_rad_s",
                              [](const PyPlant& p) { return to_array(p.plant->velocity_rad_s()); })
       .def_property_readonly("goal_rad",
@@ -195,9 +195,9 @@ void bind_plant(py::module_& m) {
           }
         }
         if (trajectory.dof() != robot.arm.dof()) {
-          throw InputError("trajectory", "",
-                           fmt::format("{} joints, the robot has {}", trajectory.dof(),
-                                       robot.arm.dof()));
+          throw InputError(
+              "trajectory", "",
+              fmt::format("{} joints, the robot has {}", trajectory.dof(), robot.arm.dof()));
         }
         plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");
         const plant::PlantModel model(robot, options);
@@ -223,8 +223,8 @@ void bind_plant(py::module_& m) {
         summary.wall_time_s = wall_s;
         return py::make_tuple(log, to_python(nlohmann::json(summary)));
       },
-      py::arg("robot"), py::arg("trajectory"), py::kw_only(),
-      py::arg("options") = PlantOptions{}, py::arg("sample_period_s") = 0.005,
+      py::arg("robot"), py::arg("trajectory"), py::kw_only(), py::arg("options") = PlantOptions{},
+      py::arg("sample_period_s") = 0.005,
       py::arg("torque_off_s") = std::vector<std::pair<double, double>>{},
       "`smc simulate` open loop: the trajectory's goals written every sample_period_s to a "
       "fresh plant (at rest on its first point), what the servos report read back. Returns "

@@ -17,7 +17,9 @@ using plant::RobotDescription;
 using plant::ServoLog;
 using plant::Trajectory;
 
-int dof(const RobotDescription& r) { return r.arm.dof(); }
+int dof(const RobotDescription& r) {
+  return r.arm.dof();
+}
 
 std::vector<std::string> joint_names(const RobotDescription& r) {
   std::vector<std::string> names;
@@ -32,9 +34,9 @@ py::dict sample_trajectory(const Trajectory& t, double dt_s) {
   }
   const double samples = t.duration_s() / dt_s + 1.0;
   if (samples > 1e7) {
-    throw std::invalid_argument(fmt::format(
-        "dt_s: {} s gives {:.3g} samples of a {} s trajectory, at most 1e7", dt_s, samples,
-        t.duration_s()));
+    throw std::invalid_argument(
+        fmt::format("dt_s: {} s gives {:.3g} samples of a {} s trajectory, at most 1e7", dt_s,
+                    samples, t.duration_s()));
   }
   const auto k_max = static_cast<py::ssize_t>(std::floor(t.duration_s() / dt_s + 1e-9)) + 1;
   const py::ssize_t n = t.dof();
@@ -65,11 +67,11 @@ std::vector<std::vector<double>> joint_columns(const DoubleArray& a, size_t samp
                                                const char* name, bool required_finite) {
   if (a.ndim() != 2 || static_cast<size_t>(a.shape(0)) != samples ||
       static_cast<size_t>(a.shape(1)) != n) {
-    throw std::invalid_argument(fmt::format(
-        "{}: shape ({}), expected ({}, {}) (samples × joints)", name,
-        a.ndim() == 2 ? fmt::format("{}, {}", a.shape(0), a.shape(1))
-                      : fmt::format("{}-d", a.ndim()),
-        samples, n));
+    throw std::invalid_argument(
+        fmt::format("{}: shape ({}), expected ({}, {}) (samples × joints)", name,
+                    a.ndim() == 2 ? fmt::format("{}, {}", a.shape(0), a.shape(1))
+                                  : fmt::format("{}-d", a.ndim()),
+                    samples, n));
   }
   std::vector<std::vector<double>> cols(n, std::vector<double>(samples));
   auto r = a.unchecked<2>();
@@ -90,7 +92,8 @@ py::array_t<double> log_channel(const ServoLog& log, std::vector<double> plant::
   for (const auto& j : log.joints) cols.push_back(&(j.*c));
   for (const auto* col : cols) {
     if (col->size() != log.size()) {  // an optional channel the log does not have
-      return py::array_t<double>(std::vector<py::ssize_t>{0, static_cast<py::ssize_t>(cols.size())});
+      return py::array_t<double>(
+          std::vector<py::ssize_t>{0, static_cast<py::ssize_t>(cols.size())});
     }
   }
   return columns_to_array(cols, log.size());
@@ -110,7 +113,8 @@ void bind_robot(py::module_& m) {
                     "FNV-1a 64 of the robot YAML and URDF (a gain file's provenance.robot_hash)")
       .def_property_readonly("dof", &dof, "Number of joints")
       .def_property_readonly("joint_names", &joint_names)
-      .def_property_readonly("home_rad", [](const RobotDescription& r) { return to_array(r.home_rad); })
+      .def_property_readonly("home_rad",
+                             [](const RobotDescription& r) { return to_array(r.home_rad); })
       .def_property_readonly("lower_rad",
                              [](const RobotDescription& r) {
                                std::vector<double> v;
@@ -141,10 +145,9 @@ void bind_robot(py::module_& m) {
                                for (const auto& s : r.servos) v.push_back(s.bus_id);
                                return v;
                              })
-      .def_property_readonly("payload_mass_kg",
-                             [](const RobotDescription& r) {
-                               return r.payload ? r.payload->inertia.mass_kg : 0.0;
-                             })
+      .def_property_readonly(
+          "payload_mass_kg",
+          [](const RobotDescription& r) { return r.payload ? r.payload->inertia.mass_kg : 0.0; })
       .def_property_readonly(
           "stiffness_nm_per_rad",
           [](const RobotDescription& r) {
@@ -199,9 +202,9 @@ void bind_robot(py::module_& m) {
           [](const RobotDescription& r, const DoubleArray& q_rad, const DoubleArray& qd_rad_s,
              const DoubleArray& tau_nm) {
             const auto arm = r.arm_with_payload();
-            return to_array(plant::forward_dynamics<double>(
-                arm, to_joints(q_rad, dof(r), "q_rad"), to_joints(qd_rad_s, dof(r), "qd_rad_s"),
-                to_joints(tau_nm, dof(r), "tau_nm")));
+            return to_array(plant::forward_dynamics<double>(arm, to_joints(q_rad, dof(r), "q_rad"),
+                                                            to_joints(qd_rad_s, dof(r), "qd_rad_s"),
+                                                            to_joints(tau_nm, dof(r), "tau_nm")));
           },
           py::arg("q_rad"), py::arg("qd_rad_s"), py::arg("tau_nm"),
           "q̈ = M(q)⁻¹ (τ − h(q, q̇)) [rad/s²] (n), no friction")
@@ -215,14 +218,16 @@ void bind_robot(py::module_& m) {
       .def(
           "potential_energy_j",
           [](const RobotDescription& r, const DoubleArray& q_rad) {
-            return plant::potential_energy_j(r.arm_with_payload(), to_joints(q_rad, dof(r), "q_rad"));
+            return plant::potential_energy_j(r.arm_with_payload(),
+                                             to_joints(q_rad, dof(r), "q_rad"));
           },
           py::arg("q_rad"))
       .def("__repr__", [](const RobotDescription& r) {
         return fmt::format("<smc.Robot {} ({} joints, {})>", r.name, r.arm.dof(), r.source);
       });
 
-  m.def("preset_names", &plant::preset_names, "Names of the shipped robots: pendulum1, planar2, cool3, arm6");
+  m.def("preset_names", &plant::preset_names,
+        "Names of the shipped robots: pendulum1, planar2, cool3, arm6");
   m.def(
       "load_robot",
       [](const std::string& name_or_path, std::optional<int> kp, std::optional<double> vin_v,
@@ -260,19 +265,23 @@ void bind_robot(py::module_& m) {
          const std::vector<double>& frequencies_hz, double duration_s, double chirp_start_hz,
          double chirp_end_hz, double hold_s, const std::vector<std::string>& move_joints) {
         if (!(duration_s > 0.0 && duration_s <= 3600.0)) {
-          throw InputError("duration_s", "", fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
+          throw InputError("duration_s", "",
+                           fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
         }
         if (!(amplitude_rad >= 0.0 && amplitude_rad <= 3.2)) {
-          throw InputError("amplitude_rad", "", fmt::format("{} rad, expected 0..3.2 rad", amplitude_rad));
+          throw InputError("amplitude_rad", "",
+                           fmt::format("{} rad, expected 0..3.2 rad", amplitude_rad));
         }
         if (!plant::is_excitation_kind(kind)) {
-          throw InputError("kind", "", "'" + kind + "', expected multisine, chirp, steps or quintic");
+          throw InputError("kind", "",
+                           "'" + kind + "', expected multisine, chirp, steps or quintic");
         }
         for (const double f : frequencies_hz) {
           if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
             throw InputError("frequencies_hz", "", e);
         }
-        if (const std::string e = plant::excitation_frequency_error(chirp_start_hz, true); !e.empty())
+        if (const std::string e = plant::excitation_frequency_error(chirp_start_hz, true);
+            !e.empty())
           throw InputError("chirp_start_hz", "", e);
         if (const std::string e = plant::excitation_frequency_error(chirp_end_hz); !e.empty())
           throw InputError("chirp_end_hz", "", e);
@@ -294,9 +303,9 @@ void bind_robot(py::module_& m) {
       },
       py::arg("robot"), py::arg("kind") = "multisine", py::kw_only(),
       py::arg("amplitude_rad") = 0.4,
-      py::arg("frequencies_hz") = std::vector<double>{0.25, 0.6, 1.3},
-      py::arg("duration_s") = 10.0, py::arg("chirp_start_hz") = 0.1, py::arg("chirp_end_hz") = 3.0,
-      py::arg("hold_s") = 1.0, py::arg("move_joints") = std::vector<std::string>{},
+      py::arg("frequencies_hz") = std::vector<double>{0.25, 0.6, 1.3}, py::arg("duration_s") = 10.0,
+      py::arg("chirp_start_hz") = 0.1, py::arg("chirp_end_hz") = 3.0, py::arg("hold_s") = 1.0,
+      py::arg("move_joints") = std::vector<std::string>{},
       "The excitation `smc simulate --trajectory KIND` runs: multisine, chirp, steps or quintic "
       "around the robot's home posture, the same options, checked against the joint limits");
   m.def(
@@ -329,27 +338,33 @@ void bind_robot(py::module_& m) {
       .def_readonly("joint_names", &ServoLog::joint_names)
       .def_readwrite("metadata", &ServoLog::metadata)
       .def_property_readonly("time_s", [](const ServoLog& l) { return to_array(l.time_s); })
-      .def_property_readonly("goal_rad",
-                             [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::goal_rad); })
-      .def_property_readonly("position_rad", [](const ServoLog& l) {
-        return log_channel(l, &plant::JointChannels::position_rad);
-      })
-      .def_property_readonly("velocity_rad_s", [](const ServoLog& l) {
-        return log_channel(l, &plant::JointChannels::velocity_rad_s);
-      })
-      .def_property_readonly("duty", [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::duty); })
-      .def_property_readonly("supply_voltage_v", [](const ServoLog& l) {
-        return log_channel(l, &plant::JointChannels::supply_voltage_v);
-      })
-      .def_property_readonly("torque_enable", [](const ServoLog& l) {
-        return log_channel(l, &plant::JointChannels::torque_enable);
-      })
+      .def_property_readonly(
+          "goal_rad",
+          [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::goal_rad); })
+      .def_property_readonly(
+          "position_rad",
+          [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::position_rad); })
+      .def_property_readonly(
+          "velocity_rad_s",
+          [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::velocity_rad_s); })
+      .def_property_readonly(
+          "duty", [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::duty); })
+      .def_property_readonly(
+          "supply_voltage_v",
+          [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::supply_voltage_v); })
+      .def_property_readonly(
+          "torque_enable",
+          [](const ServoLog& l) { return log_channel(l, &plant::JointChannels::torque_enable); })
       .def("__len__", &ServoLog::size)
       .def("to_csv", &plant::format_log_csv, "The CSV text (numbers that read back exactly)")
-      .def("write_csv", [](const ServoLog& l, const std::string& path) { plant::write_log_csv(path, l); },
-           py::arg("path"), "Writes the CSV atomically (no partial file is left behind)")
-      .def("resample", [](const ServoLog& l, double period_s) { return identify::resample(l, period_s); },
-           py::arg("period_s"), "Linear interpolation onto a uniform period (torque_enable held)")
+      .def(
+          "write_csv",
+          [](const ServoLog& l, const std::string& path) { plant::write_log_csv(path, l); },
+          py::arg("path"), "Writes the CSV atomically (no partial file is left behind)")
+      .def(
+          "resample",
+          [](const ServoLog& l, double period_s) { return identify::resample(l, period_s); },
+          py::arg("period_s"), "Linear interpolation onto a uniform period (torque_enable held)")
       .def_static(
           "from_arrays",
           [](const DoubleArray& time_s, const std::vector<std::string>& joint_names,
@@ -366,18 +381,23 @@ void bind_robot(py::module_& m) {
             log.metadata = metadata;
             log.time_s.assign(time_s.data(), time_s.data() + samples);
             for (size_t k = 0; k < samples; ++k) {
-              if (!std::isfinite(log.time_s[k]) || (k > 0 && !(log.time_s[k] > log.time_s[k - 1]))) {
-                throw std::invalid_argument(fmt::format(
-                    "time_s[{}]: {} s, expected finite and after the previous sample", k, log.time_s[k]));
+              if (!std::isfinite(log.time_s[k]) ||
+                  (k > 0 && !(log.time_s[k] > log.time_s[k - 1]))) {
+                throw std::invalid_argument(
+                    fmt::format("time_s[{}]: {} s, expected finite and after the previous sample",
+                                k, log.time_s[k]));
               }
             }
             const auto goal = joint_columns(goal_rad, samples, n, "goal_rad", true);
             const auto pos = joint_columns(position_rad, samples, n, "position_rad", true);
             std::vector<std::vector<double>> vel, pwm, vin, enable;
-            if (velocity_rad_s) vel = joint_columns(*velocity_rad_s, samples, n, "velocity_rad_s", true);
+            if (velocity_rad_s)
+              vel = joint_columns(*velocity_rad_s, samples, n, "velocity_rad_s", true);
             if (duty) pwm = joint_columns(*duty, samples, n, "duty", true);
-            if (supply_voltage_v) vin = joint_columns(*supply_voltage_v, samples, n, "supply_voltage_v", true);
-            if (torque_enable) enable = joint_columns(*torque_enable, samples, n, "torque_enable", true);
+            if (supply_voltage_v)
+              vin = joint_columns(*supply_voltage_v, samples, n, "supply_voltage_v", true);
+            if (torque_enable)
+              enable = joint_columns(*torque_enable, samples, n, "torque_enable", true);
             log.joints.resize(n);
             for (size_t j = 0; j < n; ++j) {
               log.joints[j].goal_rad = goal[j];

@@ -55,8 +55,8 @@ void bind_tune(py::module_& m) {
           }
           if (one.empty()) {
             throw InputError("job", "",
-                             fmt::format("'{}': no such job in {} (its jobs: {})", *job_name,
-                                         batch, fmt::join(names, ", ")));
+                             fmt::format("'{}': no such job in {} (its jobs: {})", *job_name, batch,
+                                         fmt::join(names, ", ")));
           }
           jobs = one;
         }
@@ -94,9 +94,9 @@ void bind_tune(py::module_& m) {
           tune::JobResult r;
           try {
             py::gil_scoped_release release;
-            r = tune::run_job(job, prepared,
-                              {.out_dir = out_dir, .tool = "smc.tune " SMC_VERSION,
-                               .progress = between});
+            r = tune::run_job(
+                job, prepared,
+                {.out_dir = out_dir, .tool = "smc.tune " SMC_VERSION, .progress = between});
           } catch (const std::exception&) {
             if (python_error) throw *python_error;
             throw;
@@ -110,8 +110,7 @@ void bind_tune(py::module_& m) {
         return to_python(nlohmann::json(summary));
       },
       py::arg("batch"), py::arg("out_dir") = "tune-out", py::kw_only(), py::arg("threads") = 2,
-      py::arg("job") = py::none(), py::arg("robot") = py::none(),
-      py::arg("progress") = py::none(),
+      py::arg("job") = py::none(), py::arg("robot") = py::none(), py::arg("progress") = py::none(),
       "`smc tune --batch BATCH --out OUT_DIR` in this process: each job tuned from its "
       "default gains (resuming from its checkpoint in out_dir), scored on its held-out "
       "scenarios and exported to out_dir/<job>.gains.yaml; the same gain files as the command "

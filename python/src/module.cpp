@@ -39,9 +39,9 @@ void bind_errors(py::module_& m) {
       "Bad input from a file or an argument. str(e) reads '<source>:<line>: <field>: <reason>' "
       "as the command line prints it; e.source, e.line (0 when unknown) and e.field hold the "
       "parts.");
-  g_gain_error = new_exception_type(
-      m, "GainError", PyExc_ValueError,
-      "A gain that violates its constraint (SPEC §4); e.gain names it.");
+  g_gain_error =
+      new_exception_type(m, "GainError", PyExc_ValueError,
+                         "A gain that violates its constraint (SPEC §4); e.gain names it.");
   g_stopped_error = new_exception_type(
       m, "StoppedError", PyExc_RuntimeError,
       "The deployment stopped after torque went on: the servos were switched off; str(e) says "

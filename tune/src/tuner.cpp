@@ -4,10 +4,10 @@
 #include <algorithm>
 
 #include <chrono>
-#include <exception>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <mutex>
