@@ -74,28 +74,16 @@ std::unique_ptr<plant::Trajectory> make_trajectory(const TrajectoryArgs& a,
                      fmt::format("{} rad, expected 0..3.2 rad", a.amplitude_rad));
   }
   if (plant::is_excitation_kind(a.trajectory)) {
-    for (const double f : a.frequencies_hz) {
-      if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
-        throw InputError("--frequencies", "", e);
-    }
-    if (const std::string e = plant::excitation_frequency_error(a.chirp_start_hz, true); !e.empty())
-      throw InputError("--chirp-start", "", e);
-    if (const std::string e = plant::excitation_frequency_error(a.chirp_end_hz); !e.empty())
-      throw InputError("--chirp-end", "", e);
-    plant::ExcitationSpec spec{a.trajectory,     robot.home_rad, {},       a.frequencies_hz,
-                               a.chirp_start_hz, a.chirp_end_hz, a.hold_s, a.duration_s};
-    try {
-      spec.amplitude_rad = plant::excitation_amplitudes(robot.arm, a.amplitude_rad, a.move_joints);
-    } catch (const std::invalid_argument& e) {
-      throw InputError("--move-joints", "", e.what());
-    }
-    if (a.trajectory == "quintic" && !(a.hold_s > 0.0 && std::isfinite(a.hold_s)))
-      throw InputError("--hold", "", fmt::format("{} s, expected > 0", a.hold_s));
-    try {
-      return plant::make_excitation(spec);
-    } catch (const std::invalid_argument& e) {
-      throw InputError("--trajectory", "", e.what());
-    }
+    // The options' names on this command line.
+    static const std::map<std::string, std::string> kOption = {
+        {"duration_s", "--duration"},        {"amplitude_rad", "--amplitude"},
+        {"frequencies_hz", "--frequencies"}, {"chirp_start_hz", "--chirp-start"},
+        {"chirp_end_hz", "--chirp-end"},     {"hold_s", "--hold"},
+        {"move_joints", "--move-joints"},    {"kind", "--trajectory"}};
+    return plant::make_checked_excitation(
+        {a.trajectory, a.duration_s, a.amplitude_rad, a.frequencies_hz, a.chirp_start_hz,
+         a.chirp_end_hz, a.hold_s, a.move_joints},
+        robot.arm, robot.home_rad, [](const std::string& field) { return kOption.at(field); });
   }
   if (!std::filesystem::exists(a.trajectory)) {
     throw InputError(

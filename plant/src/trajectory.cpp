@@ -373,6 +373,45 @@ std::unique_ptr<Trajectory> make_sampled_trajectory(
   return std::make_unique<SplineTrajectory>(time_s, position_rad);
 }
 
+std::unique_ptr<Trajectory> make_checked_excitation(
+    const ExcitationOptions& o, const ArmModel& arm, const std::vector<double>& center_rad,
+    const std::function<std::string(const std::string& field)>& name) {
+  if (!(o.duration_s > 0.0 && o.duration_s <= 3600.0)) {
+    throw InputError(name("duration_s"), "",
+                     fmt::format("{} s, expected 0 < duration <= 3600 s", o.duration_s));
+  }
+  if (!(o.amplitude_rad >= 0.0 && o.amplitude_rad <= 3.2)) {
+    throw InputError(name("amplitude_rad"), "",
+                     fmt::format("{} rad, expected 0..3.2 rad", o.amplitude_rad));
+  }
+  if (!is_excitation_kind(o.kind)) {
+    throw InputError(name("kind"), "",
+                     "'" + o.kind + "', expected multisine, chirp, steps or quintic");
+  }
+  for (const double f : o.frequencies_hz) {
+    if (const std::string e = excitation_frequency_error(f); !e.empty())
+      throw InputError(name("frequencies_hz"), "", e);
+  }
+  if (const std::string e = excitation_frequency_error(o.chirp_start_hz, true); !e.empty())
+    throw InputError(name("chirp_start_hz"), "", e);
+  if (const std::string e = excitation_frequency_error(o.chirp_end_hz); !e.empty())
+    throw InputError(name("chirp_end_hz"), "", e);
+  ExcitationSpec spec{o.kind,           center_rad,     {},       o.frequencies_hz,
+                      o.chirp_start_hz, o.chirp_end_hz, o.hold_s, o.duration_s};
+  try {
+    spec.amplitude_rad = excitation_amplitudes(arm, o.amplitude_rad, o.move_joints);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(name("move_joints"), "", e.what());
+  }
+  if (o.kind == "quintic" && !(o.hold_s > 0.0 && std::isfinite(o.hold_s)))
+    throw InputError(name("hold_s"), "", fmt::format("{} s, expected > 0", o.hold_s));
+  try {
+    return make_excitation(spec);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(name("kind"), "", e.what());
+  }
+}
+
 std::unique_ptr<Trajectory> load_csv_trajectory(const std::string& path,
                                                 const std::vector<std::string>& joint_names) {
   const CsvTable table = read_csv_file(path);

@@ -264,40 +264,10 @@ void bind_robot(py::module_& m) {
       [](const RobotDescription& robot, const std::string& kind, double amplitude_rad,
          const std::vector<double>& frequencies_hz, double duration_s, double chirp_start_hz,
          double chirp_end_hz, double hold_s, const std::vector<std::string>& move_joints) {
-        if (!(duration_s > 0.0 && duration_s <= 3600.0)) {
-          throw InputError("duration_s", "",
-                           fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
-        }
-        if (!(amplitude_rad >= 0.0 && amplitude_rad <= 3.2)) {
-          throw InputError("amplitude_rad", "",
-                           fmt::format("{} rad, expected 0..3.2 rad", amplitude_rad));
-        }
-        if (!plant::is_excitation_kind(kind)) {
-          throw InputError("kind", "",
-                           "'" + kind + "', expected multisine, chirp, steps or quintic");
-        }
-        for (const double f : frequencies_hz) {
-          if (const std::string e = plant::excitation_frequency_error(f); !e.empty())
-            throw InputError("frequencies_hz", "", e);
-        }
-        if (const std::string e = plant::excitation_frequency_error(chirp_start_hz, true);
-            !e.empty())
-          throw InputError("chirp_start_hz", "", e);
-        if (const std::string e = plant::excitation_frequency_error(chirp_end_hz); !e.empty())
-          throw InputError("chirp_end_hz", "", e);
-        plant::ExcitationSpec spec{kind,           robot.home_rad, {},     frequencies_hz,
-                                   chirp_start_hz, chirp_end_hz,   hold_s, duration_s};
-        try {
-          spec.amplitude_rad = plant::excitation_amplitudes(robot.arm, amplitude_rad, move_joints);
-        } catch (const std::invalid_argument& e) {
-          throw InputError("move_joints", "", e.what());
-        }
-        std::shared_ptr<Trajectory> t;
-        try {
-          t = plant::make_excitation(spec);
-        } catch (const std::invalid_argument& e) {
-          throw InputError("kind", "", e.what());
-        }
+        std::shared_ptr<Trajectory> t = plant::make_checked_excitation(
+            {kind, duration_s, amplitude_rad, frequencies_hz, chirp_start_hz, chirp_end_hz, hold_s,
+             move_joints},
+            robot.arm, robot.home_rad, [](const std::string& field) { return field; });
         plant::check_trajectory_fits(*t, robot.arm, "trajectory");
         return t;
       },

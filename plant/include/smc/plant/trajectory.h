@@ -2,6 +2,7 @@
 // open-loop runs (`smc simulate`) and the references of the controllers.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -118,6 +119,26 @@ std::unique_ptr<Trajectory> make_excitation(const ExcitationSpec& spec);
 // of <arm>" for a name the arm does not have.
 std::vector<double> excitation_amplitudes(const ArmModel& arm, double amplitude_rad,
                                           const std::vector<std::string>& moving);
+
+// The options of a generated excitation as the commands (--trajectory KIND, --duration, ...)
+// and smc.excitation take them.
+struct ExcitationOptions {
+  std::string kind = "multisine";  // multisine | chirp | steps | quintic
+  double duration_s = 10.0;
+  double amplitude_rad = 0.4;  // peak, around the centre
+  std::vector<double> frequencies_hz{0.25, 0.6, 1.3};
+  double chirp_start_hz = 0.1, chirp_end_hz = 3.0;
+  double hold_s = 1.0;
+  std::vector<std::string> move_joints;  // empty: every joint moves; else the others hold
+};
+// Checks the options and builds the excitation around `center_rad` (n: a robot's home
+// posture). smc::InputError names the bad option as `name(field)` says, field one of
+// duration_s, amplitude_rad, frequencies_hz, chirp_start_hz, chirp_end_hz, hold_s,
+// move_joints and kind, so that each caller names its own (`--duration`, `duration_s`). The
+// joint limits are check_trajectory_fits()'s.
+std::unique_ptr<Trajectory> make_checked_excitation(
+    const ExcitationOptions& options, const ArmModel& arm, const std::vector<double>& center_rad,
+    const std::function<std::string(const std::string& field)>& name);
 
 // The first joint that `trajectory` takes beyond the arm's position limits (sampled every
 // `dt_s`, 1e-9 rad of tolerance), with the range it spans; nullopt when every joint stays within.
