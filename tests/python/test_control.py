@@ -3,6 +3,8 @@ gives the command line's numbers, a loop written in Python around smc.Plant and
 smc.ControlLoop gives the C++ runner's numbers bit for bit, the static converter inverts
 SPEC eq. (4), and bad gains name their gain and line."""
 
+import subprocess
+
 import numpy as np
 import pytest
 
@@ -113,6 +115,18 @@ def test_gain_errors_name_the_gain_and_line(tmp_path, cool3):
     with pytest.raises(smc.InputError) as e:
         smc.controller_from_gain_file(f, cool3)
     assert e.value.line == line + 1
+
+
+def test_same_message_as_the_command_line(tmp_path, smc_bin, cool3):
+    bad = tmp_path / "bad.gains.yaml"
+    text = open(ABNFTSMC).read().replace("controller: abnftsmc", "controller: abnftsmcx")
+    bad.write_text("".join(l for l in text.splitlines(True) if not l.startswith("checksum:")))
+    cli = subprocess.run([smc_bin, "gains", "check", str(bad)], capture_output=True, text=True)
+    assert cli.returncode != 0
+    with pytest.raises(smc.InputError) as e:
+        smc.load_gain_file(str(bad))
+    assert f"smc: error: {e.value}" in cli.stderr, cli.stderr
+    assert e.value.field == "controller" and e.value.line > 0
 
 
 def test_gain_file_round_trip(tmp_path, cool3):

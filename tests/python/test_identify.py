@@ -56,6 +56,21 @@ def test_servo_log_objects_give_the_same_fit(python_fit):
     assert r.candidates[0]["chosen"]
 
 
+def test_arrays_give_the_same_fit(python_fit):
+    """A log made from numpy arrays (as a user's own recorder would give them)."""
+    def from_arrays(path):
+        log = smc.read_log(path)
+        channels = {name: getattr(log, name) for name in
+                    ("velocity_rad_s", "duty", "supply_voltage_v", "torque_enable")
+                    if getattr(log, name).shape[0] == len(log)}  # the ones the log has
+        return smc.ServoLog.from_arrays(log.time_s, log.joint_names, log.goal_rad, log.position_rad,
+                                        metadata=log.metadata, **channels)
+    r = smc.identify([from_arrays(p) for p in TRAIN], holdout=[from_arrays(p) for p in HOLDOUT],
+                     **OPTIONS)
+    for a, b in zip(r.file.parameters, python_fit.file.parameters):
+        assert a["value"] == b["value"], a["name"]
+
+
 def test_rollout_scores_as_the_file_says(python_fit):
     """The rollout is the free simulation the file's per-log MAE was computed from."""
     for log, scored in zip(TRAIN + HOLDOUT, python_fit.file.logs):
