@@ -233,7 +233,20 @@ void bind_robot(py::module_& m) {
       [](const std::string& name_or_path, std::optional<int> kp, std::optional<double> vin_v,
          std::optional<double> payload_scale, std::optional<double> firmware_rate_hz) {
         RobotDescription r = plant::load_robot(name_or_path);
-        plant::RobotOverrides{kp, vin_v, payload_scale, firmware_rate_hz}.apply(r);
+        try {
+          plant::RobotOverrides{kp, vin_v, payload_scale, firmware_rate_hz}.apply(r);
+        } catch (const InputError& e) {
+          // The overrides' messages name the command line's options: name the arguments.
+          static const std::map<std::string, std::string> kArgument = {
+              {"--kp", "kp"},
+              {"--vin", "vin_v"},
+              {"--payload-scale", "payload_scale"},
+              {"--firmware-rate", "firmware_rate_hz"}};
+          const auto it = kArgument.find(e.source());
+          if (it == kArgument.end()) throw;
+          const std::string what = e.what();
+          throw InputError(it->second, e.line(), e.field(), what.substr(what.find(": ") + 2));
+        }
         return r;
       },
       py::arg("name_or_path"), py::kw_only(), py::arg("kp") = py::none(),

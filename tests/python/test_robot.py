@@ -63,6 +63,14 @@ def test_wrong_shape_names_the_argument(cool3):
         cool3.mass_matrix_kg_m2([0.0, 0.0])
 
 
+def test_overrides_are_checked_naming_the_argument():
+    assert smc.load_robot("pendulum1", kp=200, vin_v=7.4).name == "pendulum1"
+    with pytest.raises(smc.InputError) as e:
+        smc.load_robot("pendulum1", kp=20000)
+    assert e.value.source == "kp"
+    assert str(e.value) == "kp: 20000 is outside 0..16383"
+
+
 def test_unknown_robot_is_an_input_error():
     with pytest.raises(smc.InputError) as e:
         smc.load_robot("no_such_robot")
