@@ -247,7 +247,7 @@ class SplineTrajectory final : public Trajectory {
     out.velocity_rad_s.resize(n);
     out.acceleration_rad_s2.resize(n);
     const double tt = t + t_.front();
-    if (tt <= t_.front() || tt >= t_.back()) {
+    if (!(tt > t_.front() && tt < t_.back())) {  // outside, or NaN: an end, never past it
       const size_t i = tt <= t_.front() ? 0 : t_.size() - 1;
       for (int j = 0; j < n; ++j) out.position_rad[j] = y_[j][i];
       out.velocity_rad_s.setZero();

@@ -3,7 +3,7 @@ checkers. tests/python/test_stubs.py checks that every public name of the module
 every name here is in the module. Units are in every name: _rad, _rad_s, _nm, _s, _hz."""
 
 from os import PathLike
-from typing import Any, Callable, Mapping, Optional, Sequence, Union
+from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -30,14 +30,20 @@ class GainError(ValueError):
     gain: str
 
 class StoppedError(RuntimeError):
-    """The deployment stopped after torque went on; the servos were switched off."""
+    """The deployment failed after torque went on; the servos were told to switch off first."""
+
+    shutdown: str  # what the servos acknowledged
+    log: Optional[ServoLog]  # the log up to the error
 
 # ------------------------------------------------------------------ robots
 
 class Robot:
-    name: str
-    source: str
-    content_hash: str
+    @property
+    def name(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def content_hash(self) -> str: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -112,7 +118,8 @@ def trajectory_from_samples(time_s: ArrayLike, position_rad: ArrayLike) -> Traje
 def load_trajectory_csv(path: str, robot: Robot) -> Trajectory: ...
 
 class ServoLog:
-    joint_names: list[str]
+    @property
+    def joint_names(self) -> list[str]: ...
     metadata: dict[str, str]
     @property
     def time_s(self) -> Array: ...
@@ -143,7 +150,7 @@ class ServoLog:
         duty: Optional[ArrayLike] = None,
         supply_voltage_v: Optional[ArrayLike] = None,
         torque_enable: Optional[ArrayLike] = None,
-        metadata: Mapping[str, str] = {},
+        metadata: dict[str, str] = {},
     ) -> ServoLog: ...
 
 def read_log(path: str) -> ServoLog:
@@ -265,7 +272,7 @@ class Controller:
 def make_controller(
     name: str,
     robot: Robot,
-    gains: Mapping[str, GainValue] = {},
+    gains: dict[str, GainValue] = {},
     control_period_s: float = 0.002,
 ) -> Controller: ...
 def controller_from_gain_file(gains: GainFile, robot: Robot) -> Controller: ...
@@ -339,13 +346,13 @@ class GainFile:
     def __init__(
         self,
         controller: str,
-        gains: Mapping[str, GainValue] = {},
+        gains: dict[str, GainValue] = {},
         *,
         control_period_s: float = 0.002,
         joint_names: Sequence[str] = (),
         converter_kind: Optional[str] = None,
         lookahead_s: Optional[float] = None,
-        provenance: Mapping[str, str] = {},
+        provenance: dict[str, str] = {},
     ) -> None: ...
     @property
     def controller(self) -> str: ...
@@ -377,7 +384,7 @@ def simulate_closed_loop(
     trajectory: Trajectory,
     controller: str = "",
     *,
-    gains: Union[GainFile, Mapping[str, GainValue], None] = None,
+    gains: Union[GainFile, dict[str, GainValue], None] = None,
     converter: str = "dynamic",
     control_period_s: Optional[float] = None,
     payload_scale: float = 1.5,

@@ -330,13 +330,17 @@ void bind_control(py::module_& m) {
 
   py::class_<ControlOutput> output(m, "ControlOutput",
                                    "What a controller returns each period (views, n each)");
-  output.def(py::init([](int n) {
-               ControlOutput o;
-               o.torque_nm = o.expected_acceleration_rad_s2 = o.goal_rad = o.sliding =
-                   o.switching_gain = JointVectord::Zero(n);
-               return o;
-             }),
-             py::arg("n"));
+  output.def(
+      py::init([](int n) {
+        if (n < 1 || n > plant::kMaxJoints) {
+          throw std::invalid_argument(fmt::format("n: {}, expected 1..{}", n, plant::kMaxJoints));
+        }
+        ControlOutput o;
+        o.torque_nm = o.expected_acceleration_rad_s2 = o.goal_rad = o.sliding = o.switching_gain =
+            JointVectord::Zero(n);
+        return o;
+      }),
+      py::arg("n"));
   output_field<&ControlOutput::torque_nm>(output, "torque_nm", "τ_d [N·m] (torque controllers)");
   output_field<&ControlOutput::expected_acceleration_rad_s2>(
       output, "expected_acceleration_rad_s2", "q̈ the law expects [rad/s²] (dynamic converter)");
@@ -392,6 +396,10 @@ void bind_control(py::module_& m) {
         for (const auto* v :
              {&in.q_d, &in.qd_d, &in.qdd_d, &in.q, &in.qd, &in.previous_torque_nm}) {
           check_size(*v, c.n, "ControlInput");
+        }
+        for (auto* v : {&out.torque_nm, &out.expected_acceleration_rad_s2, &out.goal_rad,
+                        &out.sliding, &out.switching_gain}) {
+          check_size(*v, c.n, "ControlOutput");
         }
         py::gil_scoped_release release;
         const auto t0 = std::chrono::steady_clock::now();

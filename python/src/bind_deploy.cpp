@@ -28,18 +28,26 @@ struct PyVirtualBus {
   bool used = false;  // a runtime has run on it (one run per bus)
 };
 
-// A runtime with what it refers to kept alive.
+// A runtime with what it refers to kept alive: the runtime keeps references to its gain file
+// and robot (copies here, declared before it so that it goes first), the bus and the stream.
 struct PyRuntime {
+  control::GainFile gains;
+  plant::RobotDescription robot;
   std::shared_ptr<PyVirtualBus> bus;
   std::shared_ptr<deploy::ReferenceStream> stream;
   std::unique_ptr<deploy::Runtime> runtime;
   std::atomic<bool> stop{false};
-  bool started = false, finished = false;
+  bool started = false;   // start() succeeded: the servos may be powered
+  bool finished = false;  // finish() ran, or the run ended in an error with the servos off
+  bool failed = false;    // start() or step() threw: nothing more can be done with it
+  bool busy = false;      // a call is running with the GIL released (another thread must wait)
   int n = 0;
   std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
   plant::TrajectorySample reference;
-
   py::object result;  // finish()'s (summary, log), once finished
+  // What a Python signal handler raised during step() (Ctrl-C: KeyboardInterrupt): the run
+  // was stopped for it; finish() raises it again unless it was a KeyboardInterrupt.
+  std::optional<py::error_already_set> signal_error;
 
   // A runtime dropped while it runs (an exception in the caller's loop, Ctrl-C between two
   // steps) stops the servos safely as configured, as finish() would.
@@ -56,6 +64,22 @@ struct PyRuntime {
     if (bus) return bus->line->now_s();
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   }
+};
+
+// Marks a runtime busy for one call (taken with the GIL held, before it is released): a
+// second thread calling into the same runtime meanwhile gets an error, not a data race.
+class BusyGuard {
+ public:
+  explicit BusyGuard(PyRuntime& r) : r_(r) {
+    if (r_.busy) throw std::runtime_error("Runtime: another thread is in a call on this runtime");
+    r_.busy = true;
+  }
+  ~BusyGuard() { r_.busy = false; }
+  BusyGuard(const BusyGuard&) = delete;
+  BusyGuard& operator=(const BusyGuard&) = delete;
+
+ private:
+  PyRuntime& r_;
 };
 
 deploy::OnStop parse_on_stop(const std::string& s) {
@@ -80,6 +104,8 @@ std::unique_ptr<PyRuntime> make_runtime(
     throw InputError("trajectory", "", "give a trajectory or stream_reference=True, not both");
   }
   auto r = std::make_unique<PyRuntime>();
+  r->gains = gains;
+  r->robot = robot;
   r->bus = bus;
   r->n = robot.arm.dof();
   deploy::DeployOptions o;
@@ -98,8 +124,8 @@ std::unique_ptr<PyRuntime> make_runtime(
                        fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
     }
     plant::JointVectord home(r->n);
-    for (int j = 0; j < r->n; ++j) home[j] = robot.home_rad[static_cast<size_t>(j)];
-    r->stream = std::make_shared<deploy::ReferenceStream>(robot.arm, home, duration_s);
+    for (int j = 0; j < r->n; ++j) home[j] = r->robot.home_rad[static_cast<size_t>(j)];
+    r->stream = std::make_shared<deploy::ReferenceStream>(r->robot.arm, home, duration_s);
     o.trajectory = r->stream;
     r->reference.position_rad = home;
     r->reference.velocity_rad_s = r->reference.acceleration_rad_s2 =
@@ -107,14 +133,46 @@ std::unique_ptr<PyRuntime> make_runtime(
   } else if (trajectory) {
     o.trajectory = trajectory;
   }
-  r->runtime = std::make_unique<deploy::Runtime>(gains, robot, o, bus ? bus->line.get() : nullptr);
+  try {
+    r->runtime =
+        std::make_unique<deploy::Runtime>(r->gains, r->robot, o, bus ? bus->line.get() : nullptr);
+  } catch (const InputError& e) {
+    rethrow_with_argument_name(e, {{"--duration", "duration_s"},
+                                   {"--amplitude", "amplitude_rad"},
+                                   {"--frequencies", "frequencies_hz"},
+                                   {"--timeout-budget", "timeout_budget"},
+                                   {"--watchdog", "watchdog_20ms"}});
+  }
   if (bus) bus->used = true;
   return r;
 }
 
+void start(PyRuntime& r) {
+  if (r.started || r.failed) {
+    throw std::logic_error("Runtime.start: already started (a Runtime runs once: make a new one)");
+  }
+  BusyGuard busy(r);
+  try {
+    py::gil_scoped_release release;
+    r.runtime->start();
+  } catch (...) {
+    // Before torque: nothing moved; after (StoppedError): the servos were switched off.
+    r.failed = true;
+    throw;
+  }
+  r.started = true;
+  r.wall0 = std::chrono::steady_clock::now();
+}
+
 py::object finish(PyRuntime& r) {
-  if (r.finished) return r.result;
+  if (r.finished && r.result) return r.result;
+  if (r.failed) {
+    throw std::logic_error(
+        "Runtime.finish: the run ended with an error, the servos switched off then (its "
+        "StoppedError carries the log)");
+  }
   if (!r.started) throw std::logic_error("Runtime.finish: call start() first");
+  BusyGuard busy(r);
   deploy::DeploySummary s;
   {
     py::gil_scoped_release release;
@@ -122,20 +180,33 @@ py::object finish(PyRuntime& r) {
   }
   r.finished = true;
   r.result = py::make_tuple(to_python(nlohmann::json(s)), s.log);
+  if (r.signal_error && !r.signal_error->matches(PyExc_KeyboardInterrupt)) {
+    py::error_already_set e = std::move(*r.signal_error);
+    r.signal_error.reset();
+    throw e;  // SystemExit, or what else a handler raised: the servos are stopped now
+  }
   return r.result;
 }
 
-// One period, the GIL released while the runtime waits and talks to the bus. Ctrl-C asks the
-// runtime to stop (it then stops safely as configured and step() returns false).
+// One period, the GIL released while the runtime waits and talks to the bus. A Python signal
+// (Ctrl-C) asks the runtime to stop: it then stops safely as configured and step() returns
+// false.
 bool step(PyRuntime& r) {
   if (!r.started) throw std::logic_error("Runtime.step: call start() first");
-  if (r.finished) throw std::logic_error("Runtime.step: the run is finished");
+  if (r.finished || r.failed) throw std::logic_error("Runtime.step: the run is over");
+  BusyGuard busy(r);
   if (PyErr_CheckSignals() != 0) {
-    PyErr_Clear();
+    r.signal_error.emplace();  // fetches (and clears) the handler's exception
     r.stop.store(true);
   }
-  py::gil_scoped_release release;
-  return r.runtime->step(r.stop);
+  try {
+    py::gil_scoped_release release;
+    return r.runtime->step(r.stop);
+  } catch (...) {
+    r.failed = true;  // a StoppedError: the servos were switched off before it was thrown
+    r.finished = true;
+    throw;
+  }
 }
 
 }  // namespace
@@ -207,18 +278,9 @@ void bind_deploy(py::module_& m) {
            "Trajectory, or with stream_reference=True what push_reference() gives every period "
            "(for duration_s). Everything that needs no bus is checked here: InputError naming "
            "the option or the gain file's line")
-      .def(
-          "start",
-          [](PyRuntime& r) {
-            {
-              py::gil_scoped_release release;
-              r.runtime->start();
-            }
-            r.started = true;
-            r.wall0 = std::chrono::steady_clock::now();
-          },
-          "Opens the port (or the virtual line), checks and configures every servo, switches "
-          "torque on; the runtime then moves to the reference's start in 2 s")
+      .def("start", &start,
+           "Opens the port (or the virtual line), checks and configures every servo, switches "
+           "torque on; the runtime then moves to the reference's start in 2 s")
       .def("step", &step,
            "One period; False once the run is over. Ctrl-C stops it safely. StoppedError "
            "after a bus error (the servos were switched off)")
@@ -264,35 +326,33 @@ void bind_deploy(py::module_& m) {
         std::unique_ptr<PyRuntime> r =
             make_runtime(gains, robot, bus, port, 1000000, duration_s, amplitude_rad,
                          frequencies_hz, nullptr, streaming, on_stop, 5, 25, false);
-        {
-          py::gil_scoped_release release;
-          r->runtime->start();
-        }
-        r->started = true;
-        r->wall0 = std::chrono::steady_clock::now();
+        start(*r);
         const double t0 = r->now_s() + 2.0;  // the runtime's move to the start takes 2 s
         while (true) {
           if (streaming) {
-            const double t_s = std::max(0.0, r->now_s() - t0);
-            py::object out;
             try {
-              out = reference(t_s);
-            } catch (py::error_already_set&) {
-              r->stop.store(true);  // stop safely first, then raise the callback's error
+              const double t_s = std::max(0.0, r->now_s() - t0);
+              const py::tuple parts = reference(t_s).cast<py::tuple>();
+              if (parts.size() != 3) {
+                throw std::invalid_argument(
+                    "reference(t_s): expected (q_rad, qd_rad_s, qdd_rad_s2)");
+              }
+              r->reference.position_rad =
+                  to_joints(parts[0].cast<DoubleArray>(), r->n, "reference q_rad", true);
+              r->reference.velocity_rad_s =
+                  to_joints(parts[1].cast<DoubleArray>(), r->n, "reference qd_rad_s", true);
+              r->reference.acceleration_rad_s2 =
+                  to_joints(parts[2].cast<DoubleArray>(), r->n, "reference qdd_rad_s2", true);
+              r->stream->push(r->reference);
+            } catch (...) {
+              // The callback raised or returned something unusable: stop the servos safely
+              // first (hold or torque off, as configured), then raise its error.
+              r->stop.store(true);
               while (step(*r)) {
               }
               finish(*r);
               throw;
             }
-            const auto parts = out.cast<py::tuple>();
-            if (parts.size() != 3) {
-              throw std::invalid_argument("reference(t_s): expected (q_rad, qd_rad_s, qdd_rad_s2)");
-            }
-            r->reference.position_rad = to_joints(parts[0].cast<DoubleArray>(), r->n, "q_rad");
-            r->reference.velocity_rad_s = to_joints(parts[1].cast<DoubleArray>(), r->n, "qd_rad_s");
-            r->reference.acceleration_rad_s2 =
-                to_joints(parts[2].cast<DoubleArray>(), r->n, "qdd_rad_s2");
-            r->stream->push(r->reference);
           }
           if (!step(*r)) break;
         }

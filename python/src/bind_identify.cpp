@@ -269,6 +269,13 @@ void bind_identify(py::module_& m) {
         const auto require = [](bool ok, const char* field, const std::string& expected) {
           if (!ok) throw InputError(field, "", expected);
         };
+        for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
+          if (py::isinstance<py::str>(*set) || py::isinstance<py::bytes>(*set)) {
+            throw InputError(
+                name, "",
+                "a list of logs, not one path: [" + std::string(py::str(py::repr(*set))) + "]");
+          }
+        }
         require(py::len(logs) > 0, "logs", "at least one training log is required");
         require(!segments_s.empty(), "segments_s", "expected at least one length");
         for (const double seg : segments_s) {
@@ -302,11 +309,21 @@ void bind_identify(py::module_& m) {
         std::vector<InputLog> inputs;
         std::vector<identify::FitLog> train, held;
         std::vector<std::string> names;
+        std::vector<py::handle> objects;  // borrowed from `logs` and `holdout`, alive here
         const auto add = [&](const py::sequence& set, const char* role,
                              std::vector<identify::FitLog>& out) {
           size_t i = 0;
           for (const py::handle item : set) {
             InputLog in = input_log(item, role, i++, resample_s);
+            for (const py::handle seen : objects) {
+              if (seen.is(item) && py::isinstance<plant::ServoLog>(item)) {
+                throw InputError(role, "",
+                                 "the same ServoLog is given twice (a log both "
+                                 "trained on and held out would make the held-out "
+                                 "score a training score)");
+              }
+            }
+            objects.push_back(item);
             for (const std::string& n : names) {
               if (n == in.name && !py::isinstance<plant::ServoLog>(item)) {
                 throw InputError(role, "",

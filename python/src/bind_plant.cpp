@@ -33,12 +33,18 @@ struct PyPlant {
   std::unique_ptr<plant::PlantModel> model;
   std::unique_ptr<plant::Plant> plant;
   int n = 0;
+  bool busy = false;  // advance_to() runs with the GIL released
 
   PyPlant(const plant::RobotDescription& robot, const PlantOptions& options)
       : model(std::make_unique<plant::PlantModel>(robot, options)),
         plant(std::make_unique<plant::Plant>(*model)),
         n(model->dof()) {}
 };
+
+// A call that changes the plant while advance_to() runs on another thread: refused.
+void check_not_busy(const PyPlant& p) {
+  if (p.busy) throw std::runtime_error("Plant: another thread is advancing it");
+}
 
 py::dict measurement_dict(const plant::Measurement& m) {
   py::dict d;
@@ -122,6 +128,7 @@ void bind_plant(py::module_& m) {
       .def(
           "reset",
           [](PyPlant& p, const DoubleArray& q0_rad, std::optional<DoubleArray> qd0_rad_s) {
+            check_not_busy(p);
             const JointVectord q = to_joints(q0_rad, p.n, "q0_rad", true);
             const JointVectord qd = qd0_rad_s ? to_joints(*qd0_rad_s, p.n, "qd0_rad_s", true)
                                               : JointVectord::Zero(p.n).eval();
@@ -132,12 +139,14 @@ void bind_plant(py::module_& m) {
       .def(
           "set_goal_positions",
           [](PyPlant& p, const DoubleArray& goal_rad) {
+            check_not_busy(p);
             p.plant->set_goal_positions(to_joints(goal_rad, p.n, "goal_rad", true));
           },
           py::arg("goal_rad"), "Goal Position writes [rad] (n); the firmware rounds to ticks")
       .def(
           "set_torque_enabled",
           [](PyPlant& p, int joint, bool enabled) {
+            check_not_busy(p);
             if (joint < 0 || joint >= p.n) {
               throw std::invalid_argument(fmt::format("joint: {}, expected 0..{}", joint, p.n - 1));
             }
@@ -147,19 +156,43 @@ void bind_plant(py::module_& m) {
       .def(
           "set_external_torque",
           [](PyPlant& p, const DoubleArray& torque_nm) {
+            check_not_busy(p);
             p.plant->set_external_torque(to_joints(torque_nm, p.n, "torque_nm", true));
           },
           py::arg("torque_nm"), "Extra joint torques [N·m] (n) on top of the servos")
       .def(
-          "step", [](PyPlant& p) { p.plant->step(); }, "Advances one physics step")
+          "step",
+          [](PyPlant& p) {
+            check_not_busy(p);
+            p.plant->step();
+          },
+          "Advances one physics step")
       .def(
           "advance_to",
           [](PyPlant& p, double time_s) {
             if (!std::isfinite(time_s)) throw std::invalid_argument("time_s: not a finite number");
-            py::gil_scoped_release release;
-            p.plant->advance_to(time_s);
+            if (p.busy) throw std::runtime_error("Plant: another thread is advancing it");
+            // In slices of 1 s of plant time, the GIL released in each: Ctrl-C (or another
+            // signal) stops a long advance between two slices, the plant in a valid state.
+            p.busy = true;
+            try {
+              while (p.plant->time_s() < time_s) {
+                const double slice_end = std::min(time_s, p.plant->time_s() + 1.0);
+                {
+                  py::gil_scoped_release release;
+                  p.plant->advance_to(slice_end);
+                }
+                if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+                if (p.plant->time_s() < slice_end) break;  // within a step of it: done
+              }
+            } catch (...) {
+              p.busy = false;
+              throw;
+            }
+            p.busy = false;
           },
-          py::arg("time_s"), "Advances whole steps until the plant time reaches time_s")
+          py::arg("time_s"),
+          "Advances whole steps until the plant time reaches time_s (Ctrl-C stops it)")
       .def(
           "measurement", [](const PyPlant& p) { return measurement_dict(p.plant->measurement()); },
           "What the host reads now (sampled one bus latency ago): dict of sample_time_s, "

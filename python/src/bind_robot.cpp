@@ -236,16 +236,10 @@ void bind_robot(py::module_& m) {
         try {
           plant::RobotOverrides{kp, vin_v, payload_scale, firmware_rate_hz}.apply(r);
         } catch (const InputError& e) {
-          // The overrides' messages name the command line's options: name the arguments.
-          static const std::map<std::string, std::string> kArgument = {
-              {"--kp", "kp"},
-              {"--vin", "vin_v"},
-              {"--payload-scale", "payload_scale"},
-              {"--firmware-rate", "firmware_rate_hz"}};
-          const auto it = kArgument.find(e.source());
-          if (it == kArgument.end()) throw;
-          const std::string what = e.what();
-          throw InputError(it->second, e.line(), e.field(), what.substr(what.find(": ") + 2));
+          rethrow_with_argument_name(e, {{"--kp", "kp"},
+                                         {"--vin", "vin_v"},
+                                         {"--payload-scale", "payload_scale"},
+                                         {"--firmware-rate", "firmware_rate_hz"}});
         }
         return r;
       },
@@ -262,6 +256,7 @@ void bind_robot(py::module_& m) {
       .def(
           "sample",
           [](const Trajectory& t, double t_s) {
+            if (!std::isfinite(t_s)) throw std::invalid_argument("t_s: not a finite number");
             plant::TrajectorySample s;
             t.sample(t_s, s);
             return py::make_tuple(to_array(s.position_rad), to_array(s.velocity_rad_s),

@@ -5,10 +5,13 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "smc/common/error.h"
 #include "smc/plant/types.h"
 
 namespace smc::python {
@@ -86,6 +89,20 @@ inline py::array_t<double> columns_to_array(const std::vector<const std::vector<
     }
   }
   return out;
+}
+
+// Rethrows `e` naming the Python argument where a library's message names the command line's
+// option (`--kp` -> `kp`, from `arguments`); any other InputError as it is.
+[[noreturn]] inline void rethrow_with_argument_name(
+    const InputError& e, const std::map<std::string, std::string>& arguments) {
+  const auto it = arguments.find(e.source());
+  if (it == arguments.end()) throw e;
+  // what() is "<source>[:<line>]: [<field>: ]<reason>" (smc/common/error.h).
+  std::string prefix = e.source() + (e.line() > 0 ? ":" + std::to_string(e.line()) : "") + ": ";
+  if (!e.field().empty()) prefix += e.field() + ": ";
+  const std::string what = e.what();
+  throw InputError(it->second, e.line(), e.field(),
+                   what.substr(std::min(prefix.size(), what.size())));
 }
 
 void bind_errors(py::module_& m);

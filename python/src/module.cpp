@@ -44,8 +44,9 @@ void bind_errors(py::module_& m) {
                          "A gain that violates its constraint (SPEC §4); e.gain names it.");
   g_stopped_error = new_exception_type(
       m, "StoppedError", PyExc_RuntimeError,
-      "The deployment stopped after torque went on: the servos were switched off; str(e) says "
-      "what they acknowledged.");
+      "The deployment failed after torque went on (a servo refusing torque, a failing port): "
+      "the servos were told to switch off first. e.shutdown says what they acknowledged, e.log "
+      "is the log up to the error (a ServoLog, or None).");
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -57,7 +58,9 @@ void bind_errors(py::module_& m) {
     } catch (const control::GainError& e) {
       raise_with(g_gain_error, e.what(), {{"gain", py::str(e.gain())}});
     } catch (const deploy::StoppedError& e) {
-      raise_with(g_stopped_error, e.what(), {});
+      raise_with(g_stopped_error, e.what(),
+                 {{"shutdown", py::str(e.shutdown())},
+                  {"log", e.log() ? py::cast(*e.log()) : py::none()}});
     }
   });
 }

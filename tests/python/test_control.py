@@ -87,6 +87,11 @@ def test_controller_step_in_place(cool3):
     np.testing.assert_array_equal(out2.torque_nm, first)
     with pytest.raises(ValueError, match="ControlInput"):
         c.step(smc.ControlInput(2), out)
+    for bad in (0, 13):
+        with pytest.raises(ValueError, match="expected 1..12"):
+            smc.ControlOutput(bad)
+        with pytest.raises(ValueError, match="expected 1..12"):
+            smc.ControlInput(bad)
 
 
 def test_kinematic_controller_outputs_goals(cool3):

@@ -2,6 +2,7 @@
 Python every period gives the same run as the C++ example that pushes the same reference
 (examples/consumer/stream_reference.cpp), and the runtime as steps gives deploy()'s result."""
 
+import gc
 import os
 import re
 import subprocess
@@ -85,4 +86,56 @@ def test_reference_callback_error_stops_safely(cool3):
 
     with pytest.raises(RuntimeError, match="sensor gone"):
         smc.deploy(gains, cool3, bus=bus, duration_s=2.0, reference=bad)
-    assert bus.stats()["packets_by_instruction"]["sync_write"] > 50  # it ran, then stopped
+    packets = bus.stats()["packets_by_instruction"]
+    assert packets["sync_write"] == packets["sync_read"] + 1 > 50  # it ran, then held
+
+
+def test_stop_is_the_completed_runs(cool3):
+    bus = smc.VirtualBus(cool3)
+    summary, _ = smc.deploy(smc.load_gain_file(ABNFTSMC), cool3, bus=bus, duration_s=0.2)
+    packets = bus.stats()["packets_by_instruction"]
+    assert packets["sync_write"] == packets["sync_read"] + 1
+    assert summary["shutdown"].startswith("holding; watchdog disarmed, acknowledged")
+
+
+def test_runtime_keeps_what_it_refers_to_and_runs_once():
+    """Temporaries for the gain file and the robot (the runtime refers to them: it keeps its
+    own copies); a second start, or a step after the end, is refused; finish is idempotent."""
+    rt = smc.Runtime(smc.load_gain_file(ABNFTSMC), smc.load_robot("cool3"),
+                     bus=smc.VirtualBus(smc.load_robot("cool3")), duration_s=0.3)
+    gc.collect()
+    rt.start()
+    with pytest.raises(RuntimeError, match="already started"):
+        rt.start()
+    while rt.step():
+        pass
+    first = rt.finish()
+    assert first[0]["completed"]
+    assert rt.finish() is first
+    with pytest.raises(RuntimeError, match="over"):
+        rt.step()
+
+
+def test_bad_reference_values_stop_safely_and_name_the_value(cool3):
+    gains = smc.load_gain_file(ABNFTSMC)
+    bus = smc.VirtualBus(cool3)
+    calls = []
+
+    def short(t_s):
+        calls.append(t_s)
+        q = cool3.home_rad if len(calls) < 20 else cool3.home_rad[:2]
+        return q, np.zeros(3), np.zeros(3)
+
+    with pytest.raises(ValueError, match="reference q_rad: 2 values, expected 3"):
+        smc.deploy(gains, cool3, bus=bus, duration_s=2.0, reference=short)
+    packets = bus.stats()["packets_by_instruction"]
+    # Every period reads, then writes goals; the stop writes the hold goals once more: as in a
+    # run that completes (test_stop_is_the_completed_runs).
+    assert packets["sync_write"] == packets["sync_read"] + 1 > 10
+
+
+def test_runtime_options_name_the_argument(cool3):
+    gains = smc.load_gain_file(ABNFTSMC)
+    with pytest.raises(smc.InputError) as e:
+        smc.Runtime(gains, cool3, bus=smc.VirtualBus(cool3), timeout_budget=0)
+    assert e.value.source == "timeout_budget"

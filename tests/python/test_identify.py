@@ -147,3 +147,8 @@ def test_bad_options_name_the_argument():
     assert "twice" in str(e.value)
     with pytest.raises(smc.InputError):
         smc.identify([])
+    with pytest.raises(smc.InputError, match="a list of logs, not one path"):
+        smc.identify(TRAIN[0])
+    log = smc.read_log(TRAIN[0])
+    with pytest.raises(smc.InputError, match="the same ServoLog is given twice"):
+        smc.identify([log], holdout=[log])

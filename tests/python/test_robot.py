@@ -104,6 +104,8 @@ def test_excitation_and_samples(cool3):
     qp, _, _ = t.sample(0.5 + 1e-6)
     qm, _, _ = t.sample(0.5 - 1e-6)
     np.testing.assert_allclose((qp - qm) / 2e-6, qd, rtol=1e-5, atol=1e-7)
+    with pytest.raises(ValueError, match="t_s: not a finite number"):
+        t.sample(float("nan"))
     with pytest.raises(smc.InputError) as e:
         smc.excitation(cool3, "multisine", amplitude_rad=9.0)
     assert e.value.source == "amplitude_rad"
