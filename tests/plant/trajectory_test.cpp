@@ -154,6 +154,9 @@ TEST(Trajectory, SampledInMemory) {
     EXPECT_NEAR(s.position_rad[1], 1.0, 1e-12);
   }
   expect_consistent_derivatives(*traj);
+  traj->sample(NAN, s);  // a NaN time gives an end, never a read past it
+  EXPECT_DOUBLE_EQ(s.position_rad[0], q[0].back());
+  EXPECT_EQ(s.velocity_rad_s[0], 0.0);
   EXPECT_THROW(make_sampled_trajectory({0.0, 0.1, 0.1}, {{0.0, 0.0, 0.0}}), std::invalid_argument);
   try {
     make_sampled_trajectory({0.0, 0.1, 0.2}, {{0.0, NAN, 0.0}});
