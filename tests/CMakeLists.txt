@@ -176,8 +176,18 @@ if(SMC_WITH_MPI AND SMC_MPIRUN)
   add_test(NAME tune.mpi_killed_rank_resumes
            COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/mpi_killed_rank.sh $<TARGET_FILE:smc>
                    ${PROJECT_SOURCE_DIR}/tests/tune/mpi.yaml ${_out}/tune-mpi-killed)
+  # Rank 0 itself (the optimiser, the checkpoint, the files) killed mid-run.
+  add_test(NAME tune.mpi_killed_rank0_resumes
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/mpi_killed_rank.sh $<TARGET_FILE:smc>
+                   ${PROJECT_SOURCE_DIR}/tests/tune/mpi.yaml ${_out}/tune-mpi-killed0 0)
+  # The example Slurm script, its srun a shim over mpirun (no Slurm here).
+  add_test(NAME tune.slurm_example_script
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tune/slurm_script.sh $<TARGET_FILE:smc>
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/tune/mpi.yaml
+                   ${_out}/tune-slurm)
   set_tests_properties(tune.mpi_identical_gain_files tune.mpi_identical_sequential_search
-                       tune.mpi_killed_rank_resumes PROPERTIES
+                       tune.mpi_killed_rank_resumes tune.mpi_killed_rank0_resumes
+                       tune.slurm_example_script PROPERTIES
                        ENVIRONMENT "MPIRUN=${SMC_MPIRUN}" RUN_SERIAL TRUE)
 endif()
 add_test(NAME tune.gain_file_refusals
