@@ -471,6 +471,29 @@ def identify(
 ) -> IdentifyResult:
     """`smc identify` (one joint): cross-validated model choice, held-out scoring."""
 
+class WholeArmResult:
+    @property
+    def files(self) -> list[IdentificationFile]: ...
+    @property
+    def summary(self) -> dict[str, Any]: ...
+    @property
+    def summary_yaml(self) -> str: ...
+    @property
+    def text(self) -> str: ...
+    @property
+    def traces(self) -> list[dict[str, Any]]: ...
+
+def identify_whole_arm(
+    robot: Robot,
+    logs: Sequence[LogInput],
+    *,
+    holdout: Sequence[LogInput] = (),
+    resample_s: float = 0.005,
+    max_iterations: int = 60,
+    fit_payload: bool = True,
+) -> WholeArmResult:
+    """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
+
 # ------------------------------------------------------------------ tuning
 
 def batch_jobs(batch: str) -> list[dict[str, Any]]: ...

@@ -17,6 +17,7 @@
 #include "smc/identify/model_selection.h"
 #include "smc/identify/parameters.h"
 #include "smc/identify/servo_fit.h"
+#include "smc/identify/whole_arm.h"
 
 namespace smc::python {
 
@@ -148,6 +149,36 @@ py::dict rollout(const IdentifyResult& r, const py::handle& log) {
   d["lower_rad"] = to_array(band.lower_rad);
   d["upper_rad"] = to_array(band.upper_rad);
   d["torque_on"] = to_array(fit_log.torque_on);
+  return d;
+}
+
+// What identify_whole_arm returns: the per-joint files, the summary, the text and the fit's
+// traces.
+struct WholeArmResult {
+  std::vector<IdentificationFile> files;
+  py::object summary;
+  std::string summary_yaml, text;
+  std::vector<identify::WholeArmTrace> traces;  // training logs, then held out
+};
+
+py::dict trace_dict(const identify::WholeArmTrace& t) {
+  const size_t samples = t.goal_rad.empty() ? 0 : t.goal_rad.front().size();
+  std::vector<double> time(samples);
+  for (size_t k = 0; k < samples; ++k) time[k] = static_cast<double>(k) * t.period_s;
+  const auto channel = [&](const std::vector<std::vector<double>>& c) {
+    std::vector<const std::vector<double>*> cols;
+    for (const auto& col : c) cols.push_back(&col);
+    return columns_to_array(cols, samples);
+  };
+  py::dict d;
+  d["name"] = t.name;
+  d["joint_names"] = t.joints;
+  d["time_s"] = to_array(time);
+  d["goal_rad"] = channel(t.goal_rad);
+  d["measured_rad"] = channel(t.measured_rad);
+  d["model_rad"] = channel(t.model_rad);
+  d["mae_rad"] = to_array(t.mae_rad);
+  d["rms_rad"] = to_array(t.rms_rad);
   return d;
 }
 
@@ -396,6 +427,101 @@ void bind_identify(py::module_& m) {
       "ServoLog objects (ServoLog.from_arrays for arrays). model: a name, several separated "
       "by commas, or 'all'. robot: the load is that arm's joint instead of the log's "
       "pendulum. progress(dict) is called before and after each candidate. The GIL is "
+      "released while it fits.");
+
+  py::class_<WholeArmResult>(m, "WholeArmResult", "What identify_whole_arm() returns")
+      .def_readonly("files", &WholeArmResult::files,
+                    "One IdentificationFile per joint (what OUT/<joint>.identification.yaml holds)")
+      .def_readonly("summary", &WholeArmResult::summary,
+                    "As `smc identify --whole-arm --json` writes it")
+      .def_readonly("summary_yaml", &WholeArmResult::summary_yaml, "OUT/whole-arm.yaml's text")
+      .def_readonly("text", &WholeArmResult::text, "What `smc identify --whole-arm` prints")
+      .def_property_readonly(
+          "traces",
+          [](const WholeArmResult& r) {
+            py::list l;
+            for (const identify::WholeArmTrace& t : r.traces) l.append(trace_dict(t));
+            return l;
+          },
+          "Per log (training, then held out): name, joint_names, time_s (T), goal_rad, "
+          "measured_rad and model_rad (T × n: the fitted arm's free rollout), mae_rad, rms_rad");
+  m.def(
+      "identify_whole_arm",
+      [](const plant::RobotDescription& robot, const py::sequence& logs,
+         const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload) {
+        for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
+          if (py::isinstance<py::str>(*set) || py::isinstance<py::bytes>(*set)) {
+            throw InputError(name, "", "a list of logs, not one path");
+          }
+        }
+        if (py::len(logs) == 0)
+          throw InputError("logs", "", "at least one training log is required");
+        if (!(resample_s > 0.0 && resample_s <= 0.1)) {
+          throw InputError("resample_s", "",
+                           fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
+        }
+        if (max_iterations < 1 || max_iterations > 1000) {
+          throw InputError("max_iterations", "",
+                           fmt::format("{}, expected 1..1000", max_iterations));
+        }
+        std::vector<InputLog> train, held;
+        size_t i = 0;
+        for (const py::handle item : logs)
+          train.push_back(input_log(item, "logs", i++, resample_s));
+        i = 0;
+        for (const py::handle item : holdout)
+          held.push_back(input_log(item, "holdout", i++, resample_s));
+        std::uint64_t h = kFnvOffsetBasis;
+        std::vector<plant::ServoLog> train_logs, held_logs;
+        std::vector<std::string> train_names, held_names;
+        for (const InputLog& in : train) {
+          h = fnv1a64(in.bytes, h);
+          train_logs.push_back(in.log);
+          train_names.push_back(in.name);
+        }
+        for (const InputLog& in : held) {
+          h = fnv1a64(in.bytes, h);
+          held_logs.push_back(in.log);
+          held_names.push_back(in.name);
+        }
+        identify::WholeArmOptions o;
+        o.max_iterations = max_iterations;
+        o.fit_payload = fit_payload;
+        WholeArmResult r;
+        std::vector<identify::WholeArmTrace> train_traces, held_traces;
+        std::vector<std::string> names;
+        nlohmann::json summary;
+        {
+          py::gil_scoped_release release;
+          const identify::WholeArmFit fit =
+              identify::fit_whole_arm(robot, train_logs, train_names, o);
+          for (size_t k = 0; k < train_logs.size(); ++k)
+            train_traces.push_back(
+                identify::whole_arm_trace(fit, robot, train_logs[k], train_names[k], o));
+          for (size_t k = 0; k < held_logs.size(); ++k)
+            held_traces.push_back(
+                identify::whole_arm_trace(fit, robot, held_logs[k], held_names[k], o));
+          const std::string tool = "smc.identify_whole_arm " SMC_VERSION;
+          r.files = identify::whole_arm_identification_files(fit, robot, train_traces, held_traces,
+                                                             fnv1a64_label(h), tool);
+          for (const IdentificationFile& f : r.files)
+            names.push_back(f.joint + ".identification.yaml");
+          r.summary_yaml = identify::format_whole_arm_summary(fit, robot, train_traces, held_traces,
+                                                              names, fnv1a64_label(h), tool);
+          r.text = identify::format_whole_arm_text(fit, train_traces, held_traces);
+          r.traces = train_traces;
+          r.traces.insert(r.traces.end(), held_traces.begin(), held_traces.end());
+          summary = identify::whole_arm_json(fit, train_traces, held_traces, names);
+        }
+        r.summary = to_python(summary);
+        return r;
+      },
+      py::arg("robot"), py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),
+      py::arg("resample_s") = 0.005, py::arg("max_iterations") = 60, py::arg("fit_payload") = true,
+      "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
+      "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
+      "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
+      "ServoLog objects with every joint); the held-out logs scored with the fit. The GIL is "
       "released while it fits.");
 }
 

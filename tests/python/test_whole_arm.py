@@ -1,0 +1,44 @@
+"""The whole-arm fit from Python: the same per-joint identifications as `smc identify
+--whole-arm` on the same logs (an `smc excite` design and steps, simulated by `smc simulate`:
+the chain of tests/identify/whole_arm_cli.sh), a few iterations."""
+
+import json
+
+import numpy as np
+import pytest
+
+import smc
+from conftest import run_cli
+
+
+def test_same_fit_as_the_command_line(tmp_path, smc_bin):
+    design, train, steps = tmp_path / "design.csv", tmp_path / "train.csv", tmp_path / "steps.csv"
+    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
+    common = ["--robot", "cool3", "--position-noise", 0.0005, "--quiet"]
+    run_cli(smc_bin, "simulate", *common, "--trajectory", design, "--torque-off", "2:2.3",
+            "--out", train)
+    run_cli(smc_bin, "simulate", *common, "--trajectory", "steps", "--duration", 3, "--hold", 0.6,
+            "--amplitude", 0.3, "--seed", 2, "--out", steps)
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3, "--logs",
+            train, "--holdout", steps, "--out", tmp_path / "cli", "--json", tmp_path / "cli.json",
+            "--quiet")
+    robot = smc.load_robot("cool3")
+    r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3)
+    assert [f.joint for f in r.files] == robot.joint_names
+    for f in r.files:
+        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
+        assert f.logs_hash == cli.logs_hash
+        for a, b in zip(f.parameters, cli.parameters):
+            assert a["name"] == b["name"]
+            assert a["value"] == pytest.approx(b["value"], rel=1e-5), (f.joint, a["name"])
+            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    cli_summary = json.loads((tmp_path / "cli.json").read_text())
+    assert r.summary["iterations"] == cli_summary["iterations"]
+    assert r.summary["read_delay_s"] == pytest.approx(cli_summary["read_delay_s"], rel=1e-9)
+    assert "schema: smc-whole-arm/1" in r.summary_yaml
+    assert "identifiability" in r.text
+    held = r.traces[1]
+    assert held["model_rad"].shape == held["measured_rad"].shape == (len(held["time_s"]), 3)
+    np.testing.assert_allclose(np.mean(np.abs(held["model_rad"] - held["measured_rad"]), axis=0),
+                               held["mae_rad"], rtol=1e-9)
