@@ -101,8 +101,10 @@ def test_gil_is_released_while_fitting():
         t.join()
     elapsed = time.monotonic() - start
     during = [x for x in ticks if start < x < start + elapsed]
-    # Held, the GIL would let the thread tick only around the callbacks: a handful of times.
-    assert elapsed > 0.2 and len(during) > 0.3 * elapsed / 0.005
+    # Held, the GIL would let the thread tick only before and after the fit (no callback here):
+    # a tick or two in `elapsed`. Released, it ticks every 5 ms; a tenth of that leaves room
+    # for a busy machine (ctest runs two tests at once on two cores).
+    assert elapsed > 0.2 and len(during) > 0.1 * elapsed / 0.005
 
 
 def test_progress_callback_and_its_exception():
