@@ -65,26 +65,21 @@ namespace {
 
 std::unique_ptr<plant::Trajectory> make_trajectory(const TrajectoryArgs& a,
                                                    const plant::RobotDescription& robot) {
-  if (!(a.duration_s > 0.0 && a.duration_s <= 3600.0)) {
-    throw InputError("--duration", "",
-                     fmt::format("{} s, expected 0 < duration <= 3600 s", a.duration_s));
-  }
-  if (!(a.amplitude_rad >= 0.0 && a.amplitude_rad <= 3.2)) {
-    throw InputError("--amplitude", "",
-                     fmt::format("{} rad, expected 0..3.2 rad", a.amplitude_rad));
-  }
+  // The options' names on this command line.
+  static const std::map<std::string, std::string> kOption = {
+      {"duration_s", "--duration"},        {"amplitude_rad", "--amplitude"},
+      {"frequencies_hz", "--frequencies"}, {"chirp_start_hz", "--chirp-start"},
+      {"chirp_end_hz", "--chirp-end"},     {"hold_s", "--hold"},
+      {"move_joints", "--move-joints"},    {"kind", "--trajectory"}};
+  const auto option = [](const std::string& field) { return kOption.at(field); };
   if (plant::is_excitation_kind(a.trajectory)) {
-    // The options' names on this command line.
-    static const std::map<std::string, std::string> kOption = {
-        {"duration_s", "--duration"},        {"amplitude_rad", "--amplitude"},
-        {"frequencies_hz", "--frequencies"}, {"chirp_start_hz", "--chirp-start"},
-        {"chirp_end_hz", "--chirp-end"},     {"hold_s", "--hold"},
-        {"move_joints", "--move-joints"},    {"kind", "--trajectory"}};
     return plant::make_checked_excitation(
         {a.trajectory, a.duration_s, a.amplitude_rad, a.frequencies_hz, a.chirp_start_hz,
          a.chirp_end_hz, a.hold_s, a.move_joints},
-        robot.arm, robot.home_rad, [](const std::string& field) { return kOption.at(field); });
+        robot.arm, robot.home_rad, option);
   }
+  // A CSV path: --duration and --amplitude are checked all the same (as they always were).
+  plant::check_excitation_extent(a.duration_s, a.amplitude_rad, option);
   if (!std::filesystem::exists(a.trajectory)) {
     throw InputError(
         "--trajectory", "",

@@ -94,22 +94,7 @@ std::function<void(const char*, std::size_t, std::size_t)> scenario_printer(
 
 // The batch's jobs, with --robot and --job applied.
 std::vector<tune::TuneJob> batch_jobs(const TuneArgs& a) {
-  std::vector<tune::TuneJob> jobs = tune::load_batch(a.batch);
-  if (!a.robot.empty()) {
-    for (tune::TuneJob& job : jobs) job.robot = a.robot;
-  }
-  if (!a.job.empty()) {
-    std::vector<std::string> names;
-    for (const tune::TuneJob& job : jobs) names.push_back(job.name);
-    const auto it = std::find(names.begin(), names.end(), a.job);
-    if (it == names.end()) {
-      throw InputError("--job", "",
-                       fmt::format("'{}': no such job in {} (its jobs: {})", a.job, a.batch,
-                                   fmt::join(names, ", ")));
-    }
-    jobs = {jobs[static_cast<size_t>(it - names.begin())]};
-  }
-  return jobs;
+  return tune::select_jobs(tune::load_batch(a.batch), a.robot, a.job, a.batch, "--job");
 }
 
 int run_batch(const TuneArgs& a, tune::Communicator& comm) {

@@ -373,17 +373,22 @@ std::unique_ptr<Trajectory> make_sampled_trajectory(
   return std::make_unique<SplineTrajectory>(time_s, position_rad);
 }
 
+void check_excitation_extent(double duration_s, double amplitude_rad,
+                             const std::function<std::string(const std::string& field)>& name) {
+  if (!(duration_s > 0.0 && duration_s <= 3600.0)) {
+    throw InputError(name("duration_s"), "",
+                     fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
+  }
+  if (!(amplitude_rad >= 0.0 && amplitude_rad <= 3.2)) {
+    throw InputError(name("amplitude_rad"), "",
+                     fmt::format("{} rad, expected 0..3.2 rad", amplitude_rad));
+  }
+}
+
 std::unique_ptr<Trajectory> make_checked_excitation(
     const ExcitationOptions& o, const ArmModel& arm, const std::vector<double>& center_rad,
     const std::function<std::string(const std::string& field)>& name) {
-  if (!(o.duration_s > 0.0 && o.duration_s <= 3600.0)) {
-    throw InputError(name("duration_s"), "",
-                     fmt::format("{} s, expected 0 < duration <= 3600 s", o.duration_s));
-  }
-  if (!(o.amplitude_rad >= 0.0 && o.amplitude_rad <= 3.2)) {
-    throw InputError(name("amplitude_rad"), "",
-                     fmt::format("{} rad, expected 0..3.2 rad", o.amplitude_rad));
-  }
+  check_excitation_extent(o.duration_s, o.amplitude_rad, name);
   if (!is_excitation_kind(o.kind)) {
     throw InputError(name("kind"), "",
                      "'" + o.kind + "', expected multisine, chirp, steps or quintic");

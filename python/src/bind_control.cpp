@@ -106,12 +106,19 @@ struct PyConverter {
   control::ConverterOutput out;
 };
 
+// A converter with the lookahead it is told (a gain file's), else the rule with the latency
+// the toolkit assumes (2 ms) at the control period: never a simulated plant's true latency.
+control::ConverterParams converter_params(const RobotDescription& robot, ConverterKind kind,
+                                          std::optional<double> lookahead_s,
+                                          double control_period_s) {
+  return control::make_converter(robot, kind,
+                                 lookahead_s.value_or(control::lookahead_rule_s(
+                                     control::kAssumedBusLatencyS, control_period_s)));
+}
+
 PyConverter build_converter(const RobotDescription& robot, const std::string& kind,
                             std::optional<double> lookahead_s, double control_period_s) {
-  const double lookahead =
-      lookahead_s ? *lookahead_s
-                  : control::lookahead_rule_s(control::kAssumedBusLatencyS, control_period_s);
-  return {control::make_converter(robot, parse_kind(kind, "kind"), lookahead), {}};
+  return {converter_params(robot, parse_kind(kind, "kind"), lookahead_s, control_period_s), {}};
 }
 
 // Everything `smc simulate --controller` derives from its options and gain file: the
@@ -148,10 +155,7 @@ LoopParts loop_parts(const RobotDescription& nominal, const std::string& control
     parts.controller = build_controller(controller.empty() ? "abnftsmc" : controller, nominal, set,
                                         control_period_s.value_or(0.002));
   }
-  const double period = parts.controller.control_period_s;
-  parts.converter = control::make_converter(
-      nominal, kind,
-      lookahead ? *lookahead : control::lookahead_rule_s(control::kAssumedBusLatencyS, period));
+  parts.converter = converter_params(nominal, kind, lookahead, parts.controller.control_period_s);
   parts.converter_kind = kind_name(kind);
   return parts;
 }
@@ -481,10 +485,8 @@ void bind_control(py::module_& m) {
                        std::optional<PyConverter> converter) {
              control::ConverterParams params =
                  converter ? converter->params
-                           : control::make_converter(
-                                 robot, ConverterKind::kDynamic,
-                                 control::lookahead_rule_s(control::kAssumedBusLatencyS,
-                                                           controller.control_period_s));
+                           : converter_params(robot, ConverterKind::kDynamic, std::nullopt,
+                                              controller.control_period_s);
              return std::make_unique<PyControlLoop>(robot, controller, std::move(params));
            }),
            py::arg("robot"), py::arg("controller"), py::arg("converter") = py::none(),
@@ -493,14 +495,14 @@ void bind_control(py::module_& m) {
           "from_gain_file",
           [](const GainFile& f, const RobotDescription& robot) {
             PyController c = controller_from_file(f, robot);
-            const ConverterKind kind = f.converter_kind.value_or(ConverterKind::kDynamic);
-            const double lookahead = f.lookahead_s.value_or(
-                control::lookahead_rule_s(control::kAssumedBusLatencyS, f.control_period_s));
-            return std::make_unique<PyControlLoop>(robot, std::move(c),
-                                                   control::make_converter(robot, kind, lookahead));
+            return std::make_unique<PyControlLoop>(
+                robot, std::move(c),
+                converter_params(robot, f.converter_kind.value_or(ConverterKind::kDynamic),
+                                 f.lookahead_s, f.control_period_s));
           },
           py::arg("gains"), py::arg("robot"),
-          "The loop `smc deploy` runs for a gain file: its controller, period and converter")
+          "The loop for a gain file: its controller at its period, its converter kind (dynamic "
+          "when it names none) and lookahead (else the rule with the assumed 2 ms latency)")
       .def_property_readonly("controller", [](const PyControlLoop& l) { return l.controller; })
       .def_property_readonly("control_period_s",
                              [](const PyControlLoop& l) { return l.controller.control_period_s; })
@@ -634,22 +636,10 @@ void bind_control(py::module_& m) {
          const std::string& controller, const py::object& gains, const std::string& converter,
          std::optional<double> control_period_s, double payload_scale,
          const plant::PlantOptions& options) {
-        if (trajectory.dof() != robot.arm.dof()) {
-          throw InputError(
-              "trajectory", "",
-              fmt::format("{} joints, the robot has {}", trajectory.dof(), robot.arm.dof()));
-        }
-        plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");
+        plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");  // joints, limits
         LoopParts parts = loop_parts(robot, controller, gains, converter, control_period_s);
+        // (run_closed_loop refuses a run whose records would exceed kMaxClosedLoopRecordBytes.)
         const double period = parts.controller.control_period_s;
-        if (const double bytes = control::closed_loop_record_bytes(trajectory.duration_s(), period);
-            !(bytes <= control::kMaxClosedLoopRecordBytes)) {
-          throw InputError("trajectory", "",
-                           fmt::format("{} s at a {} s period: {:.0f} MB of records, more than "
-                                       "the {:.0f} MB a run may hold",
-                                       trajectory.duration_s(), period, bytes / 1e6,
-                                       control::kMaxClosedLoopRecordBytes / 1e6));
-        }
         RobotDescription actual = robot;
         plant::RobotOverrides scale;
         scale.payload_scale = payload_scale;

@@ -118,11 +118,19 @@ std::unique_ptr<PyRuntime> make_runtime(
   o.timeout_budget = timeout_budget;
   o.watchdog_20ms = watchdog_20ms;
   o.fast_sync_read = fast_sync_read;
+  // The options' messages name the command line's options: name the arguments. Checked before
+  // the reference stream is made of them (the runtime checks them again).
+  const std::map<std::string, std::string> arguments = {{"--duration", "duration_s"},
+                                                        {"--amplitude", "amplitude_rad"},
+                                                        {"--frequencies", "frequencies_hz"},
+                                                        {"--timeout-budget", "timeout_budget"},
+                                                        {"--watchdog", "watchdog_20ms"}};
+  try {
+    o.validate();
+  } catch (const InputError& e) {
+    rethrow_with_argument_name(e, arguments);
+  }
   if (stream_reference) {
-    if (!(duration_s > 0.0 && duration_s <= 3600.0)) {
-      throw InputError("duration_s", "",
-                       fmt::format("{} s, expected 0 < duration <= 3600 s", duration_s));
-    }
     plant::JointVectord home(r->n);
     for (int j = 0; j < r->n; ++j) home[j] = r->robot.home_rad[static_cast<size_t>(j)];
     r->stream = std::make_shared<deploy::ReferenceStream>(r->robot.arm, home, duration_s);
@@ -137,11 +145,7 @@ std::unique_ptr<PyRuntime> make_runtime(
     r->runtime =
         std::make_unique<deploy::Runtime>(r->gains, r->robot, o, bus ? bus->line.get() : nullptr);
   } catch (const InputError& e) {
-    rethrow_with_argument_name(e, {{"--duration", "duration_s"},
-                                   {"--amplitude", "amplitude_rad"},
-                                   {"--frequencies", "frequencies_hz"},
-                                   {"--timeout-budget", "timeout_budget"},
-                                   {"--watchdog", "watchdog_20ms"}});
+    rethrow_with_argument_name(e, arguments);
   }
   if (bus) bus->used = true;
   return r;

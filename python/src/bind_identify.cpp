@@ -115,6 +115,63 @@ InputLog input_log(const py::handle& item, const std::string& role, size_t index
   return in;
 }
 
+// The training and held-out logs of a fit, read and resampled, checked as the command line
+// checks its --logs and --holdout: a list each (not one path), at least one training log, no
+// log both trained on and held out.
+struct InputLogs {
+  std::vector<InputLog> train, holdout;
+  std::string logs_hash;  // provenance: FNV-1a 64 over every input's bytes, in order
+};
+
+InputLogs read_input_logs(const py::sequence& logs, const py::sequence& holdout,
+                          double resample_s) {
+  for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
+    if (py::isinstance<py::str>(*set) || py::isinstance<py::bytes>(*set)) {
+      throw InputError(
+          name, "", "a list of logs, not one path: [" + std::string(py::str(py::repr(*set))) + "]");
+    }
+  }
+  if (py::len(logs) == 0) throw InputError("logs", "", "at least one training log is required");
+  if (!(resample_s > 0.0 && resample_s <= 0.1)) {
+    throw InputError("resample_s", "",
+                     fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
+  }
+  InputLogs in;
+  std::vector<py::handle> objects;  // borrowed from `logs` and `holdout`, alive here
+  std::uint64_t h = kFnvOffsetBasis;
+  const auto add = [&](const py::sequence& set, const char* role, std::vector<InputLog>& out) {
+    size_t i = 0;
+    for (const py::handle item : set) {
+      const bool object = py::isinstance<plant::ServoLog>(item);
+      InputLog log = input_log(item, role, i++, resample_s);
+      for (const py::handle seen : objects) {
+        if (object && seen.is(item)) {
+          throw InputError(role, "",
+                           "the same ServoLog is given twice (a log both trained on and held "
+                           "out would make the held-out score a training score)");
+        }
+      }
+      for (const auto* other : {&in.train, &in.holdout}) {
+        for (const InputLog& o : *other) {
+          if (!object && o.name == log.name) {
+            throw InputError(role, "",
+                             "'" + log.name +
+                                 "' is given twice (a log both trained on and held out would "
+                                 "make the held-out score a training score)");
+          }
+        }
+      }
+      objects.push_back(item);
+      h = fnv1a64(log.bytes, h);
+      out.push_back(std::move(log));
+    }
+  };
+  add(logs, "logs", in.train);
+  add(holdout, "holdout", in.holdout);
+  in.logs_hash = fnv1a64_label(h);
+  return in;
+}
+
 struct IdentifyResult {
   IdentificationFile file;
   identify::IdentifyRunResult run;
@@ -300,14 +357,6 @@ void bind_identify(py::module_& m) {
         const auto require = [](bool ok, const char* field, const std::string& expected) {
           if (!ok) throw InputError(field, "", expected);
         };
-        for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
-          if (py::isinstance<py::str>(*set) || py::isinstance<py::bytes>(*set)) {
-            throw InputError(
-                name, "",
-                "a list of logs, not one path: [" + std::string(py::str(py::repr(*set))) + "]");
-          }
-        }
-        require(py::len(logs) > 0, "logs", "at least one training log is required");
         require(!segments_s.empty(), "segments_s", "expected at least one length");
         for (const double seg : segments_s) {
           require(seg >= 0.0 && seg <= 3600.0, "segments_s",
@@ -324,8 +373,6 @@ void bind_identify(py::module_& m) {
                 fmt::format("{}, expected 0.5 < coverage < 1", coverage));
         require(p_divisor > 0.0 && std::isfinite(p_divisor), "p_divisor",
                 fmt::format("{}, expected > 0", p_divisor));
-        require(resample_s > 0.0 && resample_s <= 0.1, "resample_s",
-                fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
         identify::IdentifyRunOptions run;
         try {
           run.models = identify::candidate_models(model);
@@ -337,44 +384,18 @@ void bind_identify(py::module_& m) {
         run.robust_losses = robust;
         run.segments_s = segments_s;
         run.coverage = coverage;
-        std::vector<InputLog> inputs;
-        std::vector<identify::FitLog> train, held;
-        std::vector<std::string> names;
-        std::vector<py::handle> objects;  // borrowed from `logs` and `holdout`, alive here
-        const auto add = [&](const py::sequence& set, const char* role,
-                             std::vector<identify::FitLog>& out) {
-          size_t i = 0;
-          for (const py::handle item : set) {
-            InputLog in = input_log(item, role, i++, resample_s);
-            for (const py::handle seen : objects) {
-              if (seen.is(item) && py::isinstance<plant::ServoLog>(item)) {
-                throw InputError(role, "",
-                                 "the same ServoLog is given twice (a log both "
-                                 "trained on and held out would make the held-out "
-                                 "score a training score)");
-              }
-            }
-            objects.push_back(item);
-            for (const std::string& n : names) {
-              if (n == in.name && !py::isinstance<plant::ServoLog>(item)) {
-                throw InputError(role, "",
-                                 "'" + in.name +
-                                     "' is given twice (a log both trained "
-                                     "on and held out would make the held-out score a "
-                                     "training score)");
-              }
-            }
-            names.push_back(in.name);
+        const InputLogs inputs = read_input_logs(logs, holdout, resample_s);
+        const auto fit_logs = [&](const std::vector<InputLog>& set) {
+          std::vector<identify::FitLog> out;
+          for (const InputLog& in : set) {
             out.push_back(robot ? identify::make_arm_fit_log(in.log, in.name, joint, *robot)
                                 : identify::make_fit_log(in.log, in.name, joint));
-            inputs.push_back(std::move(in));
           }
+          return out;
         };
-        add(logs, "logs", train);
-        add(holdout, "holdout", held);
-        std::uint64_t h = kFnvOffsetBasis;
-        for (const InputLog& in : inputs) h = fnv1a64(in.bytes, h);
-        const std::string logs_hash = fnv1a64_label(h);
+        const std::vector<identify::FitLog> train = fit_logs(inputs.train),
+                                            held = fit_logs(inputs.holdout);
+        const std::string& logs_hash = inputs.logs_hash;
 
         // The progress callback runs on this thread with the GIL; an exception it raises
         // stops the run and is raised again here.
@@ -449,38 +470,18 @@ void bind_identify(py::module_& m) {
       "identify_whole_arm",
       [](const plant::RobotDescription& robot, const py::sequence& logs,
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload) {
-        for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
-          if (py::isinstance<py::str>(*set) || py::isinstance<py::bytes>(*set)) {
-            throw InputError(name, "", "a list of logs, not one path");
-          }
-        }
-        if (py::len(logs) == 0)
-          throw InputError("logs", "", "at least one training log is required");
-        if (!(resample_s > 0.0 && resample_s <= 0.1)) {
-          throw InputError("resample_s", "",
-                           fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
-        }
         if (max_iterations < 1 || max_iterations > 1000) {
           throw InputError("max_iterations", "",
                            fmt::format("{}, expected 1..1000", max_iterations));
         }
-        std::vector<InputLog> train, held;
-        size_t i = 0;
-        for (const py::handle item : logs)
-          train.push_back(input_log(item, "logs", i++, resample_s));
-        i = 0;
-        for (const py::handle item : holdout)
-          held.push_back(input_log(item, "holdout", i++, resample_s));
-        std::uint64_t h = kFnvOffsetBasis;
+        const InputLogs inputs = read_input_logs(logs, holdout, resample_s);
         std::vector<plant::ServoLog> train_logs, held_logs;
         std::vector<std::string> train_names, held_names;
-        for (const InputLog& in : train) {
-          h = fnv1a64(in.bytes, h);
+        for (const InputLog& in : inputs.train) {
           train_logs.push_back(in.log);
           train_names.push_back(in.name);
         }
-        for (const InputLog& in : held) {
-          h = fnv1a64(in.bytes, h);
+        for (const InputLog& in : inputs.holdout) {
           held_logs.push_back(in.log);
           held_names.push_back(in.name);
         }
@@ -503,11 +504,11 @@ void bind_identify(py::module_& m) {
                 identify::whole_arm_trace(fit, robot, held_logs[k], held_names[k], o));
           const std::string tool = "smc.identify_whole_arm " SMC_VERSION;
           r.files = identify::whole_arm_identification_files(fit, robot, train_traces, held_traces,
-                                                             fnv1a64_label(h), tool);
+                                                             inputs.logs_hash, tool);
           for (const IdentificationFile& f : r.files)
             names.push_back(f.joint + ".identification.yaml");
           r.summary_yaml = identify::format_whole_arm_summary(fit, robot, train_traces, held_traces,
-                                                              names, fnv1a64_label(h), tool);
+                                                              names, inputs.logs_hash, tool);
           r.text = identify::format_whole_arm_text(fit, train_traces, held_traces);
           r.traces = train_traces;
           r.traces.insert(r.traces.end(), held_traces.begin(), held_traces.end());

@@ -227,12 +227,7 @@ void bind_plant(py::module_& m) {
                              fmt::format("({}, {}), expected 0 <= start < end [s]", start, end));
           }
         }
-        if (trajectory.dof() != robot.arm.dof()) {
-          throw InputError(
-              "trajectory", "",
-              fmt::format("{} joints, the robot has {}", trajectory.dof(), robot.arm.dof()));
-        }
-        plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");
+        plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");  // joints, limits
         const plant::PlantModel model(robot, options);
         plant::OpenLoopOptions record{sample_period_s, torque_off_s};
         plant::ServoLog log;

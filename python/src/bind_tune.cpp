@@ -42,24 +42,8 @@ void bind_tune(py::module_& m) {
         if (threads < 1 || threads > 64) {
           throw InputError("threads", "", fmt::format("{}, expected 1..64", threads));
         }
-        std::vector<tune::TuneJob> jobs = tune::load_batch(batch);
-        if (robot) {
-          for (tune::TuneJob& job : jobs) job.robot = *robot;
-        }
-        if (job_name) {
-          std::vector<tune::TuneJob> one;
-          std::vector<std::string> names;
-          for (const tune::TuneJob& job : jobs) {
-            names.push_back(job.name);
-            if (job.name == *job_name) one.push_back(job);
-          }
-          if (one.empty()) {
-            throw InputError("job", "",
-                             fmt::format("'{}': no such job in {} (its jobs: {})", *job_name, batch,
-                                         fmt::join(names, ", ")));
-          }
-          jobs = one;
-        }
+        const std::vector<tune::TuneJob> jobs = tune::select_jobs(
+            tune::load_batch(batch), robot.value_or(""), job_name.value_or(""), batch, "job");
         // Every job checked before the first runs: a bad job writes nothing.
         for (size_t i = 0; i < jobs.size(); ++i) tune::prepare_job(jobs[i], i, batch, threads);
 

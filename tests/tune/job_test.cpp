@@ -404,5 +404,28 @@ TEST(BatchSummary, MissingKeyIsNamed) {
   }
 }
 
+// --robot and --job (and smc.tune's robot= and job=): every job's robot replaced, one job kept,
+// an unknown job refused naming the option and the batch's jobs.
+TEST(SelectJobs, RobotReplacedOneJobKeptUnknownOneNamed) {
+  const std::string batch = std::string(SMC_SOURCE_DIR) + "/tune/batches/cool3.yaml";
+  const std::vector<TuneJob> all = load_batch(batch);
+  ASSERT_GE(all.size(), 2u);
+  EXPECT_EQ(select_jobs(all, "", "", batch, "--job").size(), all.size());
+  const std::vector<TuneJob> one = select_jobs(all, "arm6", all[1].name, batch, "--job");
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].name, all[1].name);
+  EXPECT_EQ(one[0].robot, "arm6");
+  try {
+    select_jobs(all, "", "nope", batch, "job");
+    ADD_FAILURE() << "an unknown job was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "job");
+    EXPECT_NE(std::string(e.what()).find("'nope': no such job in " + batch +
+                                         " (its jobs: " + all[0].name + ", "),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace smc::tune

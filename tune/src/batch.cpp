@@ -361,4 +361,21 @@ bool apply_robot_identifications(const plant::RobotDescription& robot, ScenarioS
   return any;
 }
 
+std::vector<TuneJob> select_jobs(std::vector<TuneJob> jobs, const std::string& robot,
+                                 const std::string& job, const std::string& batch_path,
+                                 const std::string& job_option) {
+  if (!robot.empty()) {
+    for (TuneJob& j : jobs) j.robot = robot;
+  }
+  if (job.empty()) return jobs;
+  std::vector<std::string> names;
+  for (const TuneJob& j : jobs) {
+    if (j.name == job) return {j};
+    names.push_back(j.name);
+  }
+  throw InputError(job_option, "",
+                   fmt::format("'{}': no such job in {} (its jobs: {})", job, batch_path,
+                               fmt::join(names, ", ")));
+}
+
 }  // namespace smc::tune

@@ -131,9 +131,14 @@ struct ExcitationOptions {
   double hold_s = 1.0;
   std::vector<std::string> move_joints;  // empty: every joint moves; else the others hold
 };
-// Checks the options and builds the excitation around `center_rad` (n: a robot's home
-// posture). smc::InputError names the bad option as `name(field)` says, field one of
-// duration_s, amplitude_rad, frequencies_hz, chirp_start_hz, chirp_end_hz, hold_s,
+// The length and peak of a path the options describe, checked: 0 < duration_s <= 3600 s and
+// 0 <= amplitude_rad <= 3.2 rad; smc::InputError naming `name("duration_s")` or
+// `name("amplitude_rad")`.
+void check_excitation_extent(double duration_s, double amplitude_rad,
+                             const std::function<std::string(const std::string& field)>& name);
+// Checks the options (check_excitation_extent first) and builds the excitation around `center_rad`
+// (n: a robot's home posture). smc::InputError names the bad option as `name(field)` says, field
+// one of duration_s, amplitude_rad, frequencies_hz, chirp_start_hz, chirp_end_hz, hold_s,
 // move_joints and kind, so that each caller names its own (`--duration`, `duration_s`). The
 // joint limits are check_trajectory_fits()'s.
 std::unique_ptr<Trajectory> make_checked_excitation(

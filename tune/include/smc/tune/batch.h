@@ -44,6 +44,14 @@ struct TuneJob {
 // Parses and validates a batch; throws smc::InputError naming file, line and field.
 std::vector<TuneJob> load_batch(const std::string& path);
 
+// The jobs a run takes from a batch (`smc tune --robot --job`, smc.tune): every job's robot
+// replaced by `robot` when it is not empty, and only the job named `job` when that is not
+// empty (smc::InputError naming `job_option` and listing the jobs of `batch_path` when none has
+// that name).
+std::vector<TuneJob> select_jobs(std::vector<TuneJob> jobs, const std::string& robot,
+                                 const std::string& job, const std::string& batch_path,
+                                 const std::string& job_option);
+
 // Where an identification came from, for the provenance of the gains tuned with it.
 struct IdentificationProvenance {
   std::string identification_hash;  // FNV-1a 64 of the identification file's bytes
