@@ -87,6 +87,13 @@ std::vector<std::vector<double>> joint_columns(const DoubleArray& a, size_t samp
   return cols;
 }
 
+// One field of every joint of the arm, as an array (n).
+py::array_t<double> per_joint(const RobotDescription& r, double plant::ArmJoint::*field) {
+  std::vector<double> v;
+  for (const plant::ArmJoint& j : r.arm.joints) v.push_back(j.*field);
+  return to_array(v);
+}
+
 py::array_t<double> log_channel(const ServoLog& log, std::vector<double> plant::JointChannels::*c) {
   std::vector<const std::vector<double>*> cols;
   for (const auto& j : log.joints) cols.push_back(&(j.*c));
@@ -115,24 +122,15 @@ void bind_robot(py::module_& m) {
       .def_property_readonly("joint_names", &joint_names)
       .def_property_readonly("home_rad",
                              [](const RobotDescription& r) { return to_array(r.home_rad); })
-      .def_property_readonly("lower_rad",
-                             [](const RobotDescription& r) {
-                               std::vector<double> v;
-                               for (const auto& j : r.arm.joints) v.push_back(j.lower_rad);
-                               return to_array(v);
-                             })
-      .def_property_readonly("upper_rad",
-                             [](const RobotDescription& r) {
-                               std::vector<double> v;
-                               for (const auto& j : r.arm.joints) v.push_back(j.upper_rad);
-                               return to_array(v);
-                             })
-      .def_property_readonly("effort_limit_nm",
-                             [](const RobotDescription& r) {
-                               std::vector<double> v;
-                               for (const auto& j : r.arm.joints) v.push_back(j.effort_limit_nm);
-                               return to_array(v);
-                             })
+      .def_property_readonly(
+          "lower_rad",
+          [](const RobotDescription& r) { return per_joint(r, &plant::ArmJoint::lower_rad); })
+      .def_property_readonly(
+          "upper_rad",
+          [](const RobotDescription& r) { return per_joint(r, &plant::ArmJoint::upper_rad); })
+      .def_property_readonly(
+          "effort_limit_nm",
+          [](const RobotDescription& r) { return per_joint(r, &plant::ArmJoint::effort_limit_nm); })
       .def_property_readonly("servo_models",
                              [](const RobotDescription& r) {
                                std::vector<std::string> v;
