@@ -1,4 +1,5 @@
 find_package(benchmark REQUIRED)
+find_package(Ceres REQUIRED)
 add_executable(plant_bench plant_bench.cpp)
 target_link_libraries(plant_bench PRIVATE smc::plant PkgConfig::BULLET64 benchmark::benchmark
                                           smc_warnings)
@@ -11,5 +12,5 @@ add_executable(deploy_bench deploy_bench.cpp)
 target_link_libraries(deploy_bench PRIVATE smc::deploy benchmark::benchmark smc_warnings)
 target_compile_definitions(deploy_bench PRIVATE SMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(identify_bench identify_bench.cpp)
-target_link_libraries(identify_bench PRIVATE smc::identify benchmark::benchmark smc_warnings)
+target_link_libraries(identify_bench PRIVATE smc::identify Ceres::ceres benchmark::benchmark smc_warnings)
 target_include_directories(identify_bench PRIVATE ${PROJECT_SOURCE_DIR}/identify/src)

@@ -1,15 +1,17 @@
 // The whole-arm identification's inner loop (issue 16): the mass matrix by the
 // composite-rigid-body pass against n columns of RNEA, in doubles and in the Jets of the cool3
-// fit (8 n + 5 = 29 derivatives), and one free rollout of a 6 s cool3 log with those Jets (what
-// one Jacobian evaluation of the fit costs per log).
+// previous fit (8 n + 5 = 29 derivatives), and one residual block's Jacobian on a 6 s cool3 log
+// (what one Jacobian evaluation of the fit costs per log): the fit's own against the previous.
 //   build/release/bench/identify_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
-#include <ceres/jet.h>
+#include <ceres/ceres.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "arm_rollout.h"  // identify/src
+#include "arm_cost.h"  // identify/src
+#include "arm_rollout.h"
 #include "smc/plant/dynamics.h"
 #include "smc/plant/plant.h"
 #include "smc/plant/recorder.h"
@@ -52,9 +54,21 @@ BENCHMARK_CAPTURE(BM_MassMatrix, arm6_columns, "arm6", false);
 BENCHMARK_CAPTURE(BM_MassMatrixJet29, cool3_composite, "cool3", true);
 BENCHMARK_CAPTURE(BM_MassMatrixJet29, cool3_columns, "cool3", false);
 
-// One Jet rollout of a 6 s multi-sine of cool3 on the plant (1200 samples, 6000 firmware ticks).
-void BM_ArmRolloutJet(benchmark::State& state) {
+// The whole-arm fit's residual block with its Jacobian on a 6 s multi-sine of cool3 recorded on
+// the plant (1200 samples, 6000 firmware ticks): the fit's own (detail::ArmCost: 26
+// derivatives, the dynamics lifted from small Jets) against the previous code path (Ceres'
+// AutoDiffCostFunction of the same rollout, 29 derivatives including the held Stribeck
+// velocities, the dynamics in those Jets), side by side.
+struct ArmCostCase {
+  smc::identify::detail::ArmRolloutSetup setup;
+  smc::identify::detail::ArmFitLog log;
+  std::vector<double> servo, payload, q0;
+  double delay_s = 0.002;
+};
+
+ArmCostCase make_arm_cost_case() {
   using namespace smc::identify::detail;
+  ArmCostCase t;
   const smc::plant::RobotDescription robot = smc::plant::load_robot("cool3");
   const smc::plant::PlantModel model(robot, smc::plant::PlantOptions{});
   smc::plant::ExcitationSpec spec;
@@ -65,45 +79,75 @@ void BM_ArmRolloutJet(benchmark::State& state) {
   const smc::plant::ServoLog rec =
       smc::plant::record_open_loop(model, *smc::plant::make_excitation(spec), {});
   const int n = robot.arm.dof();
-  ArmFitLog log;
-  log.samples = static_cast<int>(rec.size());
-  ArmRolloutSetup setup;
-  setup.arm = robot.arm;
-  std::vector<std::vector<Jet>> servo;
+  t.log.samples = static_cast<int>(rec.size());
+  t.setup.arm = robot.arm;
   for (int j = 0; j < n; ++j) {
     const smc::plant::JointChannels& c = rec.joints[static_cast<size_t>(j)];
-    log.goal_rad.insert(log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
-    log.position_rad.insert(log.position_rad.end(), c.position_rad.begin(), c.position_rad.end());
-    log.supply_v.insert(log.supply_v.end(), c.supply_voltage_v.begin(), c.supply_voltage_v.end());
-    log.torque_on.insert(log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
-    log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
+    t.log.goal_rad.insert(t.log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
+    t.log.position_rad.insert(t.log.position_rad.end(), c.position_rad.begin(),
+                              c.position_rad.end());
+    t.log.supply_v.insert(t.log.supply_v.end(), c.supply_voltage_v.begin(),
+                          c.supply_voltage_v.end());
+    t.log.torque_on.insert(t.log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
+    t.log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
     const smc::plant::ServoModel& s = robot.servos[static_cast<size_t>(j)].servo;
-    setup.servos.push_back(s);
-    log.kp.push_back(s.firmware.p_gain_raw);
+    t.setup.servos.push_back(s);
+    t.log.kp.push_back(s.firmware.p_gain_raw);
     const double kt = s.motor.torque_constant_nm_per_a, r = s.motor.resistance_ohm;
     const auto& f = s.motor.friction;
-    servo.push_back({Jet(kt / r, 0), Jet(kt * kt / r, 1), Jet(s.motor.armature_kg_m2, 2),
-                     Jet(f.coulomb_nm, 3), Jet(f.static_nm - f.coulomb_nm, 4),
-                     Jet(f.stribeck_velocity_rad_s), Jet(f.viscous_nm_s_per_rad, 6)});
-    setup.arm.joints[static_cast<size_t>(j)].armature_kg_m2 = 0.0;
+    t.servo.insert(t.servo.end(), {kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
+                                   f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s,
+                                   f.viscous_nm_s_per_rad});
+    t.setup.arm.joints[static_cast<size_t>(j)].armature_kg_m2 = 0.0;
+    t.q0.push_back(t.log.position(j, 0));
   }
-  setup.payload_joint = robot.payload->joint_index;
-  setup.payload_inertia_kg_m2 = robot.payload->inertia.inertia_kg_m2;
+  t.setup.payload_joint = robot.payload->joint_index;
+  t.setup.payload_inertia_kg_m2 = robot.payload->inertia.inertia_kg_m2;
   const Eigen::Vector3d c = robot.payload->inertia.com_m;
-  const std::vector<Jet> payload = {Jet(robot.payload->inertia.mass_kg, 21), Jet(c.x(), 22),
-                                    Jet(c.y(), 23), Jet(c.z(), 24)};
-  std::vector<const Jet*> blocks;
-  for (const auto& s : servo) blocks.push_back(s.data());
-  std::vector<Jet> q0;
-  for (int j = 0; j < n; ++j) q0.push_back(Jet(log.position(j, 0), 26 + j));
-  std::vector<Jet> out(static_cast<size_t>(n * log.samples));
+  t.payload = {robot.payload->inertia.mass_kg, c.x(), c.y(), c.z()};
+  return t;
+}
+
+// The previous residual: the rollout in Ceres' Jets of every parameter block's entries.
+struct DirectArmResidual {
+  const ArmCostCase* t;
+  template <typename T>
+  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, T* r) const {
+    using namespace smc::identify::detail;
+    std::vector<const T*> blocks;
+    for (int j = 0; j < 3; ++j) blocks.push_back(servo + kArmServoParams * j);
+    std::vector<T> q(static_cast<size_t>(3 * t->log.samples));
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data());
+    for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
+    return true;
+  }
+};
+
+void BM_ArmCostJacobian(benchmark::State& state, bool lifted) {
+  using namespace smc::identify::detail;
+  const ArmCostCase t = make_arm_cost_case();
+  std::unique_ptr<ceres::CostFunction> cost;
+  if (lifted) {
+    cost.reset(make_arm_cost(3, t.setup, t.log));
+  } else {
+    cost.reset(new ceres::AutoDiffCostFunction<DirectArmResidual, ceres::DYNAMIC,
+                                               3 * kArmServoParams, kArmPayloadParams, 1, 3>(
+        new DirectArmResidual{&t}, 3 * t.log.samples));
+  }
+  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data()};
+  const size_t m = static_cast<size_t>(3 * t.log.samples);
+  std::vector<double> r(m), j0(m * 3 * kArmServoParams), j1(m * kArmPayloadParams), j2(m),
+      j3(m * 3);
+  double* jac[] = {j0.data(), j1.data(), j2.data(), j3.data()};
   for (auto _ : state) {
-    rollout_arm<Jet>(setup, log, blocks, payload.data(), Jet(0.002, 25), q0.data(), out.data());
-    benchmark::DoNotOptimize(out.data());
+    cost->Evaluate(params, r.data(), jac);
+    benchmark::DoNotOptimize(r.data());
+    benchmark::DoNotOptimize(j0.data());
   }
   state.counters["ticks"] = 6000;
 }
-BENCHMARK(BM_ArmRolloutJet)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_26, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_29, false)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

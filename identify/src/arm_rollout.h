@@ -5,16 +5,22 @@
 // servo's parameters, the payload's and the log's initial state at once.
 //
 // It is the plant's model (the same firmware, motor, dynamics and coupled dry-friction impulse,
-// plant::dry_friction_velocity), integrated by semi-implicit Euler at the firmware tick (the
-// plant: Heun by default) with the exact mass matrix at every step (the composite-rigid-body
-// pass; the plant's inverse mass matrix for the friction is refreshed every 0.01 rad).
-// ArmRollout.ReproducesThePlantWithTheTrueParameters measures what that costs; with the
-// plant's Euler integrator and without friction it is exact. bench/identify_bench times it.
+// plant::dry_friction_velocity), one integration step per firmware tick (ArmRolloutSetup::
+// Integrator: the trapezoid in the velocity-proportional torques by default) with the exact
+// mass matrix at every step (the composite-rigid-body pass; the plant's inverse mass matrix for
+// the friction is refreshed every 0.01 rad). ArmRollout.ReproducesThePlantWithTheTrueParameters
+// measures what is left against the plant; with the plant's Euler integrator and without
+// rounding it is exact. bench/identify_bench times it.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <stdexcept>
 #include <type_traits>
 #include <vector>
+
+#include <ceres/jet.h>
 
 #include "read_delay.h"
 #include "smc/plant/arm_model.h"
@@ -66,17 +72,146 @@ struct ArmRolloutSetup {
   Eigen::Matrix3d payload_inertia_kg_m2 = Eigen::Matrix3d::Zero();  // about its COM
   double firmware_period_s = 0.001;
   bool quantize = true;
+  // How a firmware tick is integrated (one step per tick, the duty held over it, as the
+  // firmware holds it):
+  //  - kTrapezoidal (the fit's): the velocity-proportional torques (back-EMF β q̇, viscous
+  //    b q̇) by the trapezoid rule, M (v₁ − v₀) = dt (τ − h − D (v₀ + v₁)/2), D = diag(β + b),
+  //    positions q₁ = q₀ + dt (v₀ + v₁)/2: second order in what is fast (the servo's electrical
+  //    damping, J/β ≈ 27 ms for cool3, is 27 ticks); M and the bias torque h at the start of
+  //    the tick (they change with the posture, slowly);
+  //  - kSemiImplicitEuler: v₁ = v₀ + dt M⁻¹ (τ − h), q₁ = q₀ + dt v₁ (first order: Bullet's
+  //    own scheme, which the plant also runs; ArmRollout.MatchesThePlantsEulerIntegrator...
+  //    checks the model against it to rounding).
+  // At 1 kHz the Euler scheme's damping error biased the fit by several percent (R +3%,
+  // payload −6% on the validation of docs/identify.md); the trapezoid follows a finely
+  // integrated plant closely (ArmRollout.TrapezoidFollowsAFinelyIntegratedPlant).
+  enum class Integrator { kTrapezoidal, kSemiImplicitEuler };
+  Integrator integrator = Integrator::kTrapezoidal;
+};
+
+// The number of derivatives of a ceres::Jet (0 for any other scalar).
+template <typename T>
+struct JetDerivatives {
+  static constexpr int value = 0;
+};
+template <int D>
+struct JetDerivatives<ceres::Jet<double, D>> {
+  static constexpr int value = D;
+};
+
+// The mass matrix and the bias torque of an N-joint arm in the fit's Jets of D derivatives,
+// by the chain rule through the few quantities they depend on: M(q, J_a, payload) and
+// h(q, q̇, J_a, payload) are evaluated on small Jets of those 2N + 4 and 3N + 4 inputs (each
+// seeded with one unit derivative), and their derivatives carried to the D outer ones by one
+// matrix product, ∂M/∂p = Σ_k ∂M/∂x_k · ∂x_k/∂p. The same values and derivatives as the
+// dynamics in the outer Jets (ArmRollout.LiftedDynamicsMatchTheDirectJets), at a fraction of
+// the cost: the composite-rigid-body and Newton–Euler passes carry 11 and 14 derivatives
+// instead of 26 for cool3 (bench/identify_bench times both).
+template <int N, int D>
+class LiftedArmDynamics {
+ public:
+  using Outer = ceres::Jet<double, D>;
+  static constexpr int kMassInputs = 2 * N + kArmPayloadParams;  // q, J_a, payload
+  static constexpr int kBiasInputs = 3 * N + kArmPayloadParams;  // q, q̇, J_a, payload
+  using MassJet = ceres::Jet<double, kMassInputs>;
+  using BiasJet = ceres::Jet<double, kBiasInputs>;
+
+  LiftedArmDynamics(const plant::ArmModel& arm, const plant::InertialParams<Outer>& outer)
+      : arm_(arm) {
+    mass_inputs_.setZero();
+    bias_inputs_.setZero();
+    mass_params_.armature_kg_m2.resize(N);
+    bias_params_.armature_kg_m2.resize(N);
+    for (int j = 0; j < N; ++j) {
+      const Outer& a = outer.armature_kg_m2[j];
+      mass_params_.armature_kg_m2[j] = MassJet(a.a, N + j);
+      bias_params_.armature_kg_m2[j] = BiasJet(a.a, 2 * N + j);
+      mass_inputs_.row(N + j) = a.v.transpose();
+      bias_inputs_.row(2 * N + j) = a.v.transpose();
+    }
+    if (outer.payload_joint >= 0) {
+      const Outer* p[kArmPayloadParams] = {&outer.payload_mass_kg, &outer.payload_com_m[0],
+                                           &outer.payload_com_m[1], &outer.payload_com_m[2]};
+      MassJet pm[kArmPayloadParams];
+      BiasJet pb[kArmPayloadParams];
+      for (int k = 0; k < kArmPayloadParams; ++k) {
+        pm[k] = MassJet(p[k]->a, 2 * N + k);
+        pb[k] = BiasJet(p[k]->a, 3 * N + k);
+        mass_inputs_.row(2 * N + k) = p[k]->v.transpose();
+        bias_inputs_.row(3 * N + k) = p[k]->v.transpose();
+      }
+      mass_params_.payload_joint = bias_params_.payload_joint = outer.payload_joint;
+      mass_params_.payload_mass_kg = pm[0];
+      bias_params_.payload_mass_kg = pb[0];
+      mass_params_.payload_com_m = {pm[1], pm[2], pm[3]};
+      bias_params_.payload_com_m = {pb[1], pb[2], pb[3]};
+      Eigen::Matrix3d inertia;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) inertia(r, c) = outer.payload_inertia_kg_m2(r, c).a;
+      }
+      mass_params_.payload_inertia_kg_m2 = inertia.cast<MassJet>();
+      bias_params_.payload_inertia_kg_m2 = inertia.cast<BiasJet>();
+    }
+  }
+
+  // M(q) (N × N) and C(q, q̇) q̇ + G(q) (N) in the outer Jets.
+  void evaluate(const plant::JointVector<Outer>& q, const plant::JointVector<Outer>& v,
+                plant::JointMatrix<Outer>& m, plant::JointVector<Outer>& h) {
+    plant::JointVector<MassJet> qm(N);
+    plant::JointVector<BiasJet> qb(N), vb(N);
+    for (int j = 0; j < N; ++j) {
+      qm[j] = MassJet(q[j].a, j);
+      qb[j] = BiasJet(q[j].a, j);
+      vb[j] = BiasJet(v[j].a, N + j);
+      mass_inputs_.row(j) = q[j].v.transpose();
+      bias_inputs_.row(j) = q[j].v.transpose();
+      bias_inputs_.row(N + j) = v[j].v.transpose();
+    }
+    const plant::JointMatrix<MassJet> mi = plant::mass_matrix<MassJet>(arm_, qm, &mass_params_);
+    const plant::JointVector<BiasJet> hi = plant::bias_torque<BiasJet>(arm_, qb, vb, &bias_params_);
+    Eigen::Matrix<double, N * N, kMassInputs> dm;
+    Eigen::Matrix<double, N, kBiasInputs> dh;
+    for (int r = 0; r < N; ++r) {
+      for (int c = 0; c < N; ++c) dm.row(r * N + c) = mi(r, c).v.transpose();
+      dh.row(r) = hi[r].v.transpose();
+    }
+    const Eigen::Matrix<double, N * N, D> mo = dm * mass_inputs_;
+    const Eigen::Matrix<double, N, D> ho = dh * bias_inputs_;
+    m.resize(N, N);
+    h.resize(N);
+    for (int r = 0; r < N; ++r) {
+      for (int c = 0; c < N; ++c) {
+        m(r, c).a = mi(r, c).a;
+        m(r, c).v = mo.row(r * N + c).transpose();
+      }
+      h[r].a = hi[r].a;
+      h[r].v = ho.row(r).transpose();
+    }
+  }
+
+ private:
+  const plant::ArmModel& arm_;
+  plant::InertialParams<MassJet> mass_params_;
+  plant::InertialParams<BiasJet> bias_params_;
+  // ∂x_k/∂p: row k is input k's outer derivatives (the positions' and velocities' rows are
+  // refreshed at every evaluation, the armatures' and the payload's are constant).
+  Eigen::Matrix<double, kMassInputs, D> mass_inputs_;
+  Eigen::Matrix<double, kBiasInputs, D> bias_inputs_;
 };
 
 // Free rollout: q_out (joints × samples, joint-major) from the servo parameters (n blocks of
 // kArmServoParams), the payload (kArmPayloadParams, ignored without a payload joint), the
-// read delay [s] and the initial positions (n).
-template <typename T>
+// read delay [s] and the initial positions (n). With N (the joint count, known at compile
+// time) and T a Jet, the dynamics are differentiated through LiftedArmDynamics; otherwise
+// directly in T (the reference the lifted path is tested against).
+template <typename T, int N = 0>
 void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                  const std::vector<const T*>& servo, const T* payload, const T& read_delay_s,
                  const T* q0, T* q_out) {
   const plant::ArmModel& arm = setup.arm;
   const int n = arm.dof();
+  constexpr bool kLifted = N > 0 && JetDerivatives<T>::value > 0;
+  if (N > 0 && n != N) throw std::logic_error("rollout_arm: compiled for another joint count");
   const int sub =
       std::max(1, static_cast<int>(std::lround(log.period_s / setup.firmware_period_s)));
   const T dt = T(log.period_s / sub);
@@ -103,7 +238,11 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                                         p[kArmStribeckV], p[kArmViscous]};
   }
   std::vector<plant::FirmwareState<T>> fw(static_cast<size_t>(n));
-  plant::JointVector<T> q(n), v(n), tau(n), limit(n);
+  plant::JointVector<T> q(n), v(n), tau(n), limit(n), h(n);
+  plant::JointMatrix<T> m(n, n);
+  using Lifted = LiftedArmDynamics<std::max(N, 1), std::max(JetDerivatives<T>::value, 1)>;
+  std::optional<Lifted> lifted;
+  if constexpr (kLifted) lifted.emplace(arm, inertial);
   Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1> stuck;
   for (int j = 0; j < n; ++j) {
     q[j] = q0[j];
@@ -117,14 +256,18 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   };
   store(0);
   int t = 0;
+  const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
+  plant::JointVector<T> damping(n), v_end(n);  // D = β + b [N·m·s/rad] (trapezoid)
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
         const size_t js = static_cast<size_t>(j);
         const bool on = log.torque_on[js * log.samples + k] > 0.5;
+        const T& viscous = friction[js].viscous_nm_s_per_rad;
         if (!on) {  // no motor torque; the gearbox's viscous friction acts all the same
           fw[js] = plant::FirmwareState<T>{};
-          tau[j] = -friction[js].viscous_nm_s_per_rad * v[j];
+          tau[j] = trapezoidal ? T(0.0) : T(-viscous * v[j]);
+          damping[j] = viscous;
           continue;
         }
         const double tick = firmware[js].rad_per_tick();
@@ -133,21 +276,49 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         const T present = setup.quantize ? plant::round_ticks<T>(q[j] / T(tick)) * T(tick) : q[j];
         const T duty =
             plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present, setup.quantize);
-        tau[j] =
-            plant::motor_torque_nm<T>(motor[js], duty, T(log.supply_v[js * log.samples + k]), v[j]);
-        tau[j] -= friction[js].viscous_nm_s_per_rad * v[j];
+        const T supply(log.supply_v[js * log.samples + k]);
+        if (trapezoidal) {  // α V u; the back-EMF −β q̇ and the viscous −b q̇ through D
+          tau[j] = servo[j][kArmAlpha] * duty * supply;
+          damping[j] = servo[j][kArmBeta] + viscous;
+        } else {
+          tau[j] = plant::motor_torque_nm<T>(motor[js], duty, supply, v[j]) - viscous * v[j];
+        }
       }
-      const plant::JointMatrix<T> m = plant::mass_matrix<T>(arm, q, &inertial);
-      const plant::JointVector<T> rhs = tau - plant::bias_torque<T>(arm, q, v, &inertial);
+      if constexpr (kLifted) {
+        lifted->evaluate(q, v, m, h);
+      } else {
+        m = plant::mass_matrix<T>(arm, q, &inertial);
+        h = plant::bias_torque<T>(arm, q, v, &inertial);
+      }
       for (int j = 0; j < n; ++j) {
         limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v[j]) * dt;
       }
-      plant::dry_friction_velocity<T>(m, m * v + dt * rhs, limit, v, stuck);
-      for (int j = 0; j < n; ++j) {
-        if (stuck[j]) {
-          v[j] = T(0.0);  // held by stiction: at rest where it was, as the plant holds it
-        } else {
-          q[j] += dt * v[j];
+      if (trapezoidal) {
+        // (M + dt/2 D) v₁ = (M − dt/2 D) v₀ + dt (τ − h) + p, p the dry-friction impulse.
+        plant::JointMatrix<T> a = m;
+        plant::JointVector<T> momentum = m * v + dt * (tau - h);
+        for (int j = 0; j < n; ++j) {
+          const T half = T(0.5) * dt * damping[j];
+          a(j, j) += half;
+          momentum[j] -= half * v[j];
+        }
+        plant::dry_friction_velocity<T>(a, momentum, limit, v_end, stuck);
+        for (int j = 0; j < n; ++j) {
+          if (stuck[j]) {
+            v[j] = T(0.0);  // held by stiction: at rest where it was, as the plant holds it
+          } else {
+            q[j] += T(0.5) * dt * (v[j] + v_end[j]);
+            v[j] = v_end[j];
+          }
+        }
+      } else {
+        plant::dry_friction_velocity<T>(m, m * v + dt * (tau - h), limit, v, stuck);
+        for (int j = 0; j < n; ++j) {
+          if (stuck[j]) {
+            v[j] = T(0.0);
+          } else {
+            q[j] += dt * v[j];
+          }
         }
       }
       store(++t);

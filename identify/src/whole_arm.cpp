@@ -1,5 +1,5 @@
 // The whole-arm output-error fit (smc/identify/whole_arm.h): one residual block per log, the
-// arm's free rollout (arm_rollout.h) differentiated by Ceres' Jets through the whole log.
+// arm's free rollout (arm_rollout.h) differentiated by Jets through the whole log (arm_cost.h).
 #include "smc/identify/whole_arm.h"
 
 #include <ceres/ceres.h>
@@ -13,6 +13,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "arm_cost.h"
 #include "arm_rollout.h"
 #include "fit_log_common.h"
 #include "smc/common/error.h"
@@ -24,8 +25,7 @@ using detail::ArmFitLog;
 using detail::ArmRolloutSetup;
 using detail::kArmServoParams;
 
-// The largest arm the fit is compiled for (the Jet holds 8 n + 5 derivatives).
-constexpr int kMaxWholeArmJoints = 6;
+using detail::kMaxWholeArmJoints;
 
 ArmRolloutSetup make_setup(const plant::RobotDescription& robot, const WholeArmOptions& o) {
   ArmRolloutSetup s;
@@ -68,49 +68,6 @@ ArmFitLog make_arm_log(const plant::ServoLog& log, const std::string& source,
     a.kp.push_back(f.kp);
   }
   return a;
-}
-
-template <int N>
-struct ArmResidual {
-  const ArmRolloutSetup* setup;
-  const ArmFitLog* log;
-  template <typename T>
-  bool operator()(const T* servo, const T* payload, const T* read_delay, const T* q0,
-                  T* residual) const {
-    std::vector<const T*> blocks(N);
-    for (int j = 0; j < N; ++j) blocks[static_cast<size_t>(j)] = servo + kArmServoParams * j;
-    const size_t m = static_cast<size_t>(N * log->samples);
-    std::vector<T> out(m);
-    detail::rollout_arm<T>(*setup, *log, blocks, payload, read_delay[0], q0, out.data());
-    for (size_t i = 0; i < m; ++i) residual[i] = out[i] - T(log->position_rad[i]);
-    return true;
-  }
-};
-
-template <int N>
-ceres::CostFunction* make_cost(const ArmRolloutSetup& setup, const ArmFitLog& log) {
-  return new ceres::AutoDiffCostFunction<ArmResidual<N>, ceres::DYNAMIC, kArmServoParams * N,
-                                         detail::kArmPayloadParams, 1, N>(
-      new ArmResidual<N>{&setup, &log}, N * log.samples);
-}
-
-ceres::CostFunction* make_cost(int n, const ArmRolloutSetup& setup, const ArmFitLog& log) {
-  switch (n) {
-    case 1:
-      return make_cost<1>(setup, log);
-    case 2:
-      return make_cost<2>(setup, log);
-    case 3:
-      return make_cost<3>(setup, log);
-    case 4:
-      return make_cost<4>(setup, log);
-    case 5:
-      return make_cost<5>(setup, log);
-    case 6:
-      return make_cost<6>(setup, log);
-    default:
-      return nullptr;
-  }
 }
 
 std::vector<double> servo_start(const plant::RobotDescription& robot) {
@@ -239,7 +196,7 @@ struct WholeArmProblem {
     for (size_t i = 0; i < logs.size(); ++i) {
       const ArmFitLog& a = logs[i];
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
-      problem->AddResidualBlock(make_cost(n, setup, a), nullptr, servo.data(), payload.data(),
+      problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr, servo.data(), payload.data(),
                                 &read_delay, q0[i].data());
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,

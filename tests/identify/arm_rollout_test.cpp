@@ -3,12 +3,15 @@
 // with the robot file's values; and its Jet derivatives against central differences.
 #include "arm_rollout.h"  // identify/src: detail::rollout_arm
 
+#include <ceres/ceres.h>
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numeric>
 
+#include "arm_cost.h"  // identify/src: detail::ArmCost
 #include "smc/plant/plant.h"
 #include "smc/plant/recorder.h"
 #include "smc/plant/trajectory.h"
@@ -27,7 +30,10 @@ struct Truth {
 // A multi-sine of every cool3 joint on the plant (no latency, no noise: the rollout's read
 // delay is then 0), and the parameters it was made with. `exact`: the plant's semi-implicit
 // Euler integrator (the rollout's) and no whole ticks.
-Truth make_truth(double duration_s, bool exact = false, bool torque_off = false) {
+// `fine`: the plant's Heun integrator at ten steps per firmware tick and no whole ticks (close to
+// the continuous-time arm).
+Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
+                 bool fine = false) {
   Truth t;
   t.robot = plant::load_robot("cool3");
   plant::PlantOptions po;
@@ -35,6 +41,10 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false)
   if (exact) {
     po.quantize = false;
     po.integrator = plant::Integrator::kSemiImplicitEuler;
+  }
+  if (fine) {
+    po.quantize = false;
+    po.substeps_per_tick = 10;
   }
   const plant::PlantModel model(t.robot, po);
   plant::ExcitationSpec spec;
@@ -69,7 +79,8 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false)
   }
   for (const plant::JointServo& js : t.robot.servos) t.setup.servos.push_back(js.servo);
   t.setup.arm = t.robot.arm;
-  t.setup.quantize = !exact;
+  t.setup.quantize = !exact && !fine;
+  if (exact) t.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
   for (plant::ArmJoint& j : t.setup.arm.joints) j.armature_kg_m2 = 0.0;
   EXPECT_TRUE(t.robot.payload.has_value());
   t.setup.payload_joint = t.robot.payload->joint_index;
@@ -102,7 +113,7 @@ double rms_error(const Truth& t, const std::vector<double>& q, int joint) {
 
 // With the true parameters the free rollout follows the plant it models over a 6 s log: what
 // is left is the integrator (Euler against the plant's Heun) and the rounding to whole ticks
-// that then differs (measured: 0.52 / 0.64 / 0.51 mrad RMS). A wrong payload (0.1 kg instead
+// that then differs (measured: 0.44 / 0.45 / 0.44 mrad RMS). A wrong payload (0.1 kg instead
 // of 0.2) is far further off (measured: 4.4 / 21.5 / 11.8 mrad), so the rollout sees what the
 // fit must identify.
 TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
@@ -130,6 +141,26 @@ TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
   const Truth t = make_truth(6.0, true, true);
   const std::vector<double> q = rollout(t, t.servo, t.payload);
   for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
+}
+
+// Against the continuous-time arm (the plant at ten Heun steps per firmware tick, no rounding
+// on either side), over a log with torque off: the rollout's trapezoid in the velocity-
+// proportional torques against the semi-implicit Euler step it replaced, both at one step per
+// tick. The Euler step's damping error is what biased the whole-arm fit (docs/identify.md).
+TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
+  const Truth t = make_truth(6.0, false, true, true);
+  Truth euler = t;
+  euler.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
+  const std::vector<double> q = rollout(t, t.servo, t.payload);
+  const std::vector<double> qe = rollout(euler, t.servo, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
+    std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
+    // Measured: 0.068 / 0.096 / 0.159 mrad against Euler's 0.316 / 1.870 / 0.701.
+    EXPECT_LT(e, 0.3e-3) << "joint " << j;
+    EXPECT_LT(e, 0.5 * ee) << "joint " << j;
+  }
 }
 
 // Jets carry the derivatives of every joint's trajectory: by the payload mass and by the
@@ -177,6 +208,125 @@ TEST(ArmRollout, JetDerivativesMatchCentralDifferences) {
     }
     EXPECT_GT(scale, 0.0) << "parameter " << d << " moves nothing";
     EXPECT_LT(worst, 1e-4 * scale) << "parameter " << d;
+  }
+}
+
+// The lifted dynamics (LiftedArmDynamics: M and h in small Jets of their own inputs, carried to
+// the outer derivatives by the chain rule) give the same trajectory and derivatives as the
+// dynamics evaluated in the outer Jets themselves, over a log with torque off (stiction, the
+// coupled dry friction) and with derivatives by a servo parameter, the payload's mass and
+// centre of mass, an armature and an initial position: every quantity the inner Jets carry.
+TEST(ArmRollout, LiftedDynamicsMatchTheDirectJets) {
+  const Truth t = make_truth(2.0, false, true);
+  const int n = t.setup.arm.dof();
+  ASSERT_EQ(n, 3);
+  using Jet = ceres::Jet<double, 6>;
+  std::vector<std::vector<Jet>> servo_j;
+  for (const auto& s : t.servo) servo_j.emplace_back(s.begin(), s.end());
+  servo_j[2][kArmAlpha].v[0] = 1.0;
+  servo_j[1][kArmArmature].v[1] = 1.0;
+  std::vector<Jet> payload_j(t.payload.begin(), t.payload.end());
+  payload_j[kPayloadMass].v[2] = 1.0;
+  payload_j[kPayloadComX].v[3] = 1.0;
+  payload_j[kPayloadComZ].v[4] = 1.0;
+  std::vector<const Jet*> blocks;
+  for (const auto& s : servo_j) blocks.push_back(s.data());
+  std::vector<Jet> q0(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = Jet(t.log.position(j, 0));
+  q0[1].v[5] = 1.0;
+  std::vector<Jet> direct(static_cast<size_t>(n * t.log.samples)), lifted(direct.size());
+  rollout_arm<Jet>(t.setup, t.log, blocks, payload_j.data(), Jet(0.002), q0.data(), direct.data());
+  rollout_arm<Jet, 3>(t.setup, t.log, blocks, payload_j.data(), Jet(0.002), q0.data(),
+                      lifted.data());
+  for (int d = 0; d < 6; ++d) {
+    double worst = 0.0, scale = 0.0, value = 0.0;
+    for (size_t i = 0; i < direct.size(); ++i) {
+      worst = std::max(worst, std::abs(lifted[i].v[d] - direct[i].v[d]));
+      scale = std::max(scale, std::abs(direct[i].v[d]));
+      value = std::max(value, std::abs(lifted[i].a - direct[i].a));
+    }
+    EXPECT_GT(scale, 0.0) << "derivative " << d << " moves nothing";
+    EXPECT_LT(worst, 1e-9 * scale) << "derivative " << d;
+    EXPECT_LT(value, 1e-12) << "derivative " << d;
+  }
+  EXPECT_THROW((rollout_arm<Jet, 2>(t.setup, t.log, blocks, payload_j.data(), Jet(0.002),
+                                    q0.data(), lifted.data())),
+               std::logic_error);
+}
+
+// The fit's residual block (ArmCost: only the free parameters in its Jets) against Ceres' own
+// automatic differentiation of the same rollout over every entry of every block: the same
+// residuals and Jacobian, the held Stribeck velocities' columns zero.
+struct PlainArmResidual {
+  const Truth* t;
+  template <typename T>
+  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, T* r) const {
+    std::vector<const T*> blocks;
+    for (int j = 0; j < 3; ++j) blocks.push_back(servo + kArmServoParams * j);
+    std::vector<T> q(static_cast<size_t>(3 * t->log.samples));
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data());
+    for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
+    return true;
+  }
+};
+
+TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
+  const Truth t = make_truth(1.5, false, true);
+  const int n = t.setup.arm.dof();
+  ASSERT_EQ(n, 3);
+  std::unique_ptr<ceres::CostFunction> ours(make_arm_cost(n, t.setup, t.log));
+  ASSERT_NE(ours, nullptr);
+  ceres::AutoDiffCostFunction<PlainArmResidual, ceres::DYNAMIC, 3 * kArmServoParams,
+                              kArmPayloadParams, 1, 3>
+      reference(new PlainArmResidual{&t}, 3 * t.log.samples);
+  ASSERT_EQ(ours->parameter_block_sizes(), reference.parameter_block_sizes());
+  ASSERT_EQ(ours->num_residuals(), reference.num_residuals());
+  std::vector<double> servo;
+  for (const auto& s : t.servo) servo.insert(servo.end(), s.begin(), s.end());
+  std::vector<double> q0;
+  for (int j = 0; j < n; ++j) q0.push_back(t.log.position(j, 0) + 0.001);
+  const double delay = 0.0015;
+  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data()};
+  const size_t m = static_cast<size_t>(ours->num_residuals());
+  const std::vector<int> sizes = {3 * kArmServoParams, kArmPayloadParams, 1, 3};
+  std::vector<std::vector<double>> ja(4), jb(4);
+  double* pa[4];
+  double* pb[4];
+  for (size_t b = 0; b < 4; ++b) {
+    ja[b].assign(m * static_cast<size_t>(sizes[b]), -1.0);
+    jb[b].assign(ja[b].size(), -2.0);
+    pa[b] = ja[b].data();
+    pb[b] = jb[b].data();
+  }
+  std::vector<double> ra(m), rb(m), rc(m);
+  ASSERT_TRUE(ours->Evaluate(params, ra.data(), pa));
+  ASSERT_TRUE(reference.Evaluate(params, rb.data(), pb));
+  ASSERT_TRUE(ours->Evaluate(params, rc.data(), nullptr));  // the double rollout
+  for (size_t i = 0; i < m; ++i) {
+    EXPECT_NEAR(ra[i], rb[i], 1e-12) << "residual " << i;
+    EXPECT_NEAR(rc[i], rb[i], 1e-12) << "residual " << i;
+  }
+  for (size_t b = 0; b < 4; ++b) {
+    for (int c = 0; c < sizes[b]; ++c) {
+      const bool held = b == 0 && c % kArmServoParams == kArmStribeckV;
+      double worst = 0.0, scale = 0.0;
+      for (size_t i = 0; i < m; ++i) {
+        const double a = ja[b][i * static_cast<size_t>(sizes[b]) + static_cast<size_t>(c)];
+        const double r = jb[b][i * static_cast<size_t>(sizes[b]) + static_cast<size_t>(c)];
+        if (held) {
+          worst = std::max(worst, std::abs(a));
+        } else {
+          worst = std::max(worst, std::abs(a - r));
+          scale = std::max(scale, std::abs(r));
+        }
+      }
+      if (held) {
+        EXPECT_EQ(worst, 0.0) << "the held Stribeck velocity of servo " << c / kArmServoParams;
+      } else {
+        EXPECT_GT(scale, 0.0) << "block " << b << " column " << c;
+        EXPECT_LE(worst, 1e-9 * scale) << "block " << b << " column " << c;
+      }
+    }
   }
 }
 
