@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 #include <ceres/ceres.h>
 
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -75,7 +76,8 @@ ArmCostCase make_arm_cost_case() {
   spec.center_rad = robot.home_rad;
   spec.amplitude_rad = smc::plant::excitation_amplitudes(robot.arm, 0.4, {});
   spec.frequencies_hz = {0.3, 0.7, 1.1};
-  spec.duration_s = 6.0;
+  spec.duration_s =
+      std::getenv("SMC_BENCH_LOG_S") ? std::atof(std::getenv("SMC_BENCH_LOG_S")) : 6.0;
   const smc::plant::ServoLog rec =
       smc::plant::record_open_loop(model, *smc::plant::make_excitation(spec), {});
   const int n = robot.arm.dof();
@@ -95,9 +97,9 @@ ArmCostCase make_arm_cost_case() {
     t.log.kp.push_back(s.firmware.p_gain_raw);
     const double kt = s.motor.torque_constant_nm_per_a, r = s.motor.resistance_ohm;
     const auto& f = s.motor.friction;
-    t.servo.insert(t.servo.end(), {kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
-                                   f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s,
-                                   f.viscous_nm_s_per_rad});
+    t.servo.insert(t.servo.end(),
+                   {kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
+                    f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s, f.viscous_nm_s_per_rad});
     t.setup.arm.joints[static_cast<size_t>(j)].armature_kg_m2 = 0.0;
     t.q0.push_back(t.log.position(j, 0));
   }

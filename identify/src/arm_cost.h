@@ -35,7 +35,8 @@ class ArmCost final : public ceres::CostFunction {
     const size_t m = static_cast<size_t>(N * log_.samples);
     if (jacobians == nullptr) {
       std::vector<const double*> blocks(N);
-      for (int j = 0; j < N; ++j) blocks[static_cast<size_t>(j)] = parameters[0] + kArmServoParams * j;
+      for (int j = 0; j < N; ++j)
+        blocks[static_cast<size_t>(j)] = parameters[0] + kArmServoParams * j;
       std::vector<double> q(m);
       rollout_arm<double>(setup_, log_, blocks, parameters[1], parameters[2][0], parameters[3],
                           q.data());
@@ -53,7 +54,8 @@ class ArmCost final : public ceres::CostFunction {
       servo[static_cast<size_t>(c)] = held ? Jet(parameters[0][c]) : Jet(parameters[0][c], d++);
     }
     std::array<Jet, kArmPayloadParams> payload;
-    for (int k = 0; k < kArmPayloadParams; ++k) payload[static_cast<size_t>(k)] = Jet(parameters[1][k], d++);
+    for (int k = 0; k < kArmPayloadParams; ++k)
+      payload[static_cast<size_t>(k)] = Jet(parameters[1][k], d++);
     const int delay_column = d;
     const Jet delay(parameters[2][0], d++);
     const int q0_column = d;
@@ -75,12 +77,14 @@ class ArmCost final : public ceres::CostFunction {
       }
       if (jacobians[1] != nullptr) {
         for (int k = 0; k < kArmPayloadParams; ++k) {
-          jacobians[1][i * kArmPayloadParams + static_cast<size_t>(k)] = r.v[delay_column - kArmPayloadParams + k];
+          jacobians[1][i * kArmPayloadParams + static_cast<size_t>(k)] =
+              r.v[delay_column - kArmPayloadParams + k];
         }
       }
       if (jacobians[2] != nullptr) jacobians[2][i] = r.v[delay_column];
       if (jacobians[3] != nullptr) {
-        for (int j = 0; j < N; ++j) jacobians[3][i * N + static_cast<size_t>(j)] = r.v[q0_column + j];
+        for (int j = 0; j < N; ++j)
+          jacobians[3][i * N + static_cast<size_t>(j)] = r.v[q0_column + j];
       }
     }
     return true;

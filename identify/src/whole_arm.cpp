@@ -196,8 +196,8 @@ struct WholeArmProblem {
     for (size_t i = 0; i < logs.size(); ++i) {
       const ArmFitLog& a = logs[i];
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
-      problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr, servo.data(), payload.data(),
-                                &read_delay, q0[i].data());
+      problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr, servo.data(),
+                                payload.data(), &read_delay, q0[i].data());
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,
                                         a.position(j, 0) - o.initial_position_bound_rad);
@@ -317,6 +317,12 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   so.function_tolerance = o.function_tolerance;
   so.num_threads = o.num_threads;
   so.logging_type = ceres::SILENT;
+  // With bounds, Ceres follows every trust-region step with a projected line search whose
+  // gradient costs one more Jacobian (a full Jet rollout of every log) at the candidate, then
+  // evaluates the Jacobian there again once the step is accepted: half the fit's time, for a
+  // search its authors call "not terribly effective" (ceres-solver issue 187). Without it the
+  // steps are still projected onto the bounds (ParameterBlock::Plus clamps).
+  so.max_num_line_search_step_size_iterations = 0;
   ceres::Solver::Summary summary;
   ceres::Solve(so, wp.problem.get(), &summary);
   if (!summary.IsSolutionUsable()) {
@@ -343,7 +349,30 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   const int cols = static_cast<int>(info.rows());
   const std::vector<double*> column_param = wp.interest();
   const int p_interest = static_cast<int>(column_param.size());
-  const double sigma2 = 2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals) - cols);
+  // Output-error residuals are correlated over many samples (model error, not sensor noise):
+  // as the one-joint fit (ServoFitResult::covariance_inflation), the white-residual covariance
+  // is scaled by Σ n / Σ (n / τ), τ the integrated autocorrelation time of each log's and
+  // joint's residual series at the solution.
+  std::vector<std::vector<double>> train_q;
+  {
+    double samples = 0.0, independent = 0.0;
+    for (size_t i = 0; i < wp.logs.size(); ++i) {
+      const ArmFitLog& a = wp.logs[i];
+      train_q.push_back(rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i]));
+      for (int j = 0; j < n; ++j) {
+        std::vector<double> r(static_cast<size_t>(a.samples));
+        for (int k = 0; k < a.samples; ++k) {
+          r[static_cast<size_t>(k)] =
+              train_q.back()[static_cast<size_t>(j * a.samples + k)] - a.position(j, k);
+        }
+        samples += a.samples;
+        independent += a.samples / integrated_autocorrelation_samples(r);
+      }
+    }
+    fit.covariance_inflation = independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
+  }
+  const double sigma2 = fit.covariance_inflation * 2.0 * cost /
+                        std::max<double>(1.0, static_cast<double>(residuals) - cols);
   fit.residual_rms_rad =
       std::sqrt(2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals)));
   // Pseudo-inverse by eigen-decomposition (information below 1e-12 of the largest: a direction
@@ -407,8 +436,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   }
   fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
   for (size_t i = 0; i < wp.logs.size(); ++i) {
-    fit.train_rms_rad.push_back(rms_per_joint(
-        rollout_double(wp.setup, wp.logs[i], servo, payload, read_delay, wp.q0[i]), wp.logs[i], n));
+    fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;

@@ -83,6 +83,7 @@ std::vector<IdentificationFile> whole_arm_identification_files(
     f.train_mae_rad = mean(train, j);
     f.holdout_mae_rad = mean(holdout, j);
     f.cost = fit.final_cost;
+    f.covariance_inflation = fit.covariance_inflation;
     f.iterations = fit.iterations;
     f.fit_time_s = fit.fit_time_s;
     for (const auto* set : {&train, &holdout}) {
@@ -138,6 +139,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::EndMap;
   y << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "residual_rms_rad" << YAML::Value << fit.residual_rms_rad;
+  y << YAML::Key << "covariance_inflation" << YAML::Value << fit.covariance_inflation;
   y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
   y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
   y << YAML::Key << "converged" << YAML::Value << fit.converged;
@@ -187,8 +189,10 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
         fit.payload_com_stddev_m[2]);
   }
   out += fmt::format(
-      "  identifiability: information rank {} of {}, relative condition number {:.3g}\n",
-      fit.information_rank, fit.information_columns, fit.relative_condition_number);
+      "  identifiability: information rank {} of {}, relative condition number {:.3g}; "
+      "deviations include a covariance inflation of {:.2f} for correlated residuals\n",
+      fit.information_rank, fit.information_columns, fit.relative_condition_number,
+      fit.covariance_inflation);
   out += fmt::format("  {:<40} {:>8}  MAE per joint [mrad]\n", "log", "role");
   for (const auto* set : {&train, &holdout}) {
     for (const WholeArmTrace& t : *set) {
@@ -211,6 +215,7 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["fit_time_s"] = fit.fit_time_s;
   j["read_delay_s"] = fit.read_delay_s;
   j["residual_rms_rad"] = fit.residual_rms_rad;
+  j["covariance_inflation"] = fit.covariance_inflation;
   j["relative_condition_number"] = fit.relative_condition_number;
   if (fit.payload_fitted) {
     j["payload"] = {{"mass_kg", fit.payload_mass_kg},

@@ -249,8 +249,8 @@ TEST(ArmRollout, LiftedDynamicsMatchTheDirectJets) {
     EXPECT_LT(worst, 1e-9 * scale) << "derivative " << d;
     EXPECT_LT(value, 1e-12) << "derivative " << d;
   }
-  EXPECT_THROW((rollout_arm<Jet, 2>(t.setup, t.log, blocks, payload_j.data(), Jet(0.002),
-                                    q0.data(), lifted.data())),
+  EXPECT_THROW((rollout_arm<Jet, 2>(t.setup, t.log, blocks, payload_j.data(), Jet(0.002), q0.data(),
+                                    lifted.data())),
                std::logic_error);
 }
 

@@ -70,6 +70,11 @@ struct WholeArmFit {
   int information_rank = 0, information_columns = 0;
   double relative_condition_number = 0.0;
   double residual_rms_rad = 0.0;  // RMS of every training residual at the solution [rad]
+  // The factor the white-residual covariance is scaled by for correlated residuals, Σ n / Σ (n /
+  // τ) over every log's and joint's residual series, τ its integrated autocorrelation time in
+  // samples (1: white residuals), as the one-joint fit's ServoFitResult::covariance_inflation.
+  // Every deviation above includes it.
+  double covariance_inflation = 1.0;
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
@@ -147,7 +152,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
                                      const std::string& logs_hash, const std::string& tool);
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
-// fit_time_s, read_delay_s, residual_rms_rad, relative_condition_number, payload (when
+// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, relative_condition_number,
+// payload (when
 // fitted), per joint its identification file and values, per log its per-joint MAE and RMS.
 nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
                               const std::vector<WholeArmTrace>& holdout,
