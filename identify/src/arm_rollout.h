@@ -71,7 +71,13 @@ struct ArmRolloutSetup {
   int payload_joint = -1;
   Eigen::Matrix3d payload_inertia_kg_m2 = Eigen::Matrix3d::Zero();  // about its COM
   double firmware_period_s = 0.001;
-  bool quantize = true;
+  bool quantize = true;  // goal registers in whole ticks (what the host wrote: data)
+  // The firmware's present position and error in whole ticks, as the plant and the servo have
+  // them. Off in the fit: whole ticks make the rollout piecewise constant in the parameters,
+  // which left Levenberg–Marquardt rejecting half its steps and stopping wherever the steps
+  // ran out (on 6 noise seeds of docs/identify.md's validation the estimates spread 2.5× their
+  // reported deviations, the payload by up to 12%); the smooth error is the rounding's mean.
+  bool quantize_encoder = false;
   // How a firmware tick is integrated (one step per tick, the duty held over it, as the
   // firmware holds it):
   //  - kTrapezoidal (the fit's): the velocity-proportional torques (back-EMF β q̇, viscous
@@ -273,9 +279,9 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         const double tick = firmware[js].rad_per_tick();
         const double goal =
             setup.quantize ? std::round(log.goal(j, k) / tick) * tick : log.goal(j, k);
-        const T present = setup.quantize ? plant::round_ticks<T>(q[j] / T(tick)) * T(tick) : q[j];
-        const T duty =
-            plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present, setup.quantize);
+        const bool whole = setup.quantize && setup.quantize_encoder;
+        const T present = whole ? plant::round_ticks<T>(q[j] / T(tick)) * T(tick) : q[j];
+        const T duty = plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present, whole);
         const T supply(log.supply_v[js * log.samples + k]);
         if (trapezoidal) {  // α V u; the back-EMF −β q̇ and the viscous −b q̇ through D
           tau[j] = servo[j][kArmAlpha] * duty * supply;

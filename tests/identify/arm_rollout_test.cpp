@@ -80,6 +80,7 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   for (const plant::JointServo& js : t.robot.servos) t.setup.servos.push_back(js.servo);
   t.setup.arm = t.robot.arm;
   t.setup.quantize = !exact && !fine;
+  t.setup.quantize_encoder = t.setup.quantize;  // the plant's firmware, tick for tick
   if (exact) t.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
   for (plant::ArmJoint& j : t.setup.arm.joints) j.armature_kg_m2 = 0.0;
   EXPECT_TRUE(t.robot.payload.has_value());

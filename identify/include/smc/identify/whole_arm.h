@@ -46,7 +46,9 @@ struct WholeArmServo {
 
 struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
-  bool quantize = true;              // goal registers and encoders in whole ticks
+  // Goal registers in whole ticks; the firmware's error is rolled out smooth (its rounding's
+  // mean: ArmRolloutSetup::quantize_encoder says why).
+  bool quantize = true;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   double function_tolerance = 1e-9;
