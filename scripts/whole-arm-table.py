@@ -8,12 +8,14 @@ import statistics
 import sys
 
 out, seeds = sys.argv[1], int(sys.argv[2])
-joints = ["base_yaw", "shoulder", "elbow"]
-truth = {"torque_constant_nm_per_a": 1.9224, "resistance_ohm": 4.94, "armature_kg_m2": 0.0096,
-         "coulomb_nm": 0.104, "static_nm": 0.156, "viscous_nm_s_per_rad": 0.039}
+# The truth the validation's plant ran with (written by scripts/whole-arm-validation.sh).
+with open(f"{out}/truth.json") as f:
+    truth_file = json.load(f)
+joints = list(truth_file["joints"])
+truths = truth_file["joints"]
 short = {"torque_constant_nm_per_a": "k_t", "resistance_ohm": "R", "armature_kg_m2": "J_a",
          "coulomb_nm": "tau_c", "static_nm": "tau_s", "viscous_nm_s_per_rad": "b"}
-payload_truth = 0.26
+payload_truth = truth_file["payload_mass_kg"]
 
 
 def load(path):
@@ -53,7 +55,7 @@ print("Error against the truth, mean over seeds (whole arm | one joint); the who
 print("| joint | parameter | truth | whole arm | one joint | whole-arm σ reported | σ over seeds | ratio |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- |")
 for j in joints:
-    for name, t in truth.items():
+    for name, t in truths[j].items():
         wv = [w["params"][j][name][0] for w in whole]
         ws = [w["params"][j][name][1] for w in whole]
         ov = [o[j]["parameters"][name]["value"] for o in one]

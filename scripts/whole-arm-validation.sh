@@ -1,41 +1,71 @@
 #!/usr/bin/env bash
-# The whole-arm identification against known truth (docs/identify.md, "Whole arm"): cool3's
-# Bullet plant run with servo values and a payload the robot file does not state (k_t +8%,
-# R −5%, armature +20%, friction +30%, payload 0.26 kg instead of 0.2 kg, its centre of mass
-# moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise. Training: three
-# 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a chirp
-# (other trajectory classes). Every noise seed gives one whole-arm fit and the three one-joint
-# fits (`--robot cool3 --joint J --model stribeck`) on the same logs; the table and the
-# spread over seeds are printed by scripts/whole-arm-table.py.
-#   scripts/whole-arm-validation.sh [--seeds N] [--out DIR] [--smc PATH]
+# The whole-arm identification against known truth (docs/identify.md, "Whole arm"): the robot's
+# Bullet plant (cool3, or arm6 with --robot arm6) run with servo values and a payload the robot
+# file does not state (k_t +8%, R −5%, armature +20%, friction +30%, payload +30% and its centre
+# of mass moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise. Training:
+# three 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a
+# chirp (other trajectory classes). Every noise seed gives one whole-arm fit and the one-joint
+# fits (`--robot R --joint J --model stribeck`) on the same logs; the table and the spread over
+# seeds are printed by scripts/whole-arm-table.py.
+#   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
-out="$root/build/whole-arm-validation"
+robot=cool3
+out=""
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
+    --robot) robot="$2"; shift 2 ;;
     --seeds) seeds="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --smc) smc="$2"; shift 2 ;;
-    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
+[ -n "$out" ] || out="$root/build/whole-arm-validation-$robot"
 mkdir -p "$out"
-cp "$root/plant/robots/cool3.urdf" "$out/"
-sed -e 's/mass_kg: 0.2$/mass_kg: 0.26/' -e 's/com_m: \[0, 0, 0.22\]/com_m: [0.01, 0, 0.235]/' \
-  -e 's/torque_constant_nm_per_a: 1.78/torque_constant_nm_per_a: 1.9224/' \
-  -e 's/resistance_ohm: 5.2/resistance_ohm: 4.94/' -e 's/armature_kg_m2: 0.008/armature_kg_m2: 0.0096/' \
-  -e 's/coulomb_nm: 0.08, static_nm: 0.12/coulomb_nm: 0.104, static_nm: 0.156/' \
-  -e 's/viscous_nm_s_per_rad: 0.03/viscous_nm_s_per_rad: 0.039/' \
-  "$root/plant/robots/cool3.yaml" > "$out/truth.yaml"
-grep -q "mass_kg: 0.26" "$out/truth.yaml" || { echo "truth robot not written" >&2; exit 1; }
+cp "$root/plant/robots/$robot.urdf" "$out/"
+case "$robot" in
+  cool3)
+    joints=(base_yaw shoulder elbow)
+    sed -e 's/mass_kg: 0.2$/mass_kg: 0.26/' -e 's/com_m: \[0, 0, 0.22\]/com_m: [0.01, 0, 0.235]/' \
+      -e 's/torque_constant_nm_per_a: 1.78/torque_constant_nm_per_a: 1.9224/' \
+      -e 's/resistance_ohm: 5.2/resistance_ohm: 4.94/' -e 's/armature_kg_m2: 0.008/armature_kg_m2: 0.0096/' \
+      -e 's/coulomb_nm: 0.08, static_nm: 0.12/coulomb_nm: 0.104, static_nm: 0.156/' \
+      -e 's/viscous_nm_s_per_rad: 0.03/viscous_nm_s_per_rad: 0.039/' \
+      "$root/plant/robots/cool3.yaml" > "$out/truth.yaml"
+    grep -q "mass_kg: 0.26" "$out/truth.yaml" || { echo "truth robot not written" >&2; exit 1; }
+    xm='{"torque_constant_nm_per_a": 1.9224, "resistance_ohm": 4.94, "armature_kg_m2": 0.0096, "coulomb_nm": 0.104, "static_nm": 0.156, "viscous_nm_s_per_rad": 0.039}'
+    echo "{\"payload_mass_kg\": 0.26, \"joints\": {\"base_yaw\": $xm, \"shoulder\": $xm, \"elbow\": $xm}}" > "$out/truth.json"
+    ;;
+  arm6)
+    joints=(j1_yaw j2_shoulder j3_elbow j4_wrist_roll j5_wrist_pitch j6_wrist_roll)
+    sed -e 's/mass_kg: 0.1, com_m: \[0, 0, 0.05\]/mass_kg: 0.13, com_m: [0.01, 0, 0.065]/' \
+      -e 's/torque_constant_nm_per_a: 1.78/torque_constant_nm_per_a: 1.9224/' \
+      -e 's/resistance_ohm: 5.2/resistance_ohm: 4.94/' -e 's/armature_kg_m2: 0.008/armature_kg_m2: 0.0096/' \
+      -e 's/coulomb_nm: 0.08, static_nm: 0.12/coulomb_nm: 0.104, static_nm: 0.156/' \
+      -e 's/viscous_nm_s_per_rad: 0.03}/viscous_nm_s_per_rad: 0.039}/' \
+      -e 's/torque_constant_nm_per_a: 1.07/torque_constant_nm_per_a: 1.1556/' \
+      -e 's/resistance_ohm: 7.9/resistance_ohm: 7.505/' -e 's/armature_kg_m2: 0.003/armature_kg_m2: 0.0036/' \
+      -e 's/coulomb_nm: 0.04, static_nm: 0.06/coulomb_nm: 0.052, static_nm: 0.078/' \
+      -e 's/viscous_nm_s_per_rad: 0.015}/viscous_nm_s_per_rad: 0.0195}/' \
+      "$root/plant/robots/arm6.yaml" > "$out/truth.yaml"
+    for v in "mass_kg: 0.13" "resistance_ohm: 7.505" "viscous_nm_s_per_rad: 0.0195" "viscous_nm_s_per_rad: 0.039"; do
+      grep -q "$v" "$out/truth.yaml" || { echo "truth robot not written ($v)" >&2; exit 1; }
+    done
+    xm='{"torque_constant_nm_per_a": 1.9224, "resistance_ohm": 4.94, "armature_kg_m2": 0.0096, "coulomb_nm": 0.104, "static_nm": 0.156, "viscous_nm_s_per_rad": 0.039}'
+    xl='{"torque_constant_nm_per_a": 1.1556, "resistance_ohm": 7.505, "armature_kg_m2": 0.0036, "coulomb_nm": 0.052, "static_nm": 0.078, "viscous_nm_s_per_rad": 0.0195}'
+    echo "{\"payload_mass_kg\": 0.13, \"joints\": {\"j1_yaw\": $xm, \"j2_shoulder\": $xm, \"j3_elbow\": $xm, \"j4_wrist_roll\": $xl, \"j5_wrist_pitch\": $xl, \"j6_wrist_roll\": $xl}}" > "$out/truth.json"
+    ;;
+  *) echo "whole-arm-validation.sh: --robot cool3 or arm6, not '$robot'" >&2; exit 2 ;;
+esac
 # The designs are made on the nominal robot (what a user has before identifying).
 for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
-  "$smc" excite --robot cool3 --duration 20 --seed "$d" --candidates 8 "${extra[@]}" \
+  "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 "${extra[@]}" \
     --out "$out/design$d.csv" --quiet
 done
 for s in $(seq 1 "$seeds"); do
@@ -53,11 +83,11 @@ for s in $(seq 1 "$seeds"); do
   train=("$dir/train1.csv" "$dir/train2.csv" "$dir/train3.csv")
   held=("$dir/steps.csv" "$dir/chirp.csv")
   echo "== seed $s: whole arm"
-  "$smc" identify --robot cool3 --whole-arm --logs "${train[@]}" --holdout "${held[@]}" \
+  "$smc" identify --robot "$robot" --whole-arm --logs "${train[@]}" --holdout "${held[@]}" \
     --out "$dir/whole-arm" --json "$dir/whole-arm.json" | tee "$dir/whole-arm.txt"
-  for j in base_yaw shoulder elbow; do
+  for j in "${joints[@]}"; do
     echo "== seed $s: one joint, $j"
-    "$smc" identify --robot cool3 --joint "$j" --model stribeck --segment 0 \
+    "$smc" identify --robot "$robot" --joint "$j" --model stribeck --segment 0 \
       --logs "${train[@]}" --holdout "${held[@]}" --out "$dir/one-$j" \
       --json "$dir/one-$j.json" --quiet
   done

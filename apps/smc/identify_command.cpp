@@ -41,6 +41,8 @@ struct IdentifyArgs {
   bool whole_arm = false;     // --whole-arm: every joint and the payload at once
   int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
+  double prior_spread = 0.0;   // --whole-arm: priors on the robot file's values (fraction)
+  double prior_noise_rad = 0.0005;
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
 };
@@ -135,6 +137,8 @@ int run_whole_arm(const IdentifyArgs& a) {
   identify::WholeArmOptions o;
   o.max_iterations = a.max_iterations;
   o.fit_payload = !a.hold_payload;
+  o.prior_relative_spread = a.prior_spread;
+  o.prior_noise_rad = a.prior_noise_rad;
   if (!a.quiet) {
     double seconds = 0.0;
     for (const plant::ServoLog& l : train) {
@@ -364,12 +368,22 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--hold-payload", args->hold_payload,
                 "--whole-arm: keep the robot file's payload instead of fitting it");
+  sub->add_option("--prior-spread", args->prior_spread,
+                  "--whole-arm: Gaussian priors on the robot file's servo values and payload, "
+                  "this fraction of each value its standard deviation (0.2 = ±20%); for what "
+                  "the logs cannot separate (docs/identify.md, \"Whole arm\"). 0: none")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  sub->add_option("--prior-noise", args->prior_noise_rad,
+                  "--whole-arm: the position noise the priors are weighed against [rad]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   return [args, sub] {
     for (const char* o :
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
-    for (const char* o : {"--iterations", "--hold-payload"}) {
+    for (const char* o : {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

@@ -148,6 +148,39 @@ double WholeArmServo::alpha_beta_correlation() const {
 
 namespace {
 
+// Gaussian priors on entries of one parameter block: residual i is w_i (x[c_i] − x0_i).
+class PriorCost final : public ceres::CostFunction {
+ public:
+  PriorCost(int block_size, std::vector<int> column, std::vector<double> centre,
+            std::vector<double> weight)
+      : block_size_(block_size),
+        column_(std::move(column)),
+        centre_(std::move(centre)),
+        weight_(std::move(weight)) {
+    set_num_residuals(static_cast<int>(column_.size()));
+    mutable_parameter_block_sizes()->push_back(block_size);
+  }
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
+    for (size_t i = 0; i < column_.size(); ++i) {
+      residuals[i] = weight_[i] * (x[0][column_[i]] - centre_[i]);
+    }
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      std::fill(jacobians[0], jacobians[0] + column_.size() * static_cast<size_t>(block_size_),
+                0.0);
+      for (size_t i = 0; i < column_.size(); ++i) {
+        jacobians[0][i * static_cast<size_t>(block_size_) + static_cast<size_t>(column_[i])] =
+            weight_[i];
+      }
+    }
+    return true;
+  }
+
+ private:
+  int block_size_;
+  std::vector<int> column_;
+  std::vector<double> centre_, weight_;
+};
+
 // The fit's Ceres problem over its own parameter storage (never moved once the residual
 // blocks point into it): every servo's parameters, the payload's, the read delay and each
 // log's initial positions, with their bounds.
@@ -196,8 +229,9 @@ struct WholeArmProblem {
     for (size_t i = 0; i < logs.size(); ++i) {
       const ArmFitLog& a = logs[i];
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
-      problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr, servo.data(),
-                                payload.data(), &read_delay, q0[i].data());
+      data_blocks.push_back(problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr,
+                                                      servo.data(), payload.data(), &read_delay,
+                                                      q0[i].data()));
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,
                                         a.position(j, 0) - o.initial_position_bound_rad);
@@ -229,6 +263,50 @@ struct WholeArmProblem {
     }
     problem->SetParameterLowerBound(&read_delay, 0, 0.0);
     problem->SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
+    if (!(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
+        !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad)) {
+      throw std::invalid_argument(
+          "fit_whole_arm: options expect a prior spread >= 0 and a prior noise > 0");
+    }
+    if (o.prior_relative_spread > 0.0) add_priors(o.prior_relative_spread, o.prior_noise_rad);
+  }
+
+  // The logs' residual blocks (the priors' follow them).
+  std::vector<ceres::ResidualBlockId> data_blocks;
+  std::vector<ceres::ResidualBlockId> prior_blocks;
+
+  // Priors on the robot file's values (WholeArmOptions::prior_relative_spread).
+  void add_priors(double spread, double noise_rad) {
+    std::vector<int> column;
+    std::vector<double> centre, weight;
+    for (int c = 0; c < kArmServoParams * n; ++c) {
+      if (c % kArmServoParams == detail::kArmStribeckV) continue;
+      const double v = servo[static_cast<size_t>(c)];
+      if (!(std::abs(v) > 0.0)) continue;  // no scale to state a spread in
+      column.push_back(c);
+      centre.push_back(v);
+      weight.push_back(noise_rad / (spread * std::abs(v)));
+    }
+    prior_blocks.push_back(problem->AddResidualBlock(
+        new PriorCost(kArmServoParams * n, column, centre, weight), nullptr, servo.data()));
+    if (fit_payload) {
+      column.clear();
+      centre.clear();
+      weight.clear();
+      const double com_scale =
+          std::sqrt(payload[1] * payload[1] + payload[2] * payload[2] + payload[3] * payload[3]);
+      for (int k = 0; k < 4; ++k) {
+        const double scale = k == 0 ? std::abs(payload[0]) : com_scale;
+        if (!(scale > 0.0)) continue;
+        column.push_back(k);
+        centre.push_back(payload[static_cast<size_t>(k)]);
+        weight.push_back(noise_rad / (spread * scale));
+      }
+      if (!column.empty()) {
+        prior_blocks.push_back(problem->AddResidualBlock(
+            new PriorCost(4, column, centre, weight), nullptr, payload.data()));
+      }
+    }
   }
 
   size_t residuals() const {
@@ -255,9 +333,21 @@ struct WholeArmProblem {
   }
 
   // Gauss–Newton information JᵀJ at the current values (one Jacobian evaluation) over every
-  // free parameter, interest() first; `cost` gets ½ Σ r².
+  // free parameter, interest() first, the priors' included; `cost` gets the logs' ½ Σ r² (the
+  // priors' residuals left out).
   Eigen::MatrixXd information(int threads, double& cost) {
+    Eigen::MatrixXd info = information_of(data_blocks, threads, cost);
+    if (!prior_blocks.empty()) {
+      double prior_cost = 0.0;
+      info += information_of(prior_blocks, 1, prior_cost);
+    }
+    return info;
+  }
+
+  Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
+                                 double& cost) {
     ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks;
     eo.parameter_blocks.push_back(servo.data());
     if (fit_payload) eo.parameter_blocks.push_back(payload.data());
     eo.parameter_blocks.push_back(&read_delay);
@@ -339,6 +429,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.payload_fitted = wp.fit_payload;
   fit.payload_mass_kg = payload[0];
   fit.payload_com_m = {payload[1], payload[2], payload[3]};
+  fit.prior_relative_spread = o.prior_relative_spread;
+  fit.prior_noise_rad = o.prior_relative_spread > 0.0 ? o.prior_noise_rad : 0.0;
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
   // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance
@@ -346,6 +438,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   const size_t residuals = wp.residuals();
   double cost = 0.0;
   const Eigen::MatrixXd info = wp.information(o.num_threads, cost);
+  fit.final_cost = cost;  // the logs' alone
   const int cols = static_cast<int>(info.rows());
   const std::vector<double*> column_param = wp.interest();
   const int p_interest = static_cast<int>(column_param.size());

@@ -132,6 +132,11 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "read_delay_s" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
     << "value" << YAML::Value << fit.read_delay_s << YAML::Key << "stddev" << YAML::Value
     << fit.read_delay_stddev_s << YAML::EndMap;
+  if (fit.prior_relative_spread > 0.0) {
+    y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+      << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key
+      << "noise_rad" << YAML::Value << fit.prior_noise_rad << YAML::EndMap;
+  }
   y << YAML::Key << "identifiability" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "information_rank" << YAML::Value << fit.information_rank;
   y << YAML::Key << "free_parameters" << YAML::Value << fit.information_columns;
@@ -193,6 +198,12 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
       "deviations include a covariance inflation of {:.2f} for correlated residuals\n",
       fit.information_rank, fit.information_columns, fit.relative_condition_number,
       fit.covariance_inflation);
+  if (fit.prior_relative_spread > 0.0) {
+    out += fmt::format(
+        "  priors: the robot file's values ± {:.3g}% (weighed against {:.2f} mrad of position "
+        "noise)\n",
+        100.0 * fit.prior_relative_spread, 1e3 * fit.prior_noise_rad);
+  }
   out += fmt::format("  {:<40} {:>8}  MAE per joint [mrad]\n", "log", "role");
   for (const auto* set : {&train, &holdout}) {
     for (const WholeArmTrace& t : *set) {
@@ -216,6 +227,10 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["read_delay_s"] = fit.read_delay_s;
   j["residual_rms_rad"] = fit.residual_rms_rad;
   j["covariance_inflation"] = fit.covariance_inflation;
+  if (fit.prior_relative_spread > 0.0) {
+    j["priors"] = {{"relative_spread", fit.prior_relative_spread},
+                   {"noise_rad", fit.prior_noise_rad}};
+  }
   j["relative_condition_number"] = fit.relative_condition_number;
   if (fit.payload_fitted) {
     j["payload"] = {{"mass_kg", fit.payload_mass_kg},

@@ -491,6 +491,8 @@ def identify_whole_arm(
     resample_s: float = 0.005,
     max_iterations: int = 60,
     fit_payload: bool = True,
+    prior_spread: float = 0.0,
+    prior_noise_rad: float = 0.0005,
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

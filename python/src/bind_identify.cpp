@@ -469,10 +469,18 @@ void bind_identify(py::module_& m) {
   m.def(
       "identify_whole_arm",
       [](const plant::RobotDescription& robot, const py::sequence& logs,
-         const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload) {
+         const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
+         double prior_spread, double prior_noise_rad) {
         if (max_iterations < 1 || max_iterations > 1000) {
           throw InputError("max_iterations", "",
                            fmt::format("{}, expected 1..1000", max_iterations));
+        }
+        if (!(prior_spread >= 0.0 && prior_spread <= 10.0)) {
+          throw InputError("prior_spread", "", fmt::format("{}, expected 0..10", prior_spread));
+        }
+        if (!(prior_noise_rad > 0.0) || !std::isfinite(prior_noise_rad)) {
+          throw InputError("prior_noise_rad", "",
+                           fmt::format("{}, expected a noise > 0 [rad]", prior_noise_rad));
         }
         const InputLogs inputs = read_input_logs(logs, holdout, resample_s);
         std::vector<plant::ServoLog> train_logs, held_logs;
@@ -488,6 +496,8 @@ void bind_identify(py::module_& m) {
         identify::WholeArmOptions o;
         o.max_iterations = max_iterations;
         o.fit_payload = fit_payload;
+        o.prior_relative_spread = prior_spread;
+        o.prior_noise_rad = prior_noise_rad;
         WholeArmResult r;
         std::vector<identify::WholeArmTrace> train_traces, held_traces;
         std::vector<std::string> names;
@@ -519,10 +529,13 @@ void bind_identify(py::module_& m) {
       },
       py::arg("robot"), py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),
       py::arg("resample_s") = 0.005, py::arg("max_iterations") = 60, py::arg("fit_payload") = true,
+      py::arg("prior_spread") = 0.0, py::arg("prior_noise_rad") = 0.0005,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
-      "ServoLog objects with every joint); the held-out logs scored with the fit. The GIL is "
+      "ServoLog objects with every joint); the held-out logs scored with the fit. prior_spread "
+      "> 0 (= --prior-spread): Gaussian priors on the robot file's values, that fraction their "
+      "standard deviation, weighed against prior_noise_rad of position noise. The GIL is "
       "released while it fits.");
 }
 

@@ -157,6 +157,45 @@ TEST(WholeArm, TorqueOffMakesBackEmfAndViscousFrictionIdentifiable) {
   EXPECT_GT(i_off.log_det, i_on.log_det);
 }
 
+// Priors where the logs cannot separate two parameters: with the torque on throughout only the
+// sum β + b of each joint's damping is informed (above). With priors (±20% of the robot file's
+// values) the information has full rank; the fit recovers each joint's β + b of the truth, keeps
+// b (which the logs leave undetermined) near the file's value, and reports the prior's deviation
+// for it, not one that the logs would not support.
+TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
+  const plant::RobotDescription truth = truth_robot();
+  const plant::RobotDescription nominal = plant::load_robot("cool3");
+  const plant::ServoLog on = record(truth, "multisine", {0.3, 0.7, 1.3}, 3, 4.0);
+  WholeArmOptions o;
+  o.prior_relative_spread = 0.2;
+  const WholeArmInformation info = whole_arm_information(nominal, {on}, {"on"}, o);
+  EXPECT_EQ(info.rank, info.parameters);
+  const WholeArmFit fit = fit_whole_arm(nominal, {on}, {"on"}, o);
+  ASSERT_TRUE(fit.converged) << fit.ceres_report;
+  EXPECT_EQ(fit.information_rank, fit.information_columns);
+  EXPECT_DOUBLE_EQ(fit.prior_relative_spread, 0.2);
+  for (size_t j = 0; j < fit.servos.size(); ++j) {
+    const WholeArmServo& s = fit.servos[j];
+    const plant::MotorParams<>& t = truth.servos[j].servo.motor;
+    const plant::MotorParams<>& f = nominal.servos[j].servo.motor;
+    const double damping_truth = t.torque_constant_nm_per_a * t.torque_constant_nm_per_a /
+                                     t.resistance_ohm +
+                                 t.friction.viscous_nm_s_per_rad;
+    const double b_file = f.friction.viscous_nm_s_per_rad, prior_sd = 0.2 * b_file;
+    std::printf("[ info ] %s: beta + b %.4f (truth %.4f); b %.4f +- %.4f (file %.4f +- %.4f)\n",
+                s.joint.c_str(), s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth,
+                s.viscous_nm_s_per_rad, s.stddev[6], b_file, prior_sd);
+    EXPECT_LT(relative(s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth), 0.02)
+        << s.joint;
+    EXPECT_LT(std::abs(s.viscous_nm_s_per_rad - b_file), 2.0 * prior_sd) << s.joint;
+    EXPECT_GT(s.stddev[6], prior_sd / 1.5) << s.joint;
+    EXPECT_LT(s.stddev[6], prior_sd * 1.5) << s.joint;
+  }
+  WholeArmOptions bad = o;
+  bad.prior_relative_spread = -0.1;
+  EXPECT_THROW(fit_whole_arm(nominal, {on}, {"on"}, bad), std::invalid_argument);
+}
+
 // A short fit's outputs: one smc-identification/1 file per joint that reads back equal, that a
 // robot file names as `joints.<j>.identification` (its k_t and friction then replace the
 // servo model's), and a whole-arm summary with the payload.

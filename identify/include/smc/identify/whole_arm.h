@@ -56,6 +56,15 @@ struct WholeArmOptions {
   double initial_position_bound_rad = 0.05;  // each log's initial positions, ± the first sample
   double initial_read_delay_s = 0.002;       // starting point of the read delay [s]
   double max_read_delay_s = 0.02;            // its upper bound [s]
+  // Priors (docs/identify.md, "Whole arm"): with prior_relative_spread > 0, a Gaussian prior
+  // centred on the robot file's value with a standard deviation of that fraction of it on every
+  // servo parameter the fit frees (α, β, J_a, τ_c, τ_s − τ_c, b) and on the payload's mass; on
+  // each axis of the payload's centre of mass that fraction of its distance from the link's
+  // origin. Each prior is one residual σ_n (p − p₀) / σ_p beside the logs' position residuals
+  // [rad], σ_n = prior_noise_rad the position noise the logs are expected to carry, so that
+  // where the logs say nothing the deviation reported is the prior's. 0: no priors.
+  double prior_relative_spread = 0.0;
+  double prior_noise_rad = 0.0005;
 };
 
 struct WholeArmFit {
@@ -77,6 +86,7 @@ struct WholeArmFit {
   // samples (1: white residuals), as the one-joint fit's ServoFitResult::covariance_inflation.
   // Every deviation above includes it.
   double covariance_inflation = 1.0;
+  double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
