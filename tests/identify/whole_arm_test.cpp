@@ -167,9 +167,13 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
   const plant::RobotDescription nominal = plant::load_robot("cool3");
   const plant::ServoLog on = record(truth, "multisine", {0.3, 0.7, 1.3}, 3, 4.0);
   WholeArmOptions o;
+  const WholeArmInformation without = whole_arm_information(nominal, {on}, {"on"}, o);
   o.prior_relative_spread = 0.2;
-  const WholeArmInformation info = whole_arm_information(nominal, {on}, {"on"}, o);
-  EXPECT_EQ(info.rank, info.parameters);
+  const WholeArmInformation with = whole_arm_information(nominal, {on}, {"on"}, o);
+  // The three β/b directions gain their priors' information. (The relative figure scales each
+  // column by its value: the payload's lateral centre of mass, 0 in the file, stays below its
+  // threshold; the fit's own rank, on JᵀJ itself, is full.)
+  EXPECT_GE(with.rank, without.rank + 3);
   const WholeArmFit fit = fit_whole_arm(nominal, {on}, {"on"}, o);
   ASSERT_TRUE(fit.converged) << fit.ceres_report;
   EXPECT_EQ(fit.information_rank, fit.information_columns);
