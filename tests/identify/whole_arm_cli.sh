@@ -39,5 +39,17 @@ if "$smc" identify --robot cool3 --joint shoulder --iterations 5 --logs "$out/tr
   echo "--iterations without --whole-arm was accepted"; exit 1
 fi
 grep -q -- "--iterations: an option of --whole-arm" "$out/err3.txt"
+# Priors: stated in the text and the summary; a negative spread is refused.
+"$smc" identify --robot cool3 --whole-arm --iterations 2 --prior-spread 0.2 --logs "$out/train.csv" \
+  --out "$out/prior" > "$out/prior.txt"
+grep -q "priors: the robot file's values ± 20%" "$out/prior.txt"
+grep -q "priors: {relative_spread: 0.2" "$out/prior/whole-arm.yaml"
+if "$smc" identify --robot cool3 --whole-arm --prior-spread -1 --logs "$out/train.csv" --out "$out/x" 2> "$out/err4.txt"; then
+  echo "a negative --prior-spread was accepted"; exit 1
+fi
+grep -q -- "--prior-spread" "$out/err4.txt"
+if "$smc" identify --robot cool3 --joint shoulder --prior-spread 0.2 --logs "$out/train.csv" --out "$out/x" 2> "$out/err5.txt"; then
+  echo "--prior-spread without --whole-arm was accepted"; exit 1
+fi
 test ! -e "$out/x"
 echo "whole-arm cli: ok"
