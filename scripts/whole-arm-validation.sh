@@ -8,11 +8,13 @@
 # fits (`--robot R --joint J --model stribeck`) on the same logs; the table and the spread over
 # seeds are printed by scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
+#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --continuous-goals)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
 robot=cool3
 out=""
+fit_options=()
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -20,7 +22,8 @@ while [ $# -gt 0 ]; do
     --seeds) seeds="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --smc) smc="$2"; shift 2 ;;
-    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+    --fit-option) fit_options+=("$2"); shift 2 ;;
+    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -83,7 +86,7 @@ for s in $(seq 1 "$seeds"); do
   train=("$dir/train1.csv" "$dir/train2.csv" "$dir/train3.csv")
   held=("$dir/steps.csv" "$dir/chirp.csv")
   echo "== seed $s: whole arm"
-  "$smc" identify --robot "$robot" --whole-arm --logs "${train[@]}" --holdout "${held[@]}" \
+  "$smc" identify --robot "$robot" --whole-arm ${fit_options[@]+"${fit_options[@]}"} --logs "${train[@]}" --holdout "${held[@]}" \
     --out "$dir/whole-arm" --json "$dir/whole-arm.json" | tee "$dir/whole-arm.txt"
   for j in "${joints[@]}"; do
     echo "== seed $s: one joint, $j"
