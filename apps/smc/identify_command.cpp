@@ -41,7 +41,7 @@ struct IdentifyArgs {
   bool whole_arm = false;     // --whole-arm: every joint and the payload at once
   int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
-  double prior_spread = 0.0;   // --whole-arm: priors on the robot file's values (fraction)
+  double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
   bool continuous_goals = false;  // --whole-arm: goals rolled out as logged, not whole ticks
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses

@@ -74,9 +74,9 @@ struct ArmRolloutSetup {
   bool quantize = true;  // goal registers in whole ticks (what the host wrote: data)
   // The firmware's present position and error in whole ticks, as the plant and the servo have
   // them. Off in the fit: whole ticks make the rollout piecewise constant in the parameters,
-  // which left Levenberg–Marquardt rejecting half its steps and stopping wherever the steps
-  // ran out (on 6 noise seeds of docs/identify.md's validation the estimates spread 2.5× their
-  // reported deviations, the payload by up to 12%); the smooth error is the rounding's mean.
+  // and Levenberg–Marquardt then rejected half its steps (13 of 26 on seed 1 of the validation
+  // in docs/identify.md) and stopped on its step tolerance; the smooth error is the rounding's
+  // mean.
   bool quantize_encoder = false;
   // How a firmware tick is integrated (one step per tick, the duty held over it, as the
   // firmware holds it):

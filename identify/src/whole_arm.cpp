@@ -303,8 +303,8 @@ struct WholeArmProblem {
         weight.push_back(noise_rad / (spread * scale));
       }
       if (!column.empty()) {
-        prior_blocks.push_back(problem->AddResidualBlock(
-            new PriorCost(4, column, centre, weight), nullptr, payload.data()));
+        prior_blocks.push_back(problem->AddResidualBlock(new PriorCost(4, column, centre, weight),
+                                                         nullptr, payload.data()));
       }
     }
   }

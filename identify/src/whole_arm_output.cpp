@@ -134,8 +134,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
     << fit.read_delay_stddev_s << YAML::EndMap;
   if (fit.prior_relative_spread > 0.0) {
     y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
-      << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key
-      << "noise_rad" << YAML::Value << fit.prior_noise_rad << YAML::EndMap;
+      << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key << "noise_rad"
+      << YAML::Value << fit.prior_noise_rad << YAML::EndMap;
   }
   y << YAML::Key << "identifiability" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "information_rank" << YAML::Value << fit.information_rank;

@@ -182,9 +182,9 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
     const WholeArmServo& s = fit.servos[j];
     const plant::MotorParams<>& t = truth.servos[j].servo.motor;
     const plant::MotorParams<>& f = nominal.servos[j].servo.motor;
-    const double damping_truth = t.torque_constant_nm_per_a * t.torque_constant_nm_per_a /
-                                     t.resistance_ohm +
-                                 t.friction.viscous_nm_s_per_rad;
+    const double damping_truth =
+        t.torque_constant_nm_per_a * t.torque_constant_nm_per_a / t.resistance_ohm +
+        t.friction.viscous_nm_s_per_rad;
     const double b_file = f.friction.viscous_nm_s_per_rad, prior_sd = 0.2 * b_file;
     std::printf("[ info ] %s: beta + b %.4f (truth %.4f); b %.4f +- %.4f (file %.4f +- %.4f)\n",
                 s.joint.c_str(), s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth,
