@@ -8,7 +8,7 @@
 # fits (`--robot R --joint J --model stribeck`) on the same logs; the table and the spread over
 # seeds are printed by scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
-#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --continuous-goals)
+#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --whole-tick-goals)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3

@@ -336,10 +336,17 @@ struct WholeArmProblem {
   // free parameter, interest() first, the priors' included; `cost` gets the logs' ½ Σ r² (the
   // priors' residuals left out).
   Eigen::MatrixXd information(int threads, double& cost) {
+    Eigen::MatrixXd prior;
+    Eigen::MatrixXd info = information(threads, cost, prior);
+    return info + prior;
+  }
+  // The logs' information and, apart, the priors' (zero without priors).
+  Eigen::MatrixXd information(int threads, double& cost, Eigen::MatrixXd& prior) {
     Eigen::MatrixXd info = information_of(data_blocks, threads, cost);
+    prior = Eigen::MatrixXd::Zero(info.rows(), info.cols());
     if (!prior_blocks.empty()) {
       double prior_cost = 0.0;
-      info += information_of(prior_blocks, 1, prior_cost);
+      prior = information_of(prior_blocks, 1, prior_cost);
     }
     return info;
   }
@@ -437,9 +444,10 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   // of the others is the inverse's block, which accounts for them.
   const size_t residuals = wp.residuals();
   double cost = 0.0;
-  const Eigen::MatrixXd info = wp.information(o.num_threads, cost);
+  Eigen::MatrixXd prior_info;
+  const Eigen::MatrixXd data_info = wp.information(o.num_threads, cost, prior_info);
   fit.final_cost = cost;  // the logs' alone
-  const int cols = static_cast<int>(info.rows());
+  const int cols = static_cast<int>(data_info.rows());
   const std::vector<double*> column_param = wp.interest();
   const int p_interest = static_cast<int>(column_param.size());
   // Output-error residuals are correlated over many samples (model error, not sensor noise):
@@ -468,9 +476,14 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                         std::max<double>(1.0, static_cast<double>(residuals) - cols);
   fit.residual_rms_rad =
       std::sqrt(2.0 * cost / std::max<double>(1.0, static_cast<double>(residuals)));
-  // Pseudo-inverse by eigen-decomposition (information below 1e-12 of the largest: a direction
+  // The precision: the logs' information over their (inflated) residual variance, plus the
+  // priors' over the variance they were weighed with (σ_n² (p − p₀)²/σ_p²: their own 1/σ_p²),
+  // so that along a direction only a prior informs, the deviation is the prior's.
+  const double prior_noise2 = o.prior_noise_rad * o.prior_noise_rad;
+  const Eigen::MatrixXd precision = data_info / sigma2 + prior_info / prior_noise2;
+  // Pseudo-inverse by eigen-decomposition (precision below 1e-12 of the largest: a direction
   // the logs do not inform, reported through the rank).
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(info);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(precision);
   const Eigen::VectorXd lambda = eig.eigenvalues();
   const double lmax = lambda.maxCoeff();
   Eigen::VectorXd inv = Eigen::VectorXd::Zero(cols);
@@ -482,7 +495,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   }
   fit.information_columns = cols;
   const Eigen::MatrixXd cov_all =
-      sigma2 * eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+      eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;
   const auto cov = [&](const double* x, const double* y) {
@@ -491,7 +504,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   {
     // √(largest / smallest eigenvalue) of the relative marginal information.
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ce(
-        relative_marginal_information(info, p_interest, value_scale(column_param)));
+        relative_marginal_information(precision, p_interest, value_scale(column_param)));
     const double largest = ce.eigenvalues().maxCoeff(), smallest = ce.eigenvalues().minCoeff();
     fit.relative_condition_number =
         smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();

@@ -46,9 +46,12 @@ struct WholeArmServo {
 
 struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
-  // Goal registers in whole ticks; the firmware's error is rolled out smooth (its rounding's
-  // mean: ArmRolloutSetup::quantize_encoder says why).
-  bool quantize = true;
+  // The goals rolled out in the firmware's whole ticks (`--whole-tick-goals`) instead of as
+  // logged. Off by default: on the validation of docs/identify.md (6 noise seeds of cool3) the
+  // whole-tick goals left the estimates up to 3% off (the payload −2.4%) and spread 3 times
+  // their reported deviations, the logged goals within 2% and inside them. The firmware's
+  // error is rolled out smooth either way (ArmRolloutSetup::quantize_encoder says why).
+  bool quantize = false;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   double function_tolerance = 1e-9;
