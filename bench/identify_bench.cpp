@@ -3,6 +3,7 @@
 // previous fit (8 n + 5 = 29 derivatives), and one residual block's Jacobian on a 6 s cool3 log
 // (what one Jacobian evaluation of the fit costs per log): the fit's own against the previous.
 //   build/release/bench/identify_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only
+// SMC_BENCH_LOG_S=20 sets the Jacobian benchmark's log length [s] (6 by default).
 #include <benchmark/benchmark.h>
 #include <ceres/ceres.h>
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <string>
 
 #include "arm_cost.h"  // identify/src: detail::ArmCost
 #include "smc/plant/plant.h"
@@ -32,10 +33,10 @@ struct Truth {
 // Euler integrator (the rollout's) and no whole ticks.
 // `fine`: the plant's Heun integrator at ten steps per firmware tick and no whole ticks (close to
 // the continuous-time arm).
-Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
-                 bool fine = false) {
+Truth make_truth(double duration_s, bool exact = false, bool torque_off = false, bool fine = false,
+                 const std::string& robot = "cool3") {
   Truth t;
-  t.robot = plant::load_robot("cool3");
+  t.robot = plant::load_robot(robot);
   plant::PlantOptions po;
   po.bus_latency_s = 0.0;
   if (exact) {
@@ -258,28 +259,30 @@ TEST(ArmRollout, LiftedDynamicsMatchTheDirectJets) {
 // The fit's residual block (ArmCost: only the free parameters in its Jets) against Ceres' own
 // automatic differentiation of the same rollout over every entry of every block: the same
 // residuals and Jacobian, the held Stribeck velocities' columns zero.
+template <int N>
 struct PlainArmResidual {
   const Truth* t;
   template <typename T>
   bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, T* r) const {
     std::vector<const T*> blocks;
-    for (int j = 0; j < 3; ++j) blocks.push_back(servo + kArmServoParams * j);
-    std::vector<T> q(static_cast<size_t>(3 * t->log.samples));
+    for (int j = 0; j < N; ++j) blocks.push_back(servo + kArmServoParams * j);
+    std::vector<T> q(static_cast<size_t>(N * t->log.samples));
     rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data());
     for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
     return true;
   }
 };
 
-TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
-  const Truth t = make_truth(1.5, false, true);
+template <int N>
+void expect_arm_cost_matches_autodiff(const std::string& robot) {
+  const Truth t = make_truth(1.5, false, true, false, robot);
   const int n = t.setup.arm.dof();
-  ASSERT_EQ(n, 3);
+  ASSERT_EQ(n, N);
   std::unique_ptr<ceres::CostFunction> ours(make_arm_cost(n, t.setup, t.log));
   ASSERT_NE(ours, nullptr);
-  ceres::AutoDiffCostFunction<PlainArmResidual, ceres::DYNAMIC, 3 * kArmServoParams,
-                              kArmPayloadParams, 1, 3>
-      reference(new PlainArmResidual{&t}, 3 * t.log.samples);
+  ceres::AutoDiffCostFunction<PlainArmResidual<N>, ceres::DYNAMIC, N * kArmServoParams,
+                              kArmPayloadParams, 1, N>
+      reference(new PlainArmResidual<N>{&t}, N * t.log.samples);
   ASSERT_EQ(ours->parameter_block_sizes(), reference.parameter_block_sizes());
   ASSERT_EQ(ours->num_residuals(), reference.num_residuals());
   std::vector<double> servo;
@@ -289,7 +292,7 @@ TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
   const double delay = 0.0015;
   const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data()};
   const size_t m = static_cast<size_t>(ours->num_residuals());
-  const std::vector<int> sizes = {3 * kArmServoParams, kArmPayloadParams, 1, 3};
+  const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N};
   std::vector<std::vector<double>> ja(4), jb(4);
   double* pa[4];
   double* pb[4];
@@ -325,10 +328,19 @@ TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
         EXPECT_EQ(worst, 0.0) << "the held Stribeck velocity of servo " << c / kArmServoParams;
       } else {
         EXPECT_GT(scale, 0.0) << "block " << b << " column " << c;
-        EXPECT_LE(worst, 1e-9 * scale) << "block " << b << " column " << c;
+        EXPECT_LE(worst, 1e-9 * scale) << robot << " block " << b << " column " << c;
       }
     }
   }
+}
+
+TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
+  expect_arm_cost_matches_autodiff<3>("cool3");
+}
+
+// The six-joint instantiation (arm_cost_large.cpp) on arm6: the same check.
+TEST(ArmCost, MatchesCeresAutomaticDifferentiationOnSixJoints) {
+  expect_arm_cost_matches_autodiff<6>("arm6");
 }
 
 }  // namespace
