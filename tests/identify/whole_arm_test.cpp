@@ -2,9 +2,8 @@
 // (quantised, 2 ms late, 0.5 mrad of noise, as a real arm's) made with servo values and a
 // payload that the robot file does not state (k_t +8%, R −5%, friction ×1.3, armature ×1.2,
 // payload 0.26 kg instead of 0.2 kg, its centre of mass moved by 1.8 cm); held out: steps.
-// The fit starts from the robot file's values. The full fit takes about 1.5 minutes in Release
-// on this machine, so it runs only with SMC_LONG_TESTS=1 (scripts/whole-arm-validation.sh runs
-// the 60 s study of docs/identify.md); the short tests after it run in CI.
+// The fit starts from the robot file's values. The 12 s fit below takes about 6 s in Release
+// on this machine (scripts/whole-arm-validation.sh runs the 60 s study of docs/identify.md).
 #include "smc/identify/whole_arm.h"
 
 #include <gtest/gtest.h>
@@ -69,7 +68,6 @@ double relative(double got, double want) {
 }
 
 TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
-  if (!std::getenv("SMC_LONG_TESTS")) GTEST_SKIP() << "a long run: set SMC_LONG_TESTS=1";
   const plant::RobotDescription truth = truth_robot();
   const plant::RobotDescription nominal = plant::load_robot("cool3");
   // Torque off for 0.3 s in the second log: the back-EMF damping β acts only while the motor
@@ -102,10 +100,10 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
     std::printf("[ info ] held-out steps, %s: RMS %.3f mrad\n", fit.servos[j].joint.c_str(),
                 1e3 * held[j]);
   EXPECT_TRUE(fit.converged) << fit.ceres_report;
-  // The issue's targets that the fit reaches: every k_t within 2% (measured 0.02-0.8%) and the
-  // held-out steps within 3 mrad RMS on every joint (measured 1.56-1.66; the one-joint fits:
-  // 5 to 71 mrad). Not reached yet, so not asserted (issue 16): the payload within 2%
-  // (measured +4.7%, 0.2722 kg; the file said 0.2) and R within 2% (measured −1.8 to −2.8%).
+  // What 12 s of logs give: every k_t within 2% (measured 0.05-0.2%) and the held-out steps
+  // within 3 mrad RMS on every joint (measured 0.84-0.91; the one-joint fits: 5 to 71 mrad).
+  // Not asserted here: R (measured +2.4 to +2.6%) and the payload (−6.2%, 0.244 kg; the file
+  // said 0.2) need the 60 s of the validation to come within 2%.
   for (size_t j = 0; j < fit.servos.size(); ++j) {
     EXPECT_LT(relative(fit.servos[j].torque_constant_nm_per_a(),
                        truth.servos[j].servo.motor.torque_constant_nm_per_a),
