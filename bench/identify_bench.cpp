@@ -82,25 +82,13 @@ ArmCostCase make_arm_cost_case() {
   const smc::plant::ServoLog rec =
       smc::plant::record_open_loop(model, *smc::plant::make_excitation(spec), {});
   const int n = robot.arm.dof();
-  t.log.samples = static_cast<int>(rec.size());
+  t.log = arm_fit_log_of_recording(rec, robot, 0.005);
   t.setup.arm = robot.arm;
   for (int j = 0; j < n; ++j) {
-    const smc::plant::JointChannels& c = rec.joints[static_cast<size_t>(j)];
-    t.log.goal_rad.insert(t.log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
-    t.log.position_rad.insert(t.log.position_rad.end(), c.position_rad.begin(),
-                              c.position_rad.end());
-    t.log.supply_v.insert(t.log.supply_v.end(), c.supply_voltage_v.begin(),
-                          c.supply_voltage_v.end());
-    t.log.torque_on.insert(t.log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
-    t.log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
     const smc::plant::ServoModel& s = robot.servos[static_cast<size_t>(j)].servo;
     t.setup.servos.push_back(s);
-    t.log.kp.push_back(s.firmware.p_gain_raw);
-    const double kt = s.motor.torque_constant_nm_per_a, r = s.motor.resistance_ohm;
-    const auto& f = s.motor.friction;
-    t.servo.insert(t.servo.end(),
-                   {kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
-                    f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s, f.viscous_nm_s_per_rad});
+    const std::vector<double> p = arm_servo_parameters(s);
+    t.servo.insert(t.servo.end(), p.begin(), p.end());
     t.setup.arm.joints[static_cast<size_t>(j)].armature_kg_m2 = 0.0;
     t.q0.push_back(t.log.position(j, 0));
   }

@@ -27,6 +27,8 @@
 #include "smc/plant/dry_friction.h"
 #include "smc/plant/dynamics.h"
 #include "smc/plant/friction.h"
+#include "smc/plant/log.h"
+#include "smc/plant/robot_description.h"
 #include "smc/plant/servo_model.h"
 
 namespace smc::identify::detail {
@@ -62,6 +64,39 @@ struct ArmFitLog {
   double goal(int j, int k) const { return goal_rad[static_cast<size_t>(j * samples + k)]; }
   double position(int j, int k) const { return position_rad[static_cast<size_t>(j * samples + k)]; }
 };
+
+// A servo model's values in the parametrisation above (ArmServoIndex order).
+inline std::vector<double> arm_servo_parameters(const plant::ServoModel& s) {
+  const plant::MotorParams<>& m = s.motor;
+  const double kt = m.torque_constant_nm_per_a, r = m.resistance_ohm;
+  return {kt / r,
+          kt * kt / r,
+          m.armature_kg_m2,
+          m.friction.coulomb_nm,
+          m.friction.static_nm - m.friction.coulomb_nm,
+          m.friction.stribeck_velocity_rad_s,
+          m.friction.viscous_nm_s_per_rad};
+}
+
+// A recording of the plant (every joint of `robot`, uniform samples `period_s` apart) as the
+// rollout reads it, each joint's firmware gain the robot file's (tests and benchmarks; the fit
+// reads its logs through fit_log_common).
+inline ArmFitLog arm_fit_log_of_recording(const plant::ServoLog& rec,
+                                          const plant::RobotDescription& robot, double period_s) {
+  ArmFitLog log;
+  log.period_s = period_s;
+  log.samples = static_cast<int>(rec.size());
+  for (size_t j = 0; j < robot.servos.size(); ++j) {
+    const plant::JointChannels& c = rec.joints[j];
+    log.goal_rad.insert(log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
+    log.position_rad.insert(log.position_rad.end(), c.position_rad.begin(), c.position_rad.end());
+    log.supply_v.insert(log.supply_v.end(), c.supply_voltage_v.begin(), c.supply_voltage_v.end());
+    log.torque_on.insert(log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
+    log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
+    log.kp.push_back(robot.servos[j].servo.firmware.p_gain_raw);
+  }
+  return log;
+}
 
 // What does not change during a fit: the robot (its links, its servos' firmware and
 // encoders), the payload's link and inertia, the firmware period and whether ticks are whole.

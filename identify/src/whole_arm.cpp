@@ -73,11 +73,8 @@ ArmFitLog make_arm_log(const plant::ServoLog& log, const std::string& source,
 std::vector<double> servo_start(const plant::RobotDescription& robot) {
   std::vector<double> p;
   for (const plant::JointServo& js : robot.servos) {
-    const plant::MotorParams<>& m = js.servo.motor;
-    const double kt = m.torque_constant_nm_per_a, r = m.resistance_ohm;
-    p.insert(p.end(), {kt / r, kt * kt / r, m.armature_kg_m2, m.friction.coulomb_nm,
-                       m.friction.static_nm - m.friction.coulomb_nm,
-                       m.friction.stribeck_velocity_rad_s, m.friction.viscous_nm_s_per_rad});
+    const std::vector<double> s = detail::arm_servo_parameters(js.servo);
+    p.insert(p.end(), s.begin(), s.end());
   }
   return p;
 }

@@ -58,26 +58,9 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   // viscous friction part.
   if (torque_off) oo.torque_off_s = {{3.0, 3.15}};
   const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), oo);
-  const int n = t.robot.arm.dof();
-  t.log.period_s = 0.005;
-  t.log.samples = static_cast<int>(rec.size());
-  for (int j = 0; j < n; ++j) {
-    const plant::JointChannels& c = rec.joints[static_cast<size_t>(j)];
-    t.log.goal_rad.insert(t.log.goal_rad.end(), c.goal_rad.begin(), c.goal_rad.end());
-    t.log.position_rad.insert(t.log.position_rad.end(), c.position_rad.begin(),
-                              c.position_rad.end());
-    t.log.supply_v.insert(t.log.supply_v.end(), c.supply_voltage_v.begin(),
-                          c.supply_voltage_v.end());
-    t.log.torque_on.insert(t.log.torque_on.end(), c.torque_enable.begin(), c.torque_enable.end());
-    t.log.velocity0_rad_s.push_back(c.velocity_rad_s[0]);
-    const plant::ServoModel& s = t.robot.servos[static_cast<size_t>(j)].servo;
-    t.log.kp.push_back(s.firmware.p_gain_raw);
-    const double kt = s.motor.torque_constant_nm_per_a, r = s.motor.resistance_ohm;
-    const plant::FrictionParams<>& f = s.motor.friction;
-    t.servo.push_back({kt / r, kt * kt / r, s.motor.armature_kg_m2, f.coulomb_nm,
-                       f.static_nm - f.coulomb_nm, f.stribeck_velocity_rad_s,
-                       f.viscous_nm_s_per_rad});
-  }
+  t.log = arm_fit_log_of_recording(rec, t.robot, 0.005);
+  for (const plant::JointServo& js : t.robot.servos)
+    t.servo.push_back(arm_servo_parameters(js.servo));
   for (const plant::JointServo& js : t.robot.servos) t.setup.servos.push_back(js.servo);
   t.setup.arm = t.robot.arm;
   t.setup.quantize = !exact && !fine;
