@@ -146,7 +146,7 @@ struct JetDerivatives<ceres::Jet<double, D>> {
 // seeded with one unit derivative), and their derivatives carried to the D outer ones by one
 // matrix product, ∂M/∂p = Σ_k ∂M/∂x_k · ∂x_k/∂p. The same values and derivatives as the
 // dynamics in the outer Jets (ArmRollout.LiftedDynamicsMatchTheDirectJets), at a fraction of
-// the cost: the composite-rigid-body and Newton–Euler passes carry 11 and 14 derivatives
+// the cost: the composite-rigid-body and Newton–Euler passes carry 10 and 13 derivatives
 // instead of 26 for cool3 (bench/identify_bench times both).
 template <int N, int D>
 class LiftedArmDynamics {

@@ -203,10 +203,13 @@ struct WholeArmProblem {
       throw std::invalid_argument("fit_whole_arm: one source name per log expected");
     if (!(o.initial_position_bound_rad > 0.0) || !(o.max_read_delay_s > 0.0) ||
         !(o.initial_read_delay_s >= 0.0 && o.initial_read_delay_s <= o.max_read_delay_s) ||
-        !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1) {
+        !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1 ||
+        !(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
+        !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad)) {
       throw std::invalid_argument(
           "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
-          "maximum, a firmware period > 0, iterations and threads >= 1");
+          "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0 and "
+          "a prior noise > 0");
     }
     n = robot.arm.dof();
     setup = make_setup(robot, o);
@@ -260,11 +263,6 @@ struct WholeArmProblem {
     }
     problem->SetParameterLowerBound(&read_delay, 0, 0.0);
     problem->SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
-    if (!(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
-        !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad)) {
-      throw std::invalid_argument(
-          "fit_whole_arm: options expect a prior spread >= 0 and a prior noise > 0");
-    }
     if (o.prior_relative_spread > 0.0) add_priors(o.prior_relative_spread, o.prior_noise_rad);
   }
 

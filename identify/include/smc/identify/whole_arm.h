@@ -49,7 +49,7 @@ struct WholeArmOptions {
   // The goals rolled out in the firmware's whole ticks (`--whole-tick-goals`) instead of as
   // logged. Off by default: on the validation of docs/identify.md (6 noise seeds of cool3) the
   // whole-tick goals left the estimates up to 3% off (the payload −2.4%) and spread 3 times
-  // their reported deviations, the logged goals within 2% and inside them. The firmware's
+  // their reported deviations, the logged goals within 2% and mostly inside them. The firmware's
   // error is rolled out smooth either way (ArmRolloutSetup::quantize_encoder says why).
   bool quantize = false;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
@@ -78,7 +78,8 @@ struct WholeArmFit {
   double read_delay_s = 0.0, read_delay_stddev_s = 0.0;
   // Identifiability (docs/identify.md, "Whole arm"): the rank of the Gauss–Newton information
   // JᵀJ over all `information_columns` free parameters (initial positions included;
-  // eigenvalues above 1e-12 of the largest), and the condition number of the covariance of
+  // eigenvalues above 1e-12 of the largest; with priors, of the precision that adds theirs),
+  // and the condition number of the covariance of
   // the servo, payload and delay parameters relative to their values (initial positions
   // marginalised): √(largest / smallest relative variance along a principal direction).
   int information_rank = 0, information_columns = 0;
@@ -167,9 +168,9 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
                                      const std::string& logs_hash, const std::string& tool);
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
-// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, relative_condition_number,
-// payload (when
-// fitted), per joint its identification file and values, per log its per-joint MAE and RMS.
+// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, priors (when given),
+// relative_condition_number, payload (when fitted), per joint its identification file and
+// values, per log its per-joint MAE and RMS.
 nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
                               const std::vector<WholeArmTrace>& holdout,
                               const std::vector<std::string>& joint_files);
