@@ -4,6 +4,7 @@ logs, every parameter's error against the truth, the reported deviation against 
 noise seeds, held-out MAE per joint and fit times.
   scripts/whole-arm-table.py OUT_DIR SEEDS"""
 import json
+import os
 import statistics
 import sys
 
@@ -42,11 +43,21 @@ for s in range(1, seeds + 1):
     w = load(f"{d}/whole-arm.json")
     w["params"] = {j: read_ident(f"{d}/whole-arm/{j}.identification.yaml") for j in joints}
     whole.append(w)
-    one.append({j: load(f"{d}/one-{j}.json") for j in joints})
+    # --whole-only runs have no one-joint fits: their column shows "-".
+    one.append({j: load(f"{d}/one-{j}.json") for j in joints
+                if os.path.exists(f"{d}/one-{j}.json")})
 
 
 def pct(x, t):
     return 100.0 * (x / t - 1.0)
+
+
+def mean_pct(values, t):
+    return f"{statistics.mean([pct(v, t) for v in values]):+.1f}%" if values else "-"
+
+
+def mean_mrad(values):
+    return f"{1e3 * statistics.mean(values):.2f}" if values else "-"
 
 
 print(f"## Whole arm against one joint at a time, {seeds} noise seed(s), same logs\n")
@@ -58,12 +69,12 @@ for j in joints:
     for name, t in truths[j].items():
         wv = [w["params"][j][name][0] for w in whole]
         ws = [w["params"][j][name][1] for w in whole]
-        ov = [o[j]["parameters"][name]["value"] for o in one]
+        ov = [o[j]["parameters"][name]["value"] for o in one if j in o]
         spread = statistics.stdev(wv) if len(wv) > 1 else float("nan")
         rep = statistics.mean(ws)
         ratio = rep / spread if spread == spread and spread > 0 else float("nan")
         print(f"| {j} | {short[name]} | {t:.4g} | {statistics.mean([pct(v, t) for v in wv]):+.1f}% | "
-              f"{statistics.mean([pct(v, t) for v in ov]):+.1f}% | {rep:.3g} | {spread:.3g} | {ratio:.2f} |")
+              f"{mean_pct(ov, t)} | {rep:.3g} | {spread:.3g} | {ratio:.2f} |")
 pm = [w["payload"]["mass_kg"] for w in whole]
 ps = [w["payload"]["mass_stddev_kg"] for w in whole]
 spread = statistics.stdev(pm) if len(pm) > 1 else float("nan")
@@ -77,12 +88,14 @@ for role_name in ["steps.csv", "chirp.csv"]:
     cells = []
     for ji, j in enumerate(joints):
         wm = [next(l for l in w["logs"] if l["name"].endswith(role_name))["mae_rad"][ji] for w in whole]
-        om = [next(l for l in o[j]["per_log"] if l["name"].endswith(role_name))["mae_rad"] for o in one]
-        cells.append(f"{1e3 * statistics.mean(wm):.2f} \\| {1e3 * statistics.mean(om):.2f}")
+        om = [next(l for l in o[j]["per_log"] if l["name"].endswith(role_name))["mae_rad"]
+              for o in one if j in o]
+        cells.append(f"{mean_mrad(wm)} \\| {mean_mrad(om)}")
     print(f"| {role_name} | " + " | ".join(cells) + " |")
 print("\nFit time [s] (60 s of training logs), mean over seeds: whole arm "
       f"{statistics.mean([w['fit_time_s'] for w in whole]):.1f} "
       f"({statistics.mean([w['iterations'] for w in whole]):.0f} iterations); one joint "
-      + ", ".join(f"{j} {statistics.mean([o[j]['fit_time_s'] for o in one]):.1f}" for j in joints))
+      + ", ".join(f"{j} {statistics.mean([o[j]['fit_time_s'] for o in one if j in o]):.1f}"
+                  if any(j in o for o in one) else f"{j} -" for j in joints))
 print("Relative condition number of the whole-arm fit: "
       + ", ".join(f"{w['relative_condition_number']:.3g}" for w in whole))

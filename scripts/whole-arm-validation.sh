@@ -9,12 +9,16 @@
 # seeds are printed by scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
 #       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --whole-tick-goals)
+#       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize, --substeps 10)
+#       [--whole-only]          (no one-joint fits)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
 robot=cool3
 out=""
 fit_options=()
+sim_options=()
+whole_only=0
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -23,7 +27,9 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --smc) smc="$2"; shift 2 ;;
     --fit-option) fit_options+=("$2"); shift 2 ;;
-    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    --sim-option) sim_options+=("$2"); shift 2 ;;
+    --whole-only) whole_only=1; shift ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -74,7 +80,8 @@ done
 for s in $(seq 1 "$seeds"); do
   dir="$out/seed$s"
   mkdir -p "$dir"
-  common=(--robot "$out/truth.yaml" --position-noise 0.0005 --latency 0.002 --quiet)
+  common=(--robot "$out/truth.yaml" --position-noise 0.0005 --latency 0.002 --quiet
+    ${sim_options[@]+"${sim_options[@]}"})
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 1))" --trajectory "$out/design1.csv" --out "$dir/train1.csv"
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 2))" --trajectory "$out/design2.csv" --out "$dir/train2.csv"
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 3))" --trajectory "$out/design3.csv" \
@@ -88,6 +95,7 @@ for s in $(seq 1 "$seeds"); do
   echo "== seed $s: whole arm"
   "$smc" identify --robot "$robot" --whole-arm ${fit_options[@]+"${fit_options[@]}"} --logs "${train[@]}" --holdout "${held[@]}" \
     --out "$dir/whole-arm" --json "$dir/whole-arm.json" | tee "$dir/whole-arm.txt"
+  [ "$whole_only" = 1 ] && continue
   for j in "${joints[@]}"; do
     echo "== seed $s: one joint, $j"
     "$smc" identify --robot "$robot" --joint "$j" --model stribeck --segment 0 \

@@ -59,6 +59,9 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& pay
   sub->add_option("--integrator", a.integrator,
                   "heun (2nd order, default) | euler (semi-implicit, Bullet's own scheme)")
       ->capture_default_str();
+  sub->add_flag("--no-quantize", a.no_quantize,
+                "Firmware error and readings in real numbers, not whole ticks and velocity units "
+                "(a study of quantisation: a real servo rounds)");
 }
 
 namespace {
@@ -96,6 +99,7 @@ std::unique_ptr<plant::Trajectory> make_trajectory(const TrajectoryArgs& a,
 SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale) {
   SimulationSetup sc;
   sc.plant = a.plant;
+  sc.plant.quantize = !a.no_quantize;
   sc.plant.integrator =
       a.integrator == "euler" ? plant::Integrator::kSemiImplicitEuler : plant::Integrator::kHeun;
   sc.nominal = load_robot(a.robot);

@@ -34,6 +34,7 @@ struct ScenarioArgs {
   std::optional<double> firmware_rate_hz;
   plant::PlantOptions plant;
   std::string integrator = "heun";
+  bool no_quantize = false;  // --no-quantize: the plant's firmware and readings unrounded
 };
 
 // A validated simulation: the robot twice (as described, as simulated), the trajectory and the

@@ -128,6 +128,27 @@ TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
   for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
 }
 
+// The same on arm6 (six joints, the wrist's axes turned by the URDF's origins): the rollout's
+// rigid-body model is the plant's (measured: 0.031 / 0.031 / 0.011 / 0.007 / 0.009 / 0.006 mrad
+// RMS, the plant's stale inverse mass again), while 3% more armature on the yaw joint, the
+// error the arm6 validation of docs/identify.md shows, moves it far more (measured: 0.145 mrad
+// on j1_yaw, 4.7 times the match).
+TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRoundingOnSixJoints) {
+  const Truth t = make_truth(6.0, true, true, false, "arm6");
+  const std::vector<double> q = rollout(t, t.servo, t.payload);
+  std::vector<std::vector<double>> heavier = t.servo;
+  heavier[0][kArmArmature] *= 1.03;
+  const std::vector<double> q_heavier = rollout(t, heavier, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    std::printf("[ info ] %s: RMS %.4f mrad\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * rms_error(t, q, j));
+    EXPECT_LT(rms_error(t, q, j), 5e-5) << "joint " << j;
+  }
+  std::printf("[ info ] j1_yaw with 3%% more armature: RMS %.4f mrad\n",
+              1e3 * rms_error(t, q_heavier, 0));
+  EXPECT_GT(rms_error(t, q_heavier, 0), 3.0 * rms_error(t, q, 0));
+}
+
 // Against the continuous-time arm (the plant at ten Heun steps per firmware tick, no rounding
 // on either side), over a log with torque off: the rollout's trapezoid in the velocity-
 // proportional torques against the semi-implicit Euler step it replaced, both at one step per
@@ -144,6 +165,23 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
                 t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
     // Measured: 0.068 / 0.096 / 0.159 mrad against Euler's 0.316 / 1.870 / 0.701.
     EXPECT_LT(e, 0.3e-3) << "joint " << j;
+    EXPECT_LT(e, 0.5 * ee) << "joint " << j;
+  }
+}
+
+// The same on arm6 (measured: 0.115 / 0.185 / 0.249 / 0.058 / 0.065 / 0.042 mrad trapezoid,
+// 0.44 / 3.31 / 1.08 / 0.29 / 0.72 / 0.31 mrad Euler).
+TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
+  const Truth t = make_truth(6.0, false, true, true, "arm6");
+  Truth euler = t;
+  euler.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
+  const std::vector<double> q = rollout(t, t.servo, t.payload);
+  const std::vector<double> qe = rollout(euler, t.servo, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
+    std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
+    EXPECT_LT(e, 0.4e-3) << "joint " << j;
     EXPECT_LT(e, 0.5 * ee) << "joint " << j;
   }
 }
