@@ -2,15 +2,18 @@
 # The whole-arm identification against known truth (docs/identify.md, "Whole arm"): the robot's
 # Bullet plant (cool3, or arm6 with --robot arm6) run with servo values and a payload the robot
 # file does not state (k_t +8%, R −5%, armature +20%, friction +30%, payload +30% and its centre
-# of mass moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise. Training:
-# three 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a
+# of mass moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise, integrated
+# at 10 Heun steps per firmware tick (the continuous arm: at one step per tick the plant is
+# itself 0.1-0.18 mrad RMS off it, more than the fit's rollout; --plant-substeps 1 for that).
+# Training: three 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a
 # chirp (other trajectory classes). Every noise seed gives one whole-arm fit and the one-joint
 # fits (`--robot R --joint J --model stribeck`) on the same logs; the table and the spread over
 # seeds are printed by scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
-#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --whole-tick-goals)
-#       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize, --substeps 10)
+#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --ticks none)
+#       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize)
 #       [--whole-only]          (no one-joint fits)
+#       [--plant-substeps N]    (the plant's Heun steps per firmware tick, default 10)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -19,6 +22,7 @@ out=""
 fit_options=()
 sim_options=()
 whole_only=0
+substeps=10
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -29,7 +33,8 @@ while [ $# -gt 0 ]; do
     --fit-option) fit_options+=("$2"); shift 2 ;;
     --sim-option) sim_options+=("$2"); shift 2 ;;
     --whole-only) whole_only=1; shift ;;
-    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
+    --plant-substeps) substeps="$2"; shift 2 ;;
+    -h|--help) sed -n 2,16p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -81,6 +86,7 @@ for s in $(seq 1 "$seeds"); do
   dir="$out/seed$s"
   mkdir -p "$dir"
   common=(--robot "$out/truth.yaml" --position-noise 0.0005 --latency 0.002 --quiet
+    --substeps "$substeps"
     ${sim_options[@]+"${sim_options[@]}"})
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 1))" --trajectory "$out/design1.csv" --out "$dir/train1.csv"
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 2))" --trajectory "$out/design2.csv" --out "$dir/train2.csv"

@@ -43,7 +43,7 @@ struct IdentifyArgs {
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
   double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
-  bool whole_tick_goals = false;  // --whole-arm: goals rolled out in whole ticks, not as logged
+  std::string ticks = "staircase";  // --whole-arm: how the rollout takes the firmware's ticks
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
 };
@@ -140,7 +140,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.fit_payload = !a.hold_payload;
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
-  o.quantize = a.whole_tick_goals;
+  o.ticks = identify::parse_tick_model(a.ticks);
   if (!a.quiet) {
     double seconds = 0.0;
     for (const plant::ServoLog& l : train) {
@@ -380,17 +380,21 @@ Runner add_identify_command(CLI::App& app) {
                   "--whole-arm: the position noise the priors are weighed against [rad]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  sub->add_flag("--whole-tick-goals", args->whole_tick_goals,
-                "--whole-arm: roll the goals out in the servo's whole ticks, as its firmware "
-                "takes them, instead of as logged (docs/identify.md, \"Whole arm\", compares "
-                "the two: the default's estimates are closer and their deviations honest)");
+  sub->add_option("--ticks", args->ticks,
+                  "--whole-arm: how the rollout takes the firmware's whole ticks: staircase "
+                  "(goals in whole ticks, the encoder through a smooth staircase: the "
+                  "firmware's dead band, differentiable), goals (goals in whole ticks, the "
+                  "encoder continuous) or none (both as real numbers); docs/identify.md, "
+                  "\"Whole arm\", compares them")
+      ->check(CLI::IsMember({"staircase", "goals", "none"}))
+      ->capture_default_str();
   return [args, sub] {
     for (const char* o :
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
-    for (const char* o : {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise",
-                          "--whole-tick-goals"}) {
+    for (const char* o :
+         {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise", "--ticks"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

@@ -107,28 +107,48 @@ struct ArmRolloutSetup {
   Eigen::Matrix3d payload_inertia_kg_m2 = Eigen::Matrix3d::Zero();  // about its COM
   double firmware_period_s = 0.001;
   bool quantize = true;  // goal registers in whole ticks (what the host wrote: data)
-  // The firmware's present position and error in whole ticks, as the plant and the servo have
-  // them. Off in the fit: whole ticks make the rollout piecewise constant in the parameters,
-  // and Levenberg–Marquardt then rejected half its steps (13 of 26 on seed 1 of the validation
-  // in docs/identify.md) and stopped on its step tolerance; the smooth error is the rounding's
-  // mean.
-  bool quantize_encoder = false;
+  // The firmware's present position, which it compares with the goal in whole ticks:
+  //  - kStaircase (the fit's): a smooth staircase, x − sin(2πx)/2π in ticks x. Flat at whole
+  //    ticks and steep half-way between, so an arm that sits within a tick of its (whole-tick)
+  //    goal sees the firmware's dead band, and yet differentiable. With it the fit's residuals
+  //    are white where the unrounded goals and encoder left them correlated (covariance
+  //    inflation 1.04 against 1.72 on arm6 logs of a finely integrated plant, docs/identify.md);
+  //  - kContinuous: the position as it is (the staircase's mean);
+  //  - kWholeTicks: rounded, as the plant does: exact, but the rollout is then piecewise
+  //    constant in the parameters, and Levenberg–Marquardt rejected half its steps (13 of 26 on
+  //    seed 1 of the cool3 validation) and stopped on its step tolerance. Tests only.
+  // Without `quantize` the encoder is continuous whatever this says.
+  enum class Encoder { kStaircase, kContinuous, kWholeTicks };
+  Encoder encoder = Encoder::kStaircase;
   // How a firmware tick is integrated (one step per tick, the duty held over it, as the
   // firmware holds it):
   //  - kTrapezoidal (the fit's): the velocity-proportional torques (back-EMF β q̇, viscous
   //    b q̇) by the trapezoid rule, M (v₁ − v₀) = dt (τ − h − D (v₀ + v₁)/2), D = diag(β + b),
   //    positions q₁ = q₀ + dt (v₀ + v₁)/2: second order in what is fast (the servo's electrical
-  //    damping, J/β ≈ 27 ms for cool3, is 27 ticks); M and the bias torque h at the start of
-  //    the tick (they change with the posture, slowly);
-  //  - kSemiImplicitEuler: v₁ = v₀ + dt M⁻¹ (τ − h), q₁ = q₀ + dt v₁ (first order: Bullet's
-  //    own scheme, which the plant also runs; ArmRollout.MatchesThePlantsEulerIntegrator...
-  //    checks the model against it to rounding).
+  //    damping, J/β ≈ 27 ms for cool3, is 27 ticks). M, the bias torque h and the dry friction
+  //    at the tick's midpoint as predicted from the two last velocities, v½ = v₀ + (v₀ − v₋₁)/2,
+  //    q½ = q₀ + dt v½/2: second order in the posture and the Stribeck curve too, for nothing
+  //    (the one evaluation per tick is only moved; at the tick's start they left 0.07–0.25 mrad
+  //    against a finely integrated plant, 2.5–9 times what the midpoint leaves, and biased arm6's
+  //    yaw armature by −3.4% and its friction by up to 5%:
+  //    ArmRollout.TrapezoidFollowsAFinelyIntegrated...);
+  //  - kSemiImplicitEuler: v₁ = v₀ + dt M⁻¹ (τ − h), q₁ = q₀ + dt v₁, everything at the tick's
+  //    start (first order: Bullet's own scheme, which the plant also runs;
+  //    ArmRollout.MatchesThePlantsEulerIntegrator... checks the model against it to rounding).
   // At 1 kHz the Euler scheme's damping error biased the fit by several percent (R +3%,
-  // payload −6% on the validation of docs/identify.md); the trapezoid follows a finely
-  // integrated plant closely (ArmRollout.TrapezoidFollowsAFinelyIntegratedPlant).
+  // payload −6% on the validation of docs/identify.md).
   enum class Integrator { kTrapezoidal, kSemiImplicitEuler };
   Integrator integrator = Integrator::kTrapezoidal;
 };
+
+// A smooth staircase through the whole ticks: x − sin(2πx)/2π for x in ticks. It equals x at
+// whole and half ticks, its slope is 0 at whole ticks and 2 half-way (ArmRolloutSetup::Encoder).
+template <typename T>
+T staircase_ticks(const T& x) {
+  using std::sin;
+  constexpr double kTwoPi = 6.283185307179586;
+  return x - sin(T(kTwoPi) * x) / T(kTwoPi);
+}
 
 // The number of derivatives of a ceres::Jet (0 for any other scalar).
 template <typename T>
@@ -298,7 +318,8 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   store(0);
   int t = 0;
   const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
-  plant::JointVector<T> damping(n), v_end(n);  // D = β + b [N·m·s/rad] (trapezoid)
+  plant::JointVector<T> damping(n), v_end(n);           // D = β + b [N·m·s/rad] (trapezoid)
+  plant::JointVector<T> v_last(n), v_mid(n), q_mid(n);  // v₋₁, v½, q½ (trapezoid)
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
@@ -314,8 +335,15 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         const double tick = firmware[js].rad_per_tick();
         const double goal =
             setup.quantize ? std::round(log.goal(j, k) / tick) * tick : log.goal(j, k);
-        const bool whole = setup.quantize && setup.quantize_encoder;
-        const T present = whole ? plant::round_ticks<T>(q[j] / T(tick)) * T(tick) : q[j];
+        using Encoder = ArmRolloutSetup::Encoder;
+        const Encoder encoder = setup.quantize ? setup.encoder : Encoder::kContinuous;
+        const bool whole = encoder == Encoder::kWholeTicks;
+        T present = q[j];
+        if (whole) {
+          present = plant::round_ticks<T>(q[j] / T(tick)) * T(tick);
+        } else if (encoder == Encoder::kStaircase) {
+          present = staircase_ticks<T>(q[j] / T(tick)) * T(tick);
+        }
         const T duty = plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present, whole);
         const T supply(log.supply_v[js * log.samples + k]);
         if (trapezoidal) {  // α V u; the back-EMF −β q̇ and the viscous −b q̇ through D
@@ -325,14 +353,25 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
           tau[j] = plant::motor_torque_nm<T>(motor[js], duty, supply, v[j]) - viscous * v[j];
         }
       }
-      if constexpr (kLifted) {
-        lifted->evaluate(q, v, m, h);
+      // Where M, h and the dry friction are taken (ArmRolloutSetup::Integrator): the tick's
+      // midpoint for the trapezoid (from the first tick on: before it there is no v₋₁), its
+      // start for Euler.
+      if (trapezoidal && t > 0) {
+        v_mid = v + T(0.5) * (v - v_last);
+        q_mid = q + T(0.5) * dt * v_mid;
       } else {
-        m = plant::mass_matrix<T>(arm, q, &inertial);
-        h = plant::bias_torque<T>(arm, q, v, &inertial);
+        v_mid = v;
+        q_mid = q;
+      }
+      v_last = v;
+      if constexpr (kLifted) {
+        lifted->evaluate(q_mid, v_mid, m, h);
+      } else {
+        m = plant::mass_matrix<T>(arm, q_mid, &inertial);
+        h = plant::bias_torque<T>(arm, q_mid, v_mid, &inertial);
       }
       for (int j = 0; j < n; ++j) {
-        limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v[j]) * dt;
+        limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v_mid[j]) * dt;
       }
       if (trapezoidal) {
         // (M + dt/2 D) v₁ = (M − dt/2 D) v₀ + dt (τ − h) + p, p the dry-friction impulse.

@@ -134,11 +134,11 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
   plant::OpenLoopOptions oo;
   oo.sample_period_s = o.sample_period_s;
   oo.torque_off_s = o.torque_off_s;
-  // The information is scored with the goals in whole ticks, as the plant takes them (the
-  // designs of docs/identify.md's validation were chosen so; the fit's default rolls the
-  // goals out as logged, a difference of a fraction of a tick).
+  // The information is scored with the goals in whole ticks and the encoder continuous (the
+  // designs of docs/identify.md's validation were chosen so; the fit's default takes the
+  // encoder through a staircase, a difference of a fraction of a tick in the firmware's error).
   WholeArmOptions wo;
-  wo.quantize = true;
+  wo.ticks = WholeArmOptions::TickModel::kGoals;
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> phase(0.0, kTwoPi), weight(0.5, 1.0);
   ExcitationDesign best;

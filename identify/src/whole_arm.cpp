@@ -37,7 +37,10 @@ ArmRolloutSetup make_setup(const plant::RobotDescription& robot, const WholeArmO
     s.payload_inertia_kg_m2 = robot.payload->inertia.inertia_kg_m2;
   }
   s.firmware_period_s = o.firmware_period_s;
-  s.quantize = o.quantize;
+  using Ticks = WholeArmOptions::TickModel;
+  s.quantize = o.ticks != Ticks::kNone;
+  s.encoder = o.ticks == Ticks::kStaircase ? ArmRolloutSetup::Encoder::kStaircase
+                                           : ArmRolloutSetup::Encoder::kContinuous;
   return s;
 }
 
@@ -393,6 +396,26 @@ Eigen::VectorXd value_scale(const std::vector<double*>& params) {
 
 }  // namespace
 
+const char* tick_model_name(WholeArmOptions::TickModel t) {
+  switch (t) {
+    case WholeArmOptions::TickModel::kStaircase:
+      return "staircase";
+    case WholeArmOptions::TickModel::kGoals:
+      return "goals";
+    case WholeArmOptions::TickModel::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+WholeArmOptions::TickModel parse_tick_model(const std::string& name) {
+  for (auto t : {WholeArmOptions::TickModel::kStaircase, WholeArmOptions::TickModel::kGoals,
+                 WholeArmOptions::TickModel::kNone}) {
+    if (name == tick_model_name(t)) return t;
+  }
+  throw std::invalid_argument("'" + name + "', expected staircase, goals or none");
+}
+
 WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
                           const std::vector<plant::ServoLog>& logs,
                           const std::vector<std::string>& sources, const WholeArmOptions& o) {
@@ -433,6 +456,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.payload_com_m = {payload[1], payload[2], payload[3]};
   fit.prior_relative_spread = o.prior_relative_spread;
   fit.prior_noise_rad = o.prior_relative_spread > 0.0 ? o.prior_noise_rad : 0.0;
+  fit.ticks = o.ticks;
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
   // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance

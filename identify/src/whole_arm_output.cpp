@@ -132,6 +132,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "read_delay_s" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
     << "value" << YAML::Value << fit.read_delay_s << YAML::Key << "stddev" << YAML::Value
     << fit.read_delay_stddev_s << YAML::EndMap;
+  y << YAML::Key << "ticks" << YAML::Value << tick_model_name(fit.ticks);
   if (fit.prior_relative_spread > 0.0) {
     y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
       << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key << "noise_rad"
@@ -195,9 +196,9 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
   }
   out += fmt::format(
       "  identifiability: information rank {} of {}, relative condition number {:.3g}; "
-      "deviations include a covariance inflation of {:.2f} for correlated residuals\n",
+      "deviations include a covariance inflation of {:.2f} for correlated residuals; ticks: {}\n",
       fit.information_rank, fit.information_columns, fit.relative_condition_number,
-      fit.covariance_inflation);
+      fit.covariance_inflation, tick_model_name(fit.ticks));
   if (fit.prior_relative_spread > 0.0) {
     out += fmt::format(
         "  priors: the robot file's values ± {:.3g}% (weighed against {:.2f} mrad of position "
@@ -227,6 +228,7 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["read_delay_s"] = fit.read_delay_s;
   j["residual_rms_rad"] = fit.residual_rms_rad;
   j["covariance_inflation"] = fit.covariance_inflation;
+  j["ticks"] = tick_model_name(fit.ticks);
   if (fit.prior_relative_spread > 0.0) {
     j["priors"] = {{"relative_spread", fit.prior_relative_spread},
                    {"noise_rad", fit.prior_noise_rad}};

@@ -470,7 +470,13 @@ void bind_identify(py::module_& m) {
       "identify_whole_arm",
       [](const plant::RobotDescription& robot, const py::sequence& logs,
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
-         double prior_spread, double prior_noise_rad) {
+         double prior_spread, double prior_noise_rad, const std::string& ticks) {
+        identify::WholeArmOptions o;
+        try {
+          o.ticks = identify::parse_tick_model(ticks);
+        } catch (const std::invalid_argument& e) {
+          throw InputError("ticks", "", e.what());
+        }
         if (max_iterations < 1 || max_iterations > 1000) {
           throw InputError("max_iterations", "",
                            fmt::format("{}, expected 1..1000", max_iterations));
@@ -493,7 +499,6 @@ void bind_identify(py::module_& m) {
           held_logs.push_back(in.log);
           held_names.push_back(in.name);
         }
-        identify::WholeArmOptions o;
         o.max_iterations = max_iterations;
         o.fit_payload = fit_payload;
         o.prior_relative_spread = prior_spread;
@@ -530,12 +535,14 @@ void bind_identify(py::module_& m) {
       py::arg("robot"), py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),
       py::arg("resample_s") = 0.005, py::arg("max_iterations") = 60, py::arg("fit_payload") = true,
       py::arg("prior_spread") = 0.0, py::arg("prior_noise_rad") = 0.0005,
+      py::arg("ticks") = "staircase",
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
       "ServoLog objects with every joint); the held-out logs scored with the fit. prior_spread "
       "> 0 (= --prior-spread): Gaussian priors on the robot file's values, that fraction their "
-      "standard deviation, weighed against prior_noise_rad of position noise. The GIL is "
+      "standard deviation, weighed against prior_noise_rad of position noise. ticks (= --ticks): "
+      "staircase, goals or none, how the rollout takes the firmware's whole ticks. The GIL is "
       "released while it fits.");
 }
 

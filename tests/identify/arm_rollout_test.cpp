@@ -33,8 +33,9 @@ struct Truth {
 // Euler integrator (the rollout's) and no whole ticks.
 // `fine`: the plant's Heun integrator at ten steps per firmware tick and no whole ticks (close to
 // the continuous-time arm).
+// `fine_ticks` with `fine`: the finely integrated plant in whole ticks (as a servo).
 Truth make_truth(double duration_s, bool exact = false, bool torque_off = false, bool fine = false,
-                 const std::string& robot = "cool3") {
+                 const std::string& robot = "cool3", bool fine_ticks = false) {
   Truth t;
   t.robot = plant::load_robot(robot);
   plant::PlantOptions po;
@@ -44,7 +45,7 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
     po.integrator = plant::Integrator::kSemiImplicitEuler;
   }
   if (fine) {
-    po.quantize = false;
+    po.quantize = fine_ticks;
     po.substeps_per_tick = 10;
   }
   const plant::PlantModel model(t.robot, po);
@@ -63,8 +64,10 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
     t.servo.push_back(arm_servo_parameters(js.servo));
   for (const plant::JointServo& js : t.robot.servos) t.setup.servos.push_back(js.servo);
   t.setup.arm = t.robot.arm;
-  t.setup.quantize = !exact && !fine;
-  t.setup.quantize_encoder = t.setup.quantize;  // the plant's firmware, tick for tick
+  t.setup.quantize = !exact && (!fine || fine_ticks);
+  // The plant's firmware, tick for tick.
+  t.setup.encoder = t.setup.quantize ? ArmRolloutSetup::Encoder::kWholeTicks
+                                     : ArmRolloutSetup::Encoder::kContinuous;
   if (exact) t.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
   for (plant::ArmJoint& j : t.setup.arm.joints) j.armature_kg_m2 = 0.0;
   EXPECT_TRUE(t.robot.payload.has_value());
@@ -163,14 +166,16 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
     const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
     std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
                 t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
-    // Measured: 0.068 / 0.096 / 0.159 mrad against Euler's 0.316 / 1.870 / 0.701.
-    EXPECT_LT(e, 0.3e-3) << "joint " << j;
+    // Measured: 0.025 / 0.034 / 0.017 mrad against Euler's 0.316 / 1.870 / 0.701 (with M, h
+    // and the dry friction at the tick's start, the trapezoid left 0.068 / 0.096 / 0.159).
+    EXPECT_LT(e, 0.06e-3) << "joint " << j;
     EXPECT_LT(e, 0.5 * ee) << "joint " << j;
   }
 }
 
-// The same on arm6 (measured: 0.115 / 0.185 / 0.249 / 0.058 / 0.065 / 0.042 mrad trapezoid,
-// 0.44 / 3.31 / 1.08 / 0.29 / 0.72 / 0.31 mrad Euler).
+// The same on arm6 (measured: 0.038 / 0.061 / 0.047 / 0.014 / 0.038 / 0.020 mrad trapezoid,
+// 0.44 / 3.31 / 1.08 / 0.29 / 0.72 / 0.31 mrad Euler; at the tick's start the trapezoid left
+// 0.115 / 0.185 / 0.249 / 0.058 / 0.065 / 0.042).
 TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
   const Truth t = make_truth(6.0, false, true, true, "arm6");
   Truth euler = t;
@@ -181,8 +186,53 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
     const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
     std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
                 t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
-    EXPECT_LT(e, 0.4e-3) << "joint " << j;
+    EXPECT_LT(e, 0.1e-3) << "joint " << j;
     EXPECT_LT(e, 0.5 * ee) << "joint " << j;
+  }
+}
+
+// The encoder's staircase (ArmRolloutSetup::Encoder): whole and half ticks kept, flat at whole
+// ticks (slope 0), twice as steep half-way, monotone; against the finely integrated plant in
+// whole ticks, with the goals in whole ticks, it follows closer than the continuous encoder:
+// rounded as the encoder rounds, it reads another tick than the plant in 1.6-4.8% of the
+// samples on arm6, the continuous encoder in 2.1-5.8% (measured; the RMS against the readings
+// is their rounding's, 0.44 mrad, either way).
+TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
+  using Jet = ceres::Jet<double, 1>;
+  for (double k : {-3.0, 0.0, 2.0, 17.0}) {
+    EXPECT_NEAR(staircase_ticks(k), k, 1e-12);
+    EXPECT_NEAR(staircase_ticks(k + 0.5), k + 0.5, 1e-12);
+    EXPECT_NEAR(staircase_ticks(Jet(k, 0)).v[0], 0.0, 1e-12);
+    EXPECT_NEAR(staircase_ticks(Jet(k + 0.5, 0)).v[0], 2.0, 1e-12);
+  }
+  for (double x = -2.0; x < 2.0; x += 0.01)
+    EXPECT_LE(staircase_ticks(x), staircase_ticks(x + 0.01));
+  const Truth t = make_truth(6.0, false, true, true, "arm6", true);
+  Truth continuous = t;
+  continuous.setup.encoder = ArmRolloutSetup::Encoder::kContinuous;
+  Truth staircase = t;
+  staircase.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;
+  const std::vector<double> qs = rollout(staircase, t.servo, t.payload);
+  const std::vector<double> qc = rollout(continuous, t.servo, t.payload);
+  // The readings are whole ticks: the share of samples where the rollout, rounded as the
+  // encoder rounds, reads the plant's tick.
+  const auto same_tick = [&](const std::vector<double>& q, int j) {
+    const double tick = t.setup.servos[static_cast<size_t>(j)].rad_per_tick();
+    int same = 0;
+    for (int k = 0; k < t.log.samples; ++k) {
+      same += std::lround(q[static_cast<size_t>(j * t.log.samples + k)] / tick) ==
+              std::lround(t.log.position(j, k) / tick);
+    }
+    return static_cast<double>(same) / t.log.samples;
+  };
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double es = same_tick(qs, j), ec = same_tick(qc, j);
+    std::printf(
+        "[ info ] %s: the plant's tick read in %.1f%% of samples (staircase), %.1f%% "
+        "(continuous); RMS %.4f, %.4f mrad\n",
+        t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 100.0 * es, 100.0 * ec,
+        1e3 * rms_error(t, qs, j), 1e3 * rms_error(t, qc, j));
+    EXPECT_GT(es, ec) << "joint " << j;
   }
 }
 

@@ -100,10 +100,10 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
     std::printf("[ info ] held-out steps, %s: RMS %.3f mrad\n", fit.servos[j].joint.c_str(),
                 1e3 * held[j]);
   EXPECT_TRUE(fit.converged) << fit.ceres_report;
-  // What 12 s of logs give: every k_t within 2% (measured 0.05-0.2%) and the held-out steps
-  // within 3 mrad RMS on every joint (measured 0.84-0.91; the one-joint fits: 5 to 71 mrad).
-  // Not asserted here: R (measured +2.4 to +2.6%) and the payload (−6.2%, 0.244 kg; the file
-  // said 0.2) need the 60 s of the validation to come within 2%.
+  // What 12 s of logs give: every k_t within 2% (measured 0.06-0.4%) and the held-out steps
+  // within 3 mrad RMS on every joint (measured 0.65-0.73; the one-joint fits: 5 to 71 mrad).
+  // Not asserted here: R (measured +1.6 to +2.2%) and the payload (−4.2%, 0.249 kg; the file
+  // said 0.2) need the 60 s of the validation.
   for (size_t j = 0; j < fit.servos.size(); ++j) {
     EXPECT_LT(relative(fit.servos[j].torque_constant_nm_per_a(),
                        truth.servos[j].servo.motor.torque_constant_nm_per_a),
@@ -189,7 +189,7 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
                 s.joint.c_str(), s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth,
                 s.viscous_nm_s_per_rad, s.stddev[6], b_file, prior_sd);
     // β + b within three of β's reported deviations (which carries the sum's: b's is the
-    // prior's), measured within 2.2%, and never more than 5% off.
+    // prior's), measured within 2.3%, and never more than 5% off.
     const double sum_error = std::abs(s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad - damping_truth);
     std::printf("[ info ] %s: beta +- %.4f\n", s.joint.c_str(), s.stddev[1]);
     EXPECT_LT(sum_error, 3.0 * s.stddev[1]) << s.joint;

@@ -25,6 +25,24 @@ def test_simulate_matches_the_command_line(tmp_path, smc_bin, cool3):
     assert summary["rms_goal_error_rad"] == pytest.approx(np.sqrt(np.mean(error ** 2)), rel=1e-9)
 
 
+def test_no_quantize_is_the_plants_option(tmp_path, smc_bin, cool3):
+    # `smc simulate --no-quantize` runs smc.PlantOptions(quantize=False): readings off the
+    # tick grid, where the default's are whole ticks (4096 per turn).
+    tick = 2 * np.pi / 4096
+    logs = {}
+    for name, extra in (("whole", []), ("real", ["--no-quantize"])):
+        out = tmp_path / f"{name}.csv"
+        run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", "chirp", "--duration", 1,
+                *extra, "--out", out, "--quiet")
+        logs[name] = smc.read_log(str(out))
+    off_grid = lambda q: np.max(np.abs(q / tick - np.round(q / tick)))
+    assert off_grid(logs["whole"].position_rad) < 1e-6
+    assert off_grid(logs["real"].position_rad) > 0.1
+    log, _ = smc.simulate(cool3, smc.excitation(cool3, "chirp", duration_s=1.0),
+                          options=smc.PlantOptions(quantize=False))
+    np.testing.assert_array_equal(log.position_rad, logs["real"].position_rad)
+
+
 def test_log_round_trip(tmp_path, cool3):
     log, _ = smc.simulate(cool3, smc.excitation(cool3, duration_s=0.5))
     path = tmp_path / "log.csv"

@@ -11,7 +11,8 @@ import smc
 from conftest import run_cli
 
 
-def test_same_fit_as_the_command_line(tmp_path, smc_bin):
+@pytest.mark.parametrize("ticks", ["staircase", "none"])
+def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks):
     design, train, steps = tmp_path / "design.csv", tmp_path / "train.csv", tmp_path / "steps.csv"
     run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
             "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
@@ -20,11 +21,12 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin):
             "--out", train)
     run_cli(smc_bin, "simulate", *common, "--trajectory", "steps", "--duration", 3, "--hold", 0.6,
             "--amplitude", 0.3, "--seed", 2, "--out", steps)
-    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3, "--logs",
-            train, "--holdout", steps, "--out", tmp_path / "cli", "--json", tmp_path / "cli.json",
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
+            "--ticks", ticks, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli", "--json", tmp_path / "cli.json",
             "--quiet")
     robot = smc.load_robot("cool3")
-    r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3)
+    r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3,
+                               ticks=ticks)
     assert [f.joint for f in r.files] == robot.joint_names
     for f in r.files:
         cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
@@ -35,6 +37,7 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin):
             assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["iterations"] == cli_summary["iterations"]
+    assert r.summary["ticks"] == cli_summary["ticks"] == ticks
     assert r.summary["read_delay_s"] == pytest.approx(cli_summary["read_delay_s"], rel=1e-9)
     assert "schema: smc-whole-arm/1" in r.summary_yaml
     assert "identifiability" in r.text
@@ -42,3 +45,10 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin):
     assert held["model_rad"].shape == held["measured_rad"].shape == (len(held["time_s"]), 3)
     np.testing.assert_allclose(np.mean(np.abs(held["model_rad"] - held["measured_rad"]), axis=0),
                                held["mae_rad"], rtol=1e-9)
+
+
+def test_an_unknown_tick_model_is_refused():
+    with pytest.raises(smc.InputError) as e:
+        smc.identify_whole_arm(smc.load_robot("cool3"), [], ticks="whole")
+    assert e.value.source == "ticks"  # as the other arguments (source: the argument)
+    assert "expected staircase, goals or none" in str(e.value)

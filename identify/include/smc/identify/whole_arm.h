@@ -46,12 +46,15 @@ struct WholeArmServo {
 
 struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
-  // The goals rolled out in the firmware's whole ticks (`--whole-tick-goals`) instead of as
-  // logged. Off by default: on the validation of docs/identify.md (6 noise seeds of cool3) the
-  // whole-tick goals left the estimates up to 3% off (the payload −2.4%) and spread 3 times
-  // their reported deviations, the logged goals within 2% and mostly inside them. The firmware's
-  // error is rolled out smooth either way (ArmRolloutSetup::quantize_encoder says why).
-  bool quantize = false;
+  // How the rollout takes the firmware's whole ticks (`--ticks`):
+  //  - kStaircase (default): the goal registers in whole ticks, as the firmware takes them, and
+  //    the encoder through a smooth staircase (ArmRolloutSetup::Encoder), so the firmware's
+  //    dead band is there and the rollout still differentiable;
+  //  - kGoals: goals in whole ticks, the encoder continuous;
+  //  - kNone: goals as logged, the encoder continuous (the previous default).
+  // docs/identify.md ("Whole arm") compares the three on known truth.
+  enum class TickModel { kStaircase, kGoals, kNone };
+  TickModel ticks = TickModel::kStaircase;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   double function_tolerance = 1e-9;
@@ -69,6 +72,11 @@ struct WholeArmOptions {
   double prior_relative_spread = 0.0;
   double prior_noise_rad = 0.0005;
 };
+
+// "staircase", "goals", "none" (the names `--ticks` takes); parse_tick_model throws
+// std::invalid_argument for any other name.
+const char* tick_model_name(WholeArmOptions::TickModel t);
+WholeArmOptions::TickModel parse_tick_model(const std::string& name);
 
 struct WholeArmFit {
   std::vector<WholeArmServo> servos;  // one per arm joint, in the arm's order
@@ -91,6 +99,7 @@ struct WholeArmFit {
   // Every deviation above includes it.
   double covariance_inflation = 1.0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
+  WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
