@@ -177,7 +177,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
                                      const std::string& logs_hash, const std::string& tool);
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
-// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, priors (when given),
+// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, ticks, priors (when given),
 // relative_condition_number, payload (when fitted), per joint its identification file and
 // values, per log its per-joint MAE and RMS.
 nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
