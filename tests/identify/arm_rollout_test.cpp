@@ -156,8 +156,9 @@ TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRoundingOnSixJoints) {
 // on either side), over a log with torque off: the rollout's trapezoid in the velocity-
 // proportional torques against the semi-implicit Euler step it replaced, both at one step per
 // tick. The Euler step's damping error is what biased the whole-arm fit (docs/identify.md).
-TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
-  const Truth t = make_truth(6.0, false, true, true);
+// Each joint's trapezoid within `bound` [rad RMS] and within half the Euler step's error.
+void expect_trapezoid_follows_the_fine_plant(const std::string& robot, double bound) {
+  const Truth t = make_truth(6.0, false, true, true, robot);
   Truth euler = t;
   euler.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
   const std::vector<double> q = rollout(t, t.servo, t.payload);
@@ -166,29 +167,22 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
     const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
     std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
                 t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
-    // Measured: 0.025 / 0.034 / 0.017 mrad against Euler's 0.316 / 1.870 / 0.701 (with M, h
-    // and the dry friction at the tick's start, the trapezoid left 0.068 / 0.096 / 0.159).
-    EXPECT_LT(e, 0.06e-3) << "joint " << j;
+    EXPECT_LT(e, bound) << "joint " << j;
     EXPECT_LT(e, 0.5 * ee) << "joint " << j;
   }
+}
+
+// Measured: 0.025 / 0.034 / 0.017 mrad against Euler's 0.316 / 1.870 / 0.701 (with M, h and the
+// dry friction at the tick's start, the trapezoid left 0.068 / 0.096 / 0.159).
+TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
+  expect_trapezoid_follows_the_fine_plant("cool3", 0.06e-3);
 }
 
 // The same on arm6 (measured: 0.038 / 0.061 / 0.047 / 0.014 / 0.038 / 0.020 mrad trapezoid,
 // 0.44 / 3.31 / 1.08 / 0.29 / 0.72 / 0.31 mrad Euler; at the tick's start the trapezoid left
 // 0.115 / 0.185 / 0.249 / 0.058 / 0.065 / 0.042).
 TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
-  const Truth t = make_truth(6.0, false, true, true, "arm6");
-  Truth euler = t;
-  euler.setup.integrator = ArmRolloutSetup::Integrator::kSemiImplicitEuler;
-  const std::vector<double> q = rollout(t, t.servo, t.payload);
-  const std::vector<double> qe = rollout(euler, t.servo, t.payload);
-  for (int j = 0; j < t.setup.arm.dof(); ++j) {
-    const double e = rms_error(t, q, j), ee = rms_error(t, qe, j);
-    std::printf("[ info ] %s: RMS %.4f mrad trapezoid, %.4f mrad semi-implicit Euler\n",
-                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * e, 1e3 * ee);
-    EXPECT_LT(e, 0.1e-3) << "joint " << j;
-    EXPECT_LT(e, 0.5 * ee) << "joint " << j;
-  }
+  expect_trapezoid_follows_the_fine_plant("arm6", 0.1e-3);
 }
 
 // The encoder's staircase (ArmRolloutSetup::Encoder): whole and half ticks kept, flat at whole
