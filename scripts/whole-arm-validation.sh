@@ -4,13 +4,14 @@
 # file does not state (k_t +8%, R −5%, armature +20%, friction +30%, payload +30% and its centre
 # of mass moved by (1, 0, 1.5) cm), quantised, 2 ms late, 0.5 mrad of sensor noise, integrated
 # at 10 Heun steps per firmware tick (the continuous arm: at one step per tick the plant is
-# itself 0.1-0.18 mrad RMS off it, more than the fit's rollout; --plant-substeps 1 for that).
-# Training: three 20 s `smc excite` designs (60 s; torque off 0.3 s in the third); held out: steps and a
-# chirp (other trajectory classes). Every noise seed gives one whole-arm fit and the one-joint
-# fits (`--robot R --joint J --model stribeck`) on the same logs; the table and the spread over
-# seeds are printed by scripts/whole-arm-table.py.
+# itself 0.03-0.07 mrad RMS off it on cool3, 0.10-0.18 on arm6, more than the fit's rollout;
+# --plant-substeps 1 for that). Training: three 20 s `smc excite` designs (60 s; torque off
+# 0.3 s in the third); held out: steps and a chirp (other trajectory classes). Every noise
+# seed gives one whole-arm fit and the one-joint fits (`--robot R --joint J --model stribeck`)
+# on the same logs; the table and the spread over seeds are printed by
+# scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
-#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --ticks none)
+#       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --ticks=none)
 #       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize)
 #       [--whole-only]          (no one-joint fits)
 #       [--plant-substeps N]    (the plant's Heun steps per firmware tick, default 10)
@@ -34,7 +35,7 @@ while [ $# -gt 0 ]; do
     --sim-option) sim_options+=("$2"); shift 2 ;;
     --whole-only) whole_only=1; shift ;;
     --plant-substeps) substeps="$2"; shift 2 ;;
-    -h|--help) sed -n 2,16p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -79,7 +80,7 @@ esac
 for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
-  "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 "${extra[@]}" \
+  "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 ${extra[@]+"${extra[@]}"} \
     --out "$out/design$d.csv" --quiet
 done
 for s in $(seq 1 "$seeds"); do
@@ -101,7 +102,10 @@ for s in $(seq 1 "$seeds"); do
   echo "== seed $s: whole arm"
   "$smc" identify --robot "$robot" --whole-arm ${fit_options[@]+"${fit_options[@]}"} --logs "${train[@]}" --holdout "${held[@]}" \
     --out "$dir/whole-arm" --json "$dir/whole-arm.json" | tee "$dir/whole-arm.txt"
-  [ "$whole_only" = 1 ] && continue
+  if [ "$whole_only" = 1 ]; then
+    rm -rf "$dir"/one-*  # an earlier run's one-joint fits were of other logs
+    continue
+  fi
   for j in "${joints[@]}"; do
     echo "== seed $s: one joint, $j"
     "$smc" identify --robot "$robot" --joint "$j" --model stribeck --segment 0 \

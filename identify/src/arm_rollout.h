@@ -1,5 +1,6 @@
 // Internal: the free rollout of a whole arm on one multi-joint log (issue 16): every joint's
-// servo firmware model at the firmware rate, goal registers and encoders in whole ticks, the
+// servo firmware model at the firmware rate, goal registers in whole ticks and the encoder
+// through a smooth staircase (ArmRolloutSetup::Encoder), the
 // rigid-body dynamics of the arm with its payload (plant::InertialParams), and the host's read
 // delay. Templated on the scalar, so that Ceres differentiates the joint positions by every
 // servo's parameters, the payload's and the log's initial state at once.
@@ -109,10 +110,11 @@ struct ArmRolloutSetup {
   bool quantize = true;  // goal registers in whole ticks (what the host wrote: data)
   // The firmware's present position, which it compares with the goal in whole ticks:
   //  - kStaircase (the fit's): a smooth staircase, x − sin(2πx)/2π in ticks x. Flat at whole
-  //    ticks and steep half-way between, so an arm that sits within a tick of its (whole-tick)
-  //    goal sees the firmware's dead band, and yet differentiable. With it the fit's residuals
-  //    are white where the unrounded goals and encoder left them correlated (covariance
-  //    inflation 1.04 against 1.72 on arm6 logs of a finely integrated plant, docs/identify.md);
+  //    ticks and steep half-way between, so an arm that sits within half a tick of its
+  //    (whole-tick) goal sees the firmware's dead band, and yet differentiable. With it and
+  //    the goals in whole ticks the fit's residuals are white where the unrounded goals and
+  //    encoder left them correlated (covariance inflation 1.04 against 1.72 on arm6 logs of a
+  //    finely integrated plant; most of it is the goals' rounding: docs/identify.md);
   //  - kContinuous: the position as it is (the staircase's mean);
   //  - kWholeTicks: rounded, as the plant does: exact, but the rollout is then piecewise
   //    constant in the parameters, and Levenberg–Marquardt rejected half its steps (13 of 26 on
@@ -128,9 +130,9 @@ struct ArmRolloutSetup {
   //    damping, J/β ≈ 27 ms for cool3, is 27 ticks). M, the bias torque h and the dry friction
   //    at the tick's midpoint as predicted from the two last velocities, v½ = v₀ + (v₀ − v₋₁)/2,
   //    q½ = q₀ + dt v½/2: second order in the posture and the Stribeck curve too, for nothing
-  //    (the one evaluation per tick is only moved; at the tick's start they left 0.07–0.25 mrad
-  //    against a finely integrated plant, 2.5–9 times what the midpoint leaves, and biased arm6's
-  //    yaw armature by −3.4% and its friction by up to 5%:
+  //    (the one evaluation per tick is only moved; at the tick's start they left 0.04–0.25 mrad
+  //    against a finely integrated plant, 1.7–9 times what the midpoint leaves, and biased arm6's
+  //    yaw armature by −3.4% and its friction by up to 6%:
   //    ArmRollout.TrapezoidFollowsAFinelyIntegrated...);
   //  - kSemiImplicitEuler: v₁ = v₀ + dt M⁻¹ (τ − h), q₁ = q₀ + dt v₁, everything at the tick's
   //    start (first order: Bullet's own scheme, which the plant also runs;
@@ -354,8 +356,8 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         }
       }
       // Where M, h and the dry friction are taken (ArmRolloutSetup::Integrator): the tick's
-      // midpoint for the trapezoid (from the first tick on: before it there is no v₋₁), its
-      // start for Euler.
+      // midpoint for the trapezoid (from the second tick on: the first has no v₋₁), its start
+      // for Euler.
       if (trapezoidal && t > 0) {
         v_mid = v + T(0.5) * (v - v_last);
         q_mid = q + T(0.5) * dt * v_mid;

@@ -3,7 +3,7 @@ checkers. tests/python/test_stubs.py checks that every public name of the module
 every name here is in the module. Units are in every name: _rad, _rad_s, _nm, _s, _hz."""
 
 from os import PathLike
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -493,6 +493,7 @@ def identify_whole_arm(
     fit_payload: bool = True,
     prior_spread: float = 0.0,
     prior_noise_rad: float = 0.0005,
+    ticks: Literal["staircase", "goals", "none"] = "staircase",
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

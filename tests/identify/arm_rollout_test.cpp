@@ -28,7 +28,7 @@ struct Truth {
   std::vector<double> payload;
 };
 
-// A multi-sine of every cool3 joint on the plant (no latency, no noise: the rollout's read
+// A multi-sine of every joint of `robot` on the plant (no latency, no noise: the rollout's read
 // delay is then 0), and the parameters it was made with. `exact`: the plant's semi-implicit
 // Euler integrator (the rollout's) and no whole ticks.
 // `fine`: the plant's Heun integrator at ten steps per firmware tick and no whole ticks (close to
@@ -100,10 +100,10 @@ double rms_error(const Truth& t, const std::vector<double>& q, int joint) {
 }
 
 // With the true parameters the free rollout follows the plant it models over a 6 s log: what
-// is left is the integrator (Euler against the plant's Heun) and the rounding to whole ticks
-// that then differs (measured: 0.44 / 0.45 / 0.44 mrad RMS). A wrong payload (0.1 kg instead
-// of 0.2) is far further off (measured: 4.4 / 21.5 / 11.8 mrad), so the rollout sees what the
-// fit must identify.
+// is left is the integrator (the rollout's trapezoid against the plant's Heun) and the rounding
+// to whole ticks that then differs (measured: 0.44 / 0.45 / 0.44 mrad RMS). A wrong payload
+// (0.1 kg instead of 0.2) is far further off (measured: 4.1 / 21.3 / 11.7 mrad), so the rollout
+// sees what the fit must identify.
 TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
   const Truth t = make_truth(6.0);
   const std::vector<double> q = rollout(t, t.servo, t.payload);
@@ -188,9 +188,9 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
 // The encoder's staircase (ArmRolloutSetup::Encoder): whole and half ticks kept, flat at whole
 // ticks (slope 0), twice as steep half-way, monotone; against the finely integrated plant in
 // whole ticks, with the goals in whole ticks, it follows closer than the continuous encoder:
-// rounded as the encoder rounds, it reads another tick than the plant in 1.6-4.8% of the
-// samples on arm6, the continuous encoder in 2.1-5.8% (measured; the RMS against the readings
-// is their rounding's, 0.44 mrad, either way).
+// rounded as the encoder rounds, it reads the plant's tick in 98.4 / 95.2 / 96.8 / 97.8 / 97.1
+// / 98.1% of the samples on arm6, the continuous encoder in 97.9 / 94.2 / 96.1 / 96.8 / 96.4 /
+// 97.2% (measured; the RMS against the readings is their rounding's, 0.44 mrad, either way).
 TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
   using Jet = ceres::Jet<double, 1>;
   for (double k : {-3.0, 0.0, 2.0, 17.0}) {
@@ -246,35 +246,39 @@ TEST(ArmRollout, JetDerivativesMatchCentralDifferences) {
   for (const auto& s : servo_j) blocks.push_back(s.data());
   std::vector<Jet> q0(static_cast<size_t>(n));
   for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = Jet(t.log.position(j, 0));
-  std::vector<Jet> out(static_cast<size_t>(n * t.log.samples));
-  // Without whole ticks: rounding makes the trajectory piecewise constant in the parameters.
-  ArmRolloutSetup smooth = t.setup;
-  smooth.quantize = false;
-  rollout_arm<Jet>(smooth, t.log, blocks, payload_j.data(), Jet(0.0), q0.data(), out.data());
-  Truth tu = t;
-  tu.setup.quantize = false;
-  const double h[3] = {1e-6, 1e-7, 1e-7};
-  for (int d = 0; d < 3; ++d) {
-    auto servo_up = t.servo, servo_down = t.servo;
-    auto payload_up = t.payload, payload_down = t.payload;
-    if (d == 0) {
-      payload_up[kPayloadMass] += h[d];
-      payload_down[kPayloadMass] -= h[d];
-    } else {
-      const int i = d == 1 ? kArmAlpha : kArmCoulomb;
-      servo_up[1][static_cast<size_t>(i)] += h[d];
-      servo_down[1][static_cast<size_t>(i)] -= h[d];
+  // Without whole ticks, and with the fit's: goals in whole ticks, the encoder's staircase
+  // (smooth; exact rounding makes the trajectory piecewise constant in the parameters).
+  for (const bool staircase : {false, true}) {
+    Truth tu = t;
+    tu.setup.quantize = staircase;
+    tu.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;
+    std::vector<Jet> out(static_cast<size_t>(n * t.log.samples));
+    rollout_arm<Jet>(tu.setup, t.log, blocks, payload_j.data(), Jet(0.0), q0.data(), out.data());
+    const double h[3] = {1e-6, 1e-7, 1e-7};
+    for (int d = 0; d < 3; ++d) {
+      auto servo_up = t.servo, servo_down = t.servo;
+      auto payload_up = t.payload, payload_down = t.payload;
+      if (d == 0) {
+        payload_up[kPayloadMass] += h[d];
+        payload_down[kPayloadMass] -= h[d];
+      } else {
+        const int i = d == 1 ? kArmAlpha : kArmCoulomb;
+        servo_up[1][static_cast<size_t>(i)] += h[d];
+        servo_down[1][static_cast<size_t>(i)] -= h[d];
+      }
+      const std::vector<double> up = rollout(tu, servo_up, payload_up);
+      const std::vector<double> down = rollout(tu, servo_down, payload_down);
+      double worst = 0.0, scale = 0.0;
+      for (size_t i = 0; i < out.size(); ++i) {
+        const double fd = (up[i] - down[i]) / (2 * h[d]);
+        worst = std::max(worst, std::abs(out[i].v[d] - fd));
+        scale = std::max(scale, std::abs(fd));
+      }
+      std::printf("[ info ] %s, parameter %d: worst %.3g of %.3g\n",
+                  staircase ? "staircase" : "no ticks", d, worst, scale);
+      EXPECT_GT(scale, 0.0) << "parameter " << d << " moves nothing";
+      EXPECT_LT(worst, 1e-4 * scale) << "parameter " << d << (staircase ? " (staircase)" : "");
     }
-    const std::vector<double> up = rollout(tu, servo_up, payload_up);
-    const std::vector<double> down = rollout(tu, servo_down, payload_down);
-    double worst = 0.0, scale = 0.0;
-    for (size_t i = 0; i < out.size(); ++i) {
-      const double fd = (up[i] - down[i]) / (2 * h[d]);
-      worst = std::max(worst, std::abs(out[i].v[d] - fd));
-      scale = std::max(scale, std::abs(fd));
-    }
-    EXPECT_GT(scale, 0.0) << "parameter " << d << " moves nothing";
-    EXPECT_LT(worst, 1e-4 * scale) << "parameter " << d;
   }
 }
 
@@ -340,7 +344,8 @@ struct PlainArmResidual {
 
 template <int N>
 void expect_arm_cost_matches_autodiff(const std::string& robot) {
-  const Truth t = make_truth(1.5, false, true, false, robot);
+  Truth t = make_truth(1.5, false, true, false, robot);
+  t.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;  // the fit's
   const int n = t.setup.arm.dof();
   ASSERT_EQ(n, N);
   std::unique_ptr<ceres::CostFunction> ours(make_arm_cost(n, t.setup, t.log));

@@ -51,5 +51,16 @@ grep -q -- "--prior-spread" "$out/err4.txt"
 if "$smc" identify --robot cool3 --joint shoulder --prior-spread 0.2 --logs "$out/train.csv" --out "$out/x" 2> "$out/err5.txt"; then
   echo "--prior-spread without --whole-arm was accepted"; exit 1
 fi
+# The tick model: stated in the text and the summary (the default, then another); an unknown
+# one is refused.
+grep -q "ticks: staircase" "$out/fit.txt"
+grep -q "^ticks: staircase" "$out/fit/whole-arm.yaml"
+"$smc" identify --robot cool3 --whole-arm --iterations 1 --ticks none --logs "$out/train.csv" \
+  --out "$out/none" > "$out/none.txt"
+grep -q "^ticks: none" "$out/none/whole-arm.yaml"
+if "$smc" identify --robot cool3 --whole-arm --ticks whole --logs "$out/train.csv" --out "$out/x" 2> "$out/err6.txt"; then
+  echo "an unknown --ticks was accepted"; exit 1
+fi
+grep -q -- "--ticks: whole not in {staircase,goals,none}" "$out/err6.txt"
 test ! -e "$out/x"
 echo "whole-arm cli: ok"
