@@ -22,8 +22,8 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks):
     run_cli(smc_bin, "simulate", *common, "--trajectory", "steps", "--duration", 3, "--hold", 0.6,
             "--amplitude", 0.3, "--seed", 2, "--out", steps)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
-            "--ticks", ticks, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli", "--json", tmp_path / "cli.json",
-            "--quiet")
+            "--ticks", ticks, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli",
+            "--json", tmp_path / "cli.json", "--quiet")
     robot = smc.load_robot("cool3")
     r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3,
                                ticks=ticks)
