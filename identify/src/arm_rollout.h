@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <type_traits>
@@ -148,7 +149,7 @@ struct ArmRolloutSetup {
 template <typename T>
 T staircase_ticks(const T& x) {
   using std::sin;
-  constexpr double kTwoPi = 6.283185307179586;
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
   return x - sin(T(kTwoPi) * x) / T(kTwoPi);
 }
 
@@ -322,6 +323,9 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
   plant::JointVector<T> damping(n), v_end(n);           // D = β + b [N·m·s/rad] (trapezoid)
   plant::JointVector<T> v_last(n), v_mid(n), q_mid(n);  // v₋₁, v½, q½ (trapezoid)
+  using Encoder = ArmRolloutSetup::Encoder;
+  const Encoder encoder = setup.quantize ? setup.encoder : Encoder::kContinuous;
+  const bool whole = encoder == Encoder::kWholeTicks;
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
@@ -337,9 +341,6 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         const double tick = firmware[js].rad_per_tick();
         const double goal =
             setup.quantize ? std::round(log.goal(j, k) / tick) * tick : log.goal(j, k);
-        using Encoder = ArmRolloutSetup::Encoder;
-        const Encoder encoder = setup.quantize ? setup.encoder : Encoder::kContinuous;
-        const bool whole = encoder == Encoder::kWholeTicks;
         T present = q[j];
         if (whole) {
           present = plant::round_ticks<T>(q[j] / T(tick)) * T(tick);
