@@ -188,12 +188,12 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
     std::printf("[ info ] %s: beta + b %.4f (truth %.4f); b %.4f +- %.4f (file %.4f +- %.4f)\n",
                 s.joint.c_str(), s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth,
                 s.viscous_nm_s_per_rad, s.stddev[6], b_file, prior_sd);
-    // β + b within three of β's reported deviations (which carries the sum's: b's is the
-    // prior's), measured within 2.3%, and never more than 5% off.
+    // β + b within two of β's reported deviations (which carries the sum's: b's is the
+    // prior's) and within 3% (measured: −2.3, −1.1, −1.9%, i.e. 1.3, 0.6, 1.1 deviations).
     const double sum_error = std::abs(s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad - damping_truth);
     std::printf("[ info ] %s: beta +- %.4f\n", s.joint.c_str(), s.stddev[1]);
-    EXPECT_LT(sum_error, 3.0 * s.stddev[1]) << s.joint;
-    EXPECT_LT(sum_error / damping_truth, 0.05) << s.joint;
+    EXPECT_LT(sum_error, 2.0 * s.stddev[1]) << s.joint;
+    EXPECT_LT(sum_error / damping_truth, 0.03) << s.joint;
     EXPECT_LT(std::abs(s.viscous_nm_s_per_rad - b_file), 2.0 * prior_sd) << s.joint;
     EXPECT_GT(s.stddev[6], prior_sd / 1.5) << s.joint;
     EXPECT_LT(s.stddev[6], prior_sd * 1.5) << s.joint;
