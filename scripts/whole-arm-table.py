@@ -48,6 +48,14 @@ for s in range(1, seeds + 1):
                 if os.path.exists(f"{d}/one-{j}.json")})
 
 
+# The whole-arm fit to the mean of the seeds' training logs (the noise averaged out), if made.
+average = None
+if os.path.exists(f"{out}/average/whole-arm.json"):
+    average = load(f"{out}/average/whole-arm.json")
+    average["params"] = {j: read_ident(f"{out}/average/whole-arm/{j}.identification.yaml")
+                         for j in joints}
+
+
 def pct(x, t):
     return 100.0 * (x / t - 1.0)
 
@@ -61,10 +69,25 @@ def mean_mrad(values):
 
 
 print(f"## Whole arm against one joint at a time, {seeds} noise seed(s), same logs\n")
-print("Error against the truth, mean over seeds (whole arm | one joint); the whole arm's "
-      "reported deviation against the standard deviation of its estimates over the seeds.\n")
-print("| joint | parameter | truth | whole arm | one joint | whole-arm σ reported | σ over seeds | ratio |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+print("Error against the truth, mean over seeds ± its standard error (the spread over the seeds "
+      "/ √seeds), and how many seeds' fits are within 2% (whole arm | one joint's mean); the "
+      "whole arm's reported deviation against the standard deviation of its estimates over "
+      f"the seeds (with {seeds} seeds that spread is itself uncertain by about "
+      f"{100 / (2 * max(seeds - 1, 1)) ** 0.5:.0f}%). \"Mean logs\": the whole arm fitted to the "
+      "mean of the seeds' training logs, their noise averaged out.\n")
+print("| joint | parameter | truth | whole arm | within 2% | mean logs | one joint | "
+      "whole-arm σ reported | σ over seeds | ratio |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+
+
+def whole_cells(values, t):
+    # mean error ± its standard error, and the seeds within 2% of the truth
+    errors = [pct(v, t) for v in values]
+    se = statistics.stdev(errors) / len(errors) ** 0.5 if len(errors) > 1 else float("nan")
+    within = sum(abs(e) <= 2.0 for e in errors)
+    return f"{statistics.mean(errors):+.1f}% ± {se:.1f}", f"{within} of {len(errors)}"
+
+
 for j in joints:
     for name, t in truths[j].items():
         wv = [w["params"][j][name][0] for w in whole]
@@ -73,12 +96,16 @@ for j in joints:
         spread = statistics.stdev(wv) if len(wv) > 1 else float("nan")
         rep = statistics.mean(ws)
         ratio = rep / spread if spread == spread and spread > 0 else float("nan")
-        print(f"| {j} | {short[name]} | {t:.4g} | {statistics.mean([pct(v, t) for v in wv]):+.1f}% | "
+        mean_cell, within_cell = whole_cells(wv, t)
+        av = f"{pct(average['params'][j][name][0], t):+.1f}%" if average else "-"
+        print(f"| {j} | {short[name]} | {t:.4g} | {mean_cell} | {within_cell} | {av} | "
               f"{mean_pct(ov, t)} | {rep:.3g} | {spread:.3g} | {ratio:.2f} |")
 pm = [w["payload"]["mass_kg"] for w in whole]
 ps = [w["payload"]["mass_stddev_kg"] for w in whole]
 spread = statistics.stdev(pm) if len(pm) > 1 else float("nan")
-print(f"| payload | mass | {payload_truth} | {statistics.mean([pct(v, payload_truth) for v in pm]):+.1f}% | "
+mean_cell, within_cell = whole_cells(pm, payload_truth)
+av = f"{pct(average['payload']['mass_kg'], payload_truth):+.1f}%" if average else "-"
+print(f"| payload | mass | {payload_truth} | {mean_cell} | {within_cell} | {av} | "
       f"(not fitted) | {statistics.mean(ps):.3g} | {spread:.3g} | "
       f"{(statistics.mean(ps) / spread) if spread == spread and spread > 0 else float('nan'):.2f} |")
 print("\nHeld-out MAE per joint [mrad], mean over seeds (whole arm | one joint):\n")

@@ -8,8 +8,9 @@
 # --plant-substeps 1 for that). Training: three 20 s `smc excite` designs (60 s; torque off
 # 0.3 s in the third); held out: steps and a chirp (other trajectory classes). Every noise
 # seed gives one whole-arm fit and the one-joint fits (`--robot R --joint J --model stribeck`)
-# on the same logs; the table and the spread over seeds are printed by
-# scripts/whole-arm-table.py.
+# on the same logs; one more whole-arm fit is made to the mean of the seeds' training logs
+# (scripts/average-logs.py: the noise averaged out); the table and the spread over seeds are
+# printed by scripts/whole-arm-table.py.
 #   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
 #       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --ticks=none)
 #       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize)
@@ -113,4 +114,21 @@ for s in $(seq 1 "$seeds"); do
       --json "$dir/one-$j.json" --quiet
   done
 done
+# The seeds' logs differ only in their noise (the plant's firmware reads the noise-free
+# encoder): their mean is the plant's motion plus the mean of the rounded noisy reading, the
+# noise's variance divided by the seeds. The whole arm fitted to it shows where the estimator
+# converges as the noise averages out: a bias of the model, not of one noise draw.
+rm -rf "$out/average"
+if [ "$seeds" -ge 2 ]; then
+  mkdir -p "$out/average"
+  for d in 1 2 3; do
+    logs=()
+    for s in $(seq 1 "$seeds"); do logs+=("$out/seed$s/train$d.csv"); done
+    python3 "$root/scripts/average-logs.py" "$out/average/train$d.csv" "${logs[@]}"
+  done
+  echo "== the mean of the $seeds seeds' training logs: whole arm"
+  "$smc" identify --robot "$robot" --whole-arm ${fit_options[@]+"${fit_options[@]}"} \
+    --logs "$out/average/train1.csv" "$out/average/train2.csv" "$out/average/train3.csv" \
+    --out "$out/average/whole-arm" --json "$out/average/whole-arm.json" --quiet
+fi
 python3 "$root/scripts/whole-arm-table.py" "$out" "$seeds"
