@@ -44,6 +44,7 @@ struct IdentifyArgs {
   double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
   std::string ticks = "staircase";  // --whole-arm: how the rollout takes the firmware's ticks
+  double reading_noise_rad = 0.0;   // --whole-arm: readings in whole ticks after this noise
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
 };
@@ -141,6 +142,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
   o.ticks = identify::parse_tick_model(a.ticks);
+  o.reading_noise_rad = a.reading_noise_rad;
   if (!a.quiet) {
     double seconds = 0.0;
     for (const plant::ServoLog& l : train) {
@@ -388,13 +390,22 @@ Runner add_identify_command(CLI::App& app) {
                   "\"Whole arm\", compares them")
       ->check(CLI::IsMember({"staircase", "goals", "none"}))
       ->capture_default_str();
+  sub->add_option("--reading-noise", args->reading_noise_rad,
+                  "--whole-arm: > 0: the logged positions are whole ticks of the position plus "
+                  "Gaussian noise of this standard deviation [rad], and the fit compares them "
+                  "with their expected value (at least 0.05 tick); 0: with the position as it "
+                  "is. A reading that sits still on one tick at rest has little noise: "
+                  "docs/identify.md, \"Whole arm\"")
+      ->check(CLI::Range(0.0, 0.1))
+      ->capture_default_str();
   return [args, sub] {
     for (const char* o :
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
     for (const char* o :
-         {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise", "--ticks"}) {
+         {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise", "--ticks",
+          "--reading-noise"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

@@ -142,7 +142,43 @@ struct ArmRolloutSetup {
   // payload −6% on the validation of docs/identify.md).
   enum class Integrator { kTrapezoidal, kSemiImplicitEuler };
   Integrator integrator = Integrator::kTrapezoidal;
+  // What the rollout's readings are compared with the logged ones as: ≤ 0, the delayed
+  // position itself (continuous); > 0, the expected value of a reading rounded to whole ticks
+  // after Gaussian noise of this standard deviation [rad] (expected_reading_ticks; at least
+  // kMinReadingNoiseTicks of the joint's tick). A servo whose reading sits still on one tick (the shared XL330
+  // logs at rest) rounds an almost noise-free position: compared as continuous, the rounding's
+  // sawtooth biased the whole-arm fit (payload +4.7% on cool3's validation without noise).
+  double reading_noise_rad = 0.0;
 };
+
+// The smallest reading noise the expected reading takes [ticks]: below, its staircase is too
+// steep for the fit (its slope between ticks grows as 1/σ) and too many harmonics are needed.
+inline constexpr double kMinReadingNoiseTicks = 0.05;
+
+// E[round(x + n)] for n ~ N(0, σ²), x and σ in ticks: x plus the sawtooth round(x) − x =
+// Σ_k (−1)^k sin(2πkx)/(kπ) smoothed by the noise, each harmonic by its characteristic
+// function e^(−2π²k²σ²); harmonics kept while that weight / k exceeds 1e-9 (σ = 0.05: 18,
+// 0.1: 9, 0.33: 2). Its slope is 0 where the noise rarely moves the reading off a whole tick and
+// steep half-way between (at σ = 0.1 tick about 4); for σ ≥ 0.5 it is x to 0.003 tick.
+template <typename T>
+T expected_reading_ticks(const T& x, double sigma_ticks) {
+  using std::cos;
+  using std::sin;
+  constexpr double kPi = std::numbers::pi;
+  const T angle = T(2.0 * kPi) * x;
+  const T s1 = sin(angle), c1 = cos(angle);
+  T s_prev(0.0), s_k = s1, sum(0.0);  // sin((k − 1)·angle), sin(k·angle)
+  const double a = 2.0 * kPi * kPi * sigma_ticks * sigma_ticks;
+  for (int k = 1; k <= 64; ++k) {
+    const double weight = std::exp(-a * k * k) / (k * kPi);
+    if (weight < 1e-9) break;
+    sum += T((k % 2 == 0) ? weight : -weight) * s_k;
+    const T s_next = T(2.0) * c1 * s_k - s_prev;  // sin((k + 1)θ) = 2 cos θ sin kθ − sin((k − 1)θ)
+    s_prev = s_k;
+    s_k = s_next;
+  }
+  return x + sum;
+}
 
 // A smooth staircase through the whole ticks: x − sin(2πx)/2π for x in ticks. It equals x at
 // whole and half ticks, its slope is 0 at whole ticks and 2 half-way (ArmRolloutSetup::Encoder).
@@ -408,8 +444,16 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
     }
   }
   for (int j = 0; j < n; ++j) {
+    T* out = q_out + static_cast<size_t>(j) * log.samples;
     read_delayed<T>(history.data() + static_cast<size_t>(j) * ticks, log.samples, sub,
-                    read_delay_s / dt, q_out + static_cast<size_t>(j) * log.samples);
+                    read_delay_s / dt, out);
+    if (setup.reading_noise_rad > 0.0) {  // the reading in whole ticks
+      const double tick = firmware[static_cast<size_t>(j)].rad_per_tick();
+      const double sigma = std::max(setup.reading_noise_rad / tick, kMinReadingNoiseTicks);
+      for (int k = 0; k < log.samples; ++k) {
+        out[k] = expected_reading_ticks<T>(out[k] / T(tick), sigma) * T(tick);
+      }
+    }
   }
 }
 

@@ -41,6 +41,7 @@ ArmRolloutSetup make_setup(const plant::RobotDescription& robot, const WholeArmO
   s.quantize = o.ticks != Ticks::kNone;
   s.encoder = o.ticks == Ticks::kStaircase ? ArmRolloutSetup::Encoder::kStaircase
                                            : ArmRolloutSetup::Encoder::kContinuous;
+  s.reading_noise_rad = o.reading_noise_rad;
   return s;
 }
 
@@ -208,11 +209,12 @@ struct WholeArmProblem {
         !(o.initial_read_delay_s >= 0.0 && o.initial_read_delay_s <= o.max_read_delay_s) ||
         !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1 ||
         !(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
-        !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad)) {
+        !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad) ||
+        !(o.reading_noise_rad >= 0.0) || !std::isfinite(o.reading_noise_rad)) {
       throw std::invalid_argument(
           "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
-          "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0 and "
-          "a prior noise > 0");
+          "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0, "
+          "a prior noise > 0 and a reading noise >= 0");
     }
     n = robot.arm.dof();
     setup = make_setup(robot, o);
@@ -457,6 +459,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.prior_relative_spread = o.prior_relative_spread;
   fit.prior_noise_rad = o.prior_relative_spread > 0.0 ? o.prior_noise_rad : 0.0;
   fit.ticks = o.ticks;
+  fit.reading_noise_rad = o.reading_noise_rad;
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
   // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance

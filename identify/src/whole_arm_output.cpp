@@ -133,6 +133,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
     << "value" << YAML::Value << fit.read_delay_s << YAML::Key << "stddev" << YAML::Value
     << fit.read_delay_stddev_s << YAML::EndMap;
   y << YAML::Key << "ticks" << YAML::Value << tick_model_name(fit.ticks);
+  // 0: the readings compared as continuous positions (docs/formats.md)
+  y << YAML::Key << "reading_noise_rad" << YAML::Value << fit.reading_noise_rad;
   if (fit.prior_relative_spread > 0.0) {
     y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
       << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key << "noise_rad"
@@ -196,9 +198,13 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
   }
   out += fmt::format(
       "  identifiability: information rank {} of {}, relative condition number {:.3g}; "
-      "deviations include a covariance inflation of {:.2f} for correlated residuals; ticks: {}\n",
+      "deviations include a covariance inflation of {:.2f} for correlated residuals; ticks: {}; "
+      "readings: {}\n",
       fit.information_rank, fit.information_columns, fit.relative_condition_number,
-      fit.covariance_inflation, tick_model_name(fit.ticks));
+      fit.covariance_inflation, tick_model_name(fit.ticks),
+      fit.reading_noise_rad > 0.0
+          ? fmt::format("whole ticks after {:.3g} mrad of noise", 1e3 * fit.reading_noise_rad)
+          : std::string("continuous"));
   if (fit.prior_relative_spread > 0.0) {
     out += fmt::format(
         "  priors: the robot file's values ± {:.3g}% (weighed against {:.2f} mrad of position "
@@ -229,6 +235,7 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["residual_rms_rad"] = fit.residual_rms_rad;
   j["covariance_inflation"] = fit.covariance_inflation;
   j["ticks"] = tick_model_name(fit.ticks);
+  j["reading_noise_rad"] = fit.reading_noise_rad;
   if (fit.prior_relative_spread > 0.0) {
     j["priors"] = {{"relative_spread", fit.prior_relative_spread},
                    {"noise_rad", fit.prior_noise_rad}};

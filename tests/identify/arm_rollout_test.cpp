@@ -230,6 +230,60 @@ TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
   }
 }
 
+// The expected reading against its definition, summed over the ticks the noise can reach:
+// E[round(x + n)] = Σ_m m P(m − ½ < x + n < m + ½), n ~ N(0, σ²) (independent of the Fourier
+// series the rollout uses); its derivative by a central difference of that sum.
+TEST(ArmRollout, ExpectedReadingIsTheMeanOfTheRoundedNoisyPosition) {
+  using Jet = ceres::Jet<double, 1>;
+  const auto exact = [](double x, double sigma) {
+    const auto cdf = [&](double z) { return 0.5 * std::erfc(-z / (sigma * std::sqrt(2.0))); };
+    double mean = 0.0;
+    for (int m = static_cast<int>(std::floor(x)) - 12; m <= static_cast<int>(std::floor(x)) + 12;
+         ++m) {
+      mean += m * (cdf(m + 0.5 - x) - cdf(m - 0.5 - x));
+    }
+    return mean;
+  };
+  for (double sigma : {kMinReadingNoiseTicks, 0.1, 0.2, 0.33}) {
+    double worst = 0.0, worst_slope = 0.0;
+    for (double x = -2.0; x <= 2.0; x += 0.0137) {
+      worst = std::max(worst, std::abs(expected_reading_ticks(x, sigma) - exact(x, sigma)));
+      const double h = 1e-5;
+      const double slope = (exact(x + h, sigma) - exact(x - h, sigma)) / (2.0 * h);
+      worst_slope =
+          std::max(worst_slope, std::abs(expected_reading_ticks(Jet(x, 0), sigma).v[0] - slope));
+    }
+    std::printf("[ info ] sigma %.2f tick: worst error %.2e tick, slope %.2e\n", sigma, worst,
+                worst_slope);
+    EXPECT_LT(worst, 1e-8) << "sigma " << sigma;
+    EXPECT_LT(worst_slope, 1e-5) << "sigma " << sigma;
+  }
+  // Flat at whole ticks when the noise is small, nearly the identity when it dithers.
+  EXPECT_LT(expected_reading_ticks(Jet(3.0, 0), 0.1).v[0], 0.01);
+  EXPECT_GT(expected_reading_ticks(Jet(3.5, 0), 0.1).v[0], 3.0);
+  EXPECT_NEAR(expected_reading_ticks(0.25, 0.5), 0.25, 3e-3);
+}
+
+// A plant whose readings are whole ticks without noise (a servo at rest reading one tick): the
+// rollout's readings as their expected value (the smallest noise) follow them closer than the
+// continuous position does, on every joint.
+TEST(ArmRollout, ExpectedReadingsFollowTheRoundedPlantCloser) {
+  const Truth t = make_truth(6.0, false, true, true, "cool3", true);
+  Truth staircase = t;
+  staircase.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;
+  Truth reading = staircase;
+  reading.setup.reading_noise_rad = 1e-6;  // the floor, 0.05 tick
+  const std::vector<double> qc = rollout(staircase, t.servo, t.payload);
+  const std::vector<double> qr = rollout(reading, t.servo, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double ec = rms_error(t, qc, j), er = rms_error(t, qr, j);
+    std::printf("[ info ] %s: RMS against the rounded readings %.4f mrad (expected reading), "
+                "%.4f (continuous)\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * er, 1e3 * ec);
+    EXPECT_LT(er, 0.8 * ec) << "joint " << j;
+  }
+}
+
 // Jets carry the derivatives of every joint's trajectory: by the payload mass and by the
 // shoulder's α and Coulomb friction, against central differences of the double rollout.
 TEST(ArmRollout, JetDerivativesMatchCentralDifferences) {

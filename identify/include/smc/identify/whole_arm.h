@@ -71,6 +71,11 @@ struct WholeArmOptions {
   // where the logs say nothing the deviation reported is the prior's. 0: no priors.
   double prior_relative_spread = 0.0;
   double prior_noise_rad = 0.0005;
+  // The readings (`--reading-noise`): > 0, the logged positions are whole ticks of the position
+  // plus Gaussian noise of this standard deviation [rad], and the rollout's readings are their
+  // expected value (a smoothed staircase, at least 0.05 tick of noise); 0: compared as
+  // continuous positions.
+  double reading_noise_rad = 0.0;
 };
 
 // "staircase", "goals", "none" (the names `--ticks` takes); parse_tick_model throws
@@ -100,6 +105,7 @@ struct WholeArmFit {
   double covariance_inflation = 1.0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
+  double reading_noise_rad = 0.0;                                               // as the options
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
