@@ -16,6 +16,8 @@
 #       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize)
 #       [--whole-only]          (no one-joint fits)
 #       [--plant-substeps N]    (the plant's Heun steps per firmware tick, default 10)
+#       [--noise RAD]           (the readings' Gaussian noise before their rounding, default
+#                                0.0005; the shared XL330 logs at rest suggest far less)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -25,6 +27,7 @@ fit_options=()
 sim_options=()
 whole_only=0
 substeps=10
+noise=0.0005
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -36,7 +39,8 @@ while [ $# -gt 0 ]; do
     --sim-option) sim_options+=("$2"); shift 2 ;;
     --whole-only) whole_only=1; shift ;;
     --plant-substeps) substeps="$2"; shift 2 ;;
-    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
+    --noise) noise="$2"; shift 2 ;;
+    -h|--help) sed -n 2,20p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -87,7 +91,7 @@ done
 for s in $(seq 1 "$seeds"); do
   dir="$out/seed$s"
   mkdir -p "$dir"
-  common=(--robot "$out/truth.yaml" --position-noise 0.0005 --latency 0.002 --quiet
+  common=(--robot "$out/truth.yaml" --position-noise "$noise" --latency 0.002 --quiet
     --substeps "$substeps"
     ${sim_options[@]+"${sim_options[@]}"})
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 1))" --trajectory "$out/design1.csv" --out "$dir/train1.csv"

@@ -351,8 +351,38 @@ struct WholeArmProblem {
     return info;
   }
 
-  Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
-                                 double& cost) {
+  // The covariance of the logs' score Σ Jᵢᵀ rᵢ at the solution, the residuals taken in windows
+  // of `window` samples of every joint of a log (a cluster-robust sandwich's middle: it keeps
+  // what varies from sample to sample, as the readings' rounding does, and what is correlated
+  // within a window).
+  Eigen::MatrixXd score_covariance(int threads, int window) {
+    ceres::Problem::EvaluateOptions eo = evaluate_options(data_blocks, threads);
+    double cost = 0.0;
+    std::vector<double> res;
+    ceres::CRSMatrix jac;
+    problem->Evaluate(eo, &cost, &res, nullptr, &jac);
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+    Eigen::VectorXd g(jac.num_cols);
+    int first_row = 0;
+    for (const ArmFitLog& a : logs) {
+      for (int w0 = 0; w0 < a.samples; w0 += window) {
+        g.setZero();
+        for (int j = 0; j < n; ++j) {
+          for (int k = w0; k < std::min(a.samples, w0 + window); ++k) {
+            const int r = first_row + j * a.samples + k;
+            for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x)
+              g[jac.cols[x]] += jac.values[x] * res[static_cast<size_t>(r)];
+          }
+        }
+        meat.selfadjointView<Eigen::Upper>().rankUpdate(g);
+      }
+      first_row += n * a.samples;
+    }
+    return meat.selfadjointView<Eigen::Upper>();
+  }
+
+  ceres::Problem::EvaluateOptions evaluate_options(
+      const std::vector<ceres::ResidualBlockId>& blocks, int threads) {
     ceres::Problem::EvaluateOptions eo;
     eo.residual_blocks = blocks;
     eo.parameter_blocks.push_back(servo.data());
@@ -360,6 +390,12 @@ struct WholeArmProblem {
     eo.parameter_blocks.push_back(&read_delay);
     for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
     eo.num_threads = threads;
+    return eo;
+  }
+
+  Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
+                                 double& cost) {
+    ceres::Problem::EvaluateOptions eo = evaluate_options(blocks, threads);
     ceres::CRSMatrix jac;
     problem->Evaluate(eo, &cost, nullptr, nullptr, &jac);
     Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
@@ -516,8 +552,29 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     }
   }
   fit.information_columns = cols;
-  const Eigen::MatrixXd cov_all =
-      eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+  Eigen::MatrixXd cov_all = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+  if (o.reading_noise_rad > 0.0) {
+    // Readings compared with their expected value in whole ticks: the error's variance is not
+    // one σ² but large where the reading is about to change tick (where the rollout's reading
+    // is steep, its Jacobian large) and small between, so σ² (JᵀJ)⁻¹ understated the spread
+    // over noise seeds 1.1 to 3.4 times (6 seeds, 0.1 mrad). The sandwich H⁻¹ S H⁻¹ instead,
+    // H = JᵀJ plus the priors' (their residuals σ_n (p − p₀)/σ_p in the same units), S the
+    // logs' score covariance over windows of 0.5 s (score_covariance) plus the priors' as
+    // pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p comes
+    // out), the directions H does not inform left out as above.
+    const Eigen::MatrixXd h = data_info + prior_info;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> he(h);
+    const double hmax = he.eigenvalues().maxCoeff();
+    Eigen::VectorXd hinv = Eigen::VectorXd::Zero(cols);
+    for (int i = 0; i < cols; ++i) {
+      if (he.eigenvalues()[i] > 1e-12 * hmax) hinv[i] = 1.0 / he.eigenvalues()[i];
+    }
+    const Eigen::MatrixXd bread =
+        he.eigenvectors() * hinv.asDiagonal() * he.eigenvectors().transpose();
+    const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
+    cov_all = bread * (wp.score_covariance(o.num_threads, window) + prior_info * prior_noise2) *
+              bread;
+  }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;
   const auto cov = [&](const double* x, const double* y) {

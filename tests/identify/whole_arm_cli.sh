@@ -55,9 +55,22 @@ fi
 # one is refused.
 grep -q "ticks: staircase" "$out/fit.txt"
 grep -q "^ticks: staircase" "$out/fit/whole-arm.yaml"
-"$smc" identify --robot cool3 --whole-arm --iterations 1 --ticks none --logs "$out/train.csv" \
-  --out "$out/none" > "$out/none.txt"
+"$smc" identify --robot cool3 --whole-arm --iterations 1 --ticks none --reading-noise 0.0001 \
+  --logs "$out/train.csv" --out "$out/none" > "$out/none.txt"
 grep -q "^ticks: none" "$out/none/whole-arm.yaml"
+# The readings' model likewise (continuous by default, whole ticks after the noise given).
+grep -q "readings: continuous" "$out/fit.txt"
+grep -q "^reading_noise_rad: 0$" "$out/fit/whole-arm.yaml"
+grep -q "readings: whole ticks after 0.1 mrad of noise" "$out/none.txt"
+grep -q "^reading_noise_rad: 0.0001$" "$out/none/whole-arm.yaml"
+if "$smc" identify --robot cool3 --whole-arm --reading-noise 0.5 --logs "$out/train.csv" --out "$out/x" 2> "$out/err7.txt"; then
+  echo "a reading noise of 0.5 rad was accepted"; exit 1
+fi
+grep -q -- "--reading-noise" "$out/err7.txt"
+if "$smc" identify --robot cool3 --joint shoulder --reading-noise 0.0001 --logs "$out/train.csv" --out "$out/x" 2> "$out/err8.txt"; then
+  echo "--reading-noise without --whole-arm was accepted"; exit 1
+fi
+grep -q -- "--reading-noise" "$out/err8.txt"
 if "$smc" identify --robot cool3 --whole-arm --ticks whole --logs "$out/train.csv" --out "$out/x" 2> "$out/err6.txt"; then
   echo "an unknown --ticks was accepted"; exit 1
 fi

@@ -11,8 +11,9 @@ import smc
 from conftest import run_cli
 
 
-@pytest.mark.parametrize("ticks", ["staircase", "none"])
-def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks):
+@pytest.mark.parametrize("ticks,reading_noise", [("staircase", 0.0), ("none", 0.0),
+                                                  ("staircase", 0.0001)])
+def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks, reading_noise):
     design, train, steps = tmp_path / "design.csv", tmp_path / "train.csv", tmp_path / "steps.csv"
     run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
             "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
@@ -22,11 +23,11 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks):
     run_cli(smc_bin, "simulate", *common, "--trajectory", "steps", "--duration", 3, "--hold", 0.6,
             "--amplitude", 0.3, "--seed", 2, "--out", steps)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
-            "--ticks", ticks, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli",
+            "--ticks", ticks, "--reading-noise", reading_noise, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli",
             "--json", tmp_path / "cli.json", "--quiet")
     robot = smc.load_robot("cool3")
     r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3,
-                               ticks=ticks)
+                               ticks=ticks, reading_noise_rad=reading_noise)
     assert [f.joint for f in r.files] == robot.joint_names
     for f in r.files:
         cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
@@ -38,6 +39,7 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks):
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["iterations"] == cli_summary["iterations"]
     assert r.summary["ticks"] == cli_summary["ticks"] == ticks
+    assert r.summary["reading_noise_rad"] == cli_summary["reading_noise_rad"] == reading_noise
     assert r.summary["read_delay_s"] == pytest.approx(cli_summary["read_delay_s"], rel=1e-9)
     assert "schema: smc-whole-arm/1" in r.summary_yaml
     assert "identifiability" in r.text
@@ -52,3 +54,10 @@ def test_an_unknown_tick_model_is_refused():
         smc.identify_whole_arm(smc.load_robot("cool3"), [], ticks="whole")
     assert e.value.source == "ticks"  # as the other arguments (source: the argument)
     assert "expected staircase, goals or none" in str(e.value)
+
+
+def test_a_negative_reading_noise_is_refused():
+    with pytest.raises(smc.InputError) as e:
+        smc.identify_whole_arm(smc.load_robot("cool3"), [], reading_noise_rad=-0.001)
+    assert e.value.source == "reading_noise_rad"
+    assert "expected 0..0.1 [rad]" in str(e.value)
