@@ -403,9 +403,8 @@ Runner add_identify_command(CLI::App& app) {
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
-    for (const char* o :
-         {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise", "--ticks",
-          "--reading-noise"}) {
+    for (const char* o : {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise",
+                          "--ticks", "--reading-noise"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

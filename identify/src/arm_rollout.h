@@ -145,9 +145,10 @@ struct ArmRolloutSetup {
   // What the rollout's readings are compared with the logged ones as: ≤ 0, the delayed
   // position itself (continuous); > 0, the expected value of a reading rounded to whole ticks
   // after Gaussian noise of this standard deviation [rad] (expected_reading_ticks; at least
-  // kMinReadingNoiseTicks of the joint's tick). A servo whose reading sits still on one tick (the shared XL330
-  // logs at rest) rounds an almost noise-free position: compared as continuous, the rounding's
-  // sawtooth biased the whole-arm fit (payload +4.7% on cool3's validation without noise).
+  // kMinReadingNoiseTicks of the joint's tick). A servo whose reading sits still on one tick
+  // (the shared XL330 logs at rest) rounds an almost noise-free position: compared as
+  // continuous, the rounding's sawtooth biased the whole-arm fit (payload +4.7% on cool3's
+  // validation logs without noise, +3.6% with 0.1 mrad).
   double reading_noise_rad = 0.0;
 };
 

@@ -572,8 +572,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     const Eigen::MatrixXd bread =
         he.eigenvectors() * hinv.asDiagonal() * he.eigenvectors().transpose();
     const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
-    cov_all = bread * (wp.score_covariance(o.num_threads, window) + prior_info * prior_noise2) *
-              bread;
+    cov_all =
+        bread * (wp.score_covariance(o.num_threads, window) + prior_info * prior_noise2) * bread;
   }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;

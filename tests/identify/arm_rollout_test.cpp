@@ -277,9 +277,10 @@ TEST(ArmRollout, ExpectedReadingsFollowTheRoundedPlantCloser) {
   const std::vector<double> qr = rollout(reading, t.servo, t.payload);
   for (int j = 0; j < t.setup.arm.dof(); ++j) {
     const double ec = rms_error(t, qc, j), er = rms_error(t, qr, j);
-    std::printf("[ info ] %s: RMS against the rounded readings %.4f mrad (expected reading), "
-                "%.4f (continuous)\n",
-                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * er, 1e3 * ec);
+    std::printf(
+        "[ info ] %s: RMS against the rounded readings %.4f mrad (expected reading), "
+        "%.4f (continuous)\n",
+        t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * er, 1e3 * ec);
     EXPECT_LT(er, 0.8 * ec) << "joint " << j;
   }
 }

@@ -105,7 +105,7 @@ struct WholeArmFit {
   double covariance_inflation = 1.0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
-  double reading_noise_rad = 0.0;                                               // as the options
+  double reading_noise_rad = 0.0;                                             // as the options
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
