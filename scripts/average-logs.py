@@ -5,10 +5,11 @@ plant's motion plus the mean of its rounding, with the noise's variance divided 
 logs. A fit to the average shows where the estimator converges as the noise averages out, its
 scatter gone (docs/identify.md, "Whole arm": a bias of the model, not of one noise draw).
   scripts/average-logs.py OUT.csv LOG.csv LOG.csv...
-Every log must have the same comments, columns, times, goals and duty (the plant's noise does not
+Every log must have the same comments (but `# seed:`), columns, times, goals and duty (the plant's noise does not
 feed back: its firmware reads the noise-free encoder); the q.<joint> columns are averaged, the
 first log's other columns kept. Written atomically (OUT.csv.tmp, then renamed)."""
 import csv
+import math
 import os
 import sys
 
@@ -38,12 +39,22 @@ def main():
         seeds += [line.split(":", 1)[1].strip() for line in c if line.startswith("# seed:")]
         if h != header or len(rows) != len(first):
             sys.exit(f"average-logs.py: {path}: other columns or rows than {paths[0]}")
+        same = [line for line in c if not line.startswith("# seed:")]
+        if same != [line for line in comments if not line.startswith("# seed:")]:
+            sys.exit(f"average-logs.py: {path}: other comment lines (robot, options) than "
+                     f"{paths[0]}: not the same plant run")
         for line, (row, base) in enumerate(zip(rows, first), start=len(c) + 2):
+            if len(row) != len(header):
+                sys.exit(f"average-logs.py: {path}:{line}: {len(row)} fields, expected "
+                         f"{len(header)}")
             for k, i in enumerate(q_columns):
                 try:
-                    sums[line - len(c) - 2][k] += float(row[i])
+                    value = float(row[i])
                 except ValueError:
-                    sys.exit(f"average-logs.py: {path}:{line}: {header[i]} is not a number")
+                    value = math.nan
+                if not math.isfinite(value):
+                    sys.exit(f"average-logs.py: {path}:{line}: {header[i]} is not a finite number")
+                sums[line - len(c) - 2][k] += value
             for i, (a, b) in enumerate(zip(row, base)):
                 if i not in q_columns and a != b:
                     sys.exit(f"average-logs.py: {path}:{line}: {header[i]} differs from "

@@ -158,7 +158,7 @@ inline constexpr double kMinReadingNoiseTicks = 0.05;
 
 // E[round(x + n)] for n ~ N(0, σ²), x and σ in ticks: x plus the sawtooth round(x) − x =
 // Σ_k (−1)^k sin(2πkx)/(kπ) smoothed by the noise, each harmonic by its characteristic
-// function e^(−2π²k²σ²); harmonics kept while that weight / k exceeds 1e-9 (σ = 0.05: 18,
+// function e^(−2π²k²σ²); harmonics kept while e^(−2π²k²σ²)/(kπ) exceeds 1e-9 (σ = 0.05: 18,
 // 0.1: 9, 0.33: 2). Its slope is 0 where the noise rarely moves the reading off a whole tick and
 // steep half-way between (at σ = 0.1 tick about 4); for σ ≥ 0.5 it is x to 0.003 tick.
 template <typename T>

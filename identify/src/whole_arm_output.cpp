@@ -198,10 +198,16 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
   }
   out += fmt::format(
       "  identifiability: information rank {} of {}, relative condition number {:.3g}; "
-      "deviations include a covariance inflation of {:.2f} for correlated residuals; ticks: {}; "
-      "readings: {}\n",
+      "{}; ticks: {}; readings: {}\n",
       fit.information_rank, fit.information_columns, fit.relative_condition_number,
-      fit.covariance_inflation, tick_model_name(fit.ticks),
+      fit.reading_noise_rad > 0.0
+          ? fmt::format("deviations by a sandwich over 0.5 s windows (the covariance inflation, "
+                        "{:.2f}, not applied)",
+                        fit.covariance_inflation)
+          : fmt::format("deviations include a covariance inflation of {:.2f} for correlated "
+                        "residuals",
+                        fit.covariance_inflation),
+      tick_model_name(fit.ticks),
       fit.reading_noise_rad > 0.0
           ? fmt::format("whole ticks after {:.3g} mrad of noise", 1e3 * fit.reading_noise_rad)
           : std::string("continuous"));

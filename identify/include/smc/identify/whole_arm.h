@@ -101,7 +101,8 @@ struct WholeArmFit {
   // The factor the white-residual covariance is scaled by for correlated residuals, Σ n / Σ (n /
   // τ) over every log's and joint's residual series, τ its integrated autocorrelation time in
   // samples (1: white residuals), as the one-joint fit's ServoFitResult::covariance_inflation.
-  // Every deviation above includes it.
+  // Every deviation above includes it, but with reading_noise_rad > 0: the deviations are then
+  // a sandwich's (H⁻¹ S H⁻¹, S the score's covariance over 0.5 s windows), which needs none.
   double covariance_inflation = 1.0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
