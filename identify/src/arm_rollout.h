@@ -344,8 +344,7 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   using Lifted = LiftedArmDynamics<std::max(N, 1), std::max(JetDerivatives<T>::value, 1)>;
   std::optional<Lifted> lifted;
   if constexpr (kLifted) lifted.emplace(arm, inertial);
-  Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1> stuck =
-      Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1>::Constant(n, false);
+  Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, plant::kMaxJoints, 1> stuck;
   for (int j = 0; j < n; ++j) {
     q[j] = q0[j];
     v[j] = T(log.velocity0_rad_s[static_cast<size_t>(j)]);
@@ -399,11 +398,6 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       // for Euler.
       if (trapezoidal && t > 0) {
         v_mid = v + T(0.5) * (v - v_last);
-        // A joint that stuck on the last tick is at rest: its midpoint velocity is 0, not
-        // −v₋₁/2 (which took the Stribeck curve's friction limit below the static one).
-        for (int j = 0; j < n; ++j) {
-          if (stuck[j]) v_mid[j] = T(0.0);
-        }
         q_mid = q + T(0.5) * dt * v_mid;
       } else {
         v_mid = v;
