@@ -340,45 +340,20 @@ struct WholeArmProblem {
     Eigen::MatrixXd info = information(threads, cost, prior);
     return info + prior;
   }
-  // The logs' information and, apart, the priors' (zero without priors).
-  Eigen::MatrixXd information(int threads, double& cost, Eigen::MatrixXd& prior) {
-    Eigen::MatrixXd info = information_of(data_blocks, threads, cost);
+  // The logs' information and, apart, the priors' (zero without priors). With `score`, also
+  // the covariance of the logs' score Σ Jᵢᵀ rᵢ from the same evaluation, the residuals taken in
+  // windows of `window` samples of every joint of a log (a cluster-robust sandwich's middle: it
+  // keeps what varies from sample to sample, as the readings' rounding does, and what is
+  // correlated within a window).
+  Eigen::MatrixXd information(int threads, double& cost, Eigen::MatrixXd& prior,
+                              Eigen::MatrixXd* score = nullptr, int window = 1) {
+    Eigen::MatrixXd info = information_of(data_blocks, threads, cost, score, window);
     prior = Eigen::MatrixXd::Zero(info.rows(), info.cols());
     if (!prior_blocks.empty()) {
       double prior_cost = 0.0;
       prior = information_of(prior_blocks, 1, prior_cost);
     }
     return info;
-  }
-
-  // The covariance of the logs' score Σ Jᵢᵀ rᵢ at the solution, the residuals taken in windows
-  // of `window` samples of every joint of a log (a cluster-robust sandwich's middle: it keeps
-  // what varies from sample to sample, as the readings' rounding does, and what is correlated
-  // within a window).
-  Eigen::MatrixXd score_covariance(int threads, int window) {
-    ceres::Problem::EvaluateOptions eo = evaluate_options(data_blocks, threads);
-    double cost = 0.0;
-    std::vector<double> res;
-    ceres::CRSMatrix jac;
-    problem->Evaluate(eo, &cost, &res, nullptr, &jac);
-    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
-    Eigen::VectorXd g(jac.num_cols);
-    int first_row = 0;
-    for (const ArmFitLog& a : logs) {
-      for (int w0 = 0; w0 < a.samples; w0 += window) {
-        g.setZero();
-        for (int j = 0; j < n; ++j) {
-          for (int k = w0; k < std::min(a.samples, w0 + window); ++k) {
-            const int r = first_row + j * a.samples + k;
-            for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x)
-              g[jac.cols[x]] += jac.values[x] * res[static_cast<size_t>(r)];
-          }
-        }
-        meat.selfadjointView<Eigen::Upper>().rankUpdate(g);
-      }
-      first_row += n * a.samples;
-    }
-    return meat.selfadjointView<Eigen::Upper>();
   }
 
   ceres::Problem::EvaluateOptions evaluate_options(
@@ -393,11 +368,14 @@ struct WholeArmProblem {
     return eo;
   }
 
+  // JᵀJ of `blocks`; with `score` (data blocks only: their rows are each log's n × samples
+  // residuals, joint-major) the windowed score covariance of information() as well.
   Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
-                                 double& cost) {
+                                 double& cost, Eigen::MatrixXd* score = nullptr, int window = 1) {
     ceres::Problem::EvaluateOptions eo = evaluate_options(blocks, threads);
     ceres::CRSMatrix jac;
-    problem->Evaluate(eo, &cost, nullptr, nullptr, &jac);
+    std::vector<double> res;
+    problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, nullptr, &jac);
     Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
     for (int r = 0; r < jac.num_rows; ++r) {
       for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
@@ -406,9 +384,48 @@ struct WholeArmProblem {
         }
       }
     }
+    if (score != nullptr) {
+      Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+      Eigen::VectorXd g(jac.num_cols);
+      int first_row = 0;
+      for (const ArmFitLog& a : logs) {
+        for (int w0 = 0; w0 < a.samples; w0 += window) {
+          g.setZero();
+          for (int j = 0; j < n; ++j) {
+            for (int k = w0; k < std::min(a.samples, w0 + window); ++k) {
+              const int r = first_row + j * a.samples + k;
+              for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x)
+                g[jac.cols[x]] += jac.values[x] * res[static_cast<size_t>(r)];
+            }
+          }
+          meat.selfadjointView<Eigen::Upper>().rankUpdate(g);
+        }
+        first_row += n * a.samples;
+      }
+      *score = meat.selfadjointView<Eigen::Upper>();
+    }
     return info.selfadjointView<Eigen::Upper>();
   }
 };
+
+// Pseudo-inverse of a symmetric positive semi-definite matrix by eigen-decomposition, the
+// eigenvalues below 1e-12 of the largest (directions nothing informs) left out; `rank` (when
+// given) counts the others.
+Eigen::MatrixXd pseudo_inverse(const Eigen::MatrixXd& m, int* rank = nullptr) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(m);
+  const Eigen::VectorXd lambda = eig.eigenvalues();
+  const double lmax = lambda.maxCoeff();
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(lambda.size());
+  int kept = 0;
+  for (Eigen::Index i = 0; i < lambda.size(); ++i) {
+    if (lambda[i] > 1e-12 * lmax) {
+      inv[i] = 1.0 / lambda[i];
+      ++kept;
+    }
+  }
+  if (rank != nullptr) *rank = kept;
+  return eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+}
 
 // The information of the parameters of interest (the first p of `info`) with the others
 // marginalised (Schur complement), relative to the values `scale` (columns scaled by them).
@@ -502,8 +519,11 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   // of the others is the inverse's block, which accounts for them.
   const size_t residuals = wp.residuals();
   double cost = 0.0;
-  Eigen::MatrixXd prior_info;
-  const Eigen::MatrixXd data_info = wp.information(o.num_threads, cost, prior_info);
+  Eigen::MatrixXd prior_info, score;  // score: with the readings in whole ticks (below)
+  const bool sandwich = o.reading_noise_rad > 0.0;
+  const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
+  const Eigen::MatrixXd data_info =
+      wp.information(o.num_threads, cost, prior_info, sandwich ? &score : nullptr, window);
   fit.final_cost = cost;  // the logs' alone
   const int cols = static_cast<int>(data_info.rows());
   const std::vector<double*> column_param = wp.interest();
@@ -539,41 +559,21 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   // so that along a direction only a prior informs, the deviation is the prior's.
   const double prior_noise2 = o.prior_noise_rad * o.prior_noise_rad;
   const Eigen::MatrixXd precision = data_info / sigma2 + prior_info / prior_noise2;
-  // Pseudo-inverse by eigen-decomposition (precision below 1e-12 of the largest: a direction
-  // the logs do not inform, reported through the rank).
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(precision);
-  const Eigen::VectorXd lambda = eig.eigenvalues();
-  const double lmax = lambda.maxCoeff();
-  Eigen::VectorXd inv = Eigen::VectorXd::Zero(cols);
-  for (int i = 0; i < cols; ++i) {
-    if (lambda[i] > 1e-12 * lmax) {
-      inv[i] = 1.0 / lambda[i];
-      ++fit.information_rank;
-    }
-  }
+  // The directions the logs do not inform (precision below 1e-12 of the largest) are reported
+  // through the rank.
   fit.information_columns = cols;
-  Eigen::MatrixXd cov_all = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
-  if (o.reading_noise_rad > 0.0) {
+  Eigen::MatrixXd cov_all = pseudo_inverse(precision, &fit.information_rank);
+  if (sandwich) {
     // Readings compared with their expected value in whole ticks: the error's variance is not
     // one σ² but large where the reading is about to change tick (where the rollout's reading
     // is steep, its Jacobian large) and small between, so σ² (JᵀJ)⁻¹ understated the spread
     // over noise seeds 1.1 to 3.4 times (6 seeds, 0.1 mrad). The sandwich H⁻¹ S H⁻¹ instead,
     // H = JᵀJ plus the priors' (their residuals σ_n (p − p₀)/σ_p in the same units), S the
-    // logs' score covariance over windows of 0.5 s (score_covariance) plus the priors' as
-    // pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p comes
-    // out), the directions H does not inform left out as above.
-    const Eigen::MatrixXd h = data_info + prior_info;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> he(h);
-    const double hmax = he.eigenvalues().maxCoeff();
-    Eigen::VectorXd hinv = Eigen::VectorXd::Zero(cols);
-    for (int i = 0; i < cols; ++i) {
-      if (he.eigenvalues()[i] > 1e-12 * hmax) hinv[i] = 1.0 / he.eigenvalues()[i];
-    }
-    const Eigen::MatrixXd bread =
-        he.eigenvectors() * hinv.asDiagonal() * he.eigenvectors().transpose();
-    const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
-    cov_all =
-        bread * (wp.score_covariance(o.num_threads, window) + prior_info * prior_noise2) * bread;
+    // logs' score covariance over windows of 0.5 s (WholeArmProblem::information) plus the
+    // priors' as pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p
+    // comes out), the directions H does not inform left out as above.
+    const Eigen::MatrixXd bread = pseudo_inverse(data_info + prior_info);
+    cov_all = bread * (score + prior_info * prior_noise2) * bread;
   }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;

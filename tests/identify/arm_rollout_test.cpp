@@ -189,7 +189,7 @@ TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
 // ticks (slope 0), twice as steep half-way, monotone; against the finely integrated plant in
 // whole ticks, with the goals in whole ticks, it follows closer than the continuous encoder:
 // rounded as the encoder rounds, it reads the plant's tick in 98.4 / 95.2 / 96.8 / 97.8 / 97.1
-// / 98.1% of the samples on arm6, the continuous encoder in 97.9 / 94.2 / 96.1 / 96.8 / 96.4 /
+// / 98.1% of the samples on arm6, the continuous encoder in 97.9 / 94.2 / 96.1 / 96.8 / 96.3 /
 // 97.2% (measured; the RMS against the readings is their rounding's, 0.44 mrad, either way).
 TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
   using Jet = ceres::Jet<double, 1>;
