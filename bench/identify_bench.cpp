@@ -103,12 +103,13 @@ ArmCostCase make_arm_cost_case() {
 struct DirectArmResidual {
   const ArmCostCase* t;
   template <typename T>
-  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, T* r) const {
+  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, const T* noise,
+                  T* r) const {
     using namespace smc::identify::detail;
     std::vector<const T*> blocks;
     for (int j = 0; j < 3; ++j) blocks.push_back(servo + kArmServoParams * j);
     std::vector<T> q(static_cast<size_t>(3 * t->log.samples));
-    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data());
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise);
     for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
     return true;
   }
@@ -122,14 +123,15 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted) {
     cost.reset(make_arm_cost(3, t.setup, t.log));
   } else {
     cost.reset(new ceres::AutoDiffCostFunction<DirectArmResidual, ceres::DYNAMIC,
-                                               3 * kArmServoParams, kArmPayloadParams, 1, 3>(
+                                               3 * kArmServoParams, kArmPayloadParams, 1, 3, 1>(
         new DirectArmResidual{&t}, 3 * t.log.samples));
   }
-  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data()};
+  const double noise = 0.0;  // continuous readings
+  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data(), &noise};
   const size_t m = static_cast<size_t>(3 * t.log.samples);
   std::vector<double> r(m), j0(m * 3 * kArmServoParams), j1(m * kArmPayloadParams), j2(m),
-      j3(m * 3);
-  double* jac[] = {j0.data(), j1.data(), j2.data(), j3.data()};
+      j3(m * 3), j4(m);
+  double* jac[] = {j0.data(), j1.data(), j2.data(), j3.data(), j4.data()};
   for (auto _ : state) {
     cost->Evaluate(params, r.data(), jac);
     benchmark::DoNotOptimize(r.data());

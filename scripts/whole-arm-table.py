@@ -126,3 +126,14 @@ print("\nFit time [s] (60 s of training logs), mean over seeds: whole arm "
                   if any(j in o for o in one) else f"{j} -" for j in joints))
 print("Relative condition number of the whole-arm fit: "
       + ", ".join(f"{w['relative_condition_number']:.3g}" for w in whole))
+times = [w["fit_time_s"] for w in whole]
+print(f"Fit time per seed: {min(times):.1f}–{max(times):.1f} s; iterations "
+      f"{min(w['iterations'] for w in whole)}–{max(w['iterations'] for w in whole)}")
+fitted = [w["reading_noise_rad"] for w in whole if w.get("reading_noise_fitted")]
+if fitted:
+    sd = statistics.stdev(fitted) if len(fitted) > 1 else float("nan")
+    reported = statistics.mean([w["reading_noise_stddev_rad"] for w in whole
+                                if w.get("reading_noise_fitted")])
+    print(f"Fitted reading noise: {1e3 * statistics.mean(fitted):.4f} mrad on average "
+          f"({1e3 * min(fitted):.4f}–{1e3 * max(fitted):.4f}; spread {1e3 * sd:.4f}, "
+          f"reported σ {1e3 * reported:.4f} on average)")

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -44,7 +45,8 @@ struct IdentifyArgs {
   double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
   std::string ticks = "staircase";  // --whole-arm: how the rollout takes the firmware's ticks
-  double reading_noise_rad = 0.0;   // --whole-arm: readings in whole ticks after this noise
+  // --whole-arm: readings in whole ticks after this noise [rad] ("0": continuous; "fit": fitted)
+  std::string reading_noise = "fit";
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
 };
@@ -142,7 +144,10 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
   o.ticks = identify::parse_tick_model(a.ticks);
-  o.reading_noise_rad = a.reading_noise_rad;
+  o.fit_reading_noise = a.reading_noise == "fit";
+  if (!o.fit_reading_noise) {
+    o.reading_noise_rad = std::stod(a.reading_noise);  // checked by the option's validator
+  }
   if (!a.quiet) {
     double seconds = 0.0;
     for (const plant::ServoLog& l : train) {
@@ -390,13 +395,23 @@ Runner add_identify_command(CLI::App& app) {
                   "\"Whole arm\", compares them")
       ->check(CLI::IsMember({"staircase", "goals", "none"}))
       ->capture_default_str();
-  sub->add_option("--reading-noise", args->reading_noise_rad,
-                  "--whole-arm: > 0: the logged positions are whole ticks of the position plus "
-                  "Gaussian noise of this standard deviation [rad], and the fit compares them "
-                  "with their expected value (at least 0.05 tick); 0: with the position as it "
-                  "is. A reading that sits still on one tick at rest has little noise: "
-                  "docs/identify.md, \"Whole arm\"")
-      ->check(CLI::Range(0.0, 0.1))
+  sub->add_option("--reading-noise", args->reading_noise,
+                  "--whole-arm: the logged positions are whole ticks of the position plus "
+                  "Gaussian noise, and the fit compares them with their expected value; fit: "
+                  "that noise's standard deviation fitted with the rest (0.05 to 1 tick); RAD > "
+                  "0: given [rad] (at least 0.05 tick); 0: the readings compared as continuous "
+                  "positions (the default before). docs/identify.md, \"Whole arm\"")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            if (v == "fit") return "";
+            char* end = nullptr;
+            const double x = std::strtod(v.c_str(), &end);
+            if (v.empty() || end != v.c_str() + v.size() || !(x >= 0.0 && x <= 0.1)) {
+              return "'" + v + "': expected a noise in 0..0.1 [rad] or 'fit'";
+            }
+            return "";
+          },
+          "RAD|fit"))
       ->capture_default_str();
   return [args, sub] {
     for (const char* o :

@@ -1,8 +1,9 @@
 // Internal: the whole-arm fit's residual block for one log (whole_arm.cpp): the arm's free
 // rollout (arm_rollout.h) minus the measured positions, every joint's, with its Jacobian by
 // forward-mode automatic differentiation in Jets that carry only what is free: each servo's
-// six fitted parameters, the payload's four, the read delay and the log's N initial
-// positions (7 N + 5 derivatives; 26 for three joints). The Stribeck velocities, which the
+// six fitted parameters, the payload's four, the read delay, the log's N initial positions and
+// the reading noise (7 N + 6 derivatives; 27 for three joints; the noise's column is computed
+// whether or not the fit frees it). The Stribeck velocities, which the
 // fit always holds (WholeArmProblem's SubsetManifold), are constants: their Jacobian columns
 // are zero. The dynamics are differentiated through LiftedArmDynamics.
 #pragma once
@@ -17,17 +18,18 @@
 namespace smc::identify::detail {
 
 // The parameter blocks, in this order: every servo's kArmServoParams (N of them, joint-major),
-// the payload's kArmPayloadParams, the read delay [s], the log's initial positions [rad] (N).
+// the payload's kArmPayloadParams, the read delay [s], the log's initial positions [rad] (N),
+// the reading noise [rad] (rollout_arm's reading_noise_rad: ≤ 0, the readings continuous).
 template <int N>
 class ArmCost final : public ceres::CostFunction {
  public:
   static constexpr int kServoBlock = kArmServoParams * N;
-  static constexpr int kDerivatives = (kArmServoParams - 1) * N + kArmPayloadParams + 1 + N;
+  static constexpr int kDerivatives = (kArmServoParams - 1) * N + kArmPayloadParams + 1 + N + 1;
   using Jet = ceres::Jet<double, kDerivatives>;
 
   ArmCost(const ArmRolloutSetup& setup, const ArmFitLog& log) : setup_(setup), log_(log) {
     set_num_residuals(N * log.samples);
-    *mutable_parameter_block_sizes() = {kServoBlock, kArmPayloadParams, 1, N};
+    *mutable_parameter_block_sizes() = {kServoBlock, kArmPayloadParams, 1, N, 1};
   }
 
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -39,7 +41,7 @@ class ArmCost final : public ceres::CostFunction {
         blocks[static_cast<size_t>(j)] = parameters[0] + kArmServoParams * j;
       std::vector<double> q(m);
       rollout_arm<double>(setup_, log_, blocks, parameters[1], parameters[2][0], parameters[3],
-                          q.data());
+                          q.data(), parameters[4]);
       for (size_t i = 0; i < m; ++i) residuals[i] = q[i] - log_.position_rad[i];
       return true;
     }
@@ -61,10 +63,12 @@ class ArmCost final : public ceres::CostFunction {
     const int q0_column = d;
     std::array<Jet, N> q0;
     for (int j = 0; j < N; ++j) q0[static_cast<size_t>(j)] = Jet(parameters[3][j], d++);
+    const int noise_column = d;
+    const Jet noise(parameters[4][0], d++);
     std::vector<const Jet*> blocks(N);
     for (int j = 0; j < N; ++j) blocks[static_cast<size_t>(j)] = servo.data() + kArmServoParams * j;
     std::vector<Jet> q(m);
-    rollout_arm<Jet, N>(setup_, log_, blocks, payload.data(), delay, q0.data(), q.data());
+    rollout_arm<Jet, N>(setup_, log_, blocks, payload.data(), delay, q0.data(), q.data(), &noise);
     for (size_t i = 0; i < m; ++i) {
       residuals[i] = q[i].a - log_.position_rad[i];
       const Jet& r = q[i];
@@ -86,6 +90,7 @@ class ArmCost final : public ceres::CostFunction {
         for (int j = 0; j < N; ++j)
           jacobians[3][i * N + static_cast<size_t>(j)] = r.v[q0_column + j];
       }
+      if (jacobians[4] != nullptr) jacobians[4][i] = r.v[noise_column];
     }
     return true;
   }

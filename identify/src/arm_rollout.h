@@ -15,6 +15,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -156,29 +157,60 @@ struct ArmRolloutSetup {
 // steep for the fit (its slope between ticks grows as 1/σ) and too many harmonics are needed.
 inline constexpr double kMinReadingNoiseTicks = 0.05;
 
+// The value of a scalar or of a ceres::Jet.
+inline double scalar_part(double x) {
+  return x;
+}
+template <int D>
+double scalar_part(const ceres::Jet<double, D>& x) {
+  return x.a;
+}
+
 // E[round(x + n)] for n ~ N(0, σ²), x and σ in ticks: x plus the sawtooth round(x) − x =
 // Σ_k (−1)^k sin(2πkx)/(kπ) smoothed by the noise, each harmonic by its characteristic
 // function e^(−2π²k²σ²); harmonics kept while e^(−2π²k²σ²)/(kπ) exceeds 1e-9 (σ = 0.05: 18,
 // 0.1: 9, 0.33: 2). Its slope is 0 where the noise rarely moves the reading off a whole tick and
-// steep half-way between (at σ = 0.1 tick about 4); for σ ≥ 0.5 it is x to 0.003 tick.
+// steep half-way between (at σ = 0.1 tick about 4); for σ ≥ 0.5 it is x to 0.003 tick. The
+// harmonics' weights are computed once per σ (a Jet when the fit frees the noise).
+template <typename T>
+class ExpectedReading {
+ public:
+  explicit ExpectedReading(const T& sigma_ticks) {
+    using std::exp;
+    constexpr double kPi = std::numbers::pi;
+    const T a = T(2.0 * kPi * kPi) * sigma_ticks * sigma_ticks;
+    for (int k = 1; k <= kMaxHarmonics; ++k) {
+      const T weight = exp(-a * T(static_cast<double>(k * k))) / T(k * kPi);
+      if (scalar_part(weight) < 1e-9) break;
+      weight_[static_cast<size_t>(harmonics_++)] = (k % 2 == 0) ? weight : T(-weight);
+    }
+  }
+  T operator()(const T& x) const {
+    using std::cos;
+    using std::sin;
+    const T angle = T(2.0 * std::numbers::pi) * x;
+    const T c1 = cos(angle);
+    T s_prev(0.0), s_k = sin(angle), sum(0.0);  // sin((k − 1)·angle), sin(k·angle)
+    for (int k = 0; k < harmonics_; ++k) {
+      sum += weight_[static_cast<size_t>(k)] * s_k;
+      const T s_next =
+          T(2.0) * c1 * s_k - s_prev;  // sin((k + 1)θ) = 2 cos θ sin kθ − sin((k − 1)θ)
+      s_prev = s_k;
+      s_k = s_next;
+    }
+    return x + sum;
+  }
+  int harmonics() const { return harmonics_; }
+
+ private:
+  static constexpr int kMaxHarmonics = 64;
+  std::array<T, kMaxHarmonics> weight_{};
+  int harmonics_ = 0;
+};
+
 template <typename T>
 T expected_reading_ticks(const T& x, double sigma_ticks) {
-  using std::cos;
-  using std::sin;
-  constexpr double kPi = std::numbers::pi;
-  const T angle = T(2.0 * kPi) * x;
-  const T s1 = sin(angle), c1 = cos(angle);
-  T s_prev(0.0), s_k = s1, sum(0.0);  // sin((k − 1)·angle), sin(k·angle)
-  const double a = 2.0 * kPi * kPi * sigma_ticks * sigma_ticks;
-  for (int k = 1; k <= 64; ++k) {
-    const double weight = std::exp(-a * k * k) / (k * kPi);
-    if (weight < 1e-9) break;
-    sum += T((k % 2 == 0) ? weight : -weight) * s_k;
-    const T s_next = T(2.0) * c1 * s_k - s_prev;  // sin((k + 1)θ) = 2 cos θ sin kθ − sin((k − 1)θ)
-    s_prev = s_k;
-    s_k = s_next;
-  }
-  return x + sum;
+  return ExpectedReading<T>(T(sigma_ticks))(x);
 }
 
 // A smooth staircase through the whole ticks: x − sin(2πx)/2π for x in ticks. It equals x at
@@ -302,13 +334,14 @@ class LiftedArmDynamics {
 
 // Free rollout: q_out (joints × samples, joint-major) from the servo parameters (n blocks of
 // kArmServoParams), the payload (kArmPayloadParams, ignored without a payload joint), the
-// read delay [s] and the initial positions (n). With N (the joint count, known at compile
-// time) and T a Jet, the dynamics are differentiated through LiftedArmDynamics; otherwise
-// directly in T (the reference the lifted path is tested against).
+// read delay [s], the initial positions (n) and, when given, the reading noise [rad] (in place
+// of ArmRolloutSetup::reading_noise_rad: ≤ 0 continuous, as there). With N (the joint count, known
+// at compile time) and T a Jet, the dynamics are differentiated through LiftedArmDynamics;
+// otherwise directly in T (the reference the lifted path is tested against).
 template <typename T, int N = 0>
 void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                  const std::vector<const T*>& servo, const T* payload, const T& read_delay_s,
-                 const T* q0, T* q_out) {
+                 const T* q0, T* q_out, const T* reading_noise_rad = nullptr) {
   const plant::ArmModel& arm = setup.arm;
   const int n = arm.dof();
   constexpr bool kLifted = N > 0 && JetDerivatives<T>::value > 0;
@@ -444,16 +477,17 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       store(++t);
     }
   }
+  const T noise = reading_noise_rad != nullptr ? *reading_noise_rad : T(setup.reading_noise_rad);
   for (int j = 0; j < n; ++j) {
     T* out = q_out + static_cast<size_t>(j) * log.samples;
     read_delayed<T>(history.data() + static_cast<size_t>(j) * ticks, log.samples, sub,
                     read_delay_s / dt, out);
-    if (setup.reading_noise_rad > 0.0) {  // the reading in whole ticks
+    if (scalar_part(noise) > 0.0) {  // the reading in whole ticks
       const double tick = firmware[static_cast<size_t>(j)].rad_per_tick();
-      const double sigma = std::max(setup.reading_noise_rad / tick, kMinReadingNoiseTicks);
-      for (int k = 0; k < log.samples; ++k) {
-        out[k] = expected_reading_ticks<T>(out[k] / T(tick), sigma) * T(tick);
-      }
+      T sigma = noise / T(tick);
+      if (scalar_part(sigma) < kMinReadingNoiseTicks) sigma = T(kMinReadingNoiseTicks);
+      const ExpectedReading<T> reading(sigma);
+      for (int k = 0; k < log.samples; ++k) out[k] = reading(out[k] / T(tick)) * T(tick);
     }
   }
 }

@@ -99,13 +99,13 @@ std::vector<double> rms_per_joint(const std::vector<double>& q, const ArmFitLog&
 std::vector<double> rollout_double(const ArmRolloutSetup& setup, const ArmFitLog& log,
                                    const std::vector<double>& servo,
                                    const std::array<double, 4>& payload, double read_delay_s,
-                                   const std::vector<double>& q0) {
+                                   const std::vector<double>& q0, double reading_noise_rad) {
   const int n = setup.arm.dof();
   std::vector<const double*> blocks;
   for (int j = 0; j < n; ++j) blocks.push_back(servo.data() + kArmServoParams * j);
   std::vector<double> q(static_cast<size_t>(n * log.samples));
-  detail::rollout_arm<double>(setup, log, blocks, payload.data(), read_delay_s, q0.data(),
-                              q.data());
+  detail::rollout_arm<double>(setup, log, blocks, payload.data(), read_delay_s, q0.data(), q.data(),
+                              &reading_noise_rad);
   return q;
 }
 
@@ -193,7 +193,9 @@ struct WholeArmProblem {
   std::array<double, 4> payload{};
   double read_delay = 0.0;
   std::vector<std::vector<double>> q0;
+  double reading_noise = 0.0;  // [rad]; ≤ 0: continuous readings
   bool fit_payload = false;
+  bool fit_reading_noise = false;
   std::unique_ptr<ceres::Problem> problem;
 
   // The residual blocks point into the members: never copied or moved.
@@ -227,6 +229,12 @@ struct WholeArmProblem {
     }
     fit_payload = has_payload && o.fit_payload;
     read_delay = o.initial_read_delay_s;
+    fit_reading_noise = o.fit_reading_noise;
+    // The coarsest joint's tick bounds a fitted noise (ArmRolloutSetup::reading_noise_rad).
+    double tick = 0.0;
+    for (const plant::ServoModel& s : setup.servos) tick = std::max(tick, s.rad_per_tick());
+    reading_noise = o.reading_noise_rad;
+    if (fit_reading_noise && !(reading_noise > 0.0)) reading_noise = 0.25 * tick;
     q0.resize(logs.size());
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -236,7 +244,7 @@ struct WholeArmProblem {
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
       data_blocks.push_back(problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr,
                                                       servo.data(), payload.data(), &read_delay,
-                                                      q0[i].data()));
+                                                      q0[i].data(), &reading_noise));
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,
                                         a.position(j, 0) - o.initial_position_bound_rad);
@@ -268,6 +276,13 @@ struct WholeArmProblem {
     }
     problem->SetParameterLowerBound(&read_delay, 0, 0.0);
     problem->SetParameterUpperBound(&read_delay, 0, o.max_read_delay_s);
+    if (fit_reading_noise) {
+      reading_noise = std::clamp(reading_noise, detail::kMinReadingNoiseTicks * tick, tick);
+      problem->SetParameterLowerBound(&reading_noise, 0, detail::kMinReadingNoiseTicks * tick);
+      problem->SetParameterUpperBound(&reading_noise, 0, tick);
+    } else {
+      problem->SetParameterBlockConstant(&reading_noise);
+    }
     if (o.prior_relative_spread > 0.0) add_priors(o.prior_relative_spread, o.prior_noise_rad);
   }
 
@@ -316,7 +331,8 @@ struct WholeArmProblem {
   }
 
   // The parameters of interest in the tangent space's column order: every servo's six free
-  // ones, the payload's four (when fitted), the read delay; the initial positions follow.
+  // ones, the payload's four (when fitted), the read delay, the reading noise (when fitted);
+  // the initial positions follow.
   std::vector<double*> interest() {
     std::vector<double*> c;
     for (int j = 0; j < n; ++j) {
@@ -329,6 +345,7 @@ struct WholeArmProblem {
       for (int k = 0; k < 4; ++k) c.push_back(&payload[static_cast<size_t>(k)]);
     }
     c.push_back(&read_delay);
+    if (fit_reading_noise) c.push_back(&reading_noise);
     return c;
   }
 
@@ -363,6 +380,7 @@ struct WholeArmProblem {
     eo.parameter_blocks.push_back(servo.data());
     if (fit_payload) eo.parameter_blocks.push_back(payload.data());
     eo.parameter_blocks.push_back(&read_delay);
+    if (fit_reading_noise) eo.parameter_blocks.push_back(&reading_noise);
     for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
     eo.num_threads = threads;
     return eo;
@@ -512,7 +530,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.prior_relative_spread = o.prior_relative_spread;
   fit.prior_noise_rad = o.prior_relative_spread > 0.0 ? o.prior_noise_rad : 0.0;
   fit.ticks = o.ticks;
-  fit.reading_noise_rad = o.reading_noise_rad;
+  fit.reading_noise_rad = wp.reading_noise;
+  fit.reading_noise_fitted = wp.fit_reading_noise;
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
   // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance
@@ -520,7 +539,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   const size_t residuals = wp.residuals();
   double cost = 0.0;
   Eigen::MatrixXd prior_info, score;  // score: with the readings in whole ticks (below)
-  const bool sandwich = o.reading_noise_rad > 0.0;
+  const bool sandwich = wp.reading_noise > 0.0;
   const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
   const Eigen::MatrixXd data_info =
       wp.information(o.num_threads, cost, prior_info, sandwich ? &score : nullptr, window);
@@ -537,7 +556,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     double samples = 0.0, independent = 0.0;
     for (size_t i = 0; i < wp.logs.size(); ++i) {
       const ArmFitLog& a = wp.logs[i];
-      train_q.push_back(rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i]));
+      train_q.push_back(
+          rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i], wp.reading_noise));
       for (int j = 0; j < n; ++j) {
         std::vector<double> r(static_cast<size_t>(a.samples));
         for (int k = 0; k < a.samples; ++k) {
@@ -620,6 +640,10 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     }
   }
   fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
+  if (wp.fit_reading_noise) {
+    fit.reading_noise_stddev_rad =
+        std::sqrt(std::max(0.0, cov(&wp.reading_noise, &wp.reading_noise)));
+  }
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
@@ -631,7 +655,9 @@ WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
                                           const std::vector<plant::ServoLog>& logs,
                                           const std::vector<std::string>& sources,
                                           const WholeArmOptions& options) {
-  WholeArmProblem wp(robot, logs, sources, options);
+  WholeArmOptions o = options;
+  o.fit_reading_noise = false;  // not a design's concern (whole_arm.h)
+  WholeArmProblem wp(robot, logs, sources, o);
   double cost = 0.0;
   const Eigen::MatrixXd info = wp.information(options.num_threads, cost);
   const std::vector<double*> interest = wp.interest();
@@ -662,7 +688,11 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
   const int n = robot.arm.dof();
   if (static_cast<int>(fit.servos.size()) != n)
     throw std::invalid_argument("whole_arm_trace: the fit is for another number of joints");
-  const ArmRolloutSetup setup = make_setup(robot, options);
+  // The fit's tick and reading models, whatever `options` say.
+  WholeArmOptions as_fitted = options;
+  as_fitted.ticks = fit.ticks;
+  as_fitted.reading_noise_rad = fit.reading_noise_rad;
+  const ArmRolloutSetup setup = make_setup(robot, as_fitted);
   const ArmFitLog a = make_arm_log(log, source, robot);
   std::vector<double> servo;
   for (const WholeArmServo& s : fit.servos) {
@@ -674,7 +704,8 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
                                          fit.payload_com_m[1], fit.payload_com_m[2]};
   std::vector<double> q0;
   for (int j = 0; j < n; ++j) q0.push_back(a.position(j, 0));
-  const std::vector<double> q = rollout_double(setup, a, servo, payload, fit.read_delay_s, q0);
+  const std::vector<double> q =
+      rollout_double(setup, a, servo, payload, fit.read_delay_s, q0, fit.reading_noise_rad);
   WholeArmTrace t;
   t.name = source;
   t.period_s = a.period_s;

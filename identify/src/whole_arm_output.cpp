@@ -135,6 +135,10 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "ticks" << YAML::Value << tick_model_name(fit.ticks);
   // 0: the readings compared as continuous positions (docs/formats.md)
   y << YAML::Key << "reading_noise_rad" << YAML::Value << fit.reading_noise_rad;
+  if (fit.reading_noise_fitted) {
+    y << YAML::Key << "reading_noise_fitted" << YAML::Value << true;
+    y << YAML::Key << "reading_noise_stddev_rad" << YAML::Value << fit.reading_noise_stddev_rad;
+  }
   if (fit.prior_relative_spread > 0.0) {
     y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
       << "relative_spread" << YAML::Value << fit.prior_relative_spread << YAML::Key << "noise_rad"
@@ -208,9 +212,11 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         "residuals",
                         fit.covariance_inflation),
       tick_model_name(fit.ticks),
-      fit.reading_noise_rad > 0.0
-          ? fmt::format("whole ticks after {:.3g} mrad of noise", 1e3 * fit.reading_noise_rad)
-          : std::string("continuous"));
+      !(fit.reading_noise_rad > 0.0) ? std::string("continuous")
+      : fit.reading_noise_fitted
+          ? fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
+                        1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad)
+          : fmt::format("whole ticks after {:.3g} mrad of noise", 1e3 * fit.reading_noise_rad));
   if (fit.prior_relative_spread > 0.0) {
     out += fmt::format(
         "  priors: the robot file's values ± {:.3g}% (weighed against {:.2f} mrad of position "
@@ -242,6 +248,10 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["covariance_inflation"] = fit.covariance_inflation;
   j["ticks"] = tick_model_name(fit.ticks);
   j["reading_noise_rad"] = fit.reading_noise_rad;
+  if (fit.reading_noise_fitted) {
+    j["reading_noise_fitted"] = true;
+    j["reading_noise_stddev_rad"] = fit.reading_noise_stddev_rad;
+  }
   if (fit.prior_relative_spread > 0.0) {
     j["priors"] = {{"relative_spread", fit.prior_relative_spread},
                    {"noise_rad", fit.prior_noise_rad}};

@@ -494,7 +494,7 @@ def identify_whole_arm(
     prior_spread: float = 0.0,
     prior_noise_rad: float = 0.0005,
     ticks: Literal["staircase", "goals", "none"] = "staircase",
-    reading_noise_rad: float = 0.0,
+    reading_noise_rad: float | Literal["fit"] = "fit",
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

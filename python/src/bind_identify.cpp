@@ -471,7 +471,7 @@ void bind_identify(py::module_& m) {
       [](const plant::RobotDescription& robot, const py::sequence& logs,
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
          double prior_spread, double prior_noise_rad, const std::string& ticks,
-         double reading_noise_rad) {
+         const py::object& reading_noise_rad) {
         identify::WholeArmOptions o;
         try {
           o.ticks = identify::parse_tick_model(ticks);
@@ -489,9 +489,28 @@ void bind_identify(py::module_& m) {
           throw InputError("prior_noise_rad", "",
                            fmt::format("{}, expected a noise > 0 [rad]", prior_noise_rad));
         }
-        if (!(reading_noise_rad >= 0.0 && reading_noise_rad <= 0.1)) {
-          throw InputError("reading_noise_rad", "",
-                           fmt::format("{}, expected 0..0.1 [rad]", reading_noise_rad));
+        if (py::isinstance<py::str>(reading_noise_rad)) {
+          const std::string v = reading_noise_rad.cast<std::string>();
+          if (v != "fit") {
+            throw InputError("reading_noise_rad", "",
+                             fmt::format("'{}', expected a noise in 0..0.1 [rad] or 'fit'", v));
+          }
+          o.fit_reading_noise = true;  // the default
+        } else {
+          double v = 0.0;
+          try {
+            v = reading_noise_rad.cast<double>();
+          } catch (const py::cast_error&) {
+            throw InputError("reading_noise_rad", "",
+                             "expected a noise in 0..0.1 [rad] or 'fit', got " +
+                                 py::repr(reading_noise_rad).cast<std::string>());
+          }
+          if (!(v >= 0.0 && v <= 0.1)) {
+            throw InputError("reading_noise_rad", "",
+                             fmt::format("{}, expected 0..0.1 [rad] or 'fit'", v));
+          }
+          o.fit_reading_noise = false;
+          o.reading_noise_rad = v;
         }
         const InputLogs inputs = read_input_logs(logs, holdout, resample_s);
         std::vector<plant::ServoLog> train_logs, held_logs;
@@ -508,7 +527,6 @@ void bind_identify(py::module_& m) {
         o.fit_payload = fit_payload;
         o.prior_relative_spread = prior_spread;
         o.prior_noise_rad = prior_noise_rad;
-        o.reading_noise_rad = reading_noise_rad;
         WholeArmResult r;
         std::vector<identify::WholeArmTrace> train_traces, held_traces;
         std::vector<std::string> names;
@@ -541,7 +559,7 @@ void bind_identify(py::module_& m) {
       py::arg("robot"), py::arg("logs"), py::kw_only(), py::arg("holdout") = py::tuple(),
       py::arg("resample_s") = 0.005, py::arg("max_iterations") = 60, py::arg("fit_payload") = true,
       py::arg("prior_spread") = 0.0, py::arg("prior_noise_rad") = 0.0005,
-      py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = 0.0,
+      py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -549,8 +567,9 @@ void bind_identify(py::module_& m) {
       "> 0 (= --prior-spread): Gaussian priors on the robot file's values, that fraction their "
       "standard deviation, weighed against prior_noise_rad of position noise. ticks (= --ticks): "
       "staircase, goals or none, how the rollout takes the firmware's whole ticks. "
-      "reading_noise_rad (= --reading-noise): > 0, the logged positions are whole ticks after "
-      "that much Gaussian noise and are compared with their expected value; 0, with the "
+      "reading_noise_rad (= --reading-noise): the logged positions are whole ticks after "
+      "Gaussian noise and are compared with their expected value, that noise fitted with the "
+      "rest ('fit', the default: 0.05 to 1 tick) or given (> 0, [rad]); 0, compared with the "
       "position itself. The GIL is released while it fits.");
 }
 

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <numeric>
 #include <string>
 
@@ -232,7 +233,8 @@ TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
 
 // The expected reading against its definition, summed over the ticks the noise can reach:
 // E[round(x + n)] = Σ_m m P(m − ½ < x + n < m + ½), n ~ N(0, σ²) (independent of the Fourier
-// series the rollout uses); its derivative by a central difference of that sum.
+// series the rollout uses); its derivatives by x and by σ (which the fit frees with
+// `--reading-noise fit`) by central differences of that sum.
 TEST(ArmRollout, ExpectedReadingIsTheMeanOfTheRoundedNoisyPosition) {
   using Jet = ceres::Jet<double, 1>;
   const auto exact = [](double x, double sigma) {
@@ -244,19 +246,30 @@ TEST(ArmRollout, ExpectedReadingIsTheMeanOfTheRoundedNoisyPosition) {
     }
     return mean;
   };
+  using Jet2 = ceres::Jet<double, 2>;
   for (double sigma : {kMinReadingNoiseTicks, 0.1, 0.2, 0.33}) {
-    double worst = 0.0, worst_slope = 0.0;
+    double worst = 0.0, worst_slope = 0.0, worst_sigma_slope = 0.0, largest_sigma_slope = 0.0;
+    const ExpectedReading<Jet2> reading(Jet2(sigma, 1));
     for (double x = -2.0; x <= 2.0; x += 0.0137) {
       worst = std::max(worst, std::abs(expected_reading_ticks(x, sigma) - exact(x, sigma)));
       const double h = 1e-5;
       const double slope = (exact(x + h, sigma) - exact(x - h, sigma)) / (2.0 * h);
       worst_slope =
           std::max(worst_slope, std::abs(expected_reading_ticks(Jet(x, 0), sigma).v[0] - slope));
+      const double sigma_slope = (exact(x, sigma + h) - exact(x, sigma - h)) / (2.0 * h);
+      const Jet2 r = reading(Jet2(x, 0));
+      EXPECT_NEAR(r.a, expected_reading_ticks(x, sigma), 1e-14);
+      worst_sigma_slope = std::max(worst_sigma_slope, std::abs(r.v[1] - sigma_slope));
+      largest_sigma_slope = std::max(largest_sigma_slope, std::abs(sigma_slope));
     }
-    std::printf("[ info ] sigma %.2f tick: worst error %.2e tick, slope %.2e\n", sigma, worst,
-                worst_slope);
+    std::printf(
+        "[ info ] sigma %.2f tick: worst error %.2e tick, slope %.2e, slope by sigma %.2e (of "
+        "%.2f)\n",
+        sigma, worst, worst_slope, worst_sigma_slope, largest_sigma_slope);
     EXPECT_LT(worst, 1e-8) << "sigma " << sigma;
     EXPECT_LT(worst_slope, 1e-5) << "sigma " << sigma;
+    EXPECT_GT(largest_sigma_slope, 0.1) << "sigma " << sigma;
+    EXPECT_LT(worst_sigma_slope, 1e-5) << "sigma " << sigma;
   }
   // Flat at whole ticks when the noise is small, nearly the identity when it dithers.
   EXPECT_LT(expected_reading_ticks(Jet(3.0, 0), 0.1).v[0], 0.01);
@@ -387,18 +400,20 @@ template <int N>
 struct PlainArmResidual {
   const Truth* t;
   template <typename T>
-  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, T* r) const {
+  bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, const T* noise,
+                  T* r) const {
     std::vector<const T*> blocks;
     for (int j = 0; j < N; ++j) blocks.push_back(servo + kArmServoParams * j);
     std::vector<T> q(static_cast<size_t>(N * t->log.samples));
-    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data());
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise);
     for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
     return true;
   }
 };
 
+// `noise` [rad]: the reading noise block's value (0: continuous readings, its column zero).
 template <int N>
-void expect_arm_cost_matches_autodiff(const std::string& robot) {
+void expect_arm_cost_matches_autodiff(const std::string& robot, double noise = 0.0) {
   Truth t = make_truth(1.5, false, true, false, robot);
   t.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;  // the fit's
   const int n = t.setup.arm.dof();
@@ -406,7 +421,7 @@ void expect_arm_cost_matches_autodiff(const std::string& robot) {
   std::unique_ptr<ceres::CostFunction> ours(make_arm_cost(n, t.setup, t.log));
   ASSERT_NE(ours, nullptr);
   ceres::AutoDiffCostFunction<PlainArmResidual<N>, ceres::DYNAMIC, N * kArmServoParams,
-                              kArmPayloadParams, 1, N>
+                              kArmPayloadParams, 1, N, 1>
       reference(new PlainArmResidual<N>{&t}, N * t.log.samples);
   ASSERT_EQ(ours->parameter_block_sizes(), reference.parameter_block_sizes());
   ASSERT_EQ(ours->num_residuals(), reference.num_residuals());
@@ -415,13 +430,13 @@ void expect_arm_cost_matches_autodiff(const std::string& robot) {
   std::vector<double> q0;
   for (int j = 0; j < n; ++j) q0.push_back(t.log.position(j, 0) + 0.001);
   const double delay = 0.0015;
-  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data()};
+  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data(), &noise};
   const size_t m = static_cast<size_t>(ours->num_residuals());
-  const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N};
-  std::vector<std::vector<double>> ja(4), jb(4);
-  double* pa[4];
-  double* pb[4];
-  for (size_t b = 0; b < 4; ++b) {
+  const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N, 1};
+  std::vector<std::vector<double>> ja(5), jb(5);
+  double* pa[5];
+  double* pb[5];
+  for (size_t b = 0; b < 5; ++b) {
     ja[b].assign(m * static_cast<size_t>(sizes[b]), -1.0);
     jb[b].assign(ja[b].size(), -2.0);
     pa[b] = ja[b].data();
@@ -435,9 +450,9 @@ void expect_arm_cost_matches_autodiff(const std::string& robot) {
     EXPECT_NEAR(ra[i], rb[i], 1e-12) << "residual " << i;
     EXPECT_NEAR(rc[i], rb[i], 1e-12) << "residual " << i;
   }
-  for (size_t b = 0; b < 4; ++b) {
+  for (size_t b = 0; b < 5; ++b) {
     for (int c = 0; c < sizes[b]; ++c) {
-      const bool held = b == 0 && c % kArmServoParams == kArmStribeckV;
+      const bool held = (b == 0 && c % kArmServoParams == kArmStribeckV) || (b == 4 && noise <= 0);
       double worst = 0.0, scale = 0.0;
       for (size_t i = 0; i < m; ++i) {
         const double a = ja[b][i * static_cast<size_t>(sizes[b]) + static_cast<size_t>(c)];
@@ -450,7 +465,7 @@ void expect_arm_cost_matches_autodiff(const std::string& robot) {
         }
       }
       if (held) {
-        EXPECT_EQ(worst, 0.0) << "the held Stribeck velocity of servo " << c / kArmServoParams;
+        EXPECT_EQ(worst, 0.0) << "block " << b << " column " << c << " (held or unused)";
       } else {
         EXPECT_GT(scale, 0.0) << "block " << b << " column " << c;
         EXPECT_LE(worst, 1e-9 * scale) << robot << " block " << b << " column " << c;
@@ -461,6 +476,11 @@ void expect_arm_cost_matches_autodiff(const std::string& robot) {
 
 TEST(ArmCost, MatchesCeresAutomaticDifferentiationOfTheRollout) {
   expect_arm_cost_matches_autodiff<3>("cool3");
+}
+
+// With the readings in whole ticks after 0.15 tick of noise: the noise's column too.
+TEST(ArmCost, MatchesCeresAutomaticDifferentiationWithTheReadingNoise) {
+  expect_arm_cost_matches_autodiff<3>("cool3", 0.15 * 2.0 * std::numbers::pi / 4096.0);
 }
 
 // The six-joint instantiation (arm_cost_large.cpp) on arm6: the same check.

@@ -58,11 +58,26 @@ grep -q "^ticks: staircase" "$out/fit/whole-arm.yaml"
 "$smc" identify --robot cool3 --whole-arm --iterations 1 --ticks none --reading-noise 0.0001 \
   --logs "$out/train.csv" --out "$out/none" > "$out/none.txt"
 grep -q "^ticks: none" "$out/none/whole-arm.yaml"
-# The readings' model likewise (continuous by default, whole ticks after the noise given).
-grep -q "readings: continuous" "$out/fit.txt"
-grep -q "^reading_noise_rad: 0$" "$out/fit/whole-arm.yaml"
-grep -q "readings: whole ticks after 0.1 mrad of noise" "$out/none.txt"
+# The readings' model likewise: by default whole ticks after a fitted noise (in the text, the
+# summary and the JSON), or after the noise given, or continuous (0); a word other than 'fit'
+# is refused.
+grep -q "readings: whole ticks after .* mrad of noise (fitted)" "$out/fit.txt"
+grep -q "^reading_noise_fitted: true$" "$out/fit/whole-arm.yaml"
+grep -q "^reading_noise_stddev_rad: " "$out/fit/whole-arm.yaml"
+grep -q '"reading_noise_fitted": true' "$out/fit.json"
+grep -q "readings: whole ticks after 0.1 mrad of noise$" "$out/none.txt"
 grep -q "^reading_noise_rad: 0.0001$" "$out/none/whole-arm.yaml"
+if grep -q "reading_noise_fitted" "$out/none/whole-arm.yaml"; then
+  echo "a given reading noise reported as fitted"; exit 1
+fi
+"$smc" identify --robot cool3 --whole-arm --iterations 1 --reading-noise 0 \
+  --logs "$out/train.csv" --out "$out/continuous" > "$out/continuous.txt"
+grep -q "readings: continuous" "$out/continuous.txt"
+grep -q "^reading_noise_rad: 0$" "$out/continuous/whole-arm.yaml"
+if "$smc" identify --robot cool3 --whole-arm --reading-noise auto --logs "$out/train.csv" --out "$out/x" 2> "$out/err9.txt"; then
+  echo "--reading-noise auto was accepted"; exit 1
+fi
+grep -q -- "'auto': expected a noise in 0..0.1 \[rad\] or 'fit'" "$out/err9.txt"
 if "$smc" identify --robot cool3 --whole-arm --reading-noise 0.5 --logs "$out/train.csv" --out "$out/x" 2> "$out/err7.txt"; then
   echo "a reading noise of 0.5 rad was accepted"; exit 1
 fi

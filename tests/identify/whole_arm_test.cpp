@@ -101,7 +101,7 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
                 1e3 * held[j]);
   EXPECT_TRUE(fit.converged) << fit.ceres_report;
   // What 12 s of logs give: every k_t within 2% (measured 0.06-0.4%) and the held-out steps
-  // within 3 mrad RMS on every joint (measured 0.65-0.73; the one-joint fits: 5 to 71 mrad).
+  // within 3 mrad RMS on every joint (measured 0.64-0.73; the one-joint fits: 5 to 71 mrad).
   // Not asserted here: R (measured +1.6 to +2.2%) and the payload (−4.2%, 0.249 kg; the file
   // said 0.2) need the 60 s of the validation.
   for (size_t j = 0; j < fit.servos.size(); ++j) {
@@ -189,7 +189,8 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
                 s.joint.c_str(), s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad, damping_truth,
                 s.viscous_nm_s_per_rad, s.stddev[6], b_file, prior_sd);
     // β + b within two of β's reported deviations (which carries the sum's: b's is the
-    // prior's) and within 3% (measured: −2.3, −1.1, −1.9%, i.e. 1.3, 0.6, 1.1 deviations).
+    // prior's) and within 3% (measured with the fitted reading noise, the default: −2.4, −1.1,
+    // −1.9%, i.e. 1.7, 0.7, 1.2 deviations; with the continuous readings 1.3, 0.6, 1.1).
     const double sum_error = std::abs(s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad - damping_truth);
     std::printf("[ info ] %s: beta +- %.4f\n", s.joint.c_str(), s.stddev[1]);
     EXPECT_LT(sum_error, 2.0 * s.stddev[1]) << s.joint;

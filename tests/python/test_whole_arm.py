@@ -12,7 +12,7 @@ from conftest import run_cli
 
 
 @pytest.mark.parametrize("ticks,reading_noise", [("staircase", 0.0), ("none", 0.0),
-                                                  ("staircase", 0.0001)])
+                                                  ("staircase", 0.0001), ("staircase", "fit")])
 def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks, reading_noise):
     design, train, steps = tmp_path / "design.csv", tmp_path / "train.csv", tmp_path / "steps.csv"
     run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
@@ -26,8 +26,10 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks, reading_noise):
             "--ticks", ticks, "--reading-noise", reading_noise, "--logs", train, "--holdout", steps, "--out", tmp_path / "cli",
             "--json", tmp_path / "cli.json", "--quiet")
     robot = smc.load_robot("cool3")
+    # "fit" is the default: that case leaves the argument out.
+    noise = {} if reading_noise == "fit" else {"reading_noise_rad": reading_noise}
     r = smc.identify_whole_arm(robot, [str(train)], holdout=[str(steps)], max_iterations=3,
-                               ticks=ticks, reading_noise_rad=reading_noise)
+                               ticks=ticks, **noise)
     assert [f.joint for f in r.files] == robot.joint_names
     for f in r.files:
         cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
@@ -39,7 +41,16 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks, reading_noise):
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["iterations"] == cli_summary["iterations"]
     assert r.summary["ticks"] == cli_summary["ticks"] == ticks
-    assert r.summary["reading_noise_rad"] == cli_summary["reading_noise_rad"] == reading_noise
+    if reading_noise == "fit":  # fitted: the same value, within the bounds (0.05 to 1 tick)
+        tick = 2 * np.pi / 4096
+        assert r.summary["reading_noise_fitted"] and cli_summary["reading_noise_fitted"]
+        assert r.summary["reading_noise_rad"] == pytest.approx(cli_summary["reading_noise_rad"],
+                                                               rel=1e-6)
+        assert 0.05 * tick <= r.summary["reading_noise_rad"] <= tick
+        assert r.summary["reading_noise_stddev_rad"] > 0
+    else:
+        assert r.summary["reading_noise_rad"] == cli_summary["reading_noise_rad"] == reading_noise
+        assert "reading_noise_fitted" not in r.summary
     assert r.summary["read_delay_s"] == pytest.approx(cli_summary["read_delay_s"], rel=1e-9)
     assert "schema: smc-whole-arm/1" in r.summary_yaml
     assert "identifiability" in r.text
@@ -60,4 +71,8 @@ def test_a_negative_reading_noise_is_refused():
     with pytest.raises(smc.InputError) as e:
         smc.identify_whole_arm(smc.load_robot("cool3"), [], reading_noise_rad=-0.001)
     assert e.value.source == "reading_noise_rad"
-    assert "expected 0..0.1 [rad]" in str(e.value)
+    assert "expected 0..0.1 [rad] or 'fit'" in str(e.value)
+    with pytest.raises(smc.InputError) as e:
+        smc.identify_whole_arm(smc.load_robot("cool3"), [], reading_noise_rad="auto")
+    assert e.value.source == "reading_noise_rad"
+    assert "'auto', expected a noise in 0..0.1 [rad] or 'fit'" in str(e.value)

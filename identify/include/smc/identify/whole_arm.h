@@ -71,11 +71,17 @@ struct WholeArmOptions {
   // where the logs say nothing the deviation reported is the prior's. 0: no priors.
   double prior_relative_spread = 0.0;
   double prior_noise_rad = 0.0005;
-  // The readings (`--reading-noise`): > 0, the logged positions are whole ticks of the position
-  // plus Gaussian noise of this standard deviation [rad], and the rollout's readings are their
-  // expected value (a smoothed staircase, at least 0.05 tick of noise); 0: compared as
-  // continuous positions.
+  // The readings (`--reading-noise`): the logged positions are whole ticks of the position plus
+  // Gaussian noise, and the rollout's readings are their expected value (a smoothed staircase,
+  // at least 0.05 tick of noise). fit_reading_noise (the default, `--reading-noise fit`): that
+  // noise is a parameter of the fit, bounded to 0.05–1 tick of the coarsest joint's and started
+  // at reading_noise_rad (a quarter tick when 0): least squares on the expected reading
+  // estimates it consistently (the residual's mean square is the reading's variance plus the
+  // expected readings' difference, least at the true noise). Otherwise reading_noise_rad is the
+  // noise's standard deviation [rad] (`--reading-noise RAD`), 0 for readings compared as
+  // continuous positions (`--reading-noise 0`, the default before).
   double reading_noise_rad = 0.0;
+  bool fit_reading_noise = true;
 };
 
 // "staircase", "goals", "none" (the names `--ticks` takes); parse_tick_model throws
@@ -106,7 +112,11 @@ struct WholeArmFit {
   double covariance_inflation = 1.0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
-  double reading_noise_rad = 0.0;                                             // as the options
+  // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
+  // deviation); 0: continuous readings.
+  double reading_noise_rad = 0.0;
+  bool reading_noise_fitted = false;
+  double reading_noise_stddev_rad = 0.0;
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
@@ -127,7 +137,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
 // How much `logs` inform the whole-arm fit's parameters at the robot file's values (the
 // excitation design's criterion, `smc excite`): the Gauss–Newton information of the servo,
 // payload and read-delay parameters with each log's initial positions marginalised, relative
-// to the values (columns scaled by them, so the figure has no unit).
+// to the values (columns scaled by them, so the figure has no unit). The reading noise is not
+// among them (options.fit_reading_noise is ignored: its reading_noise_rad is taken as given).
 struct WholeArmInformation {
   int parameters = 0;
   int rank = 0;          // eigenvalues above 1e-12 of the largest
