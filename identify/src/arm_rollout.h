@@ -116,7 +116,15 @@ struct ArmRolloutSetup {
   //    (whole-tick) goal sees the firmware's dead band, and yet differentiable. With it and
   //    the goals in whole ticks the fit's residuals are white where the unrounded goals and
   //    encoder left them correlated (covariance inflation 1.04 against 1.72 on arm6 logs of a
-  //    finely integrated plant; most of it is the goals' rounding: docs/identify.md);
+  //    finely integrated plant; most of it is the goals' rounding: docs/identify.md). When the
+  //    readings are whole ticks (a reading noise > 0, below) the encoder is instead the
+  //    expected reading at that noise, or at kStaircaseNoiseTicks if that is less (never
+  //    smoother than the staircase): on a real servo the reading is the firmware's own present
+  //    position, and the firmware's duty is linear in it but for the clamp, so its mean is the
+  //    duty of the expected reading; the plant's firmware rounds the noise-free position, for
+  //    which the sharpest staircase is the nearest. At the servo's noise it took the base's
+  //    viscous friction from −2.4% to −1.3% on cool3's noise-free logs (docs/identify.md,
+  //    "Whole arm");
   //  - kContinuous: the position as it is (the staircase's mean);
   //  - kWholeTicks: rounded, as the plant does: exact, but the rollout is then piecewise
   //    constant in the parameters, and Levenberg–Marquardt rejected half its steps (13 of 26 on
@@ -156,6 +164,20 @@ struct ArmRolloutSetup {
 // The smallest reading noise the expected reading takes [ticks]: below, its staircase is too
 // steep for the fit (its slope between ticks grows as 1/σ) and too many harmonics are needed.
 inline constexpr double kMinReadingNoiseTicks = 0.05;
+// The noise [ticks] whose expected reading has the staircase x − sin(2πx)/2π's first harmonic,
+// e^(−2π²σ²)/π = 1/2π: σ = √(ln 2 / 2π²) ≈ 0.187. The encoder is never smoother.
+inline const double kStaircaseNoiseTicks =
+    std::sqrt(std::log(2.0) / (2.0 * std::numbers::pi * std::numbers::pi));
+
+// The number of derivatives of a ceres::Jet (0 for any other scalar).
+template <typename T>
+struct JetDerivatives {
+  static constexpr int value = 0;
+};
+template <int D>
+struct JetDerivatives<ceres::Jet<double, D>> {
+  static constexpr int value = D;
+};
 
 // The value of a scalar or of a ceres::Jet.
 inline double scalar_part(double x) {
@@ -176,36 +198,50 @@ template <typename T>
 class ExpectedReading {
  public:
   explicit ExpectedReading(const T& sigma_ticks) {
-    using std::exp;
     constexpr double kPi = std::numbers::pi;
-    const T a = T(2.0 * kPi * kPi) * sigma_ticks * sigma_ticks;
+    const double sigma = scalar_part(sigma_ticks);
+    const double a = 2.0 * kPi * kPi * sigma * sigma;
     for (int k = 1; k <= kMaxHarmonics; ++k) {
-      const T weight = exp(-a * T(static_cast<double>(k * k))) / T(k * kPi);
-      if (scalar_part(weight) < 1e-9) break;
-      weight_[static_cast<size_t>(harmonics_++)] = (k % 2 == 0) ? weight : T(-weight);
+      const double weight = std::exp(-a * k * k) / (k * kPi);
+      if (weight < 1e-9) break;
+      const double sign = (k % 2 == 0) ? 1.0 : -1.0;
+      weight_[static_cast<size_t>(harmonics_)] = sign * weight;
+      // ∂w/∂σ = −4π² k² σ w
+      weight_by_sigma_[static_cast<size_t>(harmonics_)] =
+          -4.0 * kPi * kPi * k * k * sigma * sign * weight;
+      ++harmonics_;
     }
+    if constexpr (JetDerivatives<T>::value > 0) sigma_derivatives_ = sigma_ticks.v;
   }
+  // The weights are numbers and their σ-derivatives one more sum: the Jet products carry the
+  // position's derivatives only (the σ column is added once, ∂/∂σ Σ w_k sin(2πkx) σ̇).
   T operator()(const T& x) const {
     using std::cos;
     using std::sin;
     const T angle = T(2.0 * std::numbers::pi) * x;
     const T c1 = cos(angle);
     T s_prev(0.0), s_k = sin(angle), sum(0.0);  // sin((k − 1)·angle), sin(k·angle)
+    double by_sigma = 0.0;
     for (int k = 0; k < harmonics_; ++k) {
       sum += weight_[static_cast<size_t>(k)] * s_k;
+      by_sigma += weight_by_sigma_[static_cast<size_t>(k)] * scalar_part(s_k);
       const T s_next =
           T(2.0) * c1 * s_k - s_prev;  // sin((k + 1)θ) = 2 cos θ sin kθ − sin((k − 1)θ)
       s_prev = s_k;
       s_k = s_next;
     }
+    if constexpr (JetDerivatives<T>::value > 0) sum.v += by_sigma * sigma_derivatives_;
     return x + sum;
   }
   int harmonics() const { return harmonics_; }
 
  private:
   static constexpr int kMaxHarmonics = 64;
-  std::array<T, kMaxHarmonics> weight_{};
+  std::array<double, kMaxHarmonics> weight_{}, weight_by_sigma_{};
   int harmonics_ = 0;
+  std::conditional_t<(JetDerivatives<T>::value > 0),
+                     Eigen::Matrix<double, std::max(JetDerivatives<T>::value, 1), 1>, char>
+      sigma_derivatives_{};
 };
 
 template <typename T>
@@ -221,16 +257,6 @@ T staircase_ticks(const T& x) {
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
   return x - sin(T(kTwoPi) * x) / T(kTwoPi);
 }
-
-// The number of derivatives of a ceres::Jet (0 for any other scalar).
-template <typename T>
-struct JetDerivatives {
-  static constexpr int value = 0;
-};
-template <int D>
-struct JetDerivatives<ceres::Jet<double, D>> {
-  static constexpr int value = D;
-};
 
 // The mass matrix and the bias torque of an N-joint arm in the fit's Jets of D derivatives,
 // by the chain rule through the few quantities they depend on: M(q, J_a, payload) and
@@ -396,6 +422,27 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   using Encoder = ArmRolloutSetup::Encoder;
   const Encoder encoder = setup.quantize ? setup.encoder : Encoder::kContinuous;
   const bool whole = encoder == Encoder::kWholeTicks;
+  // The readings in whole ticks after this noise [rad] (≤ 0: continuous): each joint's expected
+  // reading (its weights once per σ), the encoder's too when it is the staircase.
+  const T noise = reading_noise_rad != nullptr ? *reading_noise_rad : T(setup.reading_noise_rad);
+  const bool rounded_readings = scalar_part(noise) > 0.0;
+  std::vector<std::optional<ExpectedReading<T>>> reading(static_cast<size_t>(n)),
+      encoder_reading(static_cast<size_t>(n));
+  const bool expected_encoder = encoder == Encoder::kStaircase && rounded_readings;
+  if (rounded_readings) {
+    for (int j = 0; j < n; ++j) {
+      T sigma = noise / T(firmware[static_cast<size_t>(j)].rad_per_tick());
+      // The floor (with a margin for the division's rounding, so that a fitted noise on its
+      // lower bound, the floor itself, keeps its derivative).
+      if (scalar_part(sigma) < kMinReadingNoiseTicks * (1.0 - 1e-9))
+        sigma = T(kMinReadingNoiseTicks);
+      reading[static_cast<size_t>(j)].emplace(sigma);
+      if (expected_encoder) {
+        encoder_reading[static_cast<size_t>(j)].emplace(
+            scalar_part(sigma) > kStaircaseNoiseTicks ? T(kStaircaseNoiseTicks) : sigma);
+      }
+    }
+  }
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
@@ -414,6 +461,8 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         T present = q[j];
         if (whole) {
           present = plant::round_ticks<T>(q[j] / T(tick)) * T(tick);
+        } else if (expected_encoder) {
+          present = (*encoder_reading[js])(q[j] / T(tick)) * T(tick);
         } else if (encoder == Encoder::kStaircase) {
           present = staircase_ticks<T>(q[j] / T(tick)) * T(tick);
         }
@@ -477,17 +526,14 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       store(++t);
     }
   }
-  const T noise = reading_noise_rad != nullptr ? *reading_noise_rad : T(setup.reading_noise_rad);
   for (int j = 0; j < n; ++j) {
     T* out = q_out + static_cast<size_t>(j) * log.samples;
     read_delayed<T>(history.data() + static_cast<size_t>(j) * ticks, log.samples, sub,
                     read_delay_s / dt, out);
-    if (scalar_part(noise) > 0.0) {  // the reading in whole ticks
+    if (rounded_readings) {  // the reading in whole ticks
       const double tick = firmware[static_cast<size_t>(j)].rad_per_tick();
-      T sigma = noise / T(tick);
-      if (scalar_part(sigma) < kMinReadingNoiseTicks) sigma = T(kMinReadingNoiseTicks);
-      const ExpectedReading<T> reading(sigma);
-      for (int k = 0; k < log.samples; ++k) out[k] = reading(out[k] / T(tick)) * T(tick);
+      const ExpectedReading<T>& r = *reading[static_cast<size_t>(j)];
+      for (int k = 0; k < log.samples; ++k) out[k] = r(out[k] / T(tick)) * T(tick);
     }
   }
 }

@@ -532,6 +532,12 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.ticks = o.ticks;
   fit.reading_noise_rad = wp.reading_noise;
   fit.reading_noise_fitted = wp.fit_reading_noise;
+  if (wp.fit_reading_noise) {
+    const double lower = wp.problem->GetParameterLowerBound(&wp.reading_noise, 0),
+                 upper = wp.problem->GetParameterUpperBound(&wp.reading_noise, 0);
+    if (wp.reading_noise <= lower * (1.0 + 1e-6)) fit.reading_noise_at_bound = "lower";
+    if (wp.reading_noise >= upper * (1.0 - 1e-6)) fit.reading_noise_at_bound = "upper";
+  }
 
   // Deviations and identifiability from the Gauss–Newton information JᵀJ at the solution (one
   // more Jacobian evaluation). The initial positions are nuisance parameters: the covariance

@@ -138,6 +138,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   if (fit.reading_noise_fitted) {
     y << YAML::Key << "reading_noise_fitted" << YAML::Value << true;
     y << YAML::Key << "reading_noise_stddev_rad" << YAML::Value << fit.reading_noise_stddev_rad;
+    if (!fit.reading_noise_at_bound.empty())
+      y << YAML::Key << "reading_noise_at_bound" << YAML::Value << fit.reading_noise_at_bound;
   }
   if (fit.prior_relative_spread > 0.0) {
     y << YAML::Key << "priors" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
@@ -214,8 +216,11 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
       tick_model_name(fit.ticks),
       !(fit.reading_noise_rad > 0.0) ? std::string("continuous")
       : fit.reading_noise_fitted
-          ? fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
-                        1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad)
+          ? fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted{})",
+                        1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad,
+                        fit.reading_noise_at_bound == "lower"   ? ", at its lower bound, 0.05 tick"
+                        : fit.reading_noise_at_bound == "upper" ? ", at its upper bound, 1 tick"
+                                                                : "")
           : fmt::format("whole ticks after {:.3g} mrad of noise", 1e3 * fit.reading_noise_rad));
   if (fit.prior_relative_spread > 0.0) {
     out += fmt::format(
@@ -251,6 +256,8 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   if (fit.reading_noise_fitted) {
     j["reading_noise_fitted"] = true;
     j["reading_noise_stddev_rad"] = fit.reading_noise_stddev_rad;
+    if (!fit.reading_noise_at_bound.empty())
+      j["reading_noise_at_bound"] = fit.reading_noise_at_bound;
   }
   if (fit.prior_relative_spread > 0.0) {
     j["priors"] = {{"relative_spread", fit.prior_relative_spread},

@@ -489,6 +489,10 @@ void bind_identify(py::module_& m) {
           throw InputError("prior_noise_rad", "",
                            fmt::format("{}, expected a noise > 0 [rad]", prior_noise_rad));
         }
+        if (py::isinstance<py::bool_>(reading_noise_rad)) {
+          throw InputError("reading_noise_rad", "",
+                           "a bool, expected a noise in 0..0.1 [rad] or 'fit'");
+        }
         if (py::isinstance<py::str>(reading_noise_rad)) {
           const std::string v = reading_noise_rad.cast<std::string>();
           if (v != "fit") {

@@ -275,11 +275,26 @@ TEST(ArmRollout, ExpectedReadingIsTheMeanOfTheRoundedNoisyPosition) {
   EXPECT_LT(expected_reading_ticks(Jet(3.0, 0), 0.1).v[0], 0.01);
   EXPECT_GT(expected_reading_ticks(Jet(3.5, 0), 0.1).v[0], 3.0);
   EXPECT_NEAR(expected_reading_ticks(0.25, 0.5), 0.25, 3e-3);
+  // The noise with the staircase's first harmonic (the encoder is never smoother): the two
+  // sawtooths' first sine coefficients agree (−1/2π), the rest is the higher harmonics the
+  // staircase lacks (Σ_k≥2 0.5^(k²)/kπ ≈ 0.0102 tick at most).
+  double first_expected = 0.0, first_staircase = 0.0, largest_difference = 0.0;
+  constexpr int kPoints = 2000;
+  for (int i = 0; i < kPoints; ++i) {
+    const double x = (i + 0.5) / kPoints, s1 = std::sin(2.0 * std::numbers::pi * x);
+    const double e = expected_reading_ticks(x, kStaircaseNoiseTicks), st = staircase_ticks(x);
+    first_expected += 2.0 * (e - x) * s1 / kPoints;
+    first_staircase += 2.0 * (st - x) * s1 / kPoints;
+    largest_difference = std::max(largest_difference, std::abs(e - st));
+  }
+  EXPECT_NEAR(first_staircase, -1.0 / (2.0 * std::numbers::pi), 1e-9);
+  EXPECT_NEAR(first_expected, first_staircase, 1e-9);
+  EXPECT_LT(largest_difference, 0.0105);
 }
 
 // A plant whose readings are whole ticks without noise (a servo at rest reading one tick): the
-// rollout's readings as their expected value (the smallest noise) follow them closer than the
-// continuous position does, on every joint.
+// rollout's readings as their expected value (the smallest noise, the encoder's staircase as
+// sharp) follow them closer than the continuous position does, on every joint.
 TEST(ArmRollout, ExpectedReadingsFollowTheRoundedPlantCloser) {
   const Truth t = make_truth(6.0, false, true, true, "cool3", true);
   Truth staircase = t;

@@ -78,6 +78,10 @@ if "$smc" identify --robot cool3 --whole-arm --reading-noise auto --logs "$out/t
   echo "--reading-noise auto was accepted"; exit 1
 fi
 grep -q -- "'auto': expected a noise in 0..0.1 \[rad\] or 'fit'" "$out/err9.txt"
+if "$smc" identify --robot cool3 --whole-arm --reading-noise nan --logs "$out/train.csv" --out "$out/x" 2> "$out/err10.txt"; then
+  echo "--reading-noise nan was accepted"; exit 1
+fi
+grep -q -- "'nan': expected a noise in 0..0.1 \[rad\] or 'fit'" "$out/err10.txt"
 if "$smc" identify --robot cool3 --whole-arm --reading-noise 0.5 --logs "$out/train.csv" --out "$out/x" 2> "$out/err7.txt"; then
   echo "a reading noise of 0.5 rad was accepted"; exit 1
 fi

@@ -48,8 +48,9 @@ struct WholeArmOptions {
   double firmware_period_s = 0.001;  // the rollout's step (the firmware tick) [s]
   // How the rollout takes the firmware's whole ticks (`--ticks`):
   //  - kStaircase (default): the goal registers in whole ticks, as the firmware takes them, and
-  //    the encoder through a smooth staircase (ArmRolloutSetup::Encoder), so the firmware's
-  //    dead band is there and the rollout still differentiable;
+  //    the encoder through a smooth staircase (ArmRolloutSetup::Encoder: the expected reading
+  //    at the readings' noise when they are whole ticks, the default), so the firmware's dead
+  //    band is there and the rollout still differentiable;
   //  - kGoals: goals in whole ticks, the encoder continuous;
   //  - kNone: goals as logged, the encoder continuous (the previous default).
   // docs/identify.md ("Whole arm") compares the three on known truth.
@@ -79,7 +80,8 @@ struct WholeArmOptions {
   // estimates it consistently (the residual's mean square is the reading's variance plus the
   // expected readings' difference, least at the true noise). Otherwise reading_noise_rad is the
   // noise's standard deviation [rad] (`--reading-noise RAD`), 0 for readings compared as
-  // continuous positions (`--reading-noise 0`, the default before).
+  // continuous positions (`--reading-noise 0`, the default before). So a given noise, or none,
+  // needs fit_reading_noise = false as well: with it true, reading_noise_rad is only the start.
   double reading_noise_rad = 0.0;
   bool fit_reading_noise = true;
 };
@@ -117,6 +119,10 @@ struct WholeArmFit {
   double reading_noise_rad = 0.0;
   bool reading_noise_fitted = false;
   double reading_noise_stddev_rad = 0.0;
+  // A fitted noise that ended on a bound: "lower" (0.05 tick: the readings hold their tick as
+  // if without noise), "upper" (1 tick); empty otherwise. Its deviation is then the
+  // unconstrained figure.
+  std::string reading_noise_at_bound;
   // Per training log, per joint: RMS of measured − rolled-out position [rad].
   std::vector<std::vector<double>> train_rms_rad;
   int iterations = 0;
