@@ -115,7 +115,9 @@ struct DirectArmResidual {
   }
 };
 
-void BM_ArmCostJacobian(benchmark::State& state, bool lifted) {
+// `noise` [rad]: the reading noise block's value (0: continuous readings; > 0: the readings and
+// the encoder as expected whole-tick readings, the fit's default with the noise fitted).
+void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise) {
   using namespace smc::identify::detail;
   const ArmCostCase t = make_arm_cost_case();
   std::unique_ptr<ceres::CostFunction> cost;
@@ -126,7 +128,6 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted) {
                                                3 * kArmServoParams, kArmPayloadParams, 1, 3, 1>(
         new DirectArmResidual{&t}, 3 * t.log.samples));
   }
-  const double noise = 0.0;  // continuous readings
   const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data(), &noise};
   const size_t m = static_cast<size_t>(3 * t.log.samples);
   std::vector<double> r(m), j0(m * 3 * kArmServoParams), j1(m * kArmPayloadParams), j2(m),
@@ -139,8 +140,11 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted) {
   }
   state.counters["ticks"] = 6000;
 }
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_26, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_29, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27, true, 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27_whole_tick_readings, true, 1e-4)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_30, false, 0.0)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -389,8 +389,9 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--ticks", args->ticks,
                   "--whole-arm: how the rollout takes the firmware's whole ticks: staircase "
-                  "(goals in whole ticks, the encoder through a smooth staircase: the "
-                  "firmware's dead band, differentiable), goals (goals in whole ticks, the "
+                  "(goals in whole ticks, the encoder through a smooth staircase, the expected "
+                  "reading at the readings' noise when they are whole ticks: the firmware's "
+                  "dead band, differentiable), goals (goals in whole ticks, the "
                   "encoder continuous) or none (both as real numbers); docs/identify.md, "
                   "\"Whole arm\", compares them")
       ->check(CLI::IsMember({"staircase", "goals", "none"}))

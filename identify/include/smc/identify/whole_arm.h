@@ -58,7 +58,11 @@ struct WholeArmOptions {
   TickModel ticks = TickModel::kStaircase;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
-  double function_tolerance = 1e-9;
+  // Levenberg–Marquardt stops when an iteration lowers the cost by less than this fraction.
+  // 1e-6: on the slowest of the 12 validation seeds at 0.1 mrad (docs/identify.md, "Whole
+  // arm") 25 iterations instead of 40 at 1e-9, 34 s instead of 61, every estimate within 0.015
+  // of its deviation of the 1e-9 fit's (b by 0.01%).
+  double function_tolerance = 1e-6;
   int num_threads = 2;                       // logs evaluated in parallel
   double initial_position_bound_rad = 0.05;  // each log's initial positions, ± the first sample
   double initial_read_delay_s = 0.002;       // starting point of the read delay [s]
