@@ -190,7 +190,7 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
                 s.viscous_nm_s_per_rad, s.stddev[6], b_file, prior_sd);
     // β + b within two of β's reported deviations (which carries the sum's: b's is the
     // prior's) and within 3% (measured with the fitted reading noise, the default: −2.4, −1.1,
-    // −1.9%, i.e. 1.7, 0.7, 1.2 deviations; with the continuous readings 1.3, 0.6, 1.1).
+    // −1.9%, i.e. 1.8, 0.7, 1.3 deviations; with the continuous readings 1.3, 0.6, 1.1).
     const double sum_error = std::abs(s.beta_nm_s_per_rad + s.viscous_nm_s_per_rad - damping_truth);
     std::printf("[ info ] %s: beta +- %.4f\n", s.joint.c_str(), s.stddev[1]);
     EXPECT_LT(sum_error, 2.0 * s.stddev[1]) << s.joint;
