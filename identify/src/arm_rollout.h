@@ -122,9 +122,9 @@ struct ArmRolloutSetup {
   //    smoother than the staircase): on a real servo the reading is the firmware's own present
   //    position, and the firmware's duty is linear in it but for the clamp, so its mean is the
   //    duty of the expected reading; the plant's firmware rounds the noise-free position, for
-  //    which the sharpest staircase is the nearest. At the servo's noise it took the base's
-  //    viscous friction from −2.4% to −1.3% on cool3's noise-free logs (docs/identify.md,
-  //    "Whole arm");
+  //    which the sharpest staircase is the nearest. It took cool3's base viscous friction from
+  //    −2.4% to −1.2% on noise-free logs, from −2.5% to −1.7% on average at 0.1 mrad of noise
+  //    (docs/identify.md, "Whole arm");
   //  - kContinuous: the position as it is (the staircase's mean);
   //  - kWholeTicks: rounded, as the plant does: exact, but the rollout is then piecewise
   //    constant in the parameters, and Levenberg–Marquardt rejected half its steps (13 of 26 on
