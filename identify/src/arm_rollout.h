@@ -117,7 +117,7 @@ struct ArmRolloutSetup {
   //    the goals in whole ticks the fit's residuals are white where the unrounded goals and
   //    encoder left them correlated (covariance inflation 1.04 against 1.72 on arm6 logs of a
   //    finely integrated plant; most of it is the goals' rounding: docs/identify.md). When the
-  //    readings are whole ticks (a reading noise > 0, below) the encoder is instead the
+  //    readings are whole ticks (a reading noise > 0, rollout_arm) the encoder is instead the
   //    expected reading at that noise, or at kStaircaseNoiseTicks if that is less (never
   //    smoother than the staircase): on a real servo the reading is the firmware's own present
   //    position, and the firmware's duty is linear in it but for the clamp, so its mean is the
@@ -151,14 +151,6 @@ struct ArmRolloutSetup {
   // payload −6% on the validation of docs/identify.md).
   enum class Integrator { kTrapezoidal, kSemiImplicitEuler };
   Integrator integrator = Integrator::kTrapezoidal;
-  // What the rollout's readings are compared with the logged ones as: ≤ 0, the delayed
-  // position itself (continuous); > 0, the expected value of a reading rounded to whole ticks
-  // after Gaussian noise of this standard deviation [rad] (expected_reading_ticks; at least
-  // kMinReadingNoiseTicks of the joint's tick). A servo whose reading sits still on one tick
-  // (the shared XL330 logs at rest) rounds an almost noise-free position: compared as
-  // continuous, the rounding's sawtooth biased the whole-arm fit (payload +4.7% on cool3's
-  // validation logs without noise, +3.6% with 0.1 mrad).
-  double reading_noise_rad = 0.0;
 };
 
 // The smallest reading noise the expected reading takes [ticks]: below, its staircase is too
@@ -193,7 +185,7 @@ double scalar_part(const ceres::Jet<double, D>& x) {
 // function e^(−2π²k²σ²); harmonics kept while e^(−2π²k²σ²)/(kπ) exceeds 1e-9 (σ = 0.05: 18,
 // 0.1: 9, 0.33: 2). Its slope is 0 where the noise rarely moves the reading off a whole tick and
 // steep half-way between (at σ = 0.1 tick about 4); for σ ≥ 0.5 it is x to 0.003 tick. The
-// harmonics' weights are computed once per σ (a Jet when the fit frees the noise).
+// harmonics' weights and their σ-derivatives are computed once per σ.
 template <typename T>
 class ExpectedReading {
  public:
@@ -233,7 +225,6 @@ class ExpectedReading {
     if constexpr (JetDerivatives<T>::value > 0) sum.v += by_sigma * sigma_derivatives_;
     return x + sum;
   }
-  int harmonics() const { return harmonics_; }
 
  private:
   static constexpr int kMaxHarmonics = 64;
@@ -360,10 +351,16 @@ class LiftedArmDynamics {
 
 // Free rollout: q_out (joints × samples, joint-major) from the servo parameters (n blocks of
 // kArmServoParams), the payload (kArmPayloadParams, ignored without a payload joint), the
-// read delay [s], the initial positions (n) and, when given, the reading noise [rad] (in place
-// of ArmRolloutSetup::reading_noise_rad: ≤ 0 continuous, as there). With N (the joint count, known
-// at compile time) and T a Jet, the dynamics are differentiated through LiftedArmDynamics;
-// otherwise directly in T (the reference the lifted path is tested against).
+// read delay [s], the initial positions (n) and the reading noise [rad]: what the rollout's
+// readings are compared with the logged ones as. Null or ≤ 0: the delayed position itself
+// (continuous); > 0: the expected value of a reading rounded to whole ticks after Gaussian
+// noise of this standard deviation (ExpectedReading; at least kMinReadingNoiseTicks of the
+// joint's tick), the staircase encoder likewise (ArmRolloutSetup::Encoder). A servo whose
+// reading sits still on one tick (the shared XL330 logs at rest) rounds an almost noise-free
+// position: compared as continuous, the rounding's sawtooth biased the whole-arm fit (payload
+// +4.7% on cool3's validation logs without noise, +3.6% with 0.1 mrad). With N (the joint
+// count, known at compile time) and T a Jet, the dynamics are differentiated through
+// LiftedArmDynamics; otherwise directly in T (the reference the lifted path is tested against).
 template <typename T, int N = 0>
 void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                  const std::vector<const T*>& servo, const T* payload, const T& read_delay_s,
@@ -424,7 +421,7 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   const bool whole = encoder == Encoder::kWholeTicks;
   // The readings in whole ticks after this noise [rad] (≤ 0: continuous): each joint's expected
   // reading (its weights once per σ), the encoder's too when it is the staircase.
-  const T noise = reading_noise_rad != nullptr ? *reading_noise_rad : T(setup.reading_noise_rad);
+  const T noise = reading_noise_rad != nullptr ? *reading_noise_rad : T(0.0);
   const bool rounded_readings = scalar_part(noise) > 0.0;
   std::vector<std::optional<ExpectedReading<T>>> reading(static_cast<size_t>(n)),
       encoder_reading(static_cast<size_t>(n));

@@ -41,7 +41,6 @@ ArmRolloutSetup make_setup(const plant::RobotDescription& robot, const WholeArmO
   s.quantize = o.ticks != Ticks::kNone;
   s.encoder = o.ticks == Ticks::kStaircase ? ArmRolloutSetup::Encoder::kStaircase
                                            : ArmRolloutSetup::Encoder::kContinuous;
-  s.reading_noise_rad = o.reading_noise_rad;
   return s;
 }
 
@@ -230,7 +229,7 @@ struct WholeArmProblem {
     fit_payload = has_payload && o.fit_payload;
     read_delay = o.initial_read_delay_s;
     fit_reading_noise = o.fit_reading_noise;
-    // The coarsest joint's tick bounds a fitted noise (ArmRolloutSetup::reading_noise_rad).
+    // The coarsest joint's tick bounds a fitted noise (rollout_arm floors it per joint).
     double tick = 0.0;
     for (const plant::ServoModel& s : setup.servos) tick = std::max(tick, s.rad_per_tick());
     reading_noise = o.reading_noise_rad;
@@ -694,10 +693,9 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
   const int n = robot.arm.dof();
   if (static_cast<int>(fit.servos.size()) != n)
     throw std::invalid_argument("whole_arm_trace: the fit is for another number of joints");
-  // The fit's tick and reading models, whatever `options` say.
+  // The fit's tick and reading models, whatever `options` say (the reading noise below).
   WholeArmOptions as_fitted = options;
   as_fitted.ticks = fit.ticks;
-  as_fitted.reading_noise_rad = fit.reading_noise_rad;
   const ArmRolloutSetup setup = make_setup(robot, as_fitted);
   const ArmFitLog a = make_arm_log(log, source, robot);
   std::vector<double> servo;

@@ -79,15 +79,17 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   return t;
 }
 
+// `reading_noise_rad`: rollout_arm's (0: continuous readings).
 std::vector<double> rollout(const Truth& t, const std::vector<std::vector<double>>& servo,
-                            const std::vector<double>& payload) {
+                            const std::vector<double>& payload, double reading_noise_rad = 0.0) {
   const int n = t.setup.arm.dof();
   std::vector<const double*> blocks;
   for (const auto& s : servo) blocks.push_back(s.data());
   std::vector<double> q0(static_cast<size_t>(n));
   for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = t.log.position(j, 0);
   std::vector<double> out(static_cast<size_t>(n * t.log.samples));
-  rollout_arm<double>(t.setup, t.log, blocks, payload.data(), 0.0, q0.data(), out.data());
+  rollout_arm<double>(t.setup, t.log, blocks, payload.data(), 0.0, q0.data(), out.data(),
+                      &reading_noise_rad);
   return out;
 }
 
@@ -299,10 +301,8 @@ TEST(ArmRollout, ExpectedReadingsFollowTheRoundedPlantCloser) {
   const Truth t = make_truth(6.0, false, true, true, "cool3", true);
   Truth staircase = t;
   staircase.setup.encoder = ArmRolloutSetup::Encoder::kStaircase;
-  Truth reading = staircase;
-  reading.setup.reading_noise_rad = 1e-6;  // the floor, 0.05 tick
   const std::vector<double> qc = rollout(staircase, t.servo, t.payload);
-  const std::vector<double> qr = rollout(reading, t.servo, t.payload);
+  const std::vector<double> qr = rollout(staircase, t.servo, t.payload, 1e-6);  // the floor
   for (int j = 0; j < t.setup.arm.dof(); ++j) {
     const double ec = rms_error(t, qc, j), er = rms_error(t, qr, j);
     std::printf(
