@@ -149,7 +149,8 @@ set_tests_properties(identify.whole_arm_cli PROPERTIES PASS_REGULAR_EXPRESSION "
 smc_add_test(tune_tests SOURCES tune/tuner_test.cpp tune/job_test.cpp tune/seed_claim_test.cpp
              tune/distributed_test.cpp
              DEPS smc::tune smc::identify)
-smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp DEPS smc::deploy smc::identify SERIAL)
+smc_add_test(deploy_tests SOURCES deploy/runtime_test.cpp deploy/calibrate_test.cpp
+             deploy/recorder_test.cpp DEPS smc::deploy smc::identify SERIAL)
 # The real-time loops allocate nothing: malloc and operator new counted on the loop's thread.
 smc_add_test(runtime_alloc_tests SOURCES deploy/runtime_alloc_test.cpp support/alloc_counter.cpp
              DEPS smc::deploy SERIAL)

@@ -102,8 +102,8 @@ Runner add_excite_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--torque-off", args->torque_off,
                   "Score the design with torque off during START:END [s] (repeatable), as `smc "
-                  "simulate --torque-off` runs it (it separates back-EMF from viscous friction; "
-                  "`smc record` does not switch torque off)");
+                  "simulate --torque-off` runs it and `smc record --torque-off` records it (it "
+                  "separates back-EMF from viscous friction)");
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_excite(*args); };
 }

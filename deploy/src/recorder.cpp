@@ -14,6 +14,15 @@
 #include "smc/plant/trajectory.h"
 
 namespace smc::deploy {
+namespace {
+
+// With torque off, a joint whose reading and velocity put it beyond its limits within this
+// time is caught (goal where it is, torque on). A falling arm needs room to brake: cool3's
+// simulated shoulder, caught at 8.3 rad/s, travelled 0.45 rad more (its servo reversing at
+// full PWM against gravity); 0.1 s at that speed is 0.83 rad (docs/deploy.md, "Recording").
+constexpr double kFallLookahead_s = 0.1;
+
+}  // namespace
 
 void RecorderOptions::validate() const {
   validate_port_options(port, baud);
@@ -44,6 +53,21 @@ void RecorderOptions::validate() const {
                      fmt::format("{} s, expected 0.001..0.1", sample_period_s));
   if (watchdog_20ms < 0 || watchdog_20ms > 127)
     throw InputError("watchdog_20ms", "", fmt::format("{}, expected 0..127", watchdog_20ms));
+  for (size_t i = 0; i < torque_off_s.size(); ++i) {
+    const auto [start, end] = torque_off_s[i];
+    if (!(std::isfinite(start) && std::isfinite(end) && start >= 0.0 &&
+          end - start >= sample_period_s))
+      throw InputError("--torque-off", "",
+                       fmt::format("{}:{} s, expected 0 <= START and END - START >= the sample "
+                                   "period ({} s)",
+                                   start, end, sample_period_s));
+    if (i > 0 && start < torque_off_s[i - 1].second)
+      throw InputError(
+          "--torque-off", "",
+          fmt::format("{}:{} s starts before {}:{} s ends: give the intervals in "
+                      "order, apart",
+                      start, end, torque_off_s[i - 1].first, torque_off_s[i - 1].second));
+  }
   if (timeout_budget < 1)
     throw InputError("timeout_budget", "", fmt::format("{}, expected >= 1", timeout_budget));
 }
@@ -75,6 +99,11 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   } else {
     excitation = plant::make_excitation(spec);
   }
+  if (!o.torque_off_s.empty() && o.torque_off_s.back().second > excitation->duration_s() + 1e-9)
+    throw InputError(
+        "--torque-off", "",
+        fmt::format("{}:{} s ends after the excitation ({} s)", o.torque_off_s.back().first,
+                    o.torque_off_s.back().second, excitation->duration_s()));
   if (const auto v = plant::find_limit_violation(*excitation, robot.arm)) {
     const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
     throw InputError("--amplitude", "",
@@ -128,6 +157,26 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     plant::TrajectorySample ref;
     const double move_s = 2.0, total = move_s + excitation->duration_s();
     dxl::Transport& line = servos.transport();
+    const auto torque_off_at = [&](double t) {  // t: the excitation's time
+      return std::any_of(o.torque_off_s.begin(), o.torque_off_s.end(),
+                         [&](const auto& i) { return t >= i.first && t < i.second; });
+    };
+    bool torque_on = true;
+    // The first joint whose Present Position torque on would reset (beyond the turn Operating
+    // Mode 3 resets it into [XM]: the servo would drive the arm a turn away), or -1.
+    const auto beyond_turn = [&](const plant::JointVectord& where) {
+      for (int j = 0; j < n; ++j) {
+        if (!servos.torque_on_keeps_position(j, where[j])) return j;
+      }
+      return -1;
+    };
+    const auto beyond_turn_why = [&](int j, double q) {
+      return fmt::format(
+          "joint {} is at {:.3f} rad, beyond the turn its servo resets Present Position into "
+          "when torque comes on in Operating Mode 3 (Homing Offset + 0..4095 ticks): torque left "
+          "off",
+          robot.arm.joints[static_cast<size_t>(j)].name, q);
+    };
     const double t0 = line.now_s();
     for (long k = 0; static_cast<double>(k) * o.sample_period_s <= total + 1e-9; ++k) {
       const double t = static_cast<double>(k) * o.sample_period_s;
@@ -151,26 +200,76 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         summary.stop_message = "hardware error: " + servos.hardware_errors();
         break;
       }
+      if (!torque_on) {  // falling: a joint about to pass its limits ends the recording
+        int out = -1;
+        for (int j = 0; j < n && out < 0; ++j) {
+          const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
+          const double ahead = state.position_rad[j] + kFallLookahead_s * state.velocity_rad_s[j];
+          if (ahead < jt.lower_rad || ahead > jt.upper_rad) out = j;
+        }
+        if (out >= 0) {
+          const auto& jt = robot.arm.joints[static_cast<size_t>(out)];
+          summary.stop_reason = StopReason::kJointLimit;
+          summary.stop_message = fmt::format(
+              "joint {} fell to {:.3f} rad at {:.2f} rad/s with torque off, {:.0f} ms from its "
+              "limits {:.3f}..{:.3f} rad: caught there; shorten the --torque-off interval or "
+              "start it where the arm falls less",
+              jt.name, state.position_rad[out], state.velocity_rad_s[out], 1e3 * kFallLookahead_s,
+              jt.lower_rad, jt.upper_rad);
+          for (int j = 0; j < n; ++j) {  // caught where it is, inside its limits
+            const auto& lj = robot.arm.joints[static_cast<size_t>(j)];
+            state.position_rad[j] = std::clamp(state.position_rad[j], lj.lower_rad, lj.upper_rad);
+          }
+          break;
+        }
+      }
+      bool want_on = true;
       if (t < move_s) {
         move->sample(t, ref);
       } else {
-        // One row as `smc simulate` writes them: what was read now, and the goal written now.
+        // One row as `smc simulate` writes them: what was read now, and the goal and the torque
+        // state written now.
         excitation->sample(t - move_s, ref);
+        want_on = !torque_off_at(t - move_s);
         for (int j = 0; j < n; ++j) {
           goal[j] = ref.position_rad[j];
           pos[j] = state.position_rad[j];
           vel[j] = state.velocity_rad_s[j];
           duty[j] = state.duty[j];
+          enable[j] = want_on ? 1.0 : 0.0;
+        }
+        if (want_on && !torque_on) {  // the interval's end: the servos drive to this goal
+          if (const int j = beyond_turn(state.position_rad); j >= 0) {
+            summary.stop_reason = StopReason::kJointLimit;
+            summary.stop_message = beyond_turn_why(j, state.position_rad[j]);
+            break;
+          }
         }
         log.append(t - move_s, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(),
                    enable.data());
       }
-      servos.write_goals(ref.position_rad);
+      servos.write_goals(ref.position_rad);  // (RAM: written with torque off too [XM])
+      if (want_on != torque_on) {
+        servos.set_torque(want_on);
+        torque_on = want_on;
+      }
     }
-    // Hold where the arm is (torque off after a hardware error, as the runtime does).
+    // Hold where the arm is (torque off after a hardware error, as the runtime does; caught
+    // first when it was falling, unless a joint is outside its servo's range).
     const bool hardware = summary.stop_reason == StopReason::kHardwareError;
-    if (!hardware) servos.write_goals(state.position_rad);
-    const StopReport report = servos.stop(hardware);
+    bool leave_off = hardware;
+    if (!hardware && !torque_on) {
+      if (const int j = beyond_turn(state.position_rad); j >= 0) {
+        leave_off = true;
+        const std::string why = beyond_turn_why(j, state.position_rad[j]);
+        if (summary.stop_message != why) summary.stop_message += "; " + why;
+      } else {
+        servos.write_goals(state.position_rad);
+        servos.set_torque(true);
+      }
+    }
+    if (!leave_off) servos.write_goals(state.position_rad);
+    const StopReport report = servos.stop(leave_off);
     guard.release();
     summary.shutdown = report.describe();
     if (summary.stop_reason != StopReason::kCompleted)

@@ -60,6 +60,8 @@ const char* stop_reason_token(StopReason r) {
       return "non_finite_goal";
     case StopReason::kUnstable:
       return "unstable";
+    case StopReason::kJointLimit:
+      return "joint_limit";
   }
   return "unknown";
 }
@@ -456,6 +458,8 @@ DeploySummary Runtime::finish() {
       case StopReason::kUnstable:
         sum.stop_message = m.unstable_why;
         break;
+      case StopReason::kJointLimit:  // (the recorder's only)
+        break;
     }
     sum.completed = sum.stop_reason == StopReason::kCompleted;
     // Stop safely: hold where the arm is, or torque off (always after a hardware error).
@@ -521,7 +525,7 @@ void from_json(const nlohmann::json& j, DeploySummary& s) {
   for (const StopReason r :
        {StopReason::kCompleted, StopReason::kStoppedByUser, StopReason::kMissedReplies,
         StopReason::kHardwareError, StopReason::kMeasurementFault, StopReason::kNonFiniteGoal,
-        StopReason::kUnstable}) {
+        StopReason::kUnstable, StopReason::kJointLimit}) {
     if (token == stop_reason_token(r)) s.stop_reason = r;
   }
   s.rms_error_rad = j.at("rms_error_rad").is_null() ? std::numeric_limits<double>::quiet_NaN()

@@ -155,6 +155,9 @@ void ServoBus::check() {
       if (!lo || !hi) throw unreadable("Min/Max Position Limit (52/48)");
       st.min_ticks = static_cast<std::int32_t>(*lo);
       st.max_ticks = static_cast<std::int32_t>(*hi);
+      const auto homing = read_item(ids_[j], x::kHomingOffset);
+      if (!homing) throw unreadable("Homing Offset (20)");
+      st.homing_offset_ticks = static_cast<std::int32_t>(*homing);
     } else {  // extended position mode: the limits are not used (e-manual, Operating Mode)
       st.min_ticks = -plant::kMaxExtendedTicks;
       st.max_ticks = plant::kMaxExtendedTicks;
@@ -195,6 +198,18 @@ void ServoBus::check_range(int j, double lowest_rad, double highest_rad) const {
       "narrow its limits, or widen the servo's limits with torque off",
       ids_[static_cast<size_t>(j)], names_[static_cast<size_t>(j)], lowest_rad, highest_rad, lo, hi,
       js.zero_ticks, js.direction, registers));
+}
+
+bool ServoBus::torque_on_keeps_position(int j, double position_rad) const {
+  const ServoSettings& st = settings_.at(static_cast<size_t>(j));
+  if (st.operating_mode != x::kPositionMode) return true;
+  const std::int64_t ticks = robot_.servos[static_cast<size_t>(j)].ticks_of(position_rad);
+  return ticks >= st.homing_offset_ticks && ticks <= st.homing_offset_ticks + 4095;
+}
+
+void ServoBus::set_torque(bool on) {
+  for (size_t j = 0; j < ids_.size(); ++j)
+    must_write(static_cast<int>(j), x::kTorqueEnable, on ? 1 : 0, on ? "torque on" : "torque off");
 }
 
 void ServoBus::configure() {

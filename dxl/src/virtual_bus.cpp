@@ -507,8 +507,19 @@ std::uint8_t VirtualBus::write(Servo& s, std::uint16_t address,
     if (a == kGoalVelocity.address && std::abs(v) > limit(kVelocityLimit)) return kDataLimitError;
   }
   const std::uint8_t mode_before = s.table[kOperatingMode.address];
+  const bool torque_before = torque;
   for (size_t i = 0; i < data.size(); ++i) s.table[target[i]] = data[i];
   if (s.table[kOperatingMode.address] != mode_before) reset_for_mode(s);
+  // Torque on in Position Control Mode resets Present Position into one turn, Homing Offset +
+  // 0..4,095 [XM "Present Position"]; the goal register keeps its ticks, so a servo that was
+  // beyond that turn drives the arm a turn away.
+  if (!torque_before && s.table[kTorqueEnable.address] && mode == kPositionMode) {
+    const auto homing = static_cast<std::int32_t>(get(s, kHomingOffset.address, 4));
+    const auto present = static_cast<std::int32_t>(get(s, kPresentPosition.address, 4));
+    const auto turns = static_cast<std::int64_t>(std::floor((present - homing) / 4096.0));
+    s.turn_offset_ticks += turns * 4096;
+    set(s, kPresentPosition.address, 4, static_cast<std::uint32_t>(present - turns * 4096));
+  }
   // An ID change takes effect at once: the servo answers on the new ID from the next packet.
   s.id = s.table[kId.address];
   return kNoError;

@@ -390,6 +390,38 @@ TEST(VirtualBusRules, ClearBringsThePresentPositionWithinOneTurn) {
   EXPECT_EQ(parse(b.send(clear_multi_turn(2))[0]).error_code(), kResultFail);
 }
 
+// [XM "Present Position"]: with torque off Present Position is continuous over turns; torque
+// on in Position Control Mode resets it into one turn (Homing Offset + 0..4,095), the goal
+// register keeping its ticks. The base yaw, still, with its encoder's zero a turn and a bit up.
+TEST(VirtualBusRules, TorqueOnInPositionModeBringsThePresentPositionIntoOneTurn) {
+  plant::RobotDescription robot = plant::load_robot("cool3");
+  robot.servos[0].zero_ticks = 5000;
+  Bench b(model_of(robot), {});
+  b.bus.advance_to(0.01);
+  const std::int64_t before = b.read(1, x::kPresentPosition);
+  ASSERT_NEAR(static_cast<double>(before), 5000, 20);
+  ASSERT_EQ(b.write(1, x::kGoalPosition, 904), kNoError);
+  ASSERT_EQ(b.write(1, x::kTorqueEnable, 1), kNoError);
+  b.bus.advance_to(0.02);
+  const std::int64_t after = b.read(1, x::kPresentPosition);
+  EXPECT_NEAR(static_cast<double>(after), static_cast<double>(before - 4096), 3);
+  // Off and on again changes nothing more: it is inside the turn now.
+  ASSERT_EQ(b.write(1, x::kTorqueEnable, 0), kNoError);
+  ASSERT_EQ(b.write(1, x::kTorqueEnable, 1), kNoError);
+  b.bus.advance_to(0.03);
+  EXPECT_NEAR(static_cast<double>(b.read(1, x::kPresentPosition)), static_cast<double>(after), 3);
+  // In extended position mode (4) torque on keeps the count.
+  plant::RobotDescription extended = plant::load_robot("cool3");
+  extended.servos[0].zero_ticks = 5000;
+  Bench e(model_of(extended), {});
+  ASSERT_EQ(e.write(1, x::kOperatingMode, 4), kNoError);
+  e.bus.advance_to(0.01);
+  ASSERT_EQ(e.write(1, x::kGoalPosition, 5000), kNoError);
+  ASSERT_EQ(e.write(1, x::kTorqueEnable, 1), kNoError);
+  e.bus.advance_to(0.02);
+  EXPECT_NEAR(static_cast<double>(e.read(1, x::kPresentPosition)), 5000, 20);
+}
+
 TEST(VirtualBusRules, RegWriteWaitsForAction) {
   // The e-manual's examples (Goal Velocity 200 to ID 1; Action to ID 1).
   EXPECT_EQ(hex(reg_write(1, 104, le(200, 4))), "FF FF FD 00 01 09 00 04 68 00 C8 00 00 00 AE 8E");

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "smc/deploy/stop_reason.h"
@@ -29,6 +30,12 @@ struct RecorderOptions {
   double chirp_start_hz = 0.1, chirp_end_hz = 3.0;    // chirp
   double hold_s = 1.0;                                // steps
   double sample_period_s = 0.005;                     // host read/write period
+  // Intervals [start, end) [s] of the excitation's time with every servo's torque off (the
+  // arm falls freely; `smc excite --torque-off` designs for them): what separates the
+  // back-EMF damping from the viscous friction in `smc identify --whole-arm`. Sorted, apart,
+  // each at least one sample period long and inside the excitation. A joint that falls beyond
+  // its limits is caught: torque on where it is, and the recording stops (kJointLimit).
+  std::vector<std::pair<double, double>> torque_off_s;
   int watchdog_20ms = 25;
   int timeout_budget = 20;  // consecutive missed replies of one servo before stopping
 
@@ -48,13 +55,15 @@ struct RecordSummary {
 };
 
 // Moves the arm to home (2 s), then runs the excitation and returns its log (time 0 at the
-// excitation's start). The options and the excitation they make (joints, limits) are checked
-// before the port is opened: smc::InputError naming the option. Errors before any motion
-// throw std::runtime_error naming the servo; an error once torque is being switched on throws
-// StoppedError after sending torque off and watchdog disarm to every servo (it says what they
-// acknowledged and carries the log so far, marked cut short). With
-// `transport` (which must outlive the call) it talks through that instead of opening the
-// port, on its clock: a dxl::SimulatedLine makes the recording lockstep (tests).
+// excitation's start; `torque_enable.<joint>` 0 in the rows of torque_off_s). A stop while
+// torque is off (the user, a joint beyond its limits) first switches it back on holding the
+// arm where it is, unless a joint is outside its servo's range: then torque stays off. The options
+// and the excitation they make (joints, limits) are checked before the port is opened:
+// smc::InputError naming the option. Errors before any motion throw std::runtime_error naming the
+// servo; an error once torque is being switched on throws StoppedError after sending torque off and
+// watchdog disarm to every servo (it says what they acknowledged and carries the log so far, marked
+// cut short). With `transport` (which must outlive the call) it talks through that instead of
+// opening the port, on its clock: a dxl::SimulatedLine makes the recording lockstep (tests).
 RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOptions& options,
                          const std::atomic<bool>& stop, dxl::Transport* transport = nullptr);
 

@@ -32,11 +32,12 @@ void add_calibration_metadata(plant::ServoLog& log, const plant::RobotDescriptio
 
 // What check() reads from each servo's control table before anything moves.
 struct ServoSettings {
-  int operating_mode = 3;         // Operating Mode (11): 3 position, 4 extended position
-  int drive_mode = 0;             // Drive Mode (10); bit 0 = reverse
-  std::int64_t min_ticks = 0;     // the goal range the firmware accepts [ticks]: Min/Max
-  std::int64_t max_ticks = 4095;  // Position Limit (52/48) in mode 3, ±1,048,575 in mode 4
-  int return_delay_us = 0;        // Return Delay Time (9) × 2 µs
+  int operating_mode = 3;                // Operating Mode (11): 3 position, 4 extended position
+  int drive_mode = 0;                    // Drive Mode (10); bit 0 = reverse
+  std::int64_t min_ticks = 0;            // the goal range the firmware accepts [ticks]: Min/Max
+  std::int64_t max_ticks = 4095;         // Position Limit (52/48) in mode 3, ±1,048,575 in mode 4
+  int return_delay_us = 0;               // Return Delay Time (9) × 2 µs
+  std::int64_t homing_offset_ticks = 0;  // Homing Offset (20), read in mode 3
 };
 
 // What a stop could confirm, servo by servo. A Write instruction's status packet is its
@@ -77,6 +78,11 @@ class ServoBus {
   // After check(): refuses (std::runtime_error naming the joint, the registers and their
   // values) a joint whose positions lowest_rad..highest_rad map outside its servo's goal range.
   void check_range(int joint, double lowest_rad, double highest_rad) const;
+  // After check(): whether torque on at `position_rad` keeps `joint`'s Present Position. In
+  // Operating Mode 3 the servo resets it into one turn when torque comes on [XM] (Homing
+  // Offset + 0..4095): beyond that turn the servo would drive the arm a turn away. Always
+  // true in mode 4.
+  bool torque_on_keeps_position(int joint, double position_rad) const;
   const std::vector<ServoSettings>& settings() const { return settings_; }
   // After check(): the bus budget of one period of `period_s` with these servos' Return Delay
   // Times and the adapter's latency timer (bus_budget.h: check_period_fits, which throws
@@ -87,6 +93,12 @@ class ServoBus {
   // Goal = present position, torque on, watchdog armed (×20 ms, 0 = off). Until then the
   // time-outs allow for a loaded machine (25 ms of slack); from then on, for the loop (3 ms).
   void start(const plant::JointVectord& hold, int watchdog_20ms);
+  // After start(): Torque Enable (64) of every servo, one acknowledged write each (throws
+  // std::runtime_error naming the servo that does not acknowledge). The goals keep being
+  // written with torque off (RAM items [XM]); torque on drives to the last one. In Operating
+  // Mode 3 a servo resets its Present Position into one turn when torque comes on [XM]: check
+  // torque_on_keeps_position() for the arm's positions first.
+  void set_torque(bool on);
   // Hold the last goal (or torque off), disarm the watchdog: every servo, even if one fails or
   // the port does. Never throws for the bus: the report says what each servo acknowledged.
   StopReport stop(bool torque_off);

@@ -12,10 +12,11 @@ enum class StopReason {
   kMeasurementFault,  // the measurement guard faulted (docs/control.md, "Faults")
   kNonFiniteGoal,     // the controller produced a goal that is not finite
   kUnstable,          // a joint's goal swung or its PWM stayed saturated beyond the limits
+  kJointLimit,        // the recorder: a joint fell beyond its limits with torque off
 };
 
 // A short token for files: "completed", "stopped_by_user", "missed_replies", "hardware_error",
-// "measurement_fault", "non_finite_goal", "unstable".
+// "measurement_fault", "non_finite_goal", "unstable", "joint_limit".
 const char* stop_reason_token(StopReason reason);
 
 // Whether the run ended as the user wanted it (completed or stopped on request): exit 0.

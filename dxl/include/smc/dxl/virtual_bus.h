@@ -123,7 +123,7 @@ class VirtualBus {
     std::array<std::uint8_t, xseries::kTableSize> table{};  // (0 .. model->size − 1 used)
     double last_instruction_s = 0.0;
     Bytes registered;                    // a Reg Write's address (2) and data, until Action
-    std::int64_t turn_offset_ticks = 0;  // Clear: multi-turn count dropped [ticks]
+    std::int64_t turn_offset_ticks = 0;  // Clear, torque on in mode 3: turns dropped [ticks]
     double temperature_c = 25.0;
   };
   Servo* find(std::uint8_t id);

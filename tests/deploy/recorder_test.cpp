@@ -1,0 +1,182 @@
+// `smc record --torque-off`: every servo's torque switched off and on again over the bus during
+// the excitation, as `smc simulate --torque-off` does on the plant, the log saying so row for
+// row; a joint that falls beyond its limits is caught. Lockstep on the virtual bus: exact and
+// independent of the machine's load.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "benches.h"
+#include "smc/common/error.h"
+#include "smc/deploy/recorder.h"
+#include "smc/dxl/control_table.h"
+#include "smc/identify/whole_arm.h"
+
+namespace smc::deploy {
+namespace {
+
+using test::LockstepBench;
+
+RecorderOptions torque_off_options(std::vector<std::pair<double, double>> off) {
+  RecorderOptions o;
+  o.port = "lockstep";
+  o.excitation = "multisine";
+  o.frequencies_hz = {0.3, 0.7, 1.3};
+  o.duration_s = 4.0;
+  o.amplitude_rad = 0.3;
+  o.torque_off_s = std::move(off);
+  return o;
+}
+
+bool in_interval(double t, const std::vector<std::pair<double, double>>& off) {
+  for (const auto& [a, b] : off) {
+    if (t >= a && t < b) return true;
+  }
+  return false;
+}
+
+// Known truth: the plant behind the virtual bus. Torque is off exactly in the rows the options
+// say (and the log says), the firmware drives nothing then, the arm falls and is driven back
+// to its goals after; and the log carries what the whole-arm identification needs to separate
+// the back-EMF damping from the viscous friction, as a simulated log with torque off does
+// (WholeArm.TorqueOffMakesBackEmfAndViscousFrictionIdentifiable).
+TEST(RecordTorqueOff, SwitchesEveryServoAndTheLogSaysSoRowForRow) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::vector<std::pair<double, double>> off = {{2.0, 2.2}};
+  const std::atomic<bool> stop{false};
+  LockstepBench bench(robot);
+  const RecordSummary r = run_record(robot, torque_off_options(off), stop, &bench.line);
+  ASSERT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+  const plant::ServoLog& log = r.log;
+  ASSERT_EQ(log.size(), 801u);
+  int off_rows = 0;
+  double max_duty_off = 0.0, shoulder_duty_before = 0.0, error_before = 0.0, error_after = 0.0,
+         fall = 0.0;
+  for (size_t k = 1; k < log.size(); ++k) {
+    const double t = log.time_s[k];
+    const bool want_off = in_interval(t, off);
+    off_rows += want_off;
+    for (size_t j = 0; j < 3; ++j) {
+      const plant::JointChannels& ch = log.joints[j];
+      ASSERT_EQ(ch.torque_enable[k], want_off ? 0.0 : 1.0) << "row " << k << " joint " << j;
+      const double error = std::abs(ch.position_rad[k] - ch.goal_rad[k]);
+      // The firmware drives nothing once the write has arrived (a row later).
+      if (want_off && in_interval(log.time_s[k - 1], off))
+        max_duty_off = std::max(max_duty_off, std::abs(ch.duty[k]));
+      if (j == 1 && t > 1.0 && t < 2.0) shoulder_duty_before += std::abs(ch.duty[k]) / 200.0;
+      if (want_off) fall = std::max(fall, error);
+      if (t > 1.0 && t < 2.0) error_before = std::max(error_before, error);
+      if (t > 3.0) error_after = std::max(error_after, error);
+    }
+  }
+  std::printf(
+      "[ info ] torque off 2.0:2.2 s: %d rows, |duty| <= %.4f; the arm falls %.3f rad from "
+      "its goals (%.3f before), %.3f rad from them 0.8 s after\n",
+      off_rows, max_duty_off, fall, error_before, error_after);
+  EXPECT_EQ(off_rows, 40);
+  EXPECT_EQ(max_duty_off, 0.0);
+  EXPECT_GT(shoulder_duty_before, 0.05);       // (it holds the payload with torque on)
+  EXPECT_GT(fall, 5.0 * error_before);         // it fell
+  EXPECT_LT(error_after, 2.0 * error_before);  // and follows its goals again
+  // The servos end with torque on, holding.
+  for (int j = 0; j < 3; ++j) EXPECT_TRUE(bench.bus.plant().torque_enabled(j)) << j;
+
+  // The same excitation with torque on throughout leaves β and b of each servo as one damping.
+  LockstepBench on_bench(robot);
+  const plant::ServoLog on = run_record(robot, torque_off_options({}), stop, &on_bench.line).log;
+  const identify::WholeArmOptions wo;
+  const identify::WholeArmInformation i_on =
+      identify::whole_arm_information(robot, {on}, {"on"}, wo);
+  const identify::WholeArmInformation i_off =
+      identify::whole_arm_information(robot, {log}, {"off"}, wo);
+  std::printf("[ info ] whole-arm information: rank %d of %d torque on, %d with 0.2 s off\n",
+              i_on.rank, i_on.parameters, i_off.rank);
+  EXPECT_GE(i_off.rank, i_on.rank + 3);
+}
+
+// A torque-off interval too long for the arm: the shoulder falls to its limit. The recorder
+// catches it there (goals where the arm is, torque on), stops, and the arm stays held.
+TEST(RecordTorqueOff, AJointThatFallsBeyondItsLimitsIsCaughtWhereItIs) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::atomic<bool> stop{false};
+  LockstepBench bench(robot);
+  const RecordSummary r = run_record(robot, torque_off_options({{1.0, 3.5}}), stop, &bench.line);
+  std::printf("[ info ] %s; %s\n", r.stop_message.c_str(), r.shutdown.c_str());
+  EXPECT_EQ(r.stop_reason, StopReason::kJointLimit);
+  EXPECT_NE(r.stop_message.find("joint shoulder fell to"), std::string::npos) << r.stop_message;
+  EXPECT_NE(r.stop_message.find("caught there"), std::string::npos) << r.stop_message;
+  EXPECT_NE(r.shutdown.find("holding"), std::string::npos) << r.shutdown;
+  const plant::ServoLog& log = r.log;
+  ASSERT_GT(log.size(), 200u);
+  EXPECT_LT(log.time_s.back(), 2.0);
+  EXPECT_EQ(log.metadata.at("stop"), "joint_limit");
+  EXPECT_EQ(log.joints[1].torque_enable.back(), 0.0);
+  double highest = -10.0;
+  for (const double q : log.joints[1].position_rad) highest = std::max(highest, q);
+  const double caught = log.joints[1].position_rad.back();
+  EXPECT_GT(caught, 1.0);  // it fell from 0.4 rad toward its upper limit, 2 rad
+  EXPECT_LT(highest, robot.arm.joints[1].upper_rad);
+  // Torque is on: the shoulder brakes, short of its stop (caught at 6.9 rad/s, it travels 0.39
+  // rad more, measured), and is held.
+  double after = -10.0;
+  for (int i = 0; i < 50; ++i) {
+    bench.bus.advance_to(bench.bus.time_s() + 0.01);
+    after = std::max(after, bench.bus.plant().measurement().position_rad[1]);
+  }
+  for (int j = 0; j < 3; ++j) EXPECT_TRUE(bench.bus.plant().torque_enabled(j)) << j;
+  const double held = bench.bus.plant().measurement().position_rad[1];
+  std::printf("[ info ] last logged %.3f rad, at most %.3f rad after, held at %.3f rad\n", caught,
+              after, held);
+  EXPECT_LT(after, robot.arm.joints[1].upper_rad - 0.1);
+  EXPECT_NEAR(held, caught, 0.2);
+}
+
+// Torque on in Operating Mode 3 resets Present Position into one turn [XM]: a joint that fell
+// beyond it would be driven a turn away. The shoulder's encoder zero at 3500 ticks puts that
+// turn's end at 0.913 rad; it falls past it in 0.25 s with torque off, so at the interval's end
+// torque stays off and the recording stops, saying why.
+TEST(RecordTorqueOff, TorqueStaysOffForAJointBeyondTheTurnTheServoWouldResetTo) {
+  plant::RobotDescription robot = plant::load_robot("cool3");
+  robot.servos[1].zero_ticks = 3500;
+  const std::atomic<bool> stop{false};
+  LockstepBench bench(robot);
+  const RecordSummary r = run_record(robot, torque_off_options({{1.0, 1.25}}), stop, &bench.line);
+  std::printf("[ info ] %s; %s\n", r.stop_message.c_str(), r.shutdown.c_str());
+  EXPECT_EQ(r.stop_reason, StopReason::kJointLimit);
+  EXPECT_NE(r.stop_message.find("joint shoulder is at"), std::string::npos) << r.stop_message;
+  EXPECT_NE(r.stop_message.find("beyond the turn"), std::string::npos) << r.stop_message;
+  EXPECT_NE(r.shutdown.find("torque off and watchdog disarmed"), std::string::npos) << r.shutdown;
+  EXPECT_NEAR(r.log.time_s.back(), 1.245, 1e-9);  // the interval's last row
+  bench.bus.advance_to(bench.bus.time_s() + 0.01);
+  for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
+}
+
+// The intervals are checked before the port is opened.
+TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::atomic<bool> stop{false};
+  for (const auto& [off, says] :
+       std::vector<std::pair<std::vector<std::pair<double, double>>, std::string>>{
+           {{{1.0, 1.002}}, "END - START >= the sample period"},
+           {{{1.0, 2.0}, {1.5, 2.5}}, "starts before 1:2 s ends"},
+           {{{3.0, 4.5}}, "ends after the excitation (4 s)"},
+           {{{-1.0, 0.5}}, "expected 0 <= START"}}) {
+    RecorderOptions o = torque_off_options(off);
+    o.port = "/dev/no-such-port";
+    try {
+      run_record(robot, o, stop);
+      ADD_FAILURE() << says << ": accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), "--torque-off") << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace smc::deploy
