@@ -166,7 +166,7 @@ struct RecordArgs {
 };
 
 int run_record_command(RecordArgs& a) {
-  a.options.torque_off_s = parse_torque_off(a.torque_off);
+  a.options.torque_off = parse_torque_off(a.torque_off);
   const plant::RobotDescription robot = load_robot(a.robot);
   a.options.validate();
   std::signal(SIGINT, on_deploy_signal);
@@ -227,11 +227,12 @@ Runner add_record_command(CLI::App& app) {
   sub->add_option("--sample-period", args->options.sample_period_s, "Read/write period [s]")
       ->capture_default_str();
   sub->add_option("--torque-off", args->torque_off,
-                  "Every servo's torque off during START:END [s] of the excitation (repeatable, "
-                  "in order; the arm falls freely: it separates back-EMF from viscous friction "
+                  "Torque off during START:END [s] of the excitation, every servo's or with "
+                  "START:END:JOINT,... those joints' (repeatable; the arm falls freely, a joint "
+                  "without a gravity load coasts: it separates back-EMF from viscous friction "
                   "for `smc identify --whole-arm`, as `smc excite --torque-off` designs). A joint "
-                  "that falls beyond its limits is caught (torque on where it is) and the "
-                  "recording stops");
+                  "about to pass its limits is caught (torque on where it is) and the recording "
+                  "stops");
   output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
       ->capture_default_str();
   return [args] { return run_record_command(*args); };

@@ -25,7 +25,7 @@ struct ExciteArgs {
 int run_excite(const ExciteArgs& a) {
   const plant::RobotDescription robot = load_robot(a.robot);
   identify::ExcitationDesignOptions o = a.options;
-  o.torque_off_s = parse_torque_off(a.torque_off);
+  o.torque_off = parse_torque_off(a.torque_off);
   o.validate();
   if (!a.quiet) {
     std::fprintf(stderr,
@@ -100,10 +100,12 @@ Runner add_excite_command(CLI::App& app) {
   sub->add_option("--sample-period", args->options.sample_period_s,
                   "Row period of the CSV and of the simulated logs [s]")
       ->capture_default_str();
-  sub->add_option("--torque-off", args->torque_off,
-                  "Score the design with torque off during START:END [s] (repeatable), as `smc "
-                  "simulate --torque-off` runs it and `smc record --torque-off` records it (it "
-                  "separates back-EMF from viscous friction)");
+  sub->add_option(
+      "--torque-off", args->torque_off,
+      "Score the design with torque off during START:END [s], or with START:END:JOINT,... "
+      "those joints' only (repeatable), as `smc "
+      "simulate --torque-off` runs it and `smc record --torque-off` records it (it "
+      "separates back-EMF from viscous friction)");
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_excite(*args); };
 }

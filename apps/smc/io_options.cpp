@@ -3,8 +3,10 @@
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -123,23 +125,42 @@ void check_command_io(const CLI::App& command) {
   check_io(inputs, outputs);
 }
 
-// `--torque-off START:END` intervals [s] (simulate, excite).
-std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals) {
-  std::vector<std::pair<double, double>> out;
+// `--torque-off START:END[:JOINT,...]` intervals [s] (simulate, excite, record).
+std::vector<plant::TorqueOffInterval> parse_torque_off(const std::vector<std::string>& intervals) {
+  std::vector<plant::TorqueOffInterval> out;
   for (const std::string& interval : intervals) {
     const auto colon = interval.find(':');
-    double start = 0.0, end = 0.0;
+    const auto joints_at = colon == std::string::npos ? colon : interval.find(':', colon + 1);
+    plant::TorqueOffInterval i;
     try {
       if (colon == std::string::npos) throw std::invalid_argument("no colon");
-      start = std::stod(interval.substr(0, colon));
-      end = std::stod(interval.substr(colon + 1));
+      size_t used = 0;
+      const std::string a = interval.substr(0, colon);
+      const std::string b = interval.substr(
+          colon + 1, joints_at == std::string::npos ? std::string::npos : joints_at - colon - 1);
+      i.start_s = std::stod(a, &used);
+      if (used != a.size()) throw std::invalid_argument("start");
+      i.end_s = std::stod(b, &used);
+      if (used != b.size()) throw std::invalid_argument("end");
     } catch (const std::exception&) {
-      throw InputError("--torque-off", "", "'" + interval + "', expected START:END in seconds");
+      throw InputError("--torque-off", "",
+                       "'" + interval + "', expected START:END[:JOINT,...] in seconds");
     }
-    if (!(end > start && start >= 0.0)) {
+    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.end_s > i.start_s &&
+          i.start_s >= 0.0)) {
       throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
     }
-    out.emplace_back(start, end);
+    if (joints_at != std::string::npos) {
+      std::stringstream names(interval.substr(joints_at + 1));
+      for (std::string name; std::getline(names, name, ',');) {
+        if (name.empty())
+          throw InputError("--torque-off", "", "'" + interval + "': an empty joint name");
+        i.joints.push_back(name);
+      }
+      if (i.joints.empty())
+        throw InputError("--torque-off", "", "'" + interval + "': no joint after the second ':'");
+    }
+    out.push_back(std::move(i));
   }
   return out;
 }

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "smc/plant/recorder.h"
+
 namespace smc::app {
 
 // `opt` (bound to `value`) names a file the command writes. `may_replace`: the name of an
@@ -26,9 +28,11 @@ CLI::Option* output_dir(CLI::Option* opt, const std::string& value,
 // an existing path, and every file a YAML input names (a robot's `urdf:` and
 // `identification:`, a batch's `robot:` and `identification:`, relative to that YAML's folder,
 // two levels deep). Throws smc::InputError naming the option.
-// `--torque-off START:END` intervals [s] (simulate, excite); smc::InputError naming the option.
-std::vector<std::pair<double, double>> parse_torque_off(const std::vector<std::string>& intervals);
-
 void check_command_io(const CLI::App& command);
+
+// `--torque-off START:END[:JOINT,...]` intervals [s] (simulate, excite, record): every joint's
+// torque, or the named joints' (checked against the arm where it is known); smc::InputError
+// naming the option.
+std::vector<plant::TorqueOffInterval> parse_torque_off(const std::vector<std::string>& intervals);
 
 }  // namespace smc::app

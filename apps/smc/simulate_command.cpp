@@ -67,7 +67,7 @@ int run_open_loop(const SimulateArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   plant::OpenLoopOptions record;
   record.sample_period_s = a.sample_period_s;
-  record.torque_off_s = parse_torque_off(a.torque_off);
+  record.torque_off = parse_torque_off(a.torque_off);
   plant::ServoLog log = plant::record_open_loop(model, *sc.trajectory, record);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -399,7 +399,8 @@ Runner add_simulate_command(CLI::App& app) {
                   "Open loop: host read/write period, one log row each [s]")
       ->capture_default_str();
   sub->add_option("--torque-off", args->torque_off,
-                  "Open loop: torque off during START:END [s] (repeatable; the arm falls freely)");
+                  "Open loop: torque off during START:END [s], every servo's, or with "
+                  "START:END:JOINT,... those joints' (repeatable; the arm falls freely)");
   output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
       ->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),

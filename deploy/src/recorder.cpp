@@ -53,20 +53,13 @@ void RecorderOptions::validate() const {
                      fmt::format("{} s, expected 0.001..0.1", sample_period_s));
   if (watchdog_20ms < 0 || watchdog_20ms > 127)
     throw InputError("watchdog_20ms", "", fmt::format("{}, expected 0..127", watchdog_20ms));
-  for (size_t i = 0; i < torque_off_s.size(); ++i) {
-    const auto [start, end] = torque_off_s[i];
-    if (!(std::isfinite(start) && std::isfinite(end) && start >= 0.0 &&
-          end - start >= sample_period_s))
+  for (const plant::TorqueOffInterval& i : torque_off) {
+    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.start_s >= 0.0 &&
+          i.end_s - i.start_s >= sample_period_s))
       throw InputError("--torque-off", "",
-                       fmt::format("{}:{} s, expected 0 <= START and END - START >= the sample "
+                       fmt::format("{}, expected 0 <= START and END - START >= the sample "
                                    "period ({} s)",
-                                   start, end, sample_period_s));
-    if (i > 0 && start < torque_off_s[i - 1].second)
-      throw InputError(
-          "--torque-off", "",
-          fmt::format("{}:{} s starts before {}:{} s ends: give the intervals in "
-                      "order, apart",
-                      start, end, torque_off_s[i - 1].first, torque_off_s[i - 1].second));
+                                   i.describe(), sample_period_s));
   }
   if (timeout_budget < 1)
     throw InputError("timeout_budget", "", fmt::format("{}, expected >= 1", timeout_budget));
@@ -99,11 +92,13 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   } else {
     excitation = plant::make_excitation(spec);
   }
-  if (!o.torque_off_s.empty() && o.torque_off_s.back().second > excitation->duration_s() + 1e-9)
-    throw InputError(
-        "--torque-off", "",
-        fmt::format("{}:{} s ends after the excitation ({} s)", o.torque_off_s.back().first,
-                    o.torque_off_s.back().second, excitation->duration_s()));
+  plant::check_torque_off_joints(o.torque_off, robot.arm, "--torque-off");
+  for (const plant::TorqueOffInterval& i : o.torque_off) {
+    if (i.end_s > excitation->duration_s() + 1e-9)
+      throw InputError("--torque-off", "",
+                       fmt::format("{} ends after the excitation ({} s)", i.describe(),
+                                   excitation->duration_s()));
+  }
   if (const auto v = plant::find_limit_violation(*excitation, robot.arm)) {
     const auto& jt = robot.arm.joints[static_cast<size_t>(v->joint)];
     throw InputError("--amplitude", "",
@@ -157,16 +152,14 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     plant::TrajectorySample ref;
     const double move_s = 2.0, total = move_s + excitation->duration_s();
     dxl::Transport& line = servos.transport();
-    const auto torque_off_at = [&](double t) {  // t: the excitation's time
-      return std::any_of(o.torque_off_s.begin(), o.torque_off_s.end(),
-                         [&](const auto& i) { return t >= i.first && t < i.second; });
-    };
-    bool torque_on = true;
-    // The first joint whose Present Position torque on would reset (beyond the turn Operating
-    // Mode 3 resets it into [XM]: the servo would drive the arm a turn away), or -1.
+    std::vector<char> torque_on(static_cast<size_t>(n), 1), want_on(static_cast<size_t>(n), 1);
+    // The first joint with torque off whose Present Position torque on would reset (beyond the
+    // turn Operating Mode 3 resets it into [XM]: the servo would drive the arm a turn away), or
+    // -1.
     const auto beyond_turn = [&](const plant::JointVectord& where) {
       for (int j = 0; j < n; ++j) {
-        if (!servos.torque_on_keeps_position(j, where[j])) return j;
+        if (!torque_on[static_cast<size_t>(j)] && !servos.torque_on_keeps_position(j, where[j]))
+          return j;
       }
       return -1;
     };
@@ -200,9 +193,10 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         summary.stop_message = "hardware error: " + servos.hardware_errors();
         break;
       }
-      if (!torque_on) {  // falling: a joint about to pass its limits ends the recording
+      {  // falling: a joint with torque off about to pass its limits ends the recording
         int out = -1;
         for (int j = 0; j < n && out < 0; ++j) {
+          if (torque_on[static_cast<size_t>(j)]) continue;
           const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
           const double ahead = state.position_rad[j] + kFallLookahead_s * state.velocity_rad_s[j];
           if (ahead < jt.lower_rad || ahead > jt.upper_rad) out = j;
@@ -223,49 +217,53 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
           break;
         }
       }
-      bool want_on = true;
+      std::fill(want_on.begin(), want_on.end(), 1);
       if (t < move_s) {
         move->sample(t, ref);
       } else {
         // One row as `smc simulate` writes them: what was read now, and the goal and the torque
         // state written now.
         excitation->sample(t - move_s, ref);
-        want_on = !torque_off_at(t - move_s);
         for (int j = 0; j < n; ++j) {
+          const auto js = static_cast<size_t>(j);
+          want_on[js] = !plant::torque_off_at(o.torque_off, t - move_s, robot.arm.joints[js].name);
           goal[j] = ref.position_rad[j];
           pos[j] = state.position_rad[j];
           vel[j] = state.velocity_rad_s[j];
           duty[j] = state.duty[j];
-          enable[j] = want_on ? 1.0 : 0.0;
-        }
-        if (want_on && !torque_on) {  // the interval's end: the servos drive to this goal
-          if (const int j = beyond_turn(state.position_rad); j >= 0) {
+          enable[j] = want_on[js] ? 1.0 : 0.0;
+          // An interval's end: the servo drives to this goal, unless torque on would reset it.
+          if (want_on[js] && !torque_on[js] &&
+              !servos.torque_on_keeps_position(j, state.position_rad[j])) {
             summary.stop_reason = StopReason::kJointLimit;
             summary.stop_message = beyond_turn_why(j, state.position_rad[j]);
-            break;
           }
         }
+        if (summary.stop_reason == StopReason::kJointLimit) break;
         log.append(t - move_s, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(),
                    enable.data());
       }
       servos.write_goals(ref.position_rad);  // (RAM: written with torque off too [XM])
-      if (want_on != torque_on) {
-        servos.set_torque(want_on);
-        torque_on = want_on;
+      for (int j = 0; j < n; ++j) {
+        const auto js = static_cast<size_t>(j);
+        if (want_on[js] != torque_on[js]) servos.set_torque(j, want_on[js] != 0);
+        torque_on[js] = want_on[js];
       }
     }
-    // Hold where the arm is (torque off after a hardware error, as the runtime does; caught
-    // first when it was falling, unless a joint is outside its servo's range).
+    // Hold where the arm is (torque off after a hardware error, as the runtime does): the joints
+    // with torque off caught first, unless one is beyond its servo's turn.
     const bool hardware = summary.stop_reason == StopReason::kHardwareError;
     bool leave_off = hardware;
-    if (!hardware && !torque_on) {
-      if (const int j = beyond_turn(state.position_rad); j >= 0) {
-        leave_off = true;
-        const std::string why = beyond_turn_why(j, state.position_rad[j]);
+    if (!hardware) {
+      if (const int lost = beyond_turn(state.position_rad); lost >= 0) {
+        leave_off = true;  // (every servo: an arm in doubt is switched off)
+        const std::string why = beyond_turn_why(lost, state.position_rad[lost]);
         if (summary.stop_message != why) summary.stop_message += "; " + why;
       } else {
         servos.write_goals(state.position_rad);
-        servos.set_torque(true);
+        for (int j = 0; j < n; ++j) {
+          if (!torque_on[static_cast<size_t>(j)]) servos.set_torque(j, true);
+        }
       }
     }
     if (!leave_off) servos.write_goals(state.position_rad);

@@ -207,9 +207,8 @@ bool ServoBus::torque_on_keeps_position(int j, double position_rad) const {
   return ticks >= st.homing_offset_ticks && ticks <= st.homing_offset_ticks + 4095;
 }
 
-void ServoBus::set_torque(bool on) {
-  for (size_t j = 0; j < ids_.size(); ++j)
-    must_write(static_cast<int>(j), x::kTorqueEnable, on ? 1 : 0, on ? "torque on" : "torque off");
+void ServoBus::set_torque(int joint, bool on) {
+  must_write(joint, x::kTorqueEnable, on ? 1 : 0, on ? "torque on" : "torque off");
 }
 
 void ServoBus::configure() {

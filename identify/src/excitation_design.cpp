@@ -96,9 +96,9 @@ void ExcitationDesignOptions::validate() const {
        fmt::format("{}, expected 1..1000", candidates));
   need(sample_period_s >= 0.001 && sample_period_s <= 0.1, "--sample-period",
        fmt::format("{} s, expected 0.001..0.1 s", sample_period_s));
-  for (const auto& [a, b] : torque_off_s) {
-    need(a >= 0.0 && b > a && b <= duration_s, "--torque-off",
-         fmt::format("{}:{} s, expected 0 <= start < end <= the duration", a, b));
+  for (const plant::TorqueOffInterval& i : torque_off) {
+    need(i.start_s >= 0.0 && i.end_s > i.start_s && i.end_s <= duration_s, "--torque-off",
+         fmt::format("{}, expected 0 <= start < end <= the duration", i.describe()));
   }
 }
 
@@ -133,7 +133,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
   const plant::PlantModel model(robot, plant::PlantOptions{});
   plant::OpenLoopOptions oo;
   oo.sample_period_s = o.sample_period_s;
-  oo.torque_off_s = o.torque_off_s;
+  oo.torque_off = o.torque_off;
   // The information is scored with the goals in whole ticks and the encoder continuous (the
   // designs of docs/identify.md's validation were chosen so; the fit's default takes the
   // encoder through a staircase, a difference of a fraction of a tick in the firmware's error).

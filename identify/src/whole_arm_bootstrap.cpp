@@ -76,28 +76,24 @@ plant::ServoLog whole_arm_replica_log(const plant::RobotDescription& fitted, con
   const size_t samples = goals.front().size();
   std::vector<double> t(samples);
   for (size_t k = 0; k < samples; ++k) t[k] = period_s * static_cast<double>(k);
-  // Torque off together on every joint (what the plant's recorder switches), as intervals of
-  // the replica's time.
+  // Each joint's torque-off runs, as intervals of the replica's time (all the joints' together
+  // where they are off together).
   plant::OpenLoopOptions record;
   record.sample_period_s = period_s;
-  double off_from = -1.0;
-  for (size_t k = 0; k < samples; ++k) {
-    int off = 0;
-    for (int j = 0; j < n; ++j) off += torque_on[static_cast<size_t>(j)][k] < 0.5 ? 1 : 0;
-    if (off != 0 && off != n) {
-      throw InputError(source, "torque_enable",
-                       fmt::format("torque off on some joints only at t = {:.3f} s: a bootstrap "
-                                   "replica switches every servo's torque together",
-                                   t[k]));
-    }
-    if (off == n && off_from < 0.0) off_from = t[k];
-    if (off == 0 && off_from >= 0.0) {
-      record.torque_off_s.emplace_back(off_from, t[k]);
-      off_from = -1.0;
+  for (int j = 0; j < n; ++j) {
+    const std::vector<double>& on = torque_on[static_cast<size_t>(j)];
+    const std::string& name = robot.arm.joints[static_cast<size_t>(j)].name;
+    double off_from = -1.0;
+    for (size_t k = 0; k <= samples; ++k) {
+      const bool off = k < samples && on[k] < 0.5;
+      const double tk = k < samples ? t[k] : t.back() + period_s;
+      if (off && off_from < 0.0) off_from = tk;
+      if (!off && off_from >= 0.0) {
+        record.torque_off.push_back({off_from, tk, {name}});
+        off_from = -1.0;
+      }
     }
   }
-  if (off_from >= 0.0) record.torque_off_s.emplace_back(off_from, t.back() + period_s);
-
   plant::PlantOptions po;
   po.substeps_per_tick = plant_substeps_per_tick;
   po.bus_latency_s = fit.read_delay_s;

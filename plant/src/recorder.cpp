@@ -9,6 +9,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "smc/common/error.h"
+
 namespace smc::plant {
 
 void add_identification_metadata(ServoLog& log, const RobotDescription& robot) {
@@ -40,12 +42,46 @@ void add_identification_metadata(ServoLog& log, const RobotDescription& robot) {
   }
 }
 
+bool TorqueOffInterval::covers(double t, const std::string& joint) const {
+  return t >= start_s && t < end_s &&
+         (joints.empty() || std::find(joints.begin(), joints.end(), joint) != joints.end());
+}
+
+std::string TorqueOffInterval::describe() const {
+  std::string names;
+  for (const std::string& j : joints) names += (names.empty() ? "" : ",") + j;
+  return fmt::format("{}:{} s{}", start_s, end_s, names.empty() ? "" : " (" + names + ")");
+}
+
+bool torque_off_at(const std::vector<TorqueOffInterval>& intervals, double t,
+                   const std::string& joint) {
+  return std::any_of(intervals.begin(), intervals.end(),
+                     [&](const TorqueOffInterval& i) { return i.covers(t, joint); });
+}
+
+void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, const ArmModel& arm,
+                             const std::string& source) {
+  for (const TorqueOffInterval& i : intervals) {
+    for (const std::string& name : i.joints) {
+      if (std::none_of(arm.joints.begin(), arm.joints.end(),
+                       [&](const ArmJoint& j) { return j.name == name; })) {
+        std::string known;
+        for (const ArmJoint& j : arm.joints) known += (known.empty() ? "" : ", ") + j.name;
+        throw InputError(
+            source, "",
+            fmt::format("{}: no joint '{}' (the arm has {})", i.describe(), name, known));
+      }
+    }
+  }
+}
+
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
                           const OpenLoopOptions& options) {
   const double sample_period_s = options.sample_period_s;
   if (!(sample_period_s > 0.0)) throw std::invalid_argument("record_open_loop: period must be > 0");
   const int n = model.dof();
   if (trajectory.dof() != n) throw std::invalid_argument("record_open_loop: joint count differs");
+  check_torque_off_joints(options.torque_off, model.arm(), "--torque-off");
   const RobotDescription& robot = model.robot();
   ServoLog log;
   for (const auto& j : model.arm().joints) log.joint_names.push_back(j.name);
@@ -68,9 +104,8 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
     sim.advance_to(t);
     trajectory.sample(t, ref);
     const Measurement& m = sim.measurement();
-    bool off = false;
-    for (const auto& [start, end] : options.torque_off_s) off = off || (t >= start && t < end);
     for (int j = 0; j < n; ++j) {
+      const bool off = torque_off_at(options.torque_off, t, model.arm().joints[j].name);
       sim.set_torque_enabled(j, !off);
       enable[j] = off ? 0.0 : 1.0;
       goal[j] = ref.position_rad[j];

@@ -642,7 +642,7 @@ void bind_identify(py::module_& m) {
       [](const plant::RobotDescription& robot, double duration_s, double base_frequency_hz,
          int harmonics, double amplitude_rad, double limit_fraction, double velocity_fraction,
          double ramp_s, int candidates, std::uint64_t seed, double sample_period_s,
-         const std::vector<std::pair<double, double>>& torque_off_s, const py::object& progress) {
+         const py::sequence& torque_off_s, const py::object& progress) {
         identify::ExcitationDesignOptions o;
         o.duration_s = duration_s;
         o.base_frequency_hz = base_frequency_hz;
@@ -654,7 +654,8 @@ void bind_identify(py::module_& m) {
         o.candidates = candidates;
         o.seed = seed;
         o.sample_period_s = sample_period_s;
-        o.torque_off_s = torque_off_s;
+        o.torque_off = to_torque_off(torque_off_s, "torque_off_s");
+        plant::check_torque_off_joints(o.torque_off, robot.arm, "torque_off_s");
         static const std::map<std::string, std::string> kArguments = {
             {"--duration", "duration_s"},
             {"--base-frequency", "base_frequency_hz"},
@@ -699,15 +700,15 @@ void bind_identify(py::module_& m) {
       py::arg("base_frequency_hz") = 0.1, py::arg("harmonics") = 4, py::arg("amplitude_rad") = 0.6,
       py::arg("limit_fraction") = 0.8, py::arg("velocity_fraction") = 0.8, py::arg("ramp_s") = 1.0,
       py::arg("candidates") = 8, py::arg("seed") = 1, py::arg("sample_period_s") = 0.005,
-      py::arg("torque_off_s") = std::vector<std::pair<double, double>>{},
-      py::arg("progress") = py::none(),
+      py::arg("torque_off_s") = py::list(), py::arg("progress") = py::none(),
       "`smc excite --robot R`: a multi-joint goal trajectory for identify_whole_arm, per joint "
       "a sum of harmonics of base_frequency_hz on harmonic numbers no other joint uses, within "
       "the joint limits (limit_fraction of the room from home, at most amplitude_rad) and the "
       "servos' no-load speed (velocity_fraction), faded in and out over ramp_s; of `candidates` "
       "random phase draws (seed), the one whose simulated log gives the whole-arm fit the "
       "largest ln det of its information. torque_off_s: [(start, end)] [s] intervals with "
-      "torque off in the scoring simulation (= --torque-off; simulate the recording with the "
+      "torque off in the scoring simulation ((start, end, [joint, ...]) for those joints') (= "
+      "--torque-off; simulate the recording with the "
       "same). progress(i, n, log_det) after each candidate. The GIL is released while it "
       "designs.");
 }

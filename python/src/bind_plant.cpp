@@ -221,21 +221,15 @@ void bind_plant(py::module_& m) {
   m.def(
       "simulate",
       [](const plant::RobotDescription& robot, const plant::Trajectory& trajectory,
-         const PlantOptions& options, double sample_period_s,
-         const std::vector<std::pair<double, double>>& torque_off_s) {
+         const PlantOptions& options, double sample_period_s, const py::sequence& torque_off_s) {
         if (!(sample_period_s >= 1e-4 && sample_period_s <= 1.0)) {
           throw InputError("sample_period_s", "",
                            fmt::format("{} s, expected 0.0001 <= period <= 1 s", sample_period_s));
         }
-        for (const auto& [start, end] : torque_off_s) {
-          if (!(end > start && start >= 0.0)) {
-            throw InputError("torque_off_s", "",
-                             fmt::format("({}, {}), expected 0 <= start < end [s]", start, end));
-          }
-        }
+        plant::OpenLoopOptions record{sample_period_s, to_torque_off(torque_off_s, "torque_off_s")};
+        plant::check_torque_off_joints(record.torque_off, robot.arm, "torque_off_s");
         plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");  // joints, limits
         const plant::PlantModel model(robot, options);
-        plant::OpenLoopOptions record{sample_period_s, torque_off_s};
         plant::ServoLog log;
         const auto wall0 = std::chrono::steady_clock::now();
         {
@@ -258,12 +252,12 @@ void bind_plant(py::module_& m) {
         return py::make_tuple(log, to_python(nlohmann::json(summary)));
       },
       py::arg("robot"), py::arg("trajectory"), py::kw_only(), py::arg("options") = PlantOptions{},
-      py::arg("sample_period_s") = 0.005,
-      py::arg("torque_off_s") = std::vector<std::pair<double, double>>{},
+      py::arg("sample_period_s") = 0.005, py::arg("torque_off_s") = py::list(),
       "`smc simulate` open loop: the trajectory's goals written every sample_period_s to a "
       "fresh plant (at rest on its first point), what the servos report read back. Returns "
       "(ServoLog, summary dict as `smc simulate --json`). torque_off_s: [(start, end)] "
-      "intervals [s] with every servo's torque off. The GIL is released while it runs.");
+      "intervals [s] with every servo's torque off, or (start, end, [joint, ...]) for those "
+      "joints' only. The GIL is released while it runs.");
 }
 
 }  // namespace smc::python

@@ -5,13 +5,17 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "smc/common/error.h"
+#include "smc/plant/recorder.h"
 #include "smc/plant/types.h"
 
 namespace smc::python {
@@ -87,6 +91,32 @@ inline py::array_t<double> columns_to_array(const std::vector<const std::vector<
     for (size_t k = 0; k < rows; ++k) {
       r(static_cast<py::ssize_t>(k), static_cast<py::ssize_t>(j)) = (*cols[j])[k];
     }
+  }
+  return out;
+}
+
+// Torque-off intervals from Python: (start, end) [s] for every joint, or (start, end, [joint
+// names]) for those joints; InputError naming `name` otherwise.
+inline std::vector<plant::TorqueOffInterval> to_torque_off(const py::sequence& items,
+                                                           const char* name) {
+  std::vector<plant::TorqueOffInterval> out;
+  for (const py::handle item : items) {
+    plant::TorqueOffInterval i;
+    try {
+      const auto t = item.cast<py::sequence>();
+      if (t.size() != 2 && t.size() != 3) throw py::cast_error("size");
+      i.start_s = t[0].cast<double>();
+      i.end_s = t[1].cast<double>();
+      if (t.size() == 3) i.joints = t[2].cast<std::vector<std::string>>();
+    } catch (const py::cast_error&) {
+      throw InputError(name, "", "expected (start, end) or (start, end, [joint, ...]) [s]");
+    }
+    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.end_s > i.start_s &&
+          i.start_s >= 0.0)) {
+      throw InputError(name, "",
+                       fmt::format("({}, {}), expected 0 <= start < end [s]", i.start_s, i.end_s));
+    }
+    out.push_back(std::move(i));
   }
   return out;
 }

@@ -22,32 +22,24 @@ namespace {
 
 using test::LockstepBench;
 
-RecorderOptions torque_off_options(std::vector<std::pair<double, double>> off) {
+RecorderOptions torque_off_options(std::vector<plant::TorqueOffInterval> off) {
   RecorderOptions o;
   o.port = "lockstep";
   o.excitation = "multisine";
   o.frequencies_hz = {0.3, 0.7, 1.3};
   o.duration_s = 4.0;
   o.amplitude_rad = 0.3;
-  o.torque_off_s = std::move(off);
+  o.torque_off = std::move(off);
   return o;
 }
 
-bool in_interval(double t, const std::vector<std::pair<double, double>>& off) {
-  for (const auto& [a, b] : off) {
-    if (t >= a && t < b) return true;
-  }
-  return false;
+bool in_interval(double t, const std::vector<plant::TorqueOffInterval>& off) {
+  return plant::torque_off_at(off, t, "shoulder");
 }
 
-// Known truth: the plant behind the virtual bus. Torque is off exactly in the rows the options
-// say (and the log says), the firmware drives nothing then, the arm falls and is driven back
-// to its goals after; and the log carries what the whole-arm identification needs to separate
-// the back-EMF damping from the viscous friction, as a simulated log with torque off does
-// (WholeArm.TorqueOffMakesBackEmfAndViscousFrictionIdentifiable).
 TEST(RecordTorqueOff, SwitchesEveryServoAndTheLogSaysSoRowForRow) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  const std::vector<std::pair<double, double>> off = {{2.0, 2.2}};
+  const std::vector<plant::TorqueOffInterval> off = {{2.0, 2.2}};
   const std::atomic<bool> stop{false};
   LockstepBench bench(robot);
   const RecordSummary r = run_record(robot, torque_off_options(off), stop, &bench.line);
@@ -97,6 +89,52 @@ TEST(RecordTorqueOff, SwitchesEveryServoAndTheLogSaysSoRowForRow) {
   std::printf("[ info ] whole-arm information: rank %d of %d torque on, %d with 0.2 s off\n",
               i_on.rank, i_on.parameters, i_off.rank);
   EXPECT_GE(i_off.rank, i_on.rank + 3);
+}
+
+// One joint's torque off: the base yaw (no gravity load) coasts on its friction while the
+// shoulder and the elbow keep following their goals; the log says so joint by joint, and it
+// informs the base's damping apart from its back-EMF (one direction more than torque on).
+TEST(RecordTorqueOff, TheBaseAloneCoastsWhileTheArmFollowsItsGoals) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::vector<plant::TorqueOffInterval> off = {{1.0, 1.6, {"base_yaw"}}};
+  const std::atomic<bool> stop{false};
+  LockstepBench bench(robot);
+  const RecordSummary r = run_record(robot, torque_off_options(off), stop, &bench.line);
+  ASSERT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+  const plant::ServoLog& log = r.log;
+  double base_duty = 0.0, arm_error_off = 0.0, arm_error_before = 0.0, base_error = 0.0;
+  for (size_t k = 1; k < log.size(); ++k) {
+    const double t = log.time_s[k];
+    const bool base_off = plant::torque_off_at(off, t, "base_yaw");
+    ASSERT_EQ(log.joints[0].torque_enable[k], base_off ? 0.0 : 1.0) << k;
+    ASSERT_EQ(log.joints[1].torque_enable[k], 1.0) << k;
+    ASSERT_EQ(log.joints[2].torque_enable[k], 1.0) << k;
+    if (base_off && plant::torque_off_at(off, log.time_s[k - 1], "base_yaw")) {
+      base_duty = std::max(base_duty, std::abs(log.joints[0].duty[k]));
+      base_error =
+          std::max(base_error, std::abs(log.joints[0].position_rad[k] - log.joints[0].goal_rad[k]));
+    }
+    for (size_t j = 1; j < 3; ++j) {
+      const double e = std::abs(log.joints[j].position_rad[k] - log.joints[j].goal_rad[k]);
+      if (base_off) arm_error_off = std::max(arm_error_off, e);
+      if (t > 0.3 && t < 1.0) arm_error_before = std::max(arm_error_before, e);
+    }
+  }
+  std::printf(
+      "[ info ] the base alone off 1.0:1.6 s: its |duty| <= %.4f, %.3f rad from its goal; the "
+      "arm %.3f rad from its goals (%.3f before)\n",
+      base_duty, base_error, arm_error_off, arm_error_before);
+  EXPECT_EQ(base_duty, 0.0);
+  EXPECT_GT(base_error, 0.05);                       // it no longer follows
+  EXPECT_LT(arm_error_off, 2.0 * arm_error_before);  // the arm still does: it does not fall
+  LockstepBench on_bench(robot);
+  const plant::ServoLog on = run_record(robot, torque_off_options({}), stop, &on_bench.line).log;
+  const identify::WholeArmOptions wo;
+  const int rank_on = identify::whole_arm_information(robot, {on}, {"on"}, wo).rank;
+  const int rank_off = identify::whole_arm_information(robot, {log}, {"off"}, wo).rank;
+  std::printf("[ info ] whole-arm information: rank %d torque on, %d with the base off\n", rank_on,
+              rank_off);
+  EXPECT_GE(rank_off, rank_on + 1);
 }
 
 // A torque-off interval too long for the arm: the shoulder falls to its limit. The recorder
@@ -161,9 +199,9 @@ TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::atomic<bool> stop{false};
   for (const auto& [off, says] :
-       std::vector<std::pair<std::vector<std::pair<double, double>>, std::string>>{
+       std::vector<std::pair<std::vector<plant::TorqueOffInterval>, std::string>>{
            {{{1.0, 1.002}}, "END - START >= the sample period"},
-           {{{1.0, 2.0}, {1.5, 2.5}}, "starts before 1:2 s ends"},
+           {{{1.0, 2.0, {"wrist"}}}, "1:2 s (wrist): no joint 'wrist' (the arm has base_yaw"},
            {{{3.0, 4.5}}, "ends after the excitation (4 s)"},
            {{{-1.0, 0.5}}, "expected 0 <= START"}}) {
     RecorderOptions o = torque_off_options(off);

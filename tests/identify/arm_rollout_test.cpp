@@ -58,7 +58,7 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   plant::OpenLoopOptions oo;
   // Torque off for 0.15 s (the arm falls, friction alone brakes it): where the back-EMF and the
   // viscous friction part.
-  if (torque_off) oo.torque_off_s = {{3.0, 3.15}};
+  if (torque_off) oo.torque_off = {{3.0, 3.15}};
   const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), oo);
   t.log = arm_fit_log_of_recording(rec, t.robot, 0.005);
   for (const plant::JointServo& js : t.robot.servos)

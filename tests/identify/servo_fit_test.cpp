@@ -303,7 +303,7 @@ TEST(ArmJoint, Cool3ShoulderFromSyntheticLogsIsApproximate) {
   trajs.push_back(plant::make_steps({home, {0.0, 0.4, 0.0}, 1.0, 8.0}));
   for (size_t i = 0; i < trajs.size(); ++i) {
     plant::OpenLoopOptions rec;
-    if (i == 2) rec.torque_off_s = {{6.0, 6.4}};
+    if (i == 2) rec.torque_off = {{6.0, 6.4}};
     logs.push_back(make_arm_fit_log(plant::record_open_loop(model, *trajs[i], rec),
                                     "cool3-" + std::to_string(i), "shoulder", robot));
   }

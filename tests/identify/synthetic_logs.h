@@ -30,7 +30,7 @@ inline std::vector<FitLog> synthetic_logs(std::uint64_t seed, double noise_rad) 
     const std::vector<double> c{0.0};
     struct Run {
       std::unique_ptr<plant::Trajectory> traj;
-      std::vector<std::pair<double, double>> off;
+      std::vector<plant::TorqueOffInterval> off;
     };
     std::vector<Run> runs;
     runs.push_back({plant::make_multisine({c, {0.8}, {0.3, 0.7, 1.3}, 6.0, 0.5}), {{4.0, 5.0}}});
@@ -39,7 +39,7 @@ inline std::vector<FitLog> synthetic_logs(std::uint64_t seed, double noise_rad) 
     int i = 0;
     for (const Run& r : runs) {
       plant::OpenLoopOptions rec;
-      rec.torque_off_s = r.off;
+      rec.torque_off = r.off;
       const plant::ServoLog log = plant::record_open_loop(model, *r.traj, rec);
       logs.push_back(make_fit_log(
           log, "synthetic-kp" + std::to_string(kp) + "-" + std::to_string(i++), "pendulum"));

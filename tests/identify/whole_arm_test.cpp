@@ -45,7 +45,7 @@ plant::RobotDescription truth_robot() {
 
 plant::ServoLog record(const plant::RobotDescription& truth, const std::string& kind,
                        std::vector<double> frequencies, unsigned seed, double duration_s,
-                       std::vector<std::pair<double, double>> torque_off = {}) {
+                       std::vector<plant::TorqueOffInterval> torque_off = {}) {
   plant::PlantOptions po;
   po.bus_latency_s = 0.002;
   po.position_noise_rad = 0.0005;
@@ -59,7 +59,7 @@ plant::ServoLog record(const plant::RobotDescription& truth, const std::string& 
   spec.hold_s = 0.8;
   spec.duration_s = duration_s;
   plant::OpenLoopOptions oo;
-  oo.torque_off_s = std::move(torque_off);
+  oo.torque_off = std::move(torque_off);
   return plant::record_open_loop(model, *plant::make_excitation(spec), oo);
 }
 
@@ -267,8 +267,8 @@ TEST(WholeArm, IdentificationFilesFeedTheRobotFile) {
 
 // Known truth for the bootstrap's replicas: a fit that is the truth itself, noise-free
 // readings, and a log made at another firmware gain than the robot file's: the replica of the
-// log (its goals and torque-off interval run again on the fitted arm, at the log's gain)
-// reproduces the log within a tick. At the robot file's gain instead it would not.
+// log (its goals and torque-off intervals, joint by joint, run again on the fitted arm, at the
+// log's gain) reproduces the log within a tick. At the robot file's gain instead it would not.
 TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
   plant::RobotDescription truth = truth_robot();
   for (plant::JointServo& js : truth.servos) js.servo.firmware.p_gain_raw = 500;  // file: 800
@@ -282,9 +282,11 @@ TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
   spec.frequencies_hz = {0.3, 0.7, 1.3};
   spec.duration_s = 3.0;
   plant::OpenLoopOptions oo;
-  oo.torque_off_s = {{1.5, 1.8}};
+  oo.torque_off = {{1.5, 1.8}, {0.5, 1.0, {"base_yaw"}}};  // the arm falls; the base coasts
   const plant::ServoLog log = plant::record_open_loop(model, *plant::make_excitation(spec), oo);
   ASSERT_EQ(log.metadata.at("kp.shoulder"), "500");
+  ASSERT_EQ(log.joints[0].torque_enable[150], 0.0);  // 0.75 s: the base's torque alone off
+  ASSERT_EQ(log.joints[1].torque_enable[150], 1.0);
 
   const plant::RobotDescription nominal = plant::load_robot("cool3");
   WholeArmFit fit;  // the truth, as a fit would report it
@@ -337,17 +339,6 @@ TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
     worst =
         std::max(worst, std::abs(wrong.joints[1].position_rad[k] - log.joints[1].position_rad[k]));
   EXPECT_GT(worst, 5.0 * tick);
-
-  // Torque off on some joints only cannot be replayed: refused, naming the log.
-  plant::ServoLog partial = log;
-  partial.joints[0].torque_enable[10] = 0.0;
-  try {
-    whole_arm_replica_log(fitted, fit, partial, "partial.csv", 7, 1);
-    FAIL() << "accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("partial.csv"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("some joints only"), std::string::npos) << e.what();
-  }
 }
 
 // The bootstrap end to end on a short fit: its replicas' spread replaces the deviations (the
@@ -408,10 +399,6 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
   EXPECT_NE(text.find("deviations from 2 bootstrap replicas"), std::string::npos) << text;
   EXPECT_NE(text.find("linearised deviations, for comparison"), std::string::npos) << text;
 
-  // A log that cannot be replayed is refused as such, not counted as failed replicas.
-  plant::ServoLog partial = log;
-  partial.joints[0].torque_enable[10] = 0.0;
-  EXPECT_THROW(bootstrap_whole_arm(c, nominal, {partial}, {"partial"}, o, bo), InputError);
   bo.replicas = 1;
   EXPECT_THROW(bootstrap_whole_arm(c, nominal, {log}, {"ms"}, o, bo), std::invalid_argument);
 }
@@ -425,7 +412,7 @@ TEST(ExcitationDesign, StaysWithinTheLimitsAndKeepsTheMostInformativeDraw) {
   o.base_frequency_hz = 0.25;
   o.harmonics_per_joint = 3;
   o.candidates = 2;
-  o.torque_off_s = {{2.0, 2.3}};
+  o.torque_off = {{2.0, 2.3}};
   const ExcitationDesign d = design_excitation(robot, o);
   ASSERT_EQ(d.joints.size(), 3u);
   EXPECT_EQ(d.candidate_log_det.size(), 2u);

@@ -25,6 +25,26 @@ def test_simulate_matches_the_command_line(tmp_path, smc_bin, cool3):
     assert summary["rms_goal_error_rad"] == pytest.approx(np.sqrt(np.mean(error ** 2)), rel=1e-9)
 
 
+def test_torque_off_for_some_joints_matches_the_command_line(tmp_path, smc_bin, cool3):
+    # (start, end, [joints]) is `--torque-off START:END:JOINT,...`: the base alone, then the arm.
+    out = tmp_path / "cli.csv"
+    run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", "multisine", "--duration", 3,
+            "--torque-off", "0.5:1.5:base_yaw", "--torque-off", "2:2.1", "--out", out, "--quiet")
+    cli = smc.read_log(str(out))
+    log, _ = smc.simulate(cool3, smc.excitation(cool3, "multisine", duration_s=3.0),
+                          torque_off_s=[(0.5, 1.5, ["base_yaw"]), (2.0, 2.1)])
+    np.testing.assert_array_equal(log.position_rad, cli.position_rad)
+    np.testing.assert_array_equal(log.torque_enable, cli.torque_enable)
+    t = log.time_s
+    base_off = (t >= 0.5) & (t < 1.5)
+    all_off = (t >= 2.0) & (t < 2.1)
+    np.testing.assert_array_equal(log.torque_enable[:, 0], np.where(base_off | all_off, 0.0, 1.0))
+    np.testing.assert_array_equal(log.torque_enable[:, 1], np.where(all_off, 0.0, 1.0))
+    with pytest.raises(smc.InputError, match="torque_off_s.*no joint 'wrist'"):
+        smc.simulate(cool3, smc.excitation(cool3, "multisine", duration_s=3.0),
+                     torque_off_s=[(0.5, 1.5, ["wrist"])])
+
+
 def test_no_quantize_is_the_plants_option(tmp_path, smc_bin, cool3):
     # `smc simulate --no-quantize` runs smc.PlantOptions(quantize=False): readings off the
     # tick grid, where the default's are whole ticks (4096 per turn).

@@ -12,6 +12,7 @@
 #include "smc/deploy/stopped_error.h"
 #include "smc/dxl/transport.h"
 #include "smc/plant/log.h"
+#include "smc/plant/recorder.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::deploy {
@@ -30,12 +31,13 @@ struct RecorderOptions {
   double chirp_start_hz = 0.1, chirp_end_hz = 3.0;    // chirp
   double hold_s = 1.0;                                // steps
   double sample_period_s = 0.005;                     // host read/write period
-  // Intervals [start, end) [s] of the excitation's time with every servo's torque off (the
-  // arm falls freely; `smc excite --torque-off` designs for them): what separates the
-  // back-EMF damping from the viscous friction in `smc identify --whole-arm`. Sorted, apart,
-  // each at least one sample period long and inside the excitation. A joint that falls beyond
-  // its limits is caught: torque on where it is, and the recording stops (kJointLimit).
-  std::vector<std::pair<double, double>> torque_off_s;
+  // Intervals [start, end) [s] of the excitation's time with the torque of every servo, or of
+  // the named joints' servos, off (they move freely; an arm with all off falls; `smc excite
+  // --torque-off` designs for them): what separates the back-EMF damping from the viscous
+  // friction in `smc identify --whole-arm`. Each at least one sample period long and inside the
+  // excitation. A joint with torque off that is about to pass its limits is caught: torque on
+  // where it is, and the recording stops (kJointLimit).
+  std::vector<plant::TorqueOffInterval> torque_off;
   int watchdog_20ms = 25;
   int timeout_budget = 20;  // consecutive missed replies of one servo before stopping
 
@@ -55,7 +57,7 @@ struct RecordSummary {
 };
 
 // Moves the arm to home (2 s), then runs the excitation and returns its log (time 0 at the
-// excitation's start; `torque_enable.<joint>` 0 in the rows of torque_off_s). A stop while
+// excitation's start; `torque_enable.<joint>` 0 in the rows of its torque_off). A stop while
 // torque is off (the user, a joint beyond its limits) first switches it back on holding the
 // arm where it is, unless a joint is outside its servo's range: then torque stays off. The options
 // and the excitation they make (joints, limits) are checked before the port is opened:

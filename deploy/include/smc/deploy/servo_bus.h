@@ -93,12 +93,12 @@ class ServoBus {
   // Goal = present position, torque on, watchdog armed (×20 ms, 0 = off). Until then the
   // time-outs allow for a loaded machine (25 ms of slack); from then on, for the loop (3 ms).
   void start(const plant::JointVectord& hold, int watchdog_20ms);
-  // After start(): Torque Enable (64) of every servo, one acknowledged write each (throws
-  // std::runtime_error naming the servo that does not acknowledge). The goals keep being
+  // After start(): Torque Enable (64) of `joint`'s servo, an acknowledged write (throws
+  // std::runtime_error naming the servo if it does not acknowledge). The goals keep being
   // written with torque off (RAM items [XM]); torque on drives to the last one. In Operating
   // Mode 3 a servo resets its Present Position into one turn when torque comes on [XM]: check
   // torque_on_keeps_position() for the arm's positions first.
-  void set_torque(bool on);
+  void set_torque(int joint, bool on);
   // Hold the last goal (or torque off), disarm the watchdog: every servo, even if one fails or
   // the port does. Never throws for the bus: the report says what each servo acknowledged.
   StopReport stop(bool torque_off);

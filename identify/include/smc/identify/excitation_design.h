@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "smc/identify/whole_arm.h"
+#include "smc/plant/recorder.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::identify {
@@ -32,9 +33,10 @@ struct ExcitationDesignOptions {
   int candidates = 8;
   std::uint64_t seed = 1;
   double sample_period_s = 0.005;  // of the written trajectory and the simulated logs [s]
-  // Torque off over [start, end) of the design's simulated logs (as `smc simulate
-  // --torque-off`; the recorded run should use the same), empty for none.
-  std::vector<std::pair<double, double>> torque_off_s;
+  // Torque off (every joint's, or some joints') over intervals of the design's simulated logs
+  // (as `smc simulate --torque-off`; `smc record --torque-off` records the same), empty for
+  // none.
+  std::vector<plant::TorqueOffInterval> torque_off;
   void validate() const;  // smc::InputError naming the option
 };
 

@@ -192,10 +192,9 @@ plant::RobotDescription whole_arm_fitted_robot(const WholeArmFit& fit,
 
 // One replica of training log `log` (resampled, as fitted): its goals (a natural cubic spline
 // through them, so the goal written at each sample is the logged one) and its torque-off
-// intervals run on `fitted` (whole_arm_fitted_robot) with the log's firmware gain and first
-// supply sample per joint, the fit's read delay and reading noise (the residual RMS when the
-// readings were continuous), noise seed `seed`. Throws InputError naming the log for torque
-// off on some joints only (the replica switches every servo together).
+// intervals, joint by joint, run on `fitted` (whole_arm_fitted_robot) with the log's firmware
+// gain and first supply sample per joint, the fit's read delay and reading noise (the residual
+// RMS when the readings were continuous), noise seed `seed`.
 plant::ServoLog whole_arm_replica_log(const plant::RobotDescription& fitted, const WholeArmFit& fit,
                                       const plant::ServoLog& log, const std::string& source,
                                       std::uint64_t seed, int plant_substeps_per_tick);

@@ -14,12 +14,29 @@
 
 namespace smc::plant {
 
+// An interval [start_s, end_s) [s] with the torque of `joints` off, every joint's when it is
+// empty (`--torque-off START:END[:JOINT,...]`): those joints move freely (an arm with all of
+// them off falls, as in the shared logs' lift-and-drop). It separates friction from back-EMF.
+struct TorqueOffInterval {
+  TorqueOffInterval() = default;
+  TorqueOffInterval(double start, double end, std::vector<std::string> names = {})
+      : start_s(start), end_s(end), joints(std::move(names)) {}
+  double start_s = 0.0, end_s = 0.0;
+  std::vector<std::string> joints;  // joint names; empty: every joint
+  bool covers(double t, const std::string& joint) const;
+  std::string describe() const;  // "12:12.3 s", "5:6 s (base_yaw)"
+};
+// Whether `joint` has its torque off at time t [s].
+bool torque_off_at(const std::vector<TorqueOffInterval>& intervals, double t,
+                   const std::string& joint);
+// Refuses (smc::InputError naming `source`) an interval that names a joint `arm` lacks.
+void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, const ArmModel& arm,
+                             const std::string& source);
+
 // How record_open_loop() samples the run.
 struct OpenLoopOptions {
-  double sample_period_s = 0.005;  // host read/write period [s]
-  // Intervals [start, end) [s] during which every servo's torque is off (the arm falls
-  // freely, as in the shared logs' lift-and-drop): they separate friction from back-EMF.
-  std::vector<std::pair<double, double>> torque_off_s;
+  double sample_period_s = 0.005;             // host read/write period [s]
+  std::vector<TorqueOffInterval> torque_off;  // (checked against the arm's joints)
 };
 
 // The metadata a log needs for `smc identify`: robot, firmware gains per joint (kp.<joint>,
