@@ -19,6 +19,8 @@
 #       [--plant-substeps N]    (the plant's Heun steps per firmware tick, default 10)
 #       [--noise RAD]           (the readings' Gaussian noise before their rounding, default
 #                                0.0005; the shared XL330 logs at rest suggest far less)
+#       [--train-torque-off D:START:END[:JOINT,...]]...  (more torque off in training log D,
+#                                1..3, as `smc simulate --torque-off`; the designs unchanged)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -29,6 +31,7 @@ sim_options=()
 whole_only=0
 substeps=10
 noise=0.0005
+train_off=()
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -41,7 +44,8 @@ while [ $# -gt 0 ]; do
     --whole-only) whole_only=1; shift ;;
     --plant-substeps) substeps="$2"; shift 2 ;;
     --noise) noise="$2"; shift 2 ;;
-    -h|--help) sed -n 2,21p "$0"; exit 0 ;;
+    --train-torque-off) train_off+=("$2"); shift 2 ;;
+    -h|--help) sed -n 2,23p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -95,10 +99,19 @@ for s in $(seq 1 "$seeds"); do
   common=(--robot "$out/truth.yaml" --position-noise "$noise" --latency 0.002 --quiet
     --substeps "$substeps"
     ${sim_options[@]+"${sim_options[@]}"})
-  "$smc" simulate "${common[@]}" --seed "$((100 * s + 1))" --trajectory "$out/design1.csv" --out "$dir/train1.csv"
-  "$smc" simulate "${common[@]}" --seed "$((100 * s + 2))" --trajectory "$out/design2.csv" --out "$dir/train2.csv"
-  "$smc" simulate "${common[@]}" --seed "$((100 * s + 3))" --trajectory "$out/design3.csv" \
-    --torque-off 12:12.3 --out "$dir/train3.csv"
+  for d in 1 2 3; do
+    off=()
+    [ "$d" = 3 ] && off=(--torque-off 12:12.3)
+    for t in ${train_off[@]+"${train_off[@]}"}; do
+      case "$t" in
+        "$d":*) off+=(--torque-off "${t#*:}") ;;
+        [123]:*) ;;
+        *) echo "whole-arm-validation.sh: --train-torque-off D:START:END[:JOINT,...] with D 1..3, not '$t'" >&2; exit 2 ;;
+      esac
+    done
+    "$smc" simulate "${common[@]}" --seed "$((100 * s + d))" --trajectory "$out/design$d.csv" \
+      ${off[@]+"${off[@]}"} --out "$dir/train$d.csv"
+  done
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 4))" --trajectory steps --amplitude 0.4 \
     --hold 0.8 --duration 8 --out "$dir/steps.csv"
   "$smc" simulate "${common[@]}" --seed "$((100 * s + 5))" --trajectory chirp --amplitude 0.3 \

@@ -301,9 +301,17 @@ ServoLog resample(const ServoLog& in, double period_s, const std::string& source
   auto lerp = [&](const std::vector<double>& v, double a) {
     return v.empty() ? 0.0 : v[k] + a * (v[k + 1] - v[k]);
   };
-  for (double t = t0; t <= t1 + 1e-12; t += period_s) {
+  // Each time t0 + i dt computed afresh: summed, dt's rounding drifts the grid off a log's own
+  // samples (a ten-thousandth of a nanosecond after 2400 sums of 5 ms), and a step channel
+  // then takes the sample before a change for the change's own (a torque-off 5 ms late).
+  const auto count = static_cast<size_t>(std::floor((t1 - t0) / period_s + 1e-9)) + 1;
+  for (size_t i = 0; i < count; ++i) {
+    const double t = t0 + static_cast<double>(i) * period_s;
     while (k + 2 < in.time_s.size() && in.time_s[k + 1] < t) ++k;
     const double a = std::clamp((t - in.time_s[k]) / (in.time_s[k + 1] - in.time_s[k]), 0.0, 1.0);
+    // torque_enable: the value of the last sample at or before t (within a millionth of the
+    // interval, so a grid point on a sample takes that sample's).
+    const bool at_next = a > 1.0 - 1e-6;
     out.time_s.push_back(t - t0);
     for (size_t j = 0; j < in.joints.size(); ++j) {
       const plant::JointChannels& c = in.joints[j];
@@ -314,7 +322,7 @@ ServoLog resample(const ServoLog& in, double period_s, const std::string& source
       if (!c.duty.empty()) o.duty.push_back(lerp(c.duty, a));
       if (!c.supply_voltage_v.empty()) o.supply_voltage_v.push_back(lerp(c.supply_voltage_v, a));
       if (!c.torque_enable.empty())
-        o.torque_enable.push_back(a < 1.0 ? c.torque_enable[k] : c.torque_enable[k + 1]);
+        o.torque_enable.push_back(at_next ? c.torque_enable[k + 1] : c.torque_enable[k]);
     }
   }
   return out;

@@ -36,7 +36,8 @@ struct Truth {
 // the continuous-time arm).
 // `fine_ticks` with `fine`: the finely integrated plant in whole ticks (as a servo).
 Truth make_truth(double duration_s, bool exact = false, bool torque_off = false, bool fine = false,
-                 const std::string& robot = "cool3", bool fine_ticks = false) {
+                 const std::string& robot = "cool3", bool fine_ticks = false,
+                 std::vector<plant::TorqueOffInterval> intervals = {}) {
   Truth t;
   t.robot = plant::load_robot(robot);
   plant::PlantOptions po;
@@ -59,6 +60,7 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   // Torque off for 0.15 s (the arm falls, friction alone brakes it): where the back-EMF and the
   // viscous friction part.
   if (torque_off) oo.torque_off = {{3.0, 3.15}};
+  if (!intervals.empty()) oo.torque_off = std::move(intervals);
   const plant::ServoLog rec = plant::record_open_loop(model, *plant::make_excitation(spec), oo);
   t.log = arm_fit_log_of_recording(rec, t.robot, 0.005);
   for (const plant::JointServo& js : t.robot.servos)
@@ -132,6 +134,15 @@ TEST(ArmRollout, MatchesThePlantsEulerIntegratorWithoutRounding) {
   const Truth t = make_truth(6.0, true, true);
   const std::vector<double> q = rollout(t, t.servo, t.payload);
   for (int j = 0; j < t.setup.arm.dof(); ++j) EXPECT_LT(rms_error(t, q, j), 2e-5) << "joint " << j;
+  // The same with one joint's torque off at a time: the base coasting 0.5 s while the arm
+  // follows its goals, then the elbow falling alone (measured: 0.007 / 0.002 / 0.003 mrad).
+  const Truth one = make_truth(6.0, true, false, false, "cool3", false,
+                               {{3.0, 3.5, {"base_yaw"}}, {4.5, 4.8, {"elbow"}}});
+  ASSERT_EQ(one.log.torque_on[0 * one.log.samples + 650], 0.0);  // 3.25 s: the base off
+  ASSERT_EQ(one.log.torque_on[1 * one.log.samples + 650], 1.0);
+  const std::vector<double> q_one = rollout(one, one.servo, one.payload);
+  for (int j = 0; j < one.setup.arm.dof(); ++j)
+    EXPECT_LT(rms_error(one, q_one, j), 2e-5) << "joint " << j << ", one joint's torque off";
 }
 
 // The same on arm6 (six joints, the wrist's axes turned by the URDF's origins): the rollout's

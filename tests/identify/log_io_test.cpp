@@ -60,6 +60,38 @@ TEST(PendulumJson, ItsCsvLeavesOutTheChannelsItLacks) {
   EXPECT_THROW(plant::format_log_csv(broken), std::invalid_argument);
 }
 
+// A log already on the grid comes back unchanged: every torque-off row where it was. Summing
+// 5 ms 600 times lands just short of 3 s, and the resampling used to take the row before the
+// change for the change's own there: torque off 5 ms late in the whole-arm fit (docs/identify.md,
+// "Whole arm": what it did to the base's viscous friction).
+TEST(Resample, ALogOnItsOwnGridKeepsItsTorqueOffRowsWhereTheyAre) {
+  plant::ServoLog log;
+  log.joint_names = {"j"};
+  log.joints.resize(1);
+  plant::JointChannels& c = log.joints[0];
+  for (int k = 0; k <= 4000; ++k) {
+    const double t = 0.005 * k;
+    const bool off = (t >= 12.0 && t < 12.3) || (t >= 3.0 && t < 3.5) || (t >= 16.0 && t < 16.5);
+    log.time_s.push_back(t);
+    c.goal_rad.push_back(std::sin(t));
+    c.position_rad.push_back(std::cos(t));
+    c.torque_enable.push_back(off ? 0.0 : 1.0);
+  }
+  const plant::ServoLog r = resample(log, 0.005);
+  ASSERT_EQ(r.size(), log.size());
+  for (size_t k = 0; k < log.size(); ++k) {
+    ASSERT_EQ(r.joints[0].torque_enable[k], c.torque_enable[k])
+        << "row " << k << ", t " << log.time_s[k];
+    ASSERT_NEAR(r.joints[0].position_rad[k], c.position_rad[k], 1e-12) << k;
+    ASSERT_NEAR(r.time_s[k], log.time_s[k], 1e-12) << k;
+  }
+  // Onto a coarser grid: the state of the last sample at or before each point.
+  const plant::ServoLog coarse = resample(log, 0.01);
+  ASSERT_EQ(coarse.size(), 2001u);
+  for (size_t k = 0; k < coarse.size(); ++k)
+    ASSERT_EQ(coarse.joints[0].torque_enable[k], c.torque_enable[2 * k]) << k;
+}
+
 TEST(Resample, TheSamplesALogImpliesAreBoundedBeforeAnyIsMade) {
   ServoLog log;
   log.joint_names = {"pendulum"};
