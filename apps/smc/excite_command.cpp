@@ -27,6 +27,7 @@ int run_excite(const ExciteArgs& a) {
   identify::ExcitationDesignOptions o = a.options;
   o.torque_off = parse_torque_off(a.torque_off);
   o.validate();
+  identify::check_design_joints(robot, o);
   if (!a.quiet) {
     std::fprintf(stderr,
                  "excite: %d joints of %s, %.0f s, %d harmonics of %.3g Hz per joint; %d "
@@ -54,9 +55,20 @@ int run_excite(const ExciteArgs& a) {
     std::printf("  %-12s %-28s %14.3f %18.2f\n", d.joints[j].c_str(), f.c_str(), d.amplitude_rad[j],
                 d.peak_velocity_rad_s[j]);
   }
-  std::printf("  written: %s (%.0f s, %zu rows); run it with `smc record --trajectory %s`%s\n",
-              a.out.c_str(), d.duration_s, d.time_s.size(), a.out.c_str(),
-              a.torque_off.empty() ? "" : " (or smc simulate with the same --torque-off)");
+  const size_t asked =
+      a.options.coast_joints.size() * static_cast<size_t>(a.options.coasts_per_joint);
+  if (d.coasts.size() < asked)
+    std::fprintf(stderr,
+                 "smc: warning: --coast: room for %zu of the %zu coasts asked (each %g s, %g s "
+                 "apart, inside the fades): shorten them, ask fewer, or lengthen --duration\n",
+                 d.coasts.size(), asked, a.options.coast_s, identify::kCoastGap_s);
+  std::string off;
+  for (const std::string& t : a.torque_off) off += " --torque-off " + t;
+  for (const plant::TorqueOffInterval& c : d.coasts)
+    off += fmt::format(" --torque-off {}:{}:{}", c.start_s, c.end_s, c.joints.front());
+  std::printf("  written: %s (%.0f s, %zu rows); run it with `smc record --trajectory %s%s`%s\n",
+              a.out.c_str(), d.duration_s, d.time_s.size(), a.out.c_str(), off.c_str(),
+              off.empty() ? "" : " (or smc simulate with the same --torque-off)");
   return 0;
 }
 
@@ -106,6 +118,16 @@ Runner add_excite_command(CLI::App& app) {
       "those joints' only (repeatable), as `smc "
       "simulate --torque-off` runs it and `smc record --torque-off` records it (it "
       "separates back-EMF from viscous friction)");
+  sub->add_option("--coast", args->options.coast_joints,
+                  "Coast these joints (comma-separated): each gets --coasts intervals of "
+                  "--coast-duration with its torque alone off, where its goal is fastest, scored "
+                  "with them and printed as `smc record --torque-off` options. For joints without "
+                  "a gravity load (a base yaw, a wrist roll): the arm does not fall")
+      ->delimiter(',');
+  sub->add_option("--coasts", args->options.coasts_per_joint, "--coast: intervals per joint")
+      ->capture_default_str();
+  sub->add_option("--coast-duration", args->options.coast_s, "--coast: each interval [s]")
+      ->capture_default_str();
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_excite(*args); };
 }

@@ -96,16 +96,76 @@ void ExcitationDesignOptions::validate() const {
        fmt::format("{}, expected 1..1000", candidates));
   need(sample_period_s >= 0.001 && sample_period_s <= 0.1, "--sample-period",
        fmt::format("{} s, expected 0.001..0.1 s", sample_period_s));
+  need(coasts_per_joint >= 1 && coasts_per_joint <= 20, "--coasts",
+       fmt::format("{}, expected 1..20 per joint", coasts_per_joint));
+  need(coast_s >= sample_period_s && coast_s <= 5.0, "--coast-duration",
+       fmt::format("{} s, expected one sample period..5 s", coast_s));
   for (const plant::TorqueOffInterval& i : torque_off) {
     need(i.start_s >= 0.0 && i.end_s > i.start_s && i.end_s <= duration_s, "--torque-off",
          fmt::format("{}, expected 0 <= start < end <= the duration", i.describe()));
   }
 }
 
+namespace {
+
+// The coasts of `o.coast_joints` on `trajectory`: per joint, the fastest goal moments in turn,
+// each interval [t, t + coast_s) inside the fades and kCoastGap_s from every interval kept so
+// far (any joint's, and o.torque_off), on the sample grid.
+std::vector<plant::TorqueOffInterval> pick_coasts(const plant::Trajectory& trajectory,
+                                                  const plant::RobotDescription& robot,
+                                                  const ExcitationDesignOptions& o,
+                                                  double duration_s) {
+  std::vector<plant::TorqueOffInterval> kept = o.torque_off, coasts;
+  const double dt = o.sample_period_s;
+  const auto first = static_cast<long>(std::ceil(o.ramp_s / dt - 1e-9));
+  const auto last = static_cast<long>(std::floor((duration_s - o.ramp_s - o.coast_s) / dt + 1e-9));
+  plant::TrajectorySample ref;
+  for (const std::string& name : o.coast_joints) {
+    const int j = robot.arm.joint_index(name);
+    std::vector<std::pair<double, long>> speed;  // (|goal velocity|, sample)
+    for (long k = first; k <= last; ++k) {
+      trajectory.sample(static_cast<double>(k) * dt, ref);
+      speed.emplace_back(std::abs(ref.velocity_rad_s[j]), k);
+    }
+    std::sort(speed.begin(), speed.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
+    int picked = 0;
+    for (const auto& [v, k] : speed) {
+      if (picked == o.coasts_per_joint) break;
+      const double start = static_cast<double>(k) * dt, end = start + o.coast_s;
+      const bool apart = std::none_of(kept.begin(), kept.end(), [&](const auto& i) {
+        return start < i.end_s + kCoastGap_s && i.start_s < end + kCoastGap_s;
+      });
+      if (!apart) continue;
+      kept.push_back({start, end, {name}});
+      coasts.push_back({start, end, {name}});
+      ++picked;
+    }
+  }
+  std::sort(coasts.begin(), coasts.end(),
+            [](const auto& a, const auto& b) { return a.start_s < b.start_s; });
+  return coasts;
+}
+
+}  // namespace
+
+void check_design_joints(const plant::RobotDescription& robot, const ExcitationDesignOptions& o) {
+  for (const std::string& name : o.coast_joints) {
+    if (robot.arm.joint_index(name) < 0) {
+      std::string known;
+      for (const auto& jt : robot.arm.joints) known += (known.empty() ? "" : ", ") + jt.name;
+      throw InputError("--coast", "", fmt::format("no joint '{}' (the arm has {})", name, known));
+    }
+  }
+  plant::check_torque_off_joints(o.torque_off, robot.arm, "--torque-off");
+}
+
 ExcitationDesign design_excitation(const plant::RobotDescription& robot,
                                    const ExcitationDesignOptions& o,
                                    const DesignProgress& progress) {
   o.validate();
+  check_design_joints(robot, o);
   const int n = robot.arm.dof();
   const double period = 1.0 / o.base_frequency_hz;
   const double duration = std::ceil(o.duration_s / period - 1e-9) * period;
@@ -178,7 +238,11 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     }
     const HarmonicTrajectory trajectory(joints, duration, o.ramp_s);
     plant::check_trajectory_fits(trajectory, robot.arm, "--amplitude");
-    const plant::ServoLog log = plant::record_open_loop(model, trajectory, oo);
+    plant::OpenLoopOptions run = oo;
+    const std::vector<plant::TorqueOffInterval> coasts =
+        pick_coasts(trajectory, robot, o, duration);
+    run.torque_off.insert(run.torque_off.end(), coasts.begin(), coasts.end());
+    const plant::ServoLog log = plant::record_open_loop(model, trajectory, run);
     const WholeArmInformation info =
         whole_arm_information(robot, {log}, {fmt::format("candidate {}", c + 1)}, wo);
     scores.push_back(info.log_det);
@@ -188,6 +252,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
       best = ExcitationDesign{};
       best.chosen = c;
       best.information = info;
+      best.coasts = coasts;
       best.duration_s = duration;
       best.sample_period_s = o.sample_period_s;
       const long samples = std::lround(duration / o.sample_period_s);

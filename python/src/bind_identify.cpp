@@ -613,6 +613,15 @@ void bind_identify(py::module_& m) {
                     "Per candidate: ln det of the fit's relative information")
       .def_readonly("chosen", &ExcitationDesign::chosen, "The candidate kept (0-based)")
       .def_property_readonly(
+          "coasts",
+          [](const ExcitationDesign& d) {
+            py::list out;
+            for (const plant::TorqueOffInterval& c : d.coasts)
+              out.append(py::make_tuple(c.start_s, c.end_s, c.joints));
+            return out;
+          },
+          "The coasts (coast=...) as torque_off_s entries: [(start, end, [joint])] [s]")
+      .def_property_readonly(
           "log_det", [](const ExcitationDesign& d) { return d.information.log_det; },
           "The kept candidate's ln det")
       .def_property_readonly(
@@ -642,7 +651,8 @@ void bind_identify(py::module_& m) {
       [](const plant::RobotDescription& robot, double duration_s, double base_frequency_hz,
          int harmonics, double amplitude_rad, double limit_fraction, double velocity_fraction,
          double ramp_s, int candidates, std::uint64_t seed, double sample_period_s,
-         const py::sequence& torque_off_s, const py::object& progress) {
+         const py::sequence& torque_off_s, const std::vector<std::string>& coast, int coasts,
+         double coast_s, const py::object& progress) {
         identify::ExcitationDesignOptions o;
         o.duration_s = duration_s;
         o.base_frequency_hz = base_frequency_hz;
@@ -655,6 +665,9 @@ void bind_identify(py::module_& m) {
         o.seed = seed;
         o.sample_period_s = sample_period_s;
         o.torque_off = to_torque_off(torque_off_s, "torque_off_s");
+        o.coast_joints = coast;
+        o.coasts_per_joint = coasts;
+        o.coast_s = coast_s;
         plant::check_torque_off_joints(o.torque_off, robot.arm, "torque_off_s");
         static const std::map<std::string, std::string> kArguments = {
             {"--duration", "duration_s"},
@@ -666,7 +679,10 @@ void bind_identify(py::module_& m) {
             {"--ramp", "ramp_s"},
             {"--candidates", "candidates"},
             {"--sample-period", "sample_period_s"},
-            {"--torque-off", "torque_off_s"}};
+            {"--torque-off", "torque_off_s"},
+            {"--coast", "coast"},
+            {"--coasts", "coasts"},
+            {"--coast-duration", "coast_s"}};
         try {
           o.validate();
         } catch (const InputError& e) {
@@ -700,7 +716,8 @@ void bind_identify(py::module_& m) {
       py::arg("base_frequency_hz") = 0.1, py::arg("harmonics") = 4, py::arg("amplitude_rad") = 0.6,
       py::arg("limit_fraction") = 0.8, py::arg("velocity_fraction") = 0.8, py::arg("ramp_s") = 1.0,
       py::arg("candidates") = 8, py::arg("seed") = 1, py::arg("sample_period_s") = 0.005,
-      py::arg("torque_off_s") = py::list(), py::arg("progress") = py::none(),
+      py::arg("torque_off_s") = py::list(), py::arg("coast") = std::vector<std::string>{},
+      py::arg("coasts") = 4, py::arg("coast_s") = 0.5, py::arg("progress") = py::none(),
       "`smc excite --robot R`: a multi-joint goal trajectory for identify_whole_arm, per joint "
       "a sum of harmonics of base_frequency_hz on harmonic numbers no other joint uses, within "
       "the joint limits (limit_fraction of the room from home, at most amplitude_rad) and the "
@@ -709,7 +726,9 @@ void bind_identify(py::module_& m) {
       "largest ln det of its information. torque_off_s: [(start, end)] [s] intervals with "
       "torque off in the scoring simulation ((start, end, [joint, ...]) for those joints') (= "
       "--torque-off; simulate the recording with the "
-      "same). progress(i, n, log_det) after each candidate. The GIL is released while it "
+      "same). coast, coasts, coast_s: --coast, --coasts, --coast-duration (the picked intervals in "
+      "the result's coasts). progress(i, n, log_det) after each candidate. The GIL is released "
+      "while it "
       "designs.");
 }
 

@@ -403,6 +403,73 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
   EXPECT_THROW(bootstrap_whole_arm(c, nominal, {log}, {"ms"}, o, bo), std::invalid_argument);
 }
 
+// `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the
+// fades, apart from each other and from the arm's fall by kCoastGap_s, scored with them: the
+// design's information then separates the base's back-EMF from its viscous friction, which
+// torque on throughout cannot (one rank more).
+TEST(ExcitationDesign, CoastsAJointWhereItsGoalIsFastest) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  ExcitationDesignOptions o;
+  o.duration_s = 12.0;
+  o.base_frequency_hz = 0.25;
+  o.harmonics_per_joint = 3;
+  o.candidates = 1;
+  const ExcitationDesign plain = design_excitation(robot, o);
+  o.coast_joints = {"base_yaw"};
+  o.coasts_per_joint = 3;
+  o.coast_s = 0.4;
+  o.torque_off = {{4.0, 4.2}};
+  const ExcitationDesign d = design_excitation(robot, o);
+  // As many as there is room for: 8 s leave room for fewer than 6.
+  {
+    ExcitationDesignOptions crowded = o;
+    crowded.duration_s = 8.0;
+    crowded.coasts_per_joint = 6;
+    EXPECT_LT(design_excitation(robot, crowded).coasts.size(), 6u);
+  }
+  ASSERT_EQ(d.coasts.size(), 3u);
+  EXPECT_EQ(d.goal_rad, plain.goal_rad);  // the same draw: only its scoring differs
+  // The fastest moment of the base's goal that the fades and the gaps allow is the first kept.
+  const std::vector<double>& g = d.goal_rad[0];
+  const auto speed = [&](double t) {
+    const auto k = static_cast<size_t>(std::lround(t / d.sample_period_s));
+    return std::abs(g[k + 1] - g[k - 1]) / (2.0 * d.sample_period_s);
+  };
+  double fastest = 0.0;
+  for (size_t i = 0; i < d.coasts.size(); ++i) {
+    const plant::TorqueOffInterval& c = d.coasts[i];
+    EXPECT_EQ(c.joints, std::vector<std::string>{"base_yaw"});
+    EXPECT_NEAR(c.end_s - c.start_s, 0.4, 1e-9);
+    EXPECT_GE(c.start_s, o.ramp_s - 1e-9);
+    EXPECT_LE(c.end_s, d.duration_s - o.ramp_s + 1e-9);
+    EXPECT_TRUE(c.start_s >= 4.2 + kCoastGap_s - 1e-9 || c.end_s <= 4.0 - kCoastGap_s + 1e-9)
+        << c.describe();
+    if (i > 0) {
+      EXPECT_GE(c.start_s, d.coasts[i - 1].end_s + kCoastGap_s - 1e-9);
+    }
+    fastest = std::max(fastest, speed(c.start_s));
+  }
+  double allowed = 0.0;  // the fastest start any single coast could have had
+  for (double t = o.ramp_s; t <= d.duration_s - o.ramp_s - 0.4 + 1e-9; t += d.sample_period_s) {
+    if (t < 4.2 + kCoastGap_s && 4.0 < t + 0.4 + kCoastGap_s) continue;
+    allowed = std::max(allowed, speed(t));
+  }
+  std::printf("[ info ] coasts at %.3f, %.3f, %.3f s; fastest %.3f of %.3f rad/s\n",
+              d.coasts[0].start_s, d.coasts[1].start_s, d.coasts[2].start_s, fastest, allowed);
+  EXPECT_NEAR(fastest, allowed, 0.02 * allowed);
+  // Torque on throughout but for the arm's short fall, and then with the base's coasts too.
+  EXPECT_GE(d.information.rank, plain.information.rank + 1);
+  EXPECT_GT(d.information.log_det, plain.information.log_det);
+  // A joint the arm lacks is refused, naming the option.
+  o.coast_joints = {"wrist"};
+  try {
+    design_excitation(robot, o);
+    ADD_FAILURE() << "--coast wrist accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--coast"), std::string::npos) << e.what();
+  }
+}
+
 // `smc excite`'s design: inside the joint limits and the servos' no-load speed, every joint on
 // its own harmonics, the kept candidate the most informative, the same draw for the same seed.
 TEST(ExcitationDesign, StaysWithinTheLimitsAndKeepsTheMostInformativeDraw) {

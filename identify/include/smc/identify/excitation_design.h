@@ -37,6 +37,14 @@ struct ExcitationDesignOptions {
   // (as `smc simulate --torque-off`; `smc record --torque-off` records the same), empty for
   // none.
   std::vector<plant::TorqueOffInterval> torque_off;
+  // Joints to coast (`--coast`): each gets `coasts_per_joint` intervals of `coast_s` with its
+  // torque alone off, each starting where its goal is fastest (greedily, at least kCoastGap_s
+  // from every other coast and from torque_off, inside the fades), scored with them. For
+  // joints without a gravity load (a base yaw, a wrist roll): their viscous friction apart from
+  // their back-EMF without the arm falling (docs/identify.md, "Coasting the base").
+  std::vector<std::string> coast_joints;
+  int coasts_per_joint = 4;
+  double coast_s = 0.5;
   void validate() const;  // smc::InputError naming the option
 };
 
@@ -51,10 +59,21 @@ struct ExcitationDesign {
   std::vector<double> candidate_log_det;            // per candidate
   int chosen = 0;
   WholeArmInformation information;  // of the chosen candidate
+  // The chosen candidate's coasts (coast_joints), in time order: run them with `smc record
+  // --torque-off START:END:JOINT` (excite prints them so).
+  std::vector<plant::TorqueOffInterval> coasts;
 };
+
+// Apart from each other and from the given torque-off intervals by at least this [s].
+inline constexpr double kCoastGap_s = 1.0;
 
 // Progress: candidate i (0-based) of n evaluated, with its log det.
 using DesignProgress = std::function<void(int i, int n, double log_det)>;
+
+// The joints the options name (--coast, --torque-off's) are the robot's: smc::InputError
+// naming the option otherwise (design_excitation checks it first too).
+void check_design_joints(const plant::RobotDescription& robot,
+                         const ExcitationDesignOptions& options);
 
 ExcitationDesign design_excitation(const plant::RobotDescription& robot,
                                    const ExcitationDesignOptions& options,
