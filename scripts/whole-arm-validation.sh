@@ -49,6 +49,12 @@ while [ $# -gt 0 ]; do
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
+for t in ${train_off[@]+"${train_off[@]}"}; do
+  case "$t" in
+    [123]:*:*) ;;
+    *) echo "whole-arm-validation.sh: --train-torque-off D:START:END[:JOINT,...] with D 1..3, not '$t'" >&2; exit 2 ;;
+  esac
+done
 [ -n "$out" ] || out="$root/build/whole-arm-validation-$robot"
 mkdir -p "$out"
 cp "$root/plant/robots/$robot.urdf" "$out/"

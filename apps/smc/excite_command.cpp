@@ -65,7 +65,7 @@ int run_excite(const ExciteArgs& a) {
   std::string off;
   for (const std::string& t : a.torque_off) off += " --torque-off " + t;
   for (const plant::TorqueOffInterval& c : d.coasts)
-    off += fmt::format(" --torque-off {}:{}:{}", c.start_s, c.end_s, c.joints.front());
+    off += fmt::format(" --torque-off {:.6g}:{:.6g}:{}", c.start_s, c.end_s, c.joints.front());
   std::printf("  written: %s (%.0f s, %zu rows); run it with `smc record --trajectory %s%s`%s\n",
               a.out.c_str(), d.duration_s, d.time_s.size(), a.out.c_str(), off.c_str(),
               off.empty() ? "" : " (or smc simulate with the same --torque-off)");

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -151,10 +152,15 @@ std::vector<plant::TorqueOffInterval> parse_torque_off(const std::vector<std::st
       throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
     }
     if (joints_at != std::string::npos) {
-      std::stringstream names(interval.substr(joints_at + 1));
+      const std::string list = interval.substr(joints_at + 1);
+      if (!list.empty() && list.back() == ',')
+        throw InputError("--torque-off", "", "'" + interval + "': an empty joint name");
+      std::stringstream names(list);
       for (std::string name; std::getline(names, name, ',');) {
         if (name.empty())
           throw InputError("--torque-off", "", "'" + interval + "': an empty joint name");
+        if (std::find(i.joints.begin(), i.joints.end(), name) != i.joints.end())
+          throw InputError("--torque-off", "", "'" + interval + "': joint " + name + " twice");
         i.joints.push_back(name);
       }
       if (i.joints.empty())

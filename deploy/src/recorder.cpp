@@ -16,11 +16,15 @@
 namespace smc::deploy {
 namespace {
 
-// With torque off, a joint whose reading and velocity put it beyond its limits within this
-// time is caught (goal where it is, torque on). A falling arm needs room to brake: cool3's
-// simulated shoulder, caught at 8.3 rad/s, travelled 0.45 rad more (its servo reversing at
-// full PWM against gravity); 0.1 s at that speed is 0.83 rad (docs/deploy.md, "Recording").
+// With torque off, a joint whose reading and velocity put it beyond its limits (the URDF's, and
+// its servo's goal range within the turn torque on resets to) within this time is caught (goal
+// where it is, torque on). A falling arm needs room to brake: cool3's simulated shoulder, caught
+// at 6.9 rad/s, travelled 0.39 rad more (its servo reversing at full PWM against gravity); 0.1 s
+// at that speed is 0.69 rad (docs/deploy.md, "Torque off during a recording").
 constexpr double kFallLookahead_s = 0.1;
+// A servo whose torque is off and that misses this many replies in a row ends the recording:
+// its fall can no longer be watched.
+constexpr int kTorqueOffMissBudget = 2;
 
 }  // namespace
 
@@ -150,29 +154,32 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     std::vector<double> goal(n), pos(n), vel(n), duty(n), vin(n), enable(n, 1.0);
     for (int j = 0; j < n; ++j) vin[j] = robot.servos[j].servo.supply_voltage_v;
     plant::TrajectorySample ref;
-    const double move_s = 2.0, total = move_s + excitation->duration_s();
+    // On the sample grid: the excitation's sample i is loop sample k_move + i, at time i dt, as
+    // `smc simulate` samples it (so that torque-off rows fall where the design put them).
+    const double dt = o.sample_period_s;
+    const long k_move = std::lround(2.0 / dt);
+    const long samples = static_cast<long>(std::floor(excitation->duration_s() / dt + 1e-9));
     dxl::Transport& line = servos.transport();
     std::vector<char> torque_on(static_cast<size_t>(n), 1), want_on(static_cast<size_t>(n), 1);
-    // The first joint with torque off whose Present Position torque on would reset (beyond the
-    // turn Operating Mode 3 resets it into [XM]: the servo would drive the arm a turn away), or
-    // -1.
-    const auto beyond_turn = [&](const plant::JointVectord& where) {
-      for (int j = 0; j < n; ++j) {
-        if (!torque_on[static_cast<size_t>(j)] && !servos.torque_on_keeps_position(j, where[j]))
-          return j;
-      }
-      return -1;
-    };
+    // Where each joint must stay with its torque off: its URDF limits within its servo's range.
+    std::vector<std::pair<double, double>> keep(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) {
+      const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
+      const auto [lo, hi] = servos.torque_on_range_rad(j);
+      keep[static_cast<size_t>(j)] = {std::max(jt.lower_rad, lo), std::min(jt.upper_rad, hi)};
+    }
     const auto beyond_turn_why = [&](int j, double q) {
       return fmt::format(
           "joint {} is at {:.3f} rad, beyond the turn its servo resets Present Position into "
-          "when torque comes on in Operating Mode 3 (Homing Offset + 0..4095 ticks): torque left "
-          "off",
+          "when torque comes on in Operating Mode 3 (Homing Offset + 0..4095 ticks): its torque "
+          "left off",
           robot.arm.joints[static_cast<size_t>(j)].name, q);
     };
+    plant::JointVectord raw;  // the readings before a catch clamps the goals into the limits
     const double t0 = line.now_s();
-    for (long k = 0; static_cast<double>(k) * o.sample_period_s <= total + 1e-9; ++k) {
-      const double t = static_cast<double>(k) * o.sample_period_s;
+    for (long k = 0; k <= k_move + samples; ++k) {
+      const double t = static_cast<double>(k) * dt;
+      const double te = static_cast<double>(k - k_move) * dt;  // the excitation's time
       line.sleep_until_s(t0 + t);  // an absolute deadline on the transport's clock
       if (stop.load()) {
         summary.stop_reason = StopReason::kStoppedByUser;
@@ -180,6 +187,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         break;
       }
       servos.read(state);
+      raw = state.position_rad;
       const auto worst = std::max_element(state.missing.begin(), state.missing.end());
       if (*worst >= o.timeout_budget) {
         summary.stop_reason = StopReason::kMissedReplies;
@@ -188,60 +196,75 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
                         servos.ids()[static_cast<size_t>(worst - state.missing.begin())], *worst);
         break;
       }
+      for (int j = 0; j < n; ++j) {
+        if (!torque_on[static_cast<size_t>(j)] &&
+            state.missing[static_cast<size_t>(j)] >= kTorqueOffMissBudget) {
+          summary.stop_reason = StopReason::kMissedReplies;
+          summary.stop_message = fmt::format(
+              "servo ID {} (joint {}) missed {} replies in a row with its torque off: its fall "
+              "cannot be watched",
+              servos.ids()[static_cast<size_t>(j)], robot.arm.joints[static_cast<size_t>(j)].name,
+              state.missing[static_cast<size_t>(j)]);
+        }
+      }
+      if (summary.stop_reason == StopReason::kMissedReplies) break;
       if (state.alert) {
         summary.stop_reason = StopReason::kHardwareError;
         summary.stop_message = "hardware error: " + servos.hardware_errors();
         break;
       }
-      {  // falling: a joint with torque off about to pass its limits ends the recording
+      {  // falling: a joint with torque off about to leave its range ends the recording
         int out = -1;
         for (int j = 0; j < n && out < 0; ++j) {
           if (torque_on[static_cast<size_t>(j)]) continue;
-          const auto& jt = robot.arm.joints[static_cast<size_t>(j)];
+          const auto [lo, hi] = keep[static_cast<size_t>(j)];
           const double ahead = state.position_rad[j] + kFallLookahead_s * state.velocity_rad_s[j];
-          if (ahead < jt.lower_rad || ahead > jt.upper_rad) out = j;
+          if (ahead < lo || ahead > hi) out = j;
         }
         if (out >= 0) {
           const auto& jt = robot.arm.joints[static_cast<size_t>(out)];
+          const auto [lo, hi] = keep[static_cast<size_t>(out)];
           summary.stop_reason = StopReason::kJointLimit;
           summary.stop_message = fmt::format(
-              "joint {} fell to {:.3f} rad at {:.2f} rad/s with torque off, {:.0f} ms from its "
-              "limits {:.3f}..{:.3f} rad: caught there; shorten the --torque-off interval or "
-              "start it where the arm falls less",
+              "joint {} fell to {:.3f} rad at {:.2f} rad/s with torque off, {:.0f} ms from "
+              "{:.3f}..{:.3f} rad (its limits within its servo's range): caught there; shorten "
+              "the --torque-off interval or start it where the arm falls less",
               jt.name, state.position_rad[out], state.velocity_rad_s[out], 1e3 * kFallLookahead_s,
-              jt.lower_rad, jt.upper_rad);
-          for (int j = 0; j < n; ++j) {  // caught where it is, inside its limits
-            const auto& lj = robot.arm.joints[static_cast<size_t>(j)];
-            state.position_rad[j] = std::clamp(state.position_rad[j], lj.lower_rad, lj.upper_rad);
+              lo, hi);
+          for (int j = 0; j < n; ++j) {  // caught where it is, the goals inside the range
+            const auto [a, b] = keep[static_cast<size_t>(j)];
+            state.position_rad[j] = std::clamp(state.position_rad[j], a, b);
           }
           break;
         }
       }
       std::fill(want_on.begin(), want_on.end(), 1);
-      if (t < move_s) {
+      if (k < k_move) {
         move->sample(t, ref);
       } else {
         // One row as `smc simulate` writes them: what was read now, and the goal and the torque
         // state written now.
-        excitation->sample(t - move_s, ref);
+        excitation->sample(te, ref);
+        int lost = -1;
         for (int j = 0; j < n; ++j) {
           const auto js = static_cast<size_t>(j);
-          want_on[js] = !plant::torque_off_at(o.torque_off, t - move_s, robot.arm.joints[js].name);
+          want_on[js] = !plant::torque_off_at(o.torque_off, te, robot.arm.joints[js].name);
           goal[j] = ref.position_rad[j];
           pos[j] = state.position_rad[j];
           vel[j] = state.velocity_rad_s[j];
           duty[j] = state.duty[j];
           enable[j] = want_on[js] ? 1.0 : 0.0;
           // An interval's end: the servo drives to this goal, unless torque on would reset it.
-          if (want_on[js] && !torque_on[js] &&
-              !servos.torque_on_keeps_position(j, state.position_rad[j])) {
-            summary.stop_reason = StopReason::kJointLimit;
-            summary.stop_message = beyond_turn_why(j, state.position_rad[j]);
-          }
+          if (lost < 0 && want_on[js] && !torque_on[js] &&
+              !servos.torque_on_keeps_position(j, state.position_rad[j]))
+            lost = j;
         }
-        if (summary.stop_reason == StopReason::kJointLimit) break;
-        log.append(t - move_s, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(),
-                   enable.data());
+        if (lost >= 0) {
+          summary.stop_reason = StopReason::kJointLimit;
+          summary.stop_message = beyond_turn_why(lost, state.position_rad[lost]);
+          break;
+        }
+        log.append(te, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(), enable.data());
       }
       servos.write_goals(ref.position_rad);  // (RAM: written with torque off too [XM])
       for (int j = 0; j < n; ++j) {
@@ -251,22 +274,23 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
       }
     }
     // Hold where the arm is (torque off after a hardware error, as the runtime does): the joints
-    // with torque off caught first, unless one is beyond its servo's turn.
+    // with torque off caught first; one beyond its servo's turn keeps its torque off (on, the
+    // servo would drive it a turn away), the others hold.
     const bool hardware = summary.stop_reason == StopReason::kHardwareError;
-    bool leave_off = hardware;
     if (!hardware) {
-      if (const int lost = beyond_turn(state.position_rad); lost >= 0) {
-        leave_off = true;  // (every servo: an arm in doubt is switched off)
-        const std::string why = beyond_turn_why(lost, state.position_rad[lost]);
-        if (summary.stop_message != why) summary.stop_message += "; " + why;
-      } else {
-        servos.write_goals(state.position_rad);
-        for (int j = 0; j < n; ++j) {
-          if (!torque_on[static_cast<size_t>(j)]) servos.set_torque(j, true);
+      servos.write_goals(state.position_rad);
+      for (int j = 0; j < n; ++j) {
+        if (torque_on[static_cast<size_t>(j)]) continue;
+        if (servos.torque_on_keeps_position(j, raw[j])) {
+          servos.set_torque(j, true);
+        } else {
+          const std::string why = beyond_turn_why(j, raw[j]);
+          if (summary.stop_message.find(why) == std::string::npos)
+            summary.stop_message += "; " + why;
         }
       }
     }
-    if (!leave_off) servos.write_goals(state.position_rad);
+    const bool leave_off = hardware;
     const StopReport report = servos.stop(leave_off);
     guard.release();
     summary.shutdown = report.describe();

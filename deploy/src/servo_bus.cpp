@@ -207,6 +207,18 @@ bool ServoBus::torque_on_keeps_position(int j, double position_rad) const {
   return ticks >= st.homing_offset_ticks && ticks <= st.homing_offset_ticks + 4095;
 }
 
+std::pair<double, double> ServoBus::torque_on_range_rad(int j) const {
+  const ServoSettings& st = settings_.at(static_cast<size_t>(j));
+  std::int64_t lo = st.min_ticks, hi = st.max_ticks;
+  if (st.operating_mode == x::kPositionMode) {
+    lo = std::max(lo, st.homing_offset_ticks);
+    hi = std::min(hi, st.homing_offset_ticks + 4095);
+  }
+  const plant::JointServo& js = robot_.servos[static_cast<size_t>(j)];
+  const double a = js.rad_of(static_cast<double>(lo)), b = js.rad_of(static_cast<double>(hi));
+  return {std::min(a, b), std::max(a, b)};
+}
+
 void ServoBus::set_torque(int joint, bool on) {
   must_write(joint, x::kTorqueEnable, on ? 1 : 0, on ? "torque on" : "torque off");
 }

@@ -110,7 +110,11 @@ inline std::vector<plant::TorqueOffInterval> to_torque_off(const py::sequence& i
       if (t.size() == 3) i.joints = t[2].cast<std::vector<std::string>>();
     } catch (const py::cast_error&) {
       throw InputError(name, "", "expected (start, end) or (start, end, [joint, ...]) [s]");
+    } catch (const py::type_error&) {
+      throw InputError(name, "", "expected (start, end) or (start, end, [joint, ...]) [s]");
     }
+    if (item.cast<py::sequence>().size() == 3 && i.joints.empty())
+      throw InputError(name, "", "an empty joint list: leave it out for every joint");
     if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.end_s > i.start_s &&
           i.start_s >= 0.0)) {
       throw InputError(name, "",

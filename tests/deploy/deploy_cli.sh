@@ -9,6 +9,7 @@ rm -rf "$work"; mkdir -p "$work"
 "$smc" virtual-bus --robot cool3 --link "$work/bus" --duration 20 --baud 1000000 \
   --return-delay-us 0 --json "$work/bus.json" > "$work/bus.log" &
 bus=$!
+trap 'kill "$bus" 2>/dev/null || true' EXIT  # a failing step must not leave the bus running
 for _ in $(seq 1 100); do [ -e "$work/bus" ] && break; sleep 0.05; done
 "$smc" deploy --gains "$gains" --port "$work/bus" --duration 5 --timeout-budget 25 --out "$work" --json "$work/deploy.json"
 "$smc" record --port "$work/bus" --robot cool3 --duration 2 --torque-off 1:1.1 --out "$work/rec.csv"

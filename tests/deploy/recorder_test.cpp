@@ -176,22 +176,30 @@ TEST(RecordTorqueOff, AJointThatFallsBeyondItsLimitsIsCaughtWhereItIs) {
 
 // Torque on in Operating Mode 3 resets Present Position into one turn [XM]: a joint that fell
 // beyond it would be driven a turn away. The shoulder's encoder zero at 3500 ticks puts that
-// turn's end at 0.913 rad; it falls past it in 0.25 s with torque off, so at the interval's end
-// torque stays off and the recording stops, saying why.
-TEST(RecordTorqueOff, TorqueStaysOffForAJointBeyondTheTurnTheServoWouldResetTo) {
+// turn's end at 0.913 rad, inside the URDF's 2 rad: the fall is caught before it, where torque
+// on keeps the servo's count, and the emulator (which does the reset) holds the arm there.
+TEST(RecordTorqueOff, TheTurnTorqueOnResetsToBoundsTheFall) {
   plant::RobotDescription robot = plant::load_robot("cool3");
   robot.servos[1].zero_ticks = 3500;
+  const double turn_end = robot.servos[1].rad_of(4095.0);
+  ASSERT_NEAR(turn_end, 0.913, 0.001);
   const std::atomic<bool> stop{false};
   LockstepBench bench(robot);
   const RecordSummary r = run_record(robot, torque_off_options({{1.0, 1.25}}), stop, &bench.line);
   std::printf("[ info ] %s; %s\n", r.stop_message.c_str(), r.shutdown.c_str());
   EXPECT_EQ(r.stop_reason, StopReason::kJointLimit);
-  EXPECT_NE(r.stop_message.find("joint shoulder is at"), std::string::npos) << r.stop_message;
-  EXPECT_NE(r.stop_message.find("beyond the turn"), std::string::npos) << r.stop_message;
-  EXPECT_NE(r.shutdown.find("torque off and watchdog disarmed"), std::string::npos) << r.shutdown;
-  EXPECT_NEAR(r.log.time_s.back(), 1.245, 1e-9);  // the interval's last row
-  bench.bus.advance_to(bench.bus.time_s() + 0.01);
-  for (int j = 0; j < 3; ++j) EXPECT_FALSE(bench.bus.plant().torque_enabled(j)) << j;
+  EXPECT_NE(r.stop_message.find("joint shoulder fell to"), std::string::npos) << r.stop_message;
+  EXPECT_NE(r.stop_message.find("..0.913 rad (its limits within its servo's range)"),
+            std::string::npos)
+      << r.stop_message;
+  EXPECT_NE(r.shutdown.find("holding"), std::string::npos) << r.shutdown;
+  double highest = -10.0;
+  for (const double q : r.log.joints[1].position_rad) highest = std::max(highest, q);
+  EXPECT_LT(highest, turn_end);
+  bench.bus.advance_to(bench.bus.time_s() + 0.5);
+  for (int j = 0; j < 3; ++j) EXPECT_TRUE(bench.bus.plant().torque_enabled(j)) << j;
+  // Held near where it was caught, not a turn away (6.28 rad).
+  EXPECT_NEAR(bench.bus.plant().measurement().position_rad[1], highest, 0.5);
 }
 
 // The intervals are checked before the port is opened.

@@ -61,3 +61,21 @@ def test_a_raising_callback_stops_the_design():
 
     with pytest.raises(KeyboardInterrupt):
         smc.design_excitation(smc.load_robot("cool3"), progress=stop, **OPTIONS)
+
+
+def test_coasts_are_the_command_lines(tmp_path, smc_bin):
+    # `coast=` is `--coast`: the same intervals as the ones `smc excite` prints for smc record.
+    import subprocess
+    args = ["excite", "--robot", "cool3", "--duration", 12, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 1, "--coast", "base_yaw", "--coasts", 3,
+            "--coast-duration", 0.4, "--out", tmp_path / "goals.csv"]
+    out = subprocess.run([str(smc_bin)] + [str(a) for a in args], capture_output=True, text=True,
+                         check=True).stdout
+    printed = [a for a in out.split("--torque-off ")[1:]]
+    d = smc.design_excitation(smc.load_robot("cool3"), duration_s=12.0, base_frequency_hz=0.25,
+                              harmonics=3, candidates=1, coast=["base_yaw"], coasts=3, coast_s=0.4)
+    assert len(d.coasts) == 3
+    assert [p.split()[0].rstrip("`") for p in printed] == [
+        f"{a:g}:{b:g}:{j[0]}" for a, b, j in d.coasts]
+    with pytest.raises(smc.InputError, match="coast"):
+        smc.design_excitation(smc.load_robot("cool3"), coast=["wrist"], **OPTIONS)

@@ -83,6 +83,9 @@ class ServoBus {
   // Offset + 0..4095): beyond that turn the servo would drive the arm a turn away. Always
   // true in mode 4.
   bool torque_on_keeps_position(int joint, double position_rad) const;
+  // After check(): where `joint` may be when its torque comes back on [rad], lowest first: its
+  // goal range (Min/Max Position Limit in mode 3) within the turn torque on resets to.
+  std::pair<double, double> torque_on_range_rad(int joint) const;
   const std::vector<ServoSettings>& settings() const { return settings_; }
   // After check(): the bus budget of one period of `period_s` with these servos' Return Delay
   // Times and the adapter's latency timer (bus_budget.h: check_period_fits, which throws

@@ -12,7 +12,7 @@ enum class StopReason {
   kMeasurementFault,  // the measurement guard faulted (docs/control.md, "Faults")
   kNonFiniteGoal,     // the controller produced a goal that is not finite
   kUnstable,          // a joint's goal swung or its PWM stayed saturated beyond the limits
-  kJointLimit,        // the recorder: a joint fell beyond its limits with torque off
+  kJointLimit,        // the recorder: a joint with torque off about to leave its range
 };
 
 // A short token for files: "completed", "stopped_by_user", "missed_replies", "hardware_error",
