@@ -23,8 +23,9 @@ namespace {
 // at that speed is 0.69 rad (docs/deploy.md, "Torque off during a recording").
 constexpr double kFallLookahead_s = 0.1;
 // A servo whose torque is off and that misses this many replies in a row ends the recording:
-// its fall can no longer be watched.
-constexpr int kTorqueOffMissBudget = 2;
+// its fall can no longer be watched. Until then its last reading is looked ahead by the periods
+// it has missed as well.
+constexpr int kTorqueOffMissBudget = 5;
 
 }  // namespace
 
@@ -218,7 +219,9 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         for (int j = 0; j < n && out < 0; ++j) {
           if (torque_on[static_cast<size_t>(j)]) continue;
           const auto [lo, hi] = keep[static_cast<size_t>(j)];
-          const double ahead = state.position_rad[j] + kFallLookahead_s * state.velocity_rad_s[j];
+          const double stale_s = dt * state.missing[static_cast<size_t>(j)];
+          const double ahead =
+              state.position_rad[j] + (kFallLookahead_s + stale_s) * state.velocity_rad_s[j];
           if (ahead < lo || ahead > hi) out = j;
         }
         if (out >= 0) {

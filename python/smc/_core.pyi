@@ -223,7 +223,7 @@ def simulate(
     *,
     options: PlantOptions = ...,
     sample_period_s: float = 0.005,
-    torque_off_s: Sequence[tuple[float, float]] = (),
+    torque_off_s: Sequence[Union[tuple[float, float], tuple[float, float, Sequence[str]]]] = (),
 ) -> tuple[ServoLog, dict[str, Any]]:
     """`smc simulate` open loop: (log, summary as --json)."""
 
@@ -523,6 +523,8 @@ class ExcitationDesign:
     @property
     def chosen(self) -> int: ...
     @property
+    def coasts(self) -> list[tuple[float, float, list[str]]]: ...
+    @property
     def log_det(self) -> float: ...
     @property
     def rank(self) -> int: ...
@@ -546,7 +548,10 @@ def design_excitation(
     candidates: int = 8,
     seed: int = 1,
     sample_period_s: float = 0.005,
-    torque_off_s: Sequence[tuple[float, float]] = (),
+    torque_off_s: Sequence[Union[tuple[float, float], tuple[float, float, Sequence[str]]]] = (),
+    coast: Sequence[str] = (),
+    coasts: int = 4,
+    coast_s: float = 0.5,
     progress: Optional[Callable[[int, int, float], None]] = None,
 ) -> ExcitationDesign:
     """`smc excite`: a multi-joint goal trajectory for identify_whole_arm (D-optimal)."""
