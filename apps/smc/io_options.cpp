@@ -147,8 +147,7 @@ std::vector<plant::TorqueOffInterval> parse_torque_off(const std::vector<std::st
       throw InputError("--torque-off", "",
                        "'" + interval + "', expected START:END[:JOINT,...] in seconds");
     }
-    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.end_s > i.start_s &&
-          i.start_s >= 0.0)) {
+    if (!i.well_formed()) {
       throw InputError("--torque-off", "", "'" + interval + "', expected 0 <= START < END");
     }
     if (joints_at != std::string::npos) {

@@ -59,8 +59,7 @@ void RecorderOptions::validate() const {
   if (watchdog_20ms < 0 || watchdog_20ms > 127)
     throw InputError("watchdog_20ms", "", fmt::format("{}, expected 0..127", watchdog_20ms));
   for (const plant::TorqueOffInterval& i : torque_off) {
-    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.start_s >= 0.0 &&
-          i.end_s - i.start_s >= sample_period_s))
+    if (!(i.well_formed() && i.end_s - i.start_s >= sample_period_s))
       throw InputError("--torque-off", "",
                        fmt::format("{}, expected 0 <= START and END - START >= the sample "
                                    "period ({} s)",
@@ -197,7 +196,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
                         servos.ids()[static_cast<size_t>(worst - state.missing.begin())], *worst);
         break;
       }
-      for (int j = 0; j < n; ++j) {
+      for (int j = 0; j < n && summary.stop_reason != StopReason::kMissedReplies; ++j) {
         if (!torque_on[static_cast<size_t>(j)] &&
             state.missing[static_cast<size_t>(j)] >= kTorqueOffMissBudget) {
           summary.stop_reason = StopReason::kMissedReplies;
@@ -293,8 +292,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         }
       }
     }
-    const bool leave_off = hardware;
-    const StopReport report = servos.stop(leave_off);
+    const StopReport report = servos.stop(hardware);
     guard.release();
     summary.shutdown = report.describe();
     if (summary.stop_reason != StopReason::kCompleted)

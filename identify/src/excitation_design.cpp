@@ -101,7 +101,7 @@ void ExcitationDesignOptions::validate() const {
   need(coast_s >= sample_period_s && coast_s <= 5.0, "--coast-duration",
        fmt::format("{} s, expected one sample period..5 s", coast_s));
   for (const plant::TorqueOffInterval& i : torque_off) {
-    need(i.start_s >= 0.0 && i.end_s > i.start_s && i.end_s <= duration_s, "--torque-off",
+    need(i.well_formed() && i.end_s <= duration_s, "--torque-off",
          fmt::format("{}, expected 0 <= start < end <= the duration", i.describe()));
   }
 }
@@ -152,11 +152,8 @@ std::vector<plant::TorqueOffInterval> pick_coasts(const plant::Trajectory& traje
 
 void check_design_joints(const plant::RobotDescription& robot, const ExcitationDesignOptions& o) {
   for (const std::string& name : o.coast_joints) {
-    if (robot.arm.joint_index(name) < 0) {
-      std::string known;
-      for (const auto& jt : robot.arm.joints) known += (known.empty() ? "" : ", ") + jt.name;
-      throw InputError("--coast", "", fmt::format("no joint '{}' (the arm has {})", name, known));
-    }
+    if (const std::string e = plant::unknown_joint_error(robot.arm, name); !e.empty())
+      throw InputError("--coast", "", e);
   }
   plant::check_torque_off_joints(o.torque_off, robot.arm, "--torque-off");
 }

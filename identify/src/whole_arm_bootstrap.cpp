@@ -155,8 +155,8 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   int failed = 0;
   for (int r = 1; r <= bootstrap.replicas; ++r) {
     double fit_s = 0.0;
-    // A log that cannot be replayed (torque off on some joints only, a simulation that
-    // diverges) is refused as it is: every replica would fail alike.
+    // A log that cannot be replayed (a simulation that diverges, metadata the replay needs
+    // missing) is refused as it is: every replica would fail alike.
     std::vector<plant::ServoLog> replica;
     std::vector<std::string> names;
     for (size_t i = 0; i < logs.size(); ++i) {

@@ -47,6 +47,10 @@ bool TorqueOffInterval::covers(double t, const std::string& joint) const {
          (joints.empty() || std::find(joints.begin(), joints.end(), joint) != joints.end());
 }
 
+bool TorqueOffInterval::well_formed() const {
+  return std::isfinite(start_s) && std::isfinite(end_s) && start_s >= 0.0 && end_s > start_s;
+}
+
 std::string TorqueOffInterval::describe() const {
   std::string names;
   for (const std::string& j : joints) names += (names.empty() ? "" : ",") + j;
@@ -59,18 +63,19 @@ bool torque_off_at(const std::vector<TorqueOffInterval>& intervals, double t,
                      [&](const TorqueOffInterval& i) { return i.covers(t, joint); });
 }
 
+std::string unknown_joint_error(const ArmModel& arm, const std::string& name) {
+  if (arm.joint_index(name) >= 0) return "";
+  std::string known;
+  for (const ArmJoint& j : arm.joints) known += (known.empty() ? "" : ", ") + j.name;
+  return fmt::format("no joint '{}' (the arm has {})", name, known);
+}
+
 void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, const ArmModel& arm,
                              const std::string& source) {
   for (const TorqueOffInterval& i : intervals) {
     for (const std::string& name : i.joints) {
-      if (std::none_of(arm.joints.begin(), arm.joints.end(),
-                       [&](const ArmJoint& j) { return j.name == name; })) {
-        std::string known;
-        for (const ArmJoint& j : arm.joints) known += (known.empty() ? "" : ", ") + j.name;
-        throw InputError(
-            source, "",
-            fmt::format("{}: no joint '{}' (the arm has {})", i.describe(), name, known));
-      }
+      if (const std::string e = unknown_joint_error(arm, name); !e.empty())
+        throw InputError(source, "", i.describe() + ": " + e);
     }
   }
 }

@@ -115,8 +115,7 @@ inline std::vector<plant::TorqueOffInterval> to_torque_off(const py::sequence& i
     }
     if (item.cast<py::sequence>().size() == 3 && i.joints.empty())
       throw InputError(name, "", "an empty joint list: leave it out for every joint");
-    if (!(std::isfinite(i.start_s) && std::isfinite(i.end_s) && i.end_s > i.start_s &&
-          i.start_s >= 0.0)) {
+    if (!i.well_formed()) {
       throw InputError(name, "",
                        fmt::format("({}, {}), expected 0 <= start < end [s]", i.start_s, i.end_s));
     }

@@ -24,11 +24,14 @@ struct TorqueOffInterval {
   double start_s = 0.0, end_s = 0.0;
   std::vector<std::string> joints;  // joint names; empty: every joint
   bool covers(double t, const std::string& joint) const;
+  bool well_formed() const;      // finite, 0 <= start_s < end_s
   std::string describe() const;  // "12:12.3 s", "5:6 s (base_yaw)"
 };
 // Whether `joint` has its torque off at time t [s].
 bool torque_off_at(const std::vector<TorqueOffInterval>& intervals, double t,
                    const std::string& joint);
+// "no joint 'NAME' (the arm has A, B, C)" when `arm` has no joint `name`, else empty.
+std::string unknown_joint_error(const ArmModel& arm, const std::string& name);
 // Refuses (smc::InputError naming `source`) an interval that names a joint `arm` lacks.
 void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, const ArmModel& arm,
                              const std::string& source);
