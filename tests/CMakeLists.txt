@@ -34,6 +34,7 @@ smc_add_test(identify_tests SOURCES identify/log_io_test.cpp identify/servo_fit_
   identify/parameters_test.cpp identify/identification_file_test.cpp
   identify/identify_summary_test.cpp identify/cross_validation_test.cpp
   identify/arm_rollout_test.cpp identify/whole_arm_test.cpp
+  identify/leverage_adjusted_score_test.cpp
   DEPS smc::identify Ceres::ceres)
 # The derivative checks call the fit's internal residuals (identify/src/residuals.h).
 target_include_directories(identify_tests PRIVATE ${PROJECT_SOURCE_DIR}/identify/src)

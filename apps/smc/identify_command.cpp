@@ -47,6 +47,7 @@ struct IdentifyArgs {
   std::string ticks = "staircase";  // --whole-arm: how the rollout takes the firmware's ticks
   // --whole-arm: readings in whole ticks after this noise [rad] ("0": continuous; "fit": fitted)
   std::string reading_noise = "fit";
+  double deviation_window_s = 0.5;
   int bootstrap = 0;  // --whole-arm: deviations from this many bootstrap replicas (0: none)
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
@@ -144,6 +145,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.fit_payload = !a.hold_payload;
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
+  o.deviation_window_s = a.deviation_window_s;
   o.ticks = identify::parse_tick_model(a.ticks);
   identify::set_reading_noise(o, a.reading_noise);  // checked by the option's validator
   if (!a.quiet) {
@@ -429,6 +431,12 @@ Runner add_identify_command(CLI::App& app) {
           },
           "RAD|fit"))
       ->capture_default_str();
+  sub->add_option("--deviation-window", args->deviation_window_s,
+                  "--whole-arm: the linearised deviations' sandwich takes the residuals' score "
+                  "in windows of this length [s]: correlations within a window count, across "
+                  "windows not (docs/identify.md, \"Whole arm\")")
+      ->check(CLI::Range(0.005, 60.0))
+      ->capture_default_str();
   sub->add_option("--bootstrap", args->bootstrap,
                   "--whole-arm: the deviations from N parametric-bootstrap replicas: the fitted "
                   "arm run again on the training logs' goals with the fitted noise in its "
@@ -452,7 +460,7 @@ Runner add_identify_command(CLI::App& app) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
     for (const char* o : {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise",
-                          "--ticks", "--reading-noise", "--bootstrap"}) {
+                          "--ticks", "--reading-noise", "--deviation-window", "--bootstrap"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

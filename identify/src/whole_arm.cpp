@@ -16,6 +16,7 @@
 #include "arm_cost.h"
 #include "arm_rollout.h"
 #include "fit_log_common.h"
+#include "leverage_adjusted_score.h"
 #include "smc/common/error.h"
 
 namespace smc::identify {
@@ -357,18 +358,20 @@ struct WholeArmProblem {
     return info + prior;
   }
   // The logs' information and, apart, the priors' (zero without priors). With `score`, also
-  // the covariance of the logs' score Σ Jᵢᵀ rᵢ from the same evaluation, the residuals taken in
-  // windows of `window` samples of every joint of a log (a cluster-robust sandwich's middle: it
-  // keeps what varies from sample to sample, as the readings' rounding does, and what is
-  // correlated within a window).
+  // the middle of a cluster-robust sandwich from the same evaluation: the logs' score Σ Jᵢᵀ rᵢ
+  // taken in windows of `window` samples of every joint of a log, each window's adjusted for
+  // its leverage (LeverageAdjustedScore, CR2) against the information plus the priors', and
+  // the outer products summed. It keeps what varies from sample to sample, as the readings'
+  // rounding does, and what is correlated within a window.
   Eigen::MatrixXd information(int threads, double& cost, Eigen::MatrixXd& prior,
                               Eigen::MatrixXd* score = nullptr, int window = 1) {
-    Eigen::MatrixXd info = information_of(data_blocks, threads, cost, score, window);
-    prior = Eigen::MatrixXd::Zero(info.rows(), info.cols());
+    prior.resize(0, 0);
     if (!prior_blocks.empty()) {
       double prior_cost = 0.0;
       prior = information_of(prior_blocks, 1, prior_cost);
     }
+    Eigen::MatrixXd info = information_of(data_blocks, threads, cost, score, window, &prior);
+    if (prior.size() == 0) prior = Eigen::MatrixXd::Zero(info.rows(), info.cols());
     return info;
   }
 
@@ -386,42 +389,56 @@ struct WholeArmProblem {
   }
 
   // JᵀJ of `blocks`; with `score` (data blocks only: their rows are each log's n × samples
-  // residuals, joint-major) the windowed score covariance of information() as well.
+  // residuals, joint-major) the sandwich's middle of information() as well, its leverages
+  // against JᵀJ plus `prior` (when not empty).
   Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
-                                 double& cost, Eigen::MatrixXd* score = nullptr, int window = 1) {
+                                 double& cost, Eigen::MatrixXd* score = nullptr, int window = 1,
+                                 const Eigen::MatrixXd* prior = nullptr) {
     ceres::Problem::EvaluateOptions eo = evaluate_options(blocks, threads);
     ceres::CRSMatrix jac;
     std::vector<double> res;
     problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, nullptr, &jac);
-    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
-    for (int r = 0; r < jac.num_rows; ++r) {
-      for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
-        for (int y = x; y < jac.rows[r + 1]; ++y) {
-          info(jac.cols[x], jac.cols[y]) += jac.values[x] * jac.values[y];
+    // The rows' outer products added into the upper triangle of `m`.
+    const auto add_rows = [&jac](Eigen::MatrixXd& m, int first, int last) {
+      for (int r = first; r < last; ++r) {
+        for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
+          for (int y = x; y < jac.rows[r + 1]; ++y) {
+            const int cx = jac.cols[x], cy = jac.cols[y];
+            m(std::min(cx, cy), std::max(cx, cy)) += jac.values[x] * jac.values[y];
+          }
         }
       }
-    }
+    };
+    Eigen::MatrixXd upper = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+    add_rows(upper, 0, jac.num_rows);
+    const Eigen::MatrixXd info = upper.selfadjointView<Eigen::Upper>();
     if (score != nullptr) {
+      LeverageAdjustedScore adjusted(prior != nullptr && prior->size() > 0 ? info + *prior : info);
       Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+      Eigen::MatrixXd window_upper(jac.num_cols, jac.num_cols);
       Eigen::VectorXd g(jac.num_cols);
       int first_row = 0;
       for (const ArmFitLog& a : logs) {
         for (int w0 = 0; w0 < a.samples; w0 += window) {
+          const int w1 = std::min(a.samples, w0 + window);
           g.setZero();
+          window_upper.setZero();
           for (int j = 0; j < n; ++j) {
-            for (int k = w0; k < std::min(a.samples, w0 + window); ++k) {
-              const int r = first_row + j * a.samples + k;
+            const int r0 = first_row + j * a.samples;
+            add_rows(window_upper, r0 + w0, r0 + w1);
+            for (int r = r0 + w0; r < r0 + w1; ++r) {
               for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x)
                 g[jac.cols[x]] += jac.values[x] * res[static_cast<size_t>(r)];
             }
           }
-          meat.selfadjointView<Eigen::Upper>().rankUpdate(g);
+          const Eigen::MatrixXd window_info = window_upper.selfadjointView<Eigen::Upper>();
+          meat.selfadjointView<Eigen::Upper>().rankUpdate(adjusted.adjust(window_info, g));
         }
         first_row += n * a.samples;
       }
       *score = meat.selfadjointView<Eigen::Upper>();
     }
-    return info.selfadjointView<Eigen::Upper>();
+    return info;
   }
 };
 
@@ -574,7 +591,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   double cost = 0.0;
   Eigen::MatrixXd prior_info, score;  // score: with the readings in whole ticks (below)
   const bool sandwich = wp.reading_noise > 0.0;
-  const int window = std::max(1, static_cast<int>(std::lround(0.5 / wp.logs[0].period_s)));
+  const int window =
+      std::max(1, static_cast<int>(std::lround(o.deviation_window_s / wp.logs[0].period_s)));
   const Eigen::MatrixXd data_info =
       wp.information(o.num_threads, cost, prior_info, sandwich ? &score : nullptr, window);
   fit.final_cost = cost;  // the logs' alone
@@ -623,11 +641,16 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     // is steep, its Jacobian large) and small between, so σ² (JᵀJ)⁻¹ understated the spread
     // over noise seeds 1.1 to 3.4 times (6 seeds, 0.1 mrad). The sandwich H⁻¹ S H⁻¹ instead,
     // H = JᵀJ plus the priors' (their residuals σ_n (p − p₀)/σ_p in the same units), S the
-    // logs' score covariance over windows of 0.5 s (WholeArmProblem::information) plus the
-    // priors' as pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p
-    // comes out), the directions H does not inform left out as above.
+    // logs' score covariance over windows of deviation_window_s (WholeArmProblem::information),
+    // each window's score adjusted for its leverage (CR2), plus the priors' as
+    // pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p comes out),
+    // the directions H does not inform left out as above. Without the leverage adjustment the
+    // sandwich understated the spread about 1.6 times where the firmware reads the noise: the
+    // fit follows the errors in the few windows that inform a direction (docs/identify.md,
+    // "Whole arm").
     const Eigen::MatrixXd bread = pseudo_inverse(data_info + prior_info);
     cov_all = bread * (score + prior_info * prior_noise2) * bread;
+    fit.deviation_window_s = window * wp.logs[0].period_s;
   }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;

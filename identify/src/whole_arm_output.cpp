@@ -155,6 +155,9 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "residual_rms_rad" << YAML::Value << fit.residual_rms_rad;
   y << YAML::Key << "covariance_inflation" << YAML::Value << fit.covariance_inflation;
+  if (fit.deviation_window_s > 0.0) {
+    y << YAML::Key << "deviation_window_s" << YAML::Value << fit.deviation_window_s;
+  }
   y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
   y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
   y << YAML::Key << "converged" << YAML::Value << fit.converged;
@@ -218,9 +221,9 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                             ? fmt::format(", {} more could not be fitted", fit.bootstrap_failed)
                             : std::string())
       : fit.reading_noise_rad > 0.0
-          ? fmt::format("deviations by a sandwich over 0.5 s windows (the covariance inflation, "
-                        "{:.2f}, not applied)",
-                        fit.covariance_inflation)
+          ? fmt::format("deviations by a leverage-adjusted sandwich over {:.3g} s windows (the "
+                        "covariance inflation, {:.2f}, not applied)",
+                        fit.deviation_window_s, fit.covariance_inflation)
           : fmt::format("deviations include a covariance inflation of {:.2f} for correlated "
                         "residuals",
                         fit.covariance_inflation),
@@ -294,6 +297,7 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["read_delay_s"] = fit.read_delay_s;
   j["residual_rms_rad"] = fit.residual_rms_rad;
   j["covariance_inflation"] = fit.covariance_inflation;
+  if (fit.deviation_window_s > 0.0) j["deviation_window_s"] = fit.deviation_window_s;
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;
     j["bootstrap_failed"] = fit.bootstrap_failed;

@@ -497,6 +497,8 @@ def identify_whole_arm(
     prior_noise_rad: float = 0.0005,
     ticks: Literal["staircase", "goals", "none"] = "staircase",
     reading_noise_rad: float | Literal["fit"] = "fit",
+    bootstrap: int = 0,
+    deviation_window_s: float = 0.5,
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

@@ -473,8 +473,14 @@ void bind_identify(py::module_& m) {
       [](const plant::RobotDescription& robot, const py::sequence& logs,
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
          double prior_spread, double prior_noise_rad, const std::string& ticks,
-         const py::object& reading_noise_rad, int bootstrap) {
+         const py::object& reading_noise_rad, int bootstrap, double deviation_window_s) {
         identify::WholeArmOptions o;
+        if (!(deviation_window_s >= 0.005 && deviation_window_s <= 60.0)) {
+          throw InputError(
+              "deviation_window_s", "",
+              fmt::format("{}, expected a window in 0.005..60 [s]", deviation_window_s));
+        }
+        o.deviation_window_s = deviation_window_s;
         if (bootstrap == 1 || bootstrap < 0 || bootstrap > 200) {
           throw InputError("bootstrap", "",
                            fmt::format("{}, expected 0 (none) or 2..200 replicas", bootstrap));
@@ -572,7 +578,7 @@ void bind_identify(py::module_& m) {
       py::arg("resample_s") = 0.005, py::arg("max_iterations") = 60, py::arg("fit_payload") = true,
       py::arg("prior_spread") = 0.0, py::arg("prior_noise_rad") = 0.0005,
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
-      py::arg("bootstrap") = 0,
+      py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -584,7 +590,8 @@ void bind_identify(py::module_& m) {
       "Gaussian noise and are compared with their expected value, that noise fitted with the "
       "rest ('fit', the default: 0.05 to 1 tick) or given (> 0, [rad]); 0, compared with the "
       "position itself. bootstrap (= --bootstrap): the deviations from that many parametric-"
-      "bootstrap replicas (each one fit more; 0: the linearised ones). The GIL is released "
+      "bootstrap replicas (each one fit more; 0: the linearised ones). deviation_window_s (= "
+      "--deviation-window): the linearised deviations' sandwich window [s]. The GIL is released "
       "while it fits.");
 
   using identify::ExcitationDesign;

@@ -105,3 +105,37 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
     with pytest.raises(smc.InputError) as e:
         smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], bootstrap=1)
     assert e.value.source == "bootstrap" and "expected 0 (none) or 2..200" in str(e.value)
+
+
+def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_bin):
+    design, train = tmp_path / "design.csv", tmp_path / "train.csv"
+    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
+    run_cli(smc_bin, "simulate", "--robot", "cool3", "--position-noise", 0.0005, "--quiet",
+            "--trajectory", design, "--torque-off", "2:2.3", "--out", train)
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
+            "--deviation-window", 1, "--logs", train, "--out", tmp_path / "cli",
+            "--json", tmp_path / "cli.json", "--quiet")
+    robot = smc.load_robot("cool3")
+    r = smc.identify_whole_arm(robot, [str(train)], max_iterations=2, deviation_window_s=1.0)
+    cli_summary = json.loads((tmp_path / "cli.json").read_text())
+    assert r.summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
+    assert cli_summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
+    assert "leverage-adjusted sandwich over 1 s windows" in r.text
+    for f in r.files:
+        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
+        for a, b in zip(f.parameters, cli.parameters):
+            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    # The default window's deviations are another's.
+    d = smc.identify_whole_arm(robot, [str(train)], max_iterations=2)
+    assert d.summary["deviation_window_s"] == pytest.approx(0.5, rel=1e-12)
+    assert d.files[0].parameters[0]["stddev"] != pytest.approx(r.files[0].parameters[0]["stddev"],
+                                                               rel=1e-3)
+
+
+def test_a_deviation_window_out_of_range_is_refused():
+    for bad in (0.0, -1.0, float("nan"), 61.0):
+        with pytest.raises(smc.InputError) as e:
+            smc.identify_whole_arm(smc.load_robot("cool3"), [], deviation_window_s=bad)
+        assert e.value.source == "deviation_window_s"
+        assert "expected a window in 0.005..60 [s]" in str(e.value)

@@ -90,6 +90,11 @@ struct WholeArmOptions {
   // needs fit_reading_noise = false as well: with it true, reading_noise_rad is only the start.
   double reading_noise_rad = 0.0;
   bool fit_reading_noise = true;
+  // The linearised deviations' sandwich (readings in whole ticks) takes the logs' score in
+  // windows of this length [s] (`--deviation-window`), each window's adjusted for its leverage:
+  // what is correlated within a window is kept, what is correlated across windows is not.
+  // docs/identify.md ("Whole arm") measures 0.5 s against 1 and 2 s.
+  double deviation_window_s = 0.5;
 };
 
 // "staircase", "goals", "none" (the names `--ticks` takes); parse_tick_model throws
@@ -135,8 +140,10 @@ struct WholeArmFit {
   // τ) over every log's and joint's residual series, τ its integrated autocorrelation time in
   // samples (1: white residuals), as the one-joint fit's ServoFitResult::covariance_inflation.
   // Every deviation above includes it, but with reading_noise_rad > 0: the deviations are then
-  // a sandwich's (H⁻¹ S H⁻¹, S the score's covariance over 0.5 s windows), which needs none.
+  // a sandwich's (H⁻¹ S H⁻¹, S the covariance of the score over windows of deviation_window_s,
+  // each window's adjusted for its leverage), which needs none.
   double covariance_inflation = 1.0;
+  double deviation_window_s = 0.0;  // the sandwich's window [s]; 0: no sandwich
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
@@ -271,7 +278,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
                                      const std::string& logs_hash, const std::string& tool);
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
-// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, ticks, priors (when given),
+// fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, deviation_window_s (with
+// the sandwich), ticks, priors (when given),
 // relative_condition_number, payload (when fitted), bootstrap_replicas and bootstrap_failed
 // (after bootstrap_whole_arm), per joint its identification file and values, per log its
 // per-joint MAE and RMS.
