@@ -88,6 +88,7 @@ def whole_cells(values, t):
     return f"{statistics.mean(errors):+.1f}% ± {se:.1f}", f"{within} of {len(errors)}"
 
 
+ratios = []  # every parameter's σ reported / σ over seeds (the summary line below)
 for j in joints:
     for name, t in truths[j].items():
         wv = [w["params"][j][name][0] for w in whole]
@@ -96,6 +97,7 @@ for j in joints:
         spread = statistics.stdev(wv) if len(wv) > 1 else float("nan")
         rep = statistics.mean(ws)
         ratio = rep / spread if spread == spread and spread > 0 else float("nan")
+        ratios.append(ratio)
         mean_cell, within_cell = whole_cells(wv, t)
         av = f"{pct(average['params'][j][name][0], t):+.1f}%" if average else "-"
         print(f"| {j} | {short[name]} | {t:.4g} | {mean_cell} | {within_cell} | {av} | "
@@ -108,6 +110,13 @@ av = f"{pct(average['payload']['mass_kg'], payload_truth):+.1f}%" if average els
 print(f"| payload | mass | {payload_truth} | {mean_cell} | {within_cell} | {av} | "
       f"(not fitted) | {statistics.mean(ps):.3g} | {spread:.3g} | "
       f"{(statistics.mean(ps) / spread) if spread == spread and spread > 0 else float('nan'):.2f} |")
+if spread == spread and spread > 0:
+    ratios.append(statistics.mean(ps) / spread)
+finite = [r for r in ratios if r == r and r > 0]
+if finite:
+    print(f"\nσ reported / σ over seeds: {sum(1 / 1.5 <= r <= 1.5 for r in finite)} of "
+          f"{len(ratios)} within a factor 1.5 ({min(finite):.2f}–{max(finite):.2f}, geometric "
+          f"mean {statistics.geometric_mean(finite):.2f})")
 print("\nHeld-out MAE per joint [mrad], mean over seeds (whole arm | one joint):\n")
 print("| log | " + " | ".join(joints) + " |")
 print("| --- | " + " | ".join("---" for _ in joints) + " |")
