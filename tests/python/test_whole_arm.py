@@ -84,12 +84,18 @@ def test_a_negative_reading_noise_is_refused():
     assert e.value.source == "reading_noise_rad" and "a bool" in str(e.value)
 
 
-def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
+def short_log_with_a_fall(tmp_path, smc_bin):
+    """A 4 s design of cool3 with 0.3 s of torque off, simulated: a quick whole-arm log."""
     design, train = tmp_path / "design.csv", tmp_path / "train.csv"
     run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
             "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
     run_cli(smc_bin, "simulate", "--robot", "cool3", "--position-noise", 0.0005, "--quiet",
             "--trajectory", design, "--torque-off", "2:2.3", "--out", train)
+    return train
+
+
+def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
+    train = short_log_with_a_fall(tmp_path, smc_bin)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
             "--bootstrap", 2, "--logs", train, "--out", tmp_path / "cli",
             "--json", tmp_path / "cli.json", "--quiet")
@@ -108,11 +114,7 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
 
 
 def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_bin):
-    design, train = tmp_path / "design.csv", tmp_path / "train.csv"
-    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
-            "--harmonics", 3, "--candidates", 2, "--torque-off", "2:2.3", "--out", design, "--quiet")
-    run_cli(smc_bin, "simulate", "--robot", "cool3", "--position-noise", 0.0005, "--quiet",
-            "--trajectory", design, "--torque-off", "2:2.3", "--out", train)
+    train = short_log_with_a_fall(tmp_path, smc_bin)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
             "--deviation-window", 1, "--logs", train, "--out", tmp_path / "cli",
             "--json", tmp_path / "cli.json", "--quiet")
