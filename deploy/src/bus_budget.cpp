@@ -22,6 +22,20 @@ int status_bytes(int data_bytes) {
   return 11 + data_bytes;
 }
 
+int write_bytes(int data_bytes) {
+  return 10 + 2 + data_bytes;
+}
+
+double torque_switch_s(const BusBudget& budget, int servos) {
+  if (budget.baud <= 0 || servos <= 0) return 0.0;
+  const double return_delay_s = budget.fast_sync_read || budget.servos == 0
+                                    ? budget.first_return_delay_s
+                                    : budget.return_delays_s / static_cast<double>(budget.servos);
+  const double one = (write_bytes(1) + status_bytes(0)) * 10.0 / budget.baud + return_delay_s +
+                     budget.usb_latency_s;
+  return servos * one;
+}
+
 namespace {
 constexpr int kReadBytes = 12;  // present PWM, load, velocity and position, per servo
 

@@ -203,6 +203,36 @@ TEST(RecordTorqueOff, TheTurnTorqueOnResetsToBoundsTheFall) {
 }
 
 // The intervals are checked before the port is opened.
+// A switching sample carries one acknowledged Write of Torque Enable per servo switched (13
+// bytes out, 11 back, and the servo's Return Delay Time): at 1 Mbps with the factory's 500 µs
+// that is 0.74 ms a servo, which a 4 ms sample whose reads and writes take 2.65 ms holds for
+// one servo but not for three. The recording says so, and runs.
+TEST(RecordTorqueOff, SaysWhenASwitchDoesNotFitItsSample) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::atomic<bool> stop{false};
+  const auto warnings_of = [&](int return_delay_us, std::vector<plant::TorqueOffInterval> off) {
+    dxl::VirtualBusOptions vo;
+    vo.return_delay_us = return_delay_us;
+    LockstepBench bench(robot, vo);
+    RecorderOptions o = torque_off_options(std::move(off));
+    o.sample_period_s = 0.004;
+    o.duration_s = 2.0;
+    const RecordSummary r = run_record(robot, o, stop, &bench.line);
+    EXPECT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+    std::string all;
+    for (const std::string& w : r.warnings) all += w + "\n";
+    return all;
+  };
+  const std::string three = warnings_of(500, {{1.0, 1.2}});
+  std::printf("[ info ] %s", three.c_str());
+  EXPECT_NE(three.find("the torque switches at 1:1.2 s write Torque Enable to 3 servos"),
+            std::string::npos)
+      << three;
+  EXPECT_NE(three.find("about 2.22 ms more on the bus (4.87 ms"), std::string::npos) << three;
+  EXPECT_EQ(warnings_of(500, {{1.0, 1.2, {"base_yaw"}}}).find("torque switch"), std::string::npos);
+  EXPECT_EQ(warnings_of(0, {{1.0, 1.2}}).find("torque switch"), std::string::npos);
+}
+
 TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::atomic<bool> stop{false};

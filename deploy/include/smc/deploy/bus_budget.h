@@ -32,6 +32,15 @@ int sync_read_bytes(int servos);
 // Bytes of one status packet carrying `data_bytes`: header, ID, length, instruction, error,
 // CRC (11) and the data.
 int status_bytes(int data_bytes);
+// Bytes of a Write instruction of `data_bytes`: header, ID, length, instruction, CRC (10),
+// address (2) and the data.
+int write_bytes(int data_bytes);
+
+// The time `smc record --torque-off` adds to the sample that switches `servos` servos: one
+// acknowledged Write of Torque Enable (64, one byte) each, the instruction and its status on
+// the line at `baud`, the servo's Return Delay Time (here the average of `budget`'s) and the
+// adapter's latency timer once per status [s].
+double torque_switch_s(const BusBudget& budget, int servos);
 
 // The budget of one period of the runtime: goals (4 bytes a servo) written, 12 bytes a servo
 // read (docs/deploy.md), at `baud`, with each servo's Return Delay Time [µs] and an adapter
