@@ -24,6 +24,17 @@
 #include "smc/report/plot.h"
 
 namespace smc::app {
+
+namespace {
+// CLI11's Range and PositiveNumber let NaN through (every comparison with it is false).
+const CLI::Validator kFiniteNumber(
+    [](std::string& v) -> std::string {
+      double x = 0.0;
+      return CLI::detail::lexical_cast(v, x) && !std::isfinite(x) ? v + ": expected a finite number"
+                                                                  : "";
+    },
+    "");
+}  // namespace
 namespace {
 
 struct IdentifyArgs {
@@ -398,11 +409,11 @@ Runner add_identify_command(CLI::App& app) {
                   "--whole-arm: Gaussian priors on the robot file's servo values and payload, "
                   "this fraction of each value its standard deviation (0.2 = ±20%); for what "
                   "the logs cannot separate (docs/identify.md, \"Whole arm\"). 0: none")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(kFiniteNumber & CLI::Range(0.0, 10.0))
       ->capture_default_str();
   sub->add_option("--prior-noise", args->prior_noise_rad,
                   "--whole-arm: the position noise the priors are weighed against [rad]")
-      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber & CLI::PositiveNumber)
       ->capture_default_str();
   sub->add_option("--ticks", args->ticks,
                   "--whole-arm: how the rollout takes the firmware's whole ticks: staircase "
@@ -435,7 +446,7 @@ Runner add_identify_command(CLI::App& app) {
                   "--whole-arm: the linearised deviations' sandwich takes the residuals' score "
                   "in windows of this length [s]: correlations within a window count, across "
                   "windows not (docs/identify.md, \"Whole arm\")")
-      ->check(CLI::Range(0.005, 60.0))
+      ->check(kFiniteNumber & CLI::Range(0.005, 60.0))
       ->capture_default_str();
   sub->add_option("--bootstrap", args->bootstrap,
                   "--whole-arm: the deviations from N parametric-bootstrap replicas: the fitted "

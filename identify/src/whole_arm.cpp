@@ -212,11 +212,12 @@ struct WholeArmProblem {
         !(o.firmware_period_s > 0.0) || o.max_iterations < 1 || o.num_threads < 1 ||
         !(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
         !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad) ||
-        !(o.reading_noise_rad >= 0.0) || !std::isfinite(o.reading_noise_rad)) {
+        !(o.reading_noise_rad >= 0.0) || !std::isfinite(o.reading_noise_rad) ||
+        !(o.deviation_window_s > 0.0) || !std::isfinite(o.deviation_window_s)) {
       throw std::invalid_argument(
           "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
           "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0, "
-          "a prior noise > 0 and a reading noise >= 0");
+          "a prior noise > 0, a reading noise >= 0 and a deviation window > 0");
     }
     n = robot.arm.dof();
     setup = make_setup(robot, o);

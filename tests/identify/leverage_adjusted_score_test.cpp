@@ -87,6 +87,28 @@ TEST(LeverageAdjustedScore, MakesTheMeatUnbiasedForIndependentErrors) {
   EXPECT_LT((raw_var.array() / true_var.array()).minCoeff(), 0.8);
 }
 
+TEST(LeverageAdjustedScore, DoesNotDependOnTheParametersUnits) {
+  // The same design with its columns in units 1e-4 to 1e5 times the first's (A's condition
+  // number about 1e18, as kg·m² against seconds): the adjusted score is the unscaled one in
+  // those units, S g̃ (J' = J S, so J'ᵀ (I − H)^(−1/2) r = S Jᵀ (I − H)^(−1/2) r; H is the
+  // same), to 1e-9 of each component.
+  const Design d = make_design(6, 8, 4, 3.0, 7);
+  const Eigen::Vector4d s(1e-4, 1.0, 1e3, 1e5);
+  const Eigen::MatrixXd js = d.j * s.asDiagonal();
+  LeverageAdjustedScore plain(d.j.transpose() * d.j), scaled(js.transpose() * js);
+  for (int g = 0; g < d.clusters; ++g) {
+    const Eigen::MatrixXd jg = d.cluster(g), jsg = js.middleRows(g * d.rows, d.rows);
+    const Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(d.rows, -1.0, 1.0);
+    const Eigen::VectorXd expected =
+        s.asDiagonal() * plain.adjust(jg.transpose() * jg, jg.transpose() * r);
+    const Eigen::VectorXd got = scaled.adjust(jsg.transpose() * jsg, jsg.transpose() * r);
+    for (int c = 0; c < 4; ++c)
+      EXPECT_NEAR(got[c], expected[c], 1e-9 * std::abs(expected[c]))
+          << "cluster " << g << " column " << c;
+  }
+  EXPECT_NEAR(scaled.largest_leverage(), plain.largest_leverage(), 1e-9);
+}
+
 TEST(LeverageAdjustedScore, LeavesOutWhatTheInformationDoesNotInform) {
   // A direction no cluster informs (the fourth column zero) has no root and no score.
   Design d = make_design(4, 6, 4, 1.0, 5);
