@@ -645,10 +645,9 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     // logs' score covariance over windows of deviation_window_s (WholeArmProblem::information),
     // each window's score adjusted for its leverage (CR2), plus the priors' as
     // pseudo-observations of noise σ_n (so that where only a prior informs, its σ_p comes out),
-    // the directions H does not inform left out as above. Without the leverage adjustment the
-    // sandwich understated the spread about 1.6 times where the firmware reads the noise: the
-    // fit follows the errors in the few windows that inform a direction (docs/identify.md,
-    // "Whole arm").
+    // the directions H does not inform left out as above. Where few windows inform a direction
+    // the fit follows their errors and the raw sandwich understates; the adjustment raises the
+    // deviations 8 to 26% on the validations (docs/identify.md, "The leverage adjustment").
     const Eigen::MatrixXd bread = pseudo_inverse(data_info + prior_info);
     cov_all = bread * (score + prior_info * prior_noise2) * bread;
     fit.deviation_window_s = window * wp.logs[0].period_s;
