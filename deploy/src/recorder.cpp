@@ -120,18 +120,34 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
   // One sample period on the line; a torque switch adds one acknowledged Write per servo
   // switched, which the check above does not count: said when the sample cannot hold it.
   const BusBudget budget = servos.check_period_fits(o.sample_period_s, warnings);
-  for (const plant::TorqueOffInterval& i : o.torque_off) {
-    const int switched = i.joints.empty() ? n : static_cast<int>(i.joints.size());
-    const double extra_s = torque_switch_s(budget, switched);
-    if (budget.total_s + extra_s <= o.sample_period_s) continue;
-    warnings.push_back(fmt::format(
-        "the torque switches at {} write Torque Enable to {} servo{} and wait for each "
-        "status: about {:.2f} ms more on the bus ({:.2f} ms with the sample's reads and "
-        "writes, at {} baud), so those samples come about {:.2f} ms late and so do the switches "
-        "in the log's time; 1,000,000 baud and Return Delay Time 0 take about 0.25 ms a servo",
-        i.describe(), switched, switched == 1 ? "" : "s", 1e3 * extra_s,
-        1e3 * (budget.total_s + extra_s), budget.baud,
-        1e3 * (budget.total_s + extra_s - o.sample_period_s)));
+  {
+    // Said once, for the interval that switches the most servos (the first of them).
+    const plant::TorqueOffInterval* worst = nullptr;
+    int worst_switched = 0, late = 0;
+    for (const plant::TorqueOffInterval& i : o.torque_off) {
+      const int switched = i.joints.empty() ? n : static_cast<int>(i.joints.size());
+      if (budget.total_s + torque_switch_s(budget, switched) <= o.sample_period_s) continue;
+      ++late;
+      if (switched > worst_switched) {
+        worst = &i;
+        worst_switched = switched;
+      }
+    }
+    if (worst != nullptr) {
+      const double extra_s = torque_switch_s(budget, worst_switched);
+      warnings.push_back(fmt::format(
+          "the torque switches at {} write Torque Enable to {} servo{} and wait for each "
+          "status: about {:.2f} ms more on the bus ({:.2f} ms with the sample's reads and "
+          "writes, at {} baud), so those samples come about {:.2f} ms late and so do the "
+          "switches in the log's time{}; 1,000,000 baud and Return Delay Time 0 take about "
+          "0.25 ms a servo",
+          worst->describe(), worst_switched, worst_switched == 1 ? "" : "s", 1e3 * extra_s,
+          1e3 * (budget.total_s + extra_s), budget.baud,
+          1e3 * (budget.total_s + extra_s - o.sample_period_s),
+          late > 1
+              ? fmt::format(" (and those of {} more interval{})", late - 1, late == 2 ? "" : "s")
+              : std::string()));
+    }
   }
   {  // every goal written is the excitation (or the move to home): inside the servos' range
     plant::JointVectord lowest, highest;

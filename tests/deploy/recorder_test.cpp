@@ -193,6 +193,11 @@ TEST(RecordTorqueOff, TheTurnTorqueOnResetsToBoundsTheFall) {
             std::string::npos)
       << r.stop_message;
   EXPECT_NE(r.shutdown.find("holding"), std::string::npos) << r.shutdown;
+  // Caught inside the interval (1.0 to 1.25 s), not at its end as before the catch watched the
+  // turn; the log ends at the row before the catch.
+  std::printf("[ info ] the log ends at %.3f s\n", r.log.time_s.back());
+  EXPECT_GT(r.log.time_s.back(), 1.0);
+  EXPECT_LT(r.log.time_s.back(), 1.245);
   double highest = -10.0;
   for (const double q : r.log.joints[1].position_rad) highest = std::max(highest, q);
   EXPECT_LT(highest, turn_end);
@@ -202,7 +207,6 @@ TEST(RecordTorqueOff, TheTurnTorqueOnResetsToBoundsTheFall) {
   EXPECT_NEAR(bench.bus.plant().measurement().position_rad[1], highest, 0.5);
 }
 
-// The intervals are checked before the port is opened.
 // A switching sample carries one acknowledged Write of Torque Enable per servo switched (13
 // bytes out, 11 back, and the servo's Return Delay Time): at 1 Mbps with the factory's 500 µs
 // that is 0.74 ms a servo, which a 4 ms sample whose reads and writes take 2.65 ms holds for
@@ -231,8 +235,14 @@ TEST(RecordTorqueOff, SaysWhenASwitchDoesNotFitItsSample) {
   EXPECT_NE(three.find("about 2.22 ms more on the bus (4.87 ms"), std::string::npos) << three;
   EXPECT_EQ(warnings_of(500, {{1.0, 1.2, {"base_yaw"}}}).find("torque switch"), std::string::npos);
   EXPECT_EQ(warnings_of(0, {{1.0, 1.2}}).find("torque switch"), std::string::npos);
+  // Two such intervals: one warning, for both.
+  const std::string two = warnings_of(500, {{1.0, 1.2}, {1.5, 1.7, {"base_yaw"}}, {1.3, 1.4}});
+  EXPECT_EQ(two.find("the torque switches"), two.rfind("the torque switches")) << two;
+  EXPECT_NE(two.find("at 1:1.2 s write Torque Enable to 3 servos"), std::string::npos) << two;
+  EXPECT_NE(two.find("(and those of 1 more interval)"), std::string::npos) << two;
 }
 
+// The intervals are checked before the port is opened.
 TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::atomic<bool> stop{false};
