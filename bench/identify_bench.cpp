@@ -117,9 +117,11 @@ struct DirectArmResidual {
 
 // `noise` [rad]: the reading noise block's value (0: continuous readings; > 0: the readings and
 // the encoder as expected whole-tick readings, the fit's default with the noise fitted).
-void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise) {
+void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise,
+                        int crossing_steps = 8) {
   using namespace smc::identify::detail;
-  const ArmCostCase t = make_arm_cost_case();
+  ArmCostCase t = make_arm_cost_case();
+  t.setup.crossing_steps_per_tick = crossing_steps;
   std::unique_ptr<ceres::CostFunction> cost;
   if (lifted) {
     cost.reset(make_arm_cost(3, t.setup, t.log));
@@ -142,6 +144,10 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise) {
 }
 BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27, true, 0.0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27_whole_tick_readings, true, 1e-4)
+    ->Unit(benchmark::kMillisecond);
+// One step in the ticks where a joint's friction turns (ArmRolloutSetup::crossing_steps_per_tick
+// 1) against the eight of the fit: what integrating them again costs.
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27_one_step_at_reversals, true, 1e-4, 1)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_30, false, 0.0)
     ->Unit(benchmark::kMillisecond);

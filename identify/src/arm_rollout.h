@@ -7,9 +7,10 @@
 //
 // It is the plant's model (the same firmware, motor, dynamics and coupled dry-friction impulse,
 // plant::dry_friction_velocity), one integration step per firmware tick (ArmRolloutSetup::
-// Integrator: the trapezoid in the velocity-proportional torques by default) with the exact
+// Integrator: the trapezoid in the velocity-proportional torques by default; eight in a tick
+// where a joint's friction turns, ArmRolloutSetup::crossing_steps_per_tick) with the exact
 // mass matrix at every step (the composite-rigid-body pass; the plant's inverse mass matrix for
-// the friction is refreshed every 0.01 rad). ArmRollout.ReproducesThePlantWithTheTrueParameters
+// the friction is refreshed every 1e-6 rad). ArmRollout.ReproducesThePlantWithTheTrueParameters
 // measures what is left against the plant; with the plant's Euler integrator and without
 // rounding it is exact. bench/identify_bench times it.
 #pragma once
@@ -151,6 +152,14 @@ struct ArmRolloutSetup {
   // payload −6% on the validation of docs/identify.md).
   enum class Integrator { kTrapezoidal, kSemiImplicitEuler };
   Integrator integrator = Integrator::kTrapezoidal;
+  // A tick in which a joint's velocity changes sign, or a joint comes to rest or breaks away,
+  // is integrated again in this many steps (the duty held; 1: never). Its dry friction turns
+  // within the tick, and one step applies the friction of the tick's end to all of it, a
+  // first-order error that the servo's loop corrects while the torque is on but a coasting
+  // joint keeps: arm6's yaw, coasting 0.4 s beside the other joints' multi-sine after a
+  // reversal, drifted 0.18 mrad off a finely integrated plant in one step, 0.007 in eight
+  // (ArmRollout.ACoastingJointFollowsTheFinePlant...). Trapezoid only.
+  int crossing_steps_per_tick = 8;
 };
 
 // The smallest reading noise the expected reading takes [ticks]: below, its staircase is too
@@ -372,6 +381,8 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   const int sub =
       std::max(1, static_cast<int>(std::lround(log.period_s / setup.firmware_period_s)));
   const T dt = T(log.period_s / sub);
+  long integrated = 0;   // steps made so far
+  double last_step = 1;  // the last step's length in ticks (v₋₁ is that far back)
   plant::InertialParams<T> inertial;
   inertial.armature_kg_m2.resize(n);
   for (int j = 0; j < n; ++j) inertial.armature_kg_m2[j] = servo[j][kArmArmature];
@@ -440,6 +451,65 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
       }
     }
   }
+  // One tick in `steps` integration steps, the duty held.
+  auto integrate = [&](int steps) {
+    const T hdt = dt / T(steps);
+    for (int step = 0; step < steps; ++step, ++integrated) {
+      // Where M, h and the dry friction are taken (ArmRolloutSetup::Integrator): the step's
+      // midpoint for the trapezoid (from the second step on: the first has no v₋₁), its start
+      // for Euler.
+      if (trapezoidal && integrated > 0) {
+        v_mid = v + T(0.5 / (steps * last_step)) * (v - v_last);
+        q_mid = q + T(0.5) * hdt * v_mid;
+      } else {
+        v_mid = v;
+        q_mid = q;
+      }
+      v_last = v;
+      if constexpr (kLifted) {
+        lifted->evaluate(q_mid, v_mid, m, h);
+      } else {
+        m = plant::mass_matrix<T>(arm, q_mid, &inertial);
+        h = plant::bias_torque<T>(arm, q_mid, v_mid, &inertial);
+      }
+      for (int j = 0; j < n; ++j) {
+        limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v_mid[j]) * hdt;
+      }
+      if (trapezoidal) {
+        // (M + dt/2 D) v₁ = (M − dt/2 D) v₀ + dt (τ − h) + p, p the dry-friction impulse.
+        plant::JointMatrix<T> a = m;
+        plant::JointVector<T> momentum = m * v + hdt * (tau - h);
+        for (int j = 0; j < n; ++j) {
+          const T half = T(0.5) * hdt * damping[j];
+          a(j, j) += half;
+          momentum[j] -= half * v[j];
+        }
+        plant::dry_friction_velocity<T>(a, momentum, limit, v_end, stuck);
+        for (int j = 0; j < n; ++j) {
+          if (stuck[j]) {
+            v[j] = T(0.0);  // held by stiction: at rest where it was, as the plant holds it
+          } else {
+            q[j] += T(0.5) * hdt * (v[j] + v_end[j]);
+            v[j] = v_end[j];
+          }
+        }
+      } else {
+        plant::dry_friction_velocity<T>(m, m * v + hdt * (tau - h), limit, v, stuck);
+        for (int j = 0; j < n; ++j) {
+          if (stuck[j]) {
+            v[j] = T(0.0);
+          } else {
+            q[j] += hdt * v[j];
+          }
+        }
+      }
+      last_step = 1.0 / steps;
+    }
+  };
+  // A tick in which a joint reverses, stops or breaks away is integrated again, finer
+  // (ArmRolloutSetup::crossing_steps_per_tick).
+  const int crossing_steps = trapezoidal ? std::max(1, setup.crossing_steps_per_tick) : 1;
+  plant::JointVector<T> q_start(n), v_start(n), v_last_start(n);
   for (int k = 0; k + 1 < log.samples; ++k) {
     for (int s = 0; s < sub; ++s) {
       for (int j = 0; j < n; ++j) {
@@ -472,53 +542,24 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
           tau[j] = plant::motor_torque_nm<T>(motor[js], duty, supply, v[j]) - viscous * v[j];
         }
       }
-      // Where M, h and the dry friction are taken (ArmRolloutSetup::Integrator): the tick's
-      // midpoint for the trapezoid (from the second tick on: the first has no v₋₁), its start
-      // for Euler.
-      if (trapezoidal && t > 0) {
-        v_mid = v + T(0.5) * (v - v_last);
-        q_mid = q + T(0.5) * dt * v_mid;
-      } else {
-        v_mid = v;
-        q_mid = q;
-      }
-      v_last = v;
-      if constexpr (kLifted) {
-        lifted->evaluate(q_mid, v_mid, m, h);
-      } else {
-        m = plant::mass_matrix<T>(arm, q_mid, &inertial);
-        h = plant::bias_torque<T>(arm, q_mid, v_mid, &inertial);
-      }
+      q_start = q;
+      v_start = v;
+      v_last_start = v_last;
+      const long integrated_start = integrated;
+      const double last_step_start = last_step;
+      integrate(1);
+      bool crossed = false;
       for (int j = 0; j < n; ++j) {
-        limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v_mid[j]) * dt;
+        const double v0 = scalar_part(v_start[j]), v1 = scalar_part(v[j]);
+        crossed |= v0 * v1 < 0.0 || ((v0 == 0.0) != (v1 == 0.0));
       }
-      if (trapezoidal) {
-        // (M + dt/2 D) v₁ = (M − dt/2 D) v₀ + dt (τ − h) + p, p the dry-friction impulse.
-        plant::JointMatrix<T> a = m;
-        plant::JointVector<T> momentum = m * v + dt * (tau - h);
-        for (int j = 0; j < n; ++j) {
-          const T half = T(0.5) * dt * damping[j];
-          a(j, j) += half;
-          momentum[j] -= half * v[j];
-        }
-        plant::dry_friction_velocity<T>(a, momentum, limit, v_end, stuck);
-        for (int j = 0; j < n; ++j) {
-          if (stuck[j]) {
-            v[j] = T(0.0);  // held by stiction: at rest where it was, as the plant holds it
-          } else {
-            q[j] += T(0.5) * dt * (v[j] + v_end[j]);
-            v[j] = v_end[j];
-          }
-        }
-      } else {
-        plant::dry_friction_velocity<T>(m, m * v + dt * (tau - h), limit, v, stuck);
-        for (int j = 0; j < n; ++j) {
-          if (stuck[j]) {
-            v[j] = T(0.0);
-          } else {
-            q[j] += dt * v[j];
-          }
-        }
+      if (crossed && crossing_steps > 1) {
+        q = q_start;
+        v = v_start;
+        v_last = v_last_start;
+        integrated = integrated_start;
+        last_step = last_step_start;
+        integrate(crossing_steps);
       }
       store(++t);
     }

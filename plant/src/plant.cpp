@@ -211,8 +211,14 @@ void Plant::firmware_tick() noexcept {
 namespace {
 
 // The inverse mass matrix used by the friction solve is recomputed once the arm has moved this
-// far from where it was last computed (its entries change by about that fraction).
-constexpr double kInverseMassRefreshRad = 0.01;
+// far from where it was last computed (its entries change by about that fraction). The
+// friction impulses reach every joint through it, and a joint coasting with its torque off
+// integrates what a stale one gets wrong: at 0.01 rad, arm6's yaw coasting 0.4 s beside the
+// other joints' multi-sine drifted 0.3 mrad off the arm as integrated with a fresh one (0.04 at
+// this threshold), and cool3's coasting base lost 0.021% more momentum than its dry friction
+// takes (0.006%; Stiction.ACoastingYawLosesExactlyItsDryFrictionImpulse). Refreshing it in
+// every step that moves costs a 14 s arm6 recording at ten steps per tick 17% more time.
+constexpr double kInverseMassRefreshRad = 1e-6;
 
 }  // namespace
 

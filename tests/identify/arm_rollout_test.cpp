@@ -186,17 +186,54 @@ void expect_trapezoid_follows_the_fine_plant(const std::string& robot, double bo
   }
 }
 
-// Measured: 0.025 / 0.034 / 0.017 mrad against Euler's 0.316 / 1.870 / 0.701 (with M, h and the
-// dry friction at the tick's start, the trapezoid left 0.068 / 0.096 / 0.159).
+// Measured: 0.0016 / 0.0051 / 0.0044 mrad against Euler's 0.316 / 1.870 / 0.701 (0.025 / 0.034 /
+// 0.017 before the reversals were integrated finer and the plant's friction solve kept its
+// inverse mass fresh; with M, h and the dry friction at the tick's start, 0.068 / 0.096 / 0.159).
 TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlant) {
-  expect_trapezoid_follows_the_fine_plant("cool3", 0.06e-3);
+  expect_trapezoid_follows_the_fine_plant("cool3", 0.012e-3);
 }
 
-// The same on arm6 (measured: 0.038 / 0.061 / 0.047 / 0.014 / 0.038 / 0.020 mrad trapezoid,
-// 0.44 / 3.31 / 1.08 / 0.29 / 0.72 / 0.31 mrad Euler; at the tick's start the trapezoid left
-// 0.115 / 0.185 / 0.249 / 0.058 / 0.065 / 0.042).
+// The same on arm6 (measured: 0.0037 / 0.027 / 0.0068 / 0.011 / 0.013 / 0.021 mrad trapezoid,
+// 0.44 / 3.28 / 1.07 / 0.29 / 0.72 / 0.31 mrad Euler; 0.038 / 0.061 / 0.047 / 0.014 / 0.038 /
+// 0.020 before, as above; at the tick's start the trapezoid left 0.115 / 0.185 / 0.249 / 0.058 /
+// 0.065 / 0.042).
 TEST(ArmRollout, TrapezoidFollowsAFinelyIntegratedPlantOnSixJoints) {
-  expect_trapezoid_follows_the_fine_plant("arm6", 0.1e-3);
+  expect_trapezoid_follows_the_fine_plant("arm6", 0.05e-3);
+}
+
+// A joint whose torque is off integrates whatever its rollout gets wrong, and nothing corrects
+// it: arm6's yaw coasting 0.4 s three times beside the other joints' multi-sine, against the
+// plant at ten Heun steps per tick (no rounding). One step per tick applied the friction of the
+// tick's end to all of a tick in which the yaw's velocity reversed, 0.15 s before the second
+// coast, and the yaw then drifted off by up to 0.18 mrad; ticks like it integrated again in
+// eight steps (ArmRolloutSetup::crossing_steps_per_tick) leave at most `bound` [rad] (measured:
+// 0.0085 / 0.0065 / 0.0060 mrad against 0.036 / 0.183 / 0.176 mrad in one step).
+TEST(ArmRollout, ACoastingJointFollowsTheFinePlantThroughItsVelocityReversals) {
+  const std::vector<double> starts = {3.0, 7.0, 11.0};
+  std::vector<plant::TorqueOffInterval> coasts;
+  for (double s : starts) coasts.push_back({s, s + 0.4, {"j1_yaw"}});
+  Truth t = make_truth(14.0, false, false, true, "arm6", false, coasts);
+  auto worst = [&](int crossing_steps) {
+    t.setup.crossing_steps_per_tick = crossing_steps;
+    const std::vector<double> q = rollout(t, t.servo, t.payload);
+    std::vector<double> out;
+    for (double s : starts) {
+      double e = 0.0;
+      for (int k = static_cast<int>(std::lround(s / t.log.period_s));
+           k <= static_cast<int>(std::lround((s + 0.4) / t.log.period_s)); ++k) {
+        e = std::max(e, std::abs(q[static_cast<size_t>(k)] - t.log.position(0, k)));
+      }
+      out.push_back(e);
+    }
+    return out;
+  };
+  const std::vector<double> fine = worst(8), one = worst(1);
+  for (size_t c = 0; c < starts.size(); ++c) {
+    std::printf("[ info ] coast at %.0f s: %.4f mrad (one step per tick: %.4f)\n", starts[c],
+                1e3 * fine[c], 1e3 * one[c]);
+    EXPECT_LT(fine[c], 0.015e-3) << "coast " << c;
+  }
+  EXPECT_GT(*std::max_element(one.begin(), one.end()), 0.1e-3);  // what the re-integration mends
 }
 
 // The encoder's staircase (ArmRolloutSetup::Encoder): whole and half ticks kept, flat at whole

@@ -69,6 +69,51 @@ TEST(Stiction, SlidingJointFeelsCoulombPlusViscousFriction) {
             0.01 * sliding_friction_nm(f, v));
 }
 
+// A yaw joint about the vertical is cyclic: its generalised momentum p₀ = (M(q) q̇)₀ changes by
+// the torque on it alone, whatever the other joints do. cool3's base coasts (torque off, no
+// viscous friction, dry friction flat at τ_c, never near rest) while the shoulder servos a
+// sine against a strong friction of its own and the elbow holds still (so that the friction
+// is solved implicitly in every step): p₀ must lose τ_c T over T. The other joints' friction
+// impulses reach the base through the solve's inverse mass matrix, and only an exact one
+// leaves p₀ alone. Measured at ten steps per tick: +0.006% (the step's own error, +0.09% at one
+// step); with the matrix refreshed every 0.01 rad instead of every 1e-6, +0.021%.
+TEST(Stiction, ACoastingYawLosesExactlyItsDryFrictionImpulse) {
+  PlantOptions o;
+  o.quantize = false;
+  o.substeps_per_tick = 10;
+  RobotDescription robot = load_robot("cool3");
+  ASSERT_EQ(robot.arm.joints[0].name, "base_yaw");
+  const PlantModel probe_model(robot, o);
+  const JointVectord q0 = Eigen::Map<const JointVectord>(robot.home_rad.data(), 3);
+  JointVectord v0 = JointVectord::Zero(3);
+  v0[0] = 2.0;
+  const double p_start = (mass_matrix<double>(probe_model.arm(), q0) * v0)[0];
+  const double duration_s = 0.5;
+  const double tau_c = 0.5 * p_start / duration_s;  // half the momentum lost: never near rest
+  robot.servos[0].servo.motor.friction = {tau_c, tau_c, 0.1, 0.0};
+  for (size_t j : {1u, 2u}) robot.servos[j].servo.motor.friction = {0.2, 0.3, 0.05, 0.0};
+  const PlantModel model(robot, o);
+  Plant plant(model);
+  plant.reset(q0, v0);
+  plant.set_torque_enabled(0, false);
+  JointVectord goal = q0;
+  double v_min = v0[0];
+  while (plant.time_s() < duration_s - 1e-12) {
+    const double t = plant.time_s();
+    goal[1] = q0[1] + 0.5 * std::sin(2.0 * std::numbers::pi * 1.3 * t);
+    plant.set_goal_positions(goal);
+    plant.step();
+    v_min = std::min(v_min, plant.velocity_rad_s()[0]);
+  }
+  ASSERT_GT(v_min, 0.3);  // slid all along
+  const double p_end =
+      (mass_matrix<double>(model.arm(), plant.position_rad()) * plant.velocity_rad_s())[0];
+  const double lost = p_start - p_end, expected = tau_c * plant.time_s();
+  std::printf("[ info ] p0 lost %.6g against tau_c T %.6g (%+.4f%%)\n", lost, expected,
+              100.0 * (lost / expected - 1.0));
+  EXPECT_NEAR(lost, expected, 1e-4 * expected);
+}
+
 TEST(TorqueOff, FreeJointSwingsAsAPendulumWithNoMotorTorque) {
   PlantOptions o;
   o.friction_enabled = false;
