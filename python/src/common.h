@@ -108,9 +108,7 @@ inline std::vector<plant::TorqueOffInterval> to_torque_off(const py::sequence& i
       i.start_s = t[0].cast<double>();
       i.end_s = t[1].cast<double>();
       if (t.size() == 3) i.joints = t[2].cast<std::vector<std::string>>();
-    } catch (const py::cast_error&) {
-      throw InputError(name, "", "expected (start, end) or (start, end, [joint, ...]) [s]");
-    } catch (const py::type_error&) {
+    } catch (const py::builtin_exception&) {  // cast_error (a value), type_error (a sequence)
       throw InputError(name, "", "expected (start, end) or (start, end, [joint, ...]) [s]");
     }
     if (item.cast<py::sequence>().size() == 3 && i.joints.empty())

@@ -43,7 +43,7 @@ def test_torque_off_for_some_joints_matches_the_command_line(tmp_path, smc_bin, 
     with pytest.raises(smc.InputError, match="torque_off_s.*no joint 'wrist'"):
         smc.simulate(cool3, smc.excitation(cool3, "multisine", duration_s=3.0),
                      torque_off_s=[(0.5, 1.5, ["wrist"])])
-    for bad in ([1.0], [(0.5, 1.5, [])], [(0.5,)]):
+    for bad in ([1.0], [(0.5, 1.5, [])], [(0.5,)], [("a", 1.0)], [(0.5, 1.5, [3])]):
         with pytest.raises(smc.InputError, match="torque_off_s"):
             smc.simulate(cool3, smc.excitation(cool3, "multisine", duration_s=3.0),
                          torque_off_s=bad)
