@@ -233,6 +233,13 @@ Runner add_record_command(CLI::App& app) {
                   "for `smc identify --whole-arm`, as `smc excite --torque-off` designs). A joint "
                   "about to pass its limits is caught (torque on where it is) and the recording "
                   "stops");
+  sub->add_option(
+         "--torque-on-blend", args->options.torque_on_blend_s,
+         "After each --torque-off interval, blend the goals from where the joint is (and how it "
+         "moves) to the excitation's over this long [s] (0: at once: the servo drives "
+         "back at up to full PWM from wherever the joint coasted; docs/deploy.md); the "
+         "log records the goals written")
+      ->capture_default_str();
   output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
       ->capture_default_str();
   return [args] { return run_record_command(*args); };

@@ -42,6 +42,7 @@ struct SimulateArgs {
   ScenarioArgs scenario;
   double sample_period_s = 0.005;
   std::vector<std::string> torque_off;
+  double torque_on_blend_s = 0.0;
   std::string out = "simulate.csv";
   std::string json;
   bool quiet = false;
@@ -68,6 +69,7 @@ int run_open_loop(const SimulateArgs& a) {
   plant::OpenLoopOptions record;
   record.sample_period_s = a.sample_period_s;
   record.torque_off = parse_torque_off(a.torque_off);
+  record.torque_on_blend_s = a.torque_on_blend_s;
   plant::ServoLog log = plant::record_open_loop(model, *sc.trajectory, record);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -401,6 +403,11 @@ Runner add_simulate_command(CLI::App& app) {
   sub->add_option("--torque-off", args->torque_off,
                   "Open loop: torque off during START:END [s], every servo's, or with "
                   "START:END:JOINT,... those joints' (repeatable; the arm falls freely)");
+  sub->add_option("--torque-on-blend", args->torque_on_blend_s,
+                  "Open loop: after each --torque-off interval, blend the goals from where the "
+                  "joint is to the trajectory's over this long [s] (0: at once, a full-PWM jolt "
+                  "back; as `smc record --torque-on-blend`)")
+      ->capture_default_str();
   output_file(sub->add_option("--out", args->out, "Output log (CSV)"), args->out)
       ->capture_default_str();
   output_file(sub->add_option("--json", args->json, "Also write a JSON summary to this file"),

@@ -56,6 +56,7 @@ void RecorderOptions::validate() const {
   if (!(sample_period_s >= 0.001 && sample_period_s <= 0.1))
     throw InputError("--sample-period", "",
                      fmt::format("{} s, expected 0.001..0.1", sample_period_s));
+  plant::TorqueOnBlend::check(torque_on_blend_s, "--torque-on-blend");
   if (watchdog_20ms < 0 || watchdog_20ms > 127)
     throw InputError("watchdog_20ms", "", fmt::format("{}, expected 0..127", watchdog_20ms));
   for (const plant::TorqueOffInterval& i : torque_off) {
@@ -192,6 +193,9 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
     const long samples = static_cast<long>(std::floor(excitation->duration_s() / dt + 1e-9));
     dxl::Transport& line = servos.transport();
     std::vector<char> torque_on(static_cast<size_t>(n), 1), want_on(static_cast<size_t>(n), 1);
+    plant::TorqueOnBlend blend(n, o.torque_on_blend_s);  // the goals after an interval
+    if (o.torque_on_blend_s > 0.0)
+      log.metadata["torque_on_blend_s"] = fmt::format("{}", o.torque_on_blend_s);
     // Where each joint must stay with its torque off: its URDF limits within its servo's range.
     std::vector<std::pair<double, double>> keep(static_cast<size_t>(n));
     for (int j = 0; j < n; ++j) {
@@ -282,7 +286,9 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         for (int j = 0; j < n; ++j) {
           const auto js = static_cast<size_t>(j);
           want_on[js] = !plant::torque_off_at(o.torque_off, te, robot.arm.joints[js].name);
-          goal[j] = ref.position_rad[j];
+          if (want_on[js] && !torque_on[js])
+            blend.torque_on(j, te, state.position_rad[j], state.velocity_rad_s[j]);
+          goal[j] = ref.position_rad[j] = blend.goal(j, te, ref.position_rad[j]);
           pos[j] = state.position_rad[j];
           vel[j] = state.velocity_rad_s[j];
           duty[j] = state.duty[j];

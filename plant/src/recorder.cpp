@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "smc/common/error.h"
@@ -80,6 +81,33 @@ void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, co
   }
 }
 
+TorqueOnBlend::TorqueOnBlend(int joints, double duration_s)
+    : duration_s_(duration_s),
+      start_s_(static_cast<size_t>(joints), std::numeric_limits<double>::quiet_NaN()),
+      from_rad_(static_cast<size_t>(joints), 0.0),
+      from_rad_s_(static_cast<size_t>(joints), 0.0) {}
+
+void TorqueOnBlend::torque_on(int j, double t_s, double q_rad, double v_rad_s) {
+  if (!(duration_s_ > 0.0)) return;
+  start_s_[static_cast<size_t>(j)] = t_s;
+  from_rad_[static_cast<size_t>(j)] = q_rad;
+  from_rad_s_[static_cast<size_t>(j)] = v_rad_s;
+}
+
+double TorqueOnBlend::goal(int j, double t_s, double goal_rad) const {
+  const double start = start_s_[static_cast<size_t>(j)];
+  if (std::isnan(start) || t_s >= start + duration_s_) return goal_rad;
+  const double tau = t_s - start;
+  const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * tau / duration_s_));
+  const double from = from_rad_[static_cast<size_t>(j)] + from_rad_s_[static_cast<size_t>(j)] * tau;
+  return from + w * (goal_rad - from);
+}
+
+void TorqueOnBlend::check(double duration_s, const std::string& source) {
+  if (!(std::isfinite(duration_s) && duration_s >= 0.0 && duration_s <= 10.0))
+    throw InputError(source, "", fmt::format("{} s, expected 0..10 s", duration_s));
+}
+
 ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
                           const OpenLoopOptions& options) {
   const double sample_period_s = options.sample_period_s;
@@ -87,12 +115,15 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
   const int n = model.dof();
   if (trajectory.dof() != n) throw std::invalid_argument("record_open_loop: joint count differs");
   check_torque_off_joints(options.torque_off, model.arm(), "--torque-off");
+  TorqueOnBlend::check(options.torque_on_blend_s, "--torque-on-blend");
   const RobotDescription& robot = model.robot();
   ServoLog log;
   for (const auto& j : model.arm().joints) log.joint_names.push_back(j.name);
   add_identification_metadata(log, robot);
   log.metadata["seed"] = std::to_string(model.options().seed);
   log.metadata["bus_latency_s"] = fmt::format("{}", model.options().bus_latency_s);
+  if (options.torque_on_blend_s > 0.0)
+    log.metadata["torque_on_blend_s"] = fmt::format("{}", options.torque_on_blend_s);
   if (model.options().encoder_noise_in_firmware) {
     log.metadata["encoder_noise_in_firmware"] = std::to_string(1);  // (GCC 12 warns on = "1")
   }
@@ -104,6 +135,8 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
   for (int j = 0; j < n; ++j) vin[j] = robot.servos[j].servo.supply_voltage_v;
   const long samples =
       static_cast<long>(std::floor(trajectory.duration_s() / sample_period_s + 1e-9));
+  TorqueOnBlend blend(n, options.torque_on_blend_s);
+  JointVectord written(n);
   for (long k = 0; k <= samples; ++k) {
     const double t = static_cast<double>(k) * sample_period_s;
     sim.advance_to(t);
@@ -111,15 +144,16 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
     const Measurement& m = sim.measurement();
     for (int j = 0; j < n; ++j) {
       const bool off = torque_off_at(options.torque_off, t, model.arm().joints[j].name);
+      if (!off && enable[j] == 0.0) blend.torque_on(j, t, m.position_rad[j], m.velocity_rad_s[j]);
       sim.set_torque_enabled(j, !off);
       enable[j] = off ? 0.0 : 1.0;
-      goal[j] = ref.position_rad[j];
+      goal[j] = written[j] = blend.goal(j, t, ref.position_rad[j]);
       pos[j] = m.position_rad[j];
       vel[j] = m.velocity_rad_s[j];
       duty[j] = m.duty[j];
     }
     log.append(t, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(), enable.data());
-    sim.set_goal_positions(ref.position_rad);
+    sim.set_goal_positions(written);
   }
   return log;
 }

@@ -224,6 +224,7 @@ def simulate(
     options: PlantOptions = ...,
     sample_period_s: float = 0.005,
     torque_off_s: Sequence[Union[tuple[float, float], tuple[float, float, Sequence[str]]]] = (),
+    torque_on_blend_s: float = 0.0,
 ) -> tuple[ServoLog, dict[str, Any]]:
     """`smc simulate` open loop: (log, summary as --json)."""
 

@@ -221,13 +221,16 @@ void bind_plant(py::module_& m) {
   m.def(
       "simulate",
       [](const plant::RobotDescription& robot, const plant::Trajectory& trajectory,
-         const PlantOptions& options, double sample_period_s, const py::sequence& torque_off_s) {
+         const PlantOptions& options, double sample_period_s, const py::sequence& torque_off_s,
+         double torque_on_blend_s) {
         if (!(sample_period_s >= 1e-4 && sample_period_s <= 1.0)) {
           throw InputError("sample_period_s", "",
                            fmt::format("{} s, expected 0.0001 <= period <= 1 s", sample_period_s));
         }
-        plant::OpenLoopOptions record{sample_period_s, to_torque_off(torque_off_s, "torque_off_s")};
+        plant::OpenLoopOptions record{sample_period_s, to_torque_off(torque_off_s, "torque_off_s"),
+                                      torque_on_blend_s};
         plant::check_torque_off_joints(record.torque_off, robot.arm, "torque_off_s");
+        plant::TorqueOnBlend::check(torque_on_blend_s, "torque_on_blend_s");
         plant::check_trajectory_fits(trajectory, robot.arm, "trajectory");  // joints, limits
         const plant::PlantModel model(robot, options);
         plant::ServoLog log;
@@ -253,11 +256,14 @@ void bind_plant(py::module_& m) {
       },
       py::arg("robot"), py::arg("trajectory"), py::kw_only(), py::arg("options") = PlantOptions{},
       py::arg("sample_period_s") = 0.005, py::arg("torque_off_s") = py::list(),
+      py::arg("torque_on_blend_s") = 0.0,
       "`smc simulate` open loop: the trajectory's goals written every sample_period_s to a "
       "fresh plant (at rest on its first point), what the servos report read back. Returns "
       "(ServoLog, summary dict as `smc simulate --json`). torque_off_s: [(start, end)] "
       "intervals [s] with every servo's torque off, or (start, end, [joint, ...]) for those "
-      "joints' only. The GIL is released while it runs.");
+      "joints' only. torque_on_blend_s: after each interval the goals blend from where the joint "
+      "is to the trajectory's over this long [s] (0: at once; `--torque-on-blend`). The GIL is "
+      "released while it runs.");
 }
 
 }  // namespace smc::python

@@ -264,5 +264,58 @@ TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
   }
 }
 
+// The base coasts 0.6 s off its goal, then its servo takes it back: with the excitation's goal
+// at once, from wherever the base coasted to; with `--torque-on-blend 0.3` the goals written
+// start where each joint is read (and how it moves) and reach the excitation's 0.3 s later, the
+// log saying what was written. Measured: 0.251 rad off, |duty| up to 1.0 at once, 0.31 blended.
+// Where the blend does not help (docs/deploy.md): a joint that stopped close to a goal moving on
+// (0.035 rad off at 2.8 s here: 0.27 at once, 0.37 blended, as the blend catches up), and the
+// whole arm after a fall (the servos must stop it and lift it: full PWM in 50 of the 60 samples
+// after cool3's 0.2 s fall, 59 with the goals at once).
+TEST(RecordTorqueOff, TheTorqueOnBlendTakesACoastingJointBackWithoutAJolt) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::vector<plant::TorqueOffInterval> off = {{1.6, 2.2, {"base_yaw"}}};
+  const std::atomic<bool> stop{false};
+  LockstepBench snap_bench(robot);
+  const plant::ServoLog snap =
+      run_record(robot, torque_off_options(off), stop, &snap_bench.line).log;
+  RecorderOptions o = torque_off_options(off);
+  o.torque_on_blend_s = 0.3;
+  LockstepBench blend_bench(robot);
+  const RecordSummary r = run_record(robot, o, stop, &blend_bench.line);
+  ASSERT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+  const plant::ServoLog& blend = r.log;
+  ASSERT_EQ(blend.size(), snap.size());
+  EXPECT_EQ(blend.metadata.at("torque_on_blend_s"), "0.3");
+  const size_t on = 440, end = 500;  // 2.2 s: torque on again; 2.5 s: the blend's end
+  const plant::JointChannels &b = blend.joints[0], &s = snap.joints[0];
+  ASSERT_EQ(b.torque_enable[on - 1], 0.0);
+  ASSERT_EQ(b.torque_enable[on], 1.0);
+  EXPECT_EQ(b.goal_rad[on], b.position_rad[on]);
+  for (size_t k = 0; k < on; ++k) ASSERT_EQ(b.goal_rad[k], s.goal_rad[k]) << k;
+  for (size_t k = end; k < blend.size(); ++k) ASSERT_EQ(b.goal_rad[k], s.goal_rad[k]) << k;
+  for (size_t j = 1; j < 3; ++j)  // the joints that kept their torque: their goals as they were
+    for (size_t k = 0; k < blend.size(); ++k)
+      ASSERT_EQ(blend.joints[j].goal_rad[k], snap.joints[j].goal_rad[k]) << j << " " << k;
+  double peak_snap = 0.0, peak_blend = 0.0;
+  for (size_t k = on; k < end; ++k) {
+    peak_snap = std::max(peak_snap, std::abs(s.duty[k]));
+    peak_blend = std::max(peak_blend, std::abs(b.duty[k]));
+  }
+  std::printf(
+      "[ info ] the base %.3f rad off its goal as its torque comes on: |duty| up to %.3f at "
+      "once, %.3f blended\n",
+      s.goal_rad[on] - s.position_rad[on], peak_snap, peak_blend);
+  EXPECT_LT(peak_blend, 0.5 * peak_snap);
+  o.torque_on_blend_s = -0.1;
+  o.port = "/dev/no-such-port";
+  try {
+    run_record(robot, o, stop);
+    ADD_FAILURE() << "a negative blend accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "--torque-on-blend") << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace smc::deploy

@@ -9,7 +9,9 @@
 #include <random>
 #include <thread>
 
+#include "smc/common/error.h"
 #include "smc/plant/dynamics.h"
+#include "smc/plant/recorder.h"
 #include "smc/plant/servo_model.h"
 #include "test_util.h"
 
@@ -112,6 +114,61 @@ TEST(Stiction, ACoastingYawLosesExactlyItsDryFrictionImpulse) {
   std::printf("[ info ] p0 lost %.6g against tau_c T %.6g (%+.4f%%)\n", lost, expected,
               100.0 * (lost / expected - 1.0));
   EXPECT_NEAR(lost, expected, 1e-4 * expected);
+}
+
+// After a torque-off interval the goals written blend from where the joint is read to the
+// trajectory's (TorqueOnBlend, `--torque-on-blend`): cool3's base coasting 0.5 s off a fast
+// multi-sine. The blended log starts the base's goal at its reading as the torque comes on and
+// writes the trajectory's from the blend's end on; before the interval it is the same log. The
+// servo then drives back without the jolt of the goal at once (measured: 0.168 rad off its
+// goal, |duty| up to 0.77 at once, 0.11 blended over 0.3 s).
+TEST(TorqueOnBlend, TheGoalsAfterAnIntervalStartWhereTheJointIsAndReachTheTrajectory) {
+  const RobotDescription robot = load_robot("cool3");
+  const PlantModel model(robot);
+  ExcitationSpec spec;
+  spec.center_rad = robot.home_rad;
+  spec.amplitude_rad = excitation_amplitudes(robot.arm, 0.4, {});
+  spec.frequencies_hz = {0.3, 0.7, 1.1};
+  spec.duration_s = 3.0;
+  const auto trajectory = make_excitation(spec);
+  OpenLoopOptions oo;
+  oo.torque_off = {{1.0, 1.5, {"base_yaw"}}};
+  const ServoLog snap = record_open_loop(model, *trajectory, oo);
+  oo.torque_on_blend_s = 0.3;
+  const ServoLog blend = record_open_loop(model, *trajectory, oo);
+  ASSERT_EQ(blend.size(), snap.size());
+  EXPECT_EQ(blend.metadata.at("torque_on_blend_s"), "0.3");
+  const JointChannels &b = blend.joints[0], &s = snap.joints[0];
+  const size_t on = 300, end = 360;  // 1.5 s: the first row with torque on; 1.8 s: the blend's end
+  ASSERT_EQ(b.torque_enable[on - 1], 0.0);
+  ASSERT_EQ(b.torque_enable[on], 1.0);
+  for (size_t k = 0; k < on; ++k) {
+    ASSERT_EQ(b.goal_rad[k], s.goal_rad[k]) << k;
+    ASSERT_EQ(b.position_rad[k], s.position_rad[k]) << k;
+  }
+  EXPECT_EQ(b.goal_rad[on], b.position_rad[on]);  // where the joint was read
+  const double gap = s.goal_rad[on] - b.position_rad[on];
+  for (size_t k = on; k < end; ++k) {  // between the reading and the trajectory's goal
+    const double w = (b.goal_rad[k] - b.position_rad[on]) / (s.goal_rad[k] - b.position_rad[on]);
+    EXPECT_GE(w, -1e-12) << k;
+    EXPECT_LE(w, 1.0 + 1e-12) << k;
+  }
+  for (size_t k = end; k < blend.size(); ++k) ASSERT_EQ(b.goal_rad[k], s.goal_rad[k]) << k;
+  double peak_snap = 0.0, peak_blend = 0.0;
+  for (size_t k = on; k < end; ++k) {
+    peak_snap = std::max(peak_snap, std::abs(s.duty[k]));
+    peak_blend = std::max(peak_blend, std::abs(b.duty[k]));
+  }
+  const double limit = robot.servos[0].servo.firmware.duty_max();
+  std::printf(
+      "[ info ] the base %.3f rad from its goal as its torque comes on: |duty| up to %.3f at "
+      "once, %.3f blended over 0.3 s (limit %.3f)\n",
+      gap, peak_snap, peak_blend, limit);
+  EXPECT_GT(std::abs(gap), 0.05);     // it coasted off its goal
+  EXPECT_GT(peak_snap, 0.5 * limit);  // the goal at once: a jolt
+  EXPECT_LT(peak_blend, 0.25 * peak_snap);
+  oo.torque_on_blend_s = std::nan("");
+  EXPECT_THROW(record_open_loop(model, *trajectory, oo), InputError);
 }
 
 TEST(TorqueOff, FreeJointSwingsAsAPendulumWithNoMotorTorque) {

@@ -49,6 +49,28 @@ def test_torque_off_for_some_joints_matches_the_command_line(tmp_path, smc_bin, 
                          torque_off_s=bad)
 
 
+def test_torque_on_blend_matches_the_command_line(tmp_path, smc_bin, cool3):
+    # torque_on_blend_s is `--torque-on-blend S`: after the base's interval its goals start where
+    # it was read and reach the trajectory's S later; the log records the goals written.
+    out = tmp_path / "cli.csv"
+    run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", "multisine", "--duration", 3,
+            "--torque-off", "0.5:1.5:base_yaw", "--torque-on-blend", 0.3, "--out", out, "--quiet")
+    cli = smc.read_log(str(out))
+    trajectory = smc.excitation(cool3, "multisine", duration_s=3.0)
+    log, _ = smc.simulate(cool3, trajectory, torque_off_s=[(0.5, 1.5, ["base_yaw"])],
+                          torque_on_blend_s=0.3)
+    snap, _ = smc.simulate(cool3, trajectory, torque_off_s=[(0.5, 1.5, ["base_yaw"])])
+    np.testing.assert_array_equal(log.goal_rad, cli.goal_rad)
+    np.testing.assert_array_equal(log.position_rad, cli.position_rad)
+    on = 300  # 1.5 s, the base's torque on again
+    assert log.goal_rad[on, 0] == log.position_rad[on, 0]
+    assert log.goal_rad[on, 0] != snap.goal_rad[on, 0]
+    np.testing.assert_array_equal(log.goal_rad[on + 60:], snap.goal_rad[on + 60:])
+    for bad in (-0.1, float("nan"), 11.0):
+        with pytest.raises(smc.InputError, match="torque_on_blend_s"):
+            smc.simulate(cool3, trajectory, torque_on_blend_s=bad)
+
+
 def test_no_quantize_is_the_plants_option(tmp_path, smc_bin, cool3):
     # `smc simulate --no-quantize` runs smc.PlantOptions(quantize=False): readings off the
     # tick grid, where the default's are whole ticks (4096 per turn).

@@ -38,6 +38,9 @@ struct RecorderOptions {
   // excitation. A joint with torque off that is about to pass its limits is caught: torque on
   // where it is, and the recording stops (kJointLimit).
   std::vector<plant::TorqueOffInterval> torque_off;
+  // After each interval the goals blend from where the joint is to the excitation's over this
+  // long [s] (plant::TorqueOnBlend; 0: the excitation's goal at once, a full-PWM jolt back).
+  double torque_on_blend_s = 0.0;
   int watchdog_20ms = 25;
   int timeout_budget = 20;  // consecutive missed replies of one servo before stopping
 

@@ -36,10 +36,33 @@ std::string unknown_joint_error(const ArmModel& arm, const std::string& name);
 void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, const ArmModel& arm,
                              const std::string& source);
 
+// The goals written after a torque-off interval (`--torque-on-blend S`). With torque back on, a
+// servo drives from where its joint coasted or fell to towards its goal, which can be far (a
+// coasting base 0.66 rad from it in docs/identify.md's validation): up to full PWM, a jolt. Over
+// a blend of duration T > 0 the goal written is instead (1 − w) (q_on + v_on τ) + w goal at τ
+// after the torque came on, q_on and v_on the position and velocity read then (where the joint
+// would go on), w = (1 − cos(π τ/T))/2; from T on, the goal itself. The log records the goals
+// written, so the identification sees what the servos were given.
+class TorqueOnBlend {
+ public:
+  TorqueOnBlend(int joints, double duration_s);  // duration_s 0: no blend (the goal at once)
+  // Joint j's torque came on at t [s] with the joint read at q [rad] moving at v [rad/s].
+  void torque_on(int j, double t_s, double q_rad, double v_rad_s);
+  // The goal to write for joint j at t [s] when the trajectory's is goal_rad.
+  double goal(int j, double t_s, double goal_rad) const;
+  // Refuses (smc::InputError naming `source`) a duration that is not finite or outside 0..10 s.
+  static void check(double duration_s, const std::string& source);
+
+ private:
+  double duration_s_;
+  std::vector<double> start_s_, from_rad_, from_rad_s_;  // per joint; start NaN: no blend
+};
+
 // How record_open_loop() samples the run.
 struct OpenLoopOptions {
   double sample_period_s = 0.005;             // host read/write period [s]
   std::vector<TorqueOffInterval> torque_off;  // (checked against the arm's joints)
+  double torque_on_blend_s = 0.0;             // TorqueOnBlend's duration (0: none)
 };
 
 // The metadata a log needs for `smc identify`: robot, firmware gains per joint (kp.<joint>,
