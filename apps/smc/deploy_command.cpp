@@ -235,8 +235,8 @@ Runner add_record_command(CLI::App& app) {
                   "stops");
   sub->add_option(
          "--torque-on-blend", args->options.torque_on_blend_s,
-         "After each --torque-off interval, blend the goals from where the joint is (and how it "
-         "moves) to the excitation's over this long [s] (0: at once: the servo drives "
+         "After each --torque-off interval, blend the goals from where the joint is to the "
+         "excitation's over this long [s] (0: at once: the servo drives "
          "back at up to full PWM from wherever the joint coasted; docs/deploy.md); the "
          "log records the goals written")
       ->capture_default_str();

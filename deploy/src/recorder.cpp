@@ -286,8 +286,7 @@ RecordSummary run_record(const plant::RobotDescription& robot, const RecorderOpt
         for (int j = 0; j < n; ++j) {
           const auto js = static_cast<size_t>(j);
           want_on[js] = !plant::torque_off_at(o.torque_off, te, robot.arm.joints[js].name);
-          if (want_on[js] && !torque_on[js])
-            blend.torque_on(j, te, state.position_rad[j], state.velocity_rad_s[j]);
+          if (want_on[js] && !torque_on[js]) blend.torque_on(j, te, state.position_rad[j]);
           goal[j] = ref.position_rad[j] = blend.goal(j, te, ref.position_rad[j]);
           pos[j] = state.position_rad[j];
           vel[j] = state.velocity_rad_s[j];

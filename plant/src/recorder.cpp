@@ -84,22 +84,19 @@ void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, co
 TorqueOnBlend::TorqueOnBlend(int joints, double duration_s)
     : duration_s_(duration_s),
       start_s_(static_cast<size_t>(joints), std::numeric_limits<double>::quiet_NaN()),
-      from_rad_(static_cast<size_t>(joints), 0.0),
-      from_rad_s_(static_cast<size_t>(joints), 0.0) {}
+      from_rad_(static_cast<size_t>(joints), 0.0) {}
 
-void TorqueOnBlend::torque_on(int j, double t_s, double q_rad, double v_rad_s) {
+void TorqueOnBlend::torque_on(int j, double t_s, double q_rad) {
   if (!(duration_s_ > 0.0)) return;
   start_s_[static_cast<size_t>(j)] = t_s;
   from_rad_[static_cast<size_t>(j)] = q_rad;
-  from_rad_s_[static_cast<size_t>(j)] = v_rad_s;
 }
 
 double TorqueOnBlend::goal(int j, double t_s, double goal_rad) const {
   const double start = start_s_[static_cast<size_t>(j)];
   if (std::isnan(start) || t_s >= start + duration_s_) return goal_rad;
-  const double tau = t_s - start;
-  const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * tau / duration_s_));
-  const double from = from_rad_[static_cast<size_t>(j)] + from_rad_s_[static_cast<size_t>(j)] * tau;
+  const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * (t_s - start) / duration_s_));
+  const double from = from_rad_[static_cast<size_t>(j)];
   return from + w * (goal_rad - from);
 }
 
@@ -144,7 +141,7 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
     const Measurement& m = sim.measurement();
     for (int j = 0; j < n; ++j) {
       const bool off = torque_off_at(options.torque_off, t, model.arm().joints[j].name);
-      if (!off && enable[j] == 0.0) blend.torque_on(j, t, m.position_rad[j], m.velocity_rad_s[j]);
+      if (!off && enable[j] == 0.0) blend.torque_on(j, t, m.position_rad[j]);
       sim.set_torque_enabled(j, !off);
       enable[j] = off ? 0.0 : 1.0;
       goal[j] = written[j] = blend.goal(j, t, ref.position_rad[j]);

@@ -266,7 +266,7 @@ TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
 
 // The base coasts 0.6 s off its goal, then its servo takes it back: with the excitation's goal
 // at once, from wherever the base coasted to; with `--torque-on-blend 0.3` the goals written
-// start where each joint is read (and how it moves) and reach the excitation's 0.3 s later, the
+// start where each joint is read and reach the excitation's 0.3 s later, the
 // log saying what was written. Measured: 0.251 rad off, |duty| up to 1.0 at once, 0.31 blended.
 // Where the blend does not help (docs/deploy.md): a joint that stopped close to a goal moving on
 // (0.035 rad off at 2.8 s here: 0.27 at once, 0.37 blended, as the blend catches up), and the

@@ -39,15 +39,16 @@ void check_torque_off_joints(const std::vector<TorqueOffInterval>& intervals, co
 // The goals written after a torque-off interval (`--torque-on-blend S`). With torque back on, a
 // servo drives from where its joint coasted or fell to towards its goal, which can be far (a
 // coasting base 0.66 rad from it in docs/identify.md's validation): up to full PWM, a jolt. Over
-// a blend of duration T > 0 the goal written is instead (1 − w) (q_on + v_on τ) + w goal at τ
-// after the torque came on, q_on and v_on the position and velocity read then (where the joint
-// would go on), w = (1 − cos(π τ/T))/2; from T on, the goal itself. The log records the goals
-// written, so the identification sees what the servos were given.
+// a blend of duration T > 0 the goal written is instead q_on + w (goal − q_on) at τ after the
+// torque came on, q_on the position read then, w = (1 − cos(π τ/T))/2; from T on, the goal
+// itself. Between two positions within the joint's limits, it stays within them (a term for the
+// velocity read would carry a falling joint's goal on down). The log records the goals written,
+// so the identification sees what the servos were given.
 class TorqueOnBlend {
  public:
   TorqueOnBlend(int joints, double duration_s);  // duration_s 0: no blend (the goal at once)
-  // Joint j's torque came on at t [s] with the joint read at q [rad] moving at v [rad/s].
-  void torque_on(int j, double t_s, double q_rad, double v_rad_s);
+  // Joint j's torque came on at t [s] with the joint read at q [rad].
+  void torque_on(int j, double t_s, double q_rad);
   // The goal to write for joint j at t [s] when the trajectory's is goal_rad.
   double goal(int j, double t_s, double goal_rad) const;
   // Refuses (smc::InputError naming `source`) a duration that is not finite or outside 0..10 s.
@@ -55,7 +56,7 @@ class TorqueOnBlend {
 
  private:
   double duration_s_;
-  std::vector<double> start_s_, from_rad_, from_rad_s_;  // per joint; start NaN: no blend
+  std::vector<double> start_s_, from_rad_;  // per joint; start NaN: no blend running
 };
 
 // How record_open_loop() samples the run.
