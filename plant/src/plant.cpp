@@ -217,7 +217,8 @@ namespace {
 // other joints' multi-sine drifted 0.3 mrad off the arm as integrated with a fresh one (0.04 at
 // this threshold), and cool3's coasting base lost 0.021% more momentum than its dry friction
 // takes (0.006%; Stiction.ACoastingYawLosesExactlyItsDryFrictionImpulse). Refreshing it in
-// every step that moves costs a 14 s arm6 recording at ten steps per tick 17% more time.
+// every step that moves costs `smc simulate --robot arm6 --trajectory multisine --duration 14
+// --substeps 10` 12% more time (docs/plant.md).
 constexpr double kInverseMassRefreshRad = 1e-6;
 
 }  // namespace

@@ -133,7 +133,6 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
   const long samples =
       static_cast<long>(std::floor(trajectory.duration_s() / sample_period_s + 1e-9));
   TorqueOnBlend blend(n, options.torque_on_blend_s);
-  JointVectord written(n);
   for (long k = 0; k <= samples; ++k) {
     const double t = static_cast<double>(k) * sample_period_s;
     sim.advance_to(t);
@@ -144,13 +143,13 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
       if (!off && enable[j] == 0.0) blend.torque_on(j, t, m.position_rad[j]);
       sim.set_torque_enabled(j, !off);
       enable[j] = off ? 0.0 : 1.0;
-      goal[j] = written[j] = blend.goal(j, t, ref.position_rad[j]);
+      goal[j] = ref.position_rad[j] = blend.goal(j, t, ref.position_rad[j]);  // as written
       pos[j] = m.position_rad[j];
       vel[j] = m.velocity_rad_s[j];
       duty[j] = m.duty[j];
     }
     log.append(t, goal.data(), pos.data(), vel.data(), duty.data(), vin.data(), enable.data());
-    sim.set_goal_positions(written);
+    sim.set_goal_positions(ref.position_rad);
   }
   return log;
 }

@@ -268,10 +268,7 @@ TEST(RecordTorqueOff, RefusesIntervalsItCannotRunBeforeTheBus) {
 // at once, from wherever the base coasted to; with `--torque-on-blend 0.3` the goals written
 // start where each joint is read and reach the excitation's 0.3 s later, the
 // log saying what was written. Measured: 0.251 rad off, |duty| up to 1.0 at once, 0.31 blended.
-// Where the blend does not help (docs/deploy.md): a joint that stopped close to a goal moving on
-// (0.035 rad off at 2.8 s here: 0.27 at once, 0.37 blended, as the blend catches up), and the
-// whole arm after a fall (the servos must stop it and lift it: full PWM in 50 of the 60 samples
-// after cool3's 0.2 s fall, 59 with the goals at once).
+// Where it does not help: the next test.
 TEST(RecordTorqueOff, TheTorqueOnBlendTakesACoastingJointBackWithoutAJolt) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::vector<plant::TorqueOffInterval> off = {{1.6, 2.2, {"base_yaw"}}};
@@ -315,6 +312,61 @@ TEST(RecordTorqueOff, TheTorqueOnBlendTakesACoastingJointBackWithoutAJolt) {
   } catch (const InputError& e) {
     EXPECT_EQ(e.source(), "--torque-on-blend") << e.what();
   }
+}
+
+// The measurements docs/deploy.md quotes for `--torque-on-blend 0.3`, beside the test above:
+// the base coasting 0.6 s from 2.0 s (0.45 rad off its goal as its torque comes on: |duty| up to
+// 1.0 at once, 0.59 blended) and from 2.8 s (0.035 rad off a goal that moves on: 0.27 at once,
+// 0.37 blended, as the blend catches up), and the whole arm after a 0.2 s fall (full PWM in 59 of
+// the 60 samples after it at once, 50 blended: the servos must stop the fall and lift the arm).
+TEST(RecordTorqueOff, TheTorqueOnBlendHelpsWhereTheJointIsFarFromItsGoal) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  const std::atomic<bool> stop{false};
+  const double limit = robot.servos[1].servo.firmware.duty_max();
+  struct Back {
+    double gap_rad = 0.0, peak_at_once = 0.0, peak_blended = 0.0;
+    int full_at_once = 0, full_blended = 0;  // samples at full PWM, every joint
+  };
+  // The 0.3 s after `off` ends, recorded with the goals at once and blended.
+  const auto back = [&](const plant::TorqueOffInterval& off) {
+    std::vector<plant::ServoLog> logs;
+    for (const double blend : {0.0, 0.3}) {
+      RecorderOptions o = torque_off_options({off});
+      o.torque_on_blend_s = blend;
+      LockstepBench bench(robot);
+      const RecordSummary r = run_record(robot, o, stop, &bench.line);
+      EXPECT_EQ(r.stop_reason, StopReason::kCompleted) << r.stop_message;
+      logs.push_back(r.log);
+    }
+    const auto on = static_cast<size_t>(std::lround(off.end_s / 0.005));
+    Back b;
+    b.gap_rad = logs[0].joints[0].goal_rad[on] - logs[0].joints[0].position_rad[on];
+    for (size_t j = 0; j < 3; ++j) {
+      for (size_t k = on; k < on + 60; ++k) {
+        const double once = std::abs(logs[0].joints[j].duty[k]);
+        const double blended = std::abs(logs[1].joints[j].duty[k]);
+        if (j == 0) b.peak_at_once = std::max(b.peak_at_once, once);
+        if (j == 0) b.peak_blended = std::max(b.peak_blended, blended);
+        b.full_at_once += once >= limit;
+        b.full_blended += blended >= limit;
+      }
+    }
+    std::printf(
+        "[ info ] torque on at %.1f s: the base %.3f rad off, |duty| up to %.3f at once, %.3f "
+        "blended; %d and %d samples at full PWM\n",
+        off.end_s, b.gap_rad, b.peak_at_once, b.peak_blended, b.full_at_once, b.full_blended);
+    return b;
+  };
+  const Back far = back({2.0, 2.6, {"base_yaw"}});
+  EXPECT_GT(std::abs(far.gap_rad), 0.3);
+  EXPECT_EQ(far.peak_at_once, limit);
+  EXPECT_LT(far.peak_blended, 0.7 * limit);
+  const Back near = back({2.8, 3.4, {"base_yaw"}});
+  EXPECT_LT(std::abs(near.gap_rad), 0.05);
+  EXPECT_GT(near.peak_blended, near.peak_at_once);  // no help: the blend catches up
+  const Back fall = back({2.0, 2.2});
+  EXPECT_GT(fall.full_blended, 40);  // still at full PWM most of the time
+  EXPECT_LT(fall.full_blended, fall.full_at_once);
 }
 
 }  // namespace
