@@ -157,7 +157,7 @@ struct ArmRolloutSetup {
   // within the tick, and one step applies the friction of the tick's end to all of it, a
   // first-order error that the servo's loop corrects while the torque is on but a coasting
   // joint keeps: arm6's yaw, coasting 0.4 s beside the other joints' multi-sine after a
-  // reversal, drifted 0.18 mrad off a finely integrated plant in one step, 0.007 in eight
+  // reversal, drifted 0.18 mrad off a finely integrated plant in one step, < 0.009 in eight
   // (ArmRollout.ACoastingJointFollowsTheFinePlant...). Trapezoid only.
   int crossing_steps_per_tick = 8;
 };
