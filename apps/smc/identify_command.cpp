@@ -53,6 +53,7 @@ struct IdentifyArgs {
   bool whole_arm = false;     // --whole-arm: every joint and the payload at once
   int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
+  double function_tolerance = identify::WholeArmOptions{}.function_tolerance;  // --whole-arm
   double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
   std::string ticks = "staircase";  // --whole-arm: how the rollout takes the firmware's ticks
@@ -153,6 +154,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   for (const auto& p : a.holdout) holdout.push_back(read(p));
   identify::WholeArmOptions o;
   o.max_iterations = a.max_iterations;
+  o.function_tolerance = a.function_tolerance;
   o.fit_payload = !a.hold_payload;
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
@@ -209,6 +211,10 @@ int run_whole_arm(const IdentifyArgs& a) {
   write_file_atomic((fs::path(a.out) / "whole-arm.yaml").string(),
                     identify::format_whole_arm_summary(fit, robot, train_traces, holdout_traces,
                                                        names, hash, tool));
+  if (!fit.bootstrap_estimates.empty()) {
+    write_file_atomic((fs::path(a.out) / "bootstrap-replicas.csv").string(),
+                      identify::format_bootstrap_replicas(fit));
+  }
   std::vector<std::string> paths = a.logs;
   paths.insert(paths.end(), a.holdout.begin(), a.holdout.end());
   const std::vector<std::string> stems = unique_stems(paths);
@@ -232,6 +238,8 @@ int run_whole_arm(const IdentifyArgs& a) {
       "  written: %s/<joint>.identification.yaml (name one in the robot file's "
       "joints.<joint>.identification), %s/whole-arm.yaml, one fit trace per log\n",
       a.out.c_str(), a.out.c_str());
+  if (!fit.bootstrap_estimates.empty())
+    std::printf("  written: %s/bootstrap-replicas.csv (each replica's estimates)\n", a.out.c_str());
   if (!fit.converged) {
     std::fprintf(stderr, "identify --whole-arm: the solver stopped before converging (%s)\n",
                  fit.ceres_report.c_str());
@@ -403,6 +411,19 @@ Runner add_identify_command(CLI::App& app) {
   sub->add_option("--iterations", args->max_iterations,
                   "--whole-arm: Levenberg–Marquardt iterations at most")
       ->capture_default_str();
+  sub->add_option("--function-tolerance", args->function_tolerance,
+                  "--whole-arm: Levenberg–Marquardt stops when an iteration lowers the cost by "
+                  "less than this fraction of it (the bootstrap's replicas too)")
+      ->check(kFiniteNumber & CLI::Validator(
+                                  [](std::string& v) -> std::string {
+                                    double x = 0.0;
+                                    return CLI::detail::lexical_cast(v, x) && x >= 1e-12 &&
+                                                   x <= 1e-2
+                                               ? ""
+                                               : v + ": expected a fraction in 1e-12..0.01";
+                                  },
+                                  "in 1e-12..0.01"))
+      ->capture_default_str();
   sub->add_flag("--hold-payload", args->hold_payload,
                 "--whole-arm: keep the robot file's payload instead of fitting it");
   sub->add_option("--prior-spread", args->prior_spread,
@@ -470,8 +491,9 @@ Runner add_identify_command(CLI::App& app) {
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
-    for (const char* o : {"--iterations", "--hold-payload", "--prior-spread", "--prior-noise",
-                          "--ticks", "--reading-noise", "--deviation-window", "--bootstrap"}) {
+    for (const char* o :
+         {"--iterations", "--function-tolerance", "--hold-payload", "--prior-spread",
+          "--prior-noise", "--ticks", "--reading-noise", "--deviation-window", "--bootstrap"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

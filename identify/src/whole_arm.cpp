@@ -213,11 +213,13 @@ struct WholeArmProblem {
         !(o.prior_relative_spread >= 0.0) || !std::isfinite(o.prior_relative_spread) ||
         !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad) ||
         !(o.reading_noise_rad >= 0.0) || !std::isfinite(o.reading_noise_rad) ||
-        !(o.deviation_window_s > 0.0) || !std::isfinite(o.deviation_window_s)) {
+        !(o.deviation_window_s > 0.0) || !std::isfinite(o.deviation_window_s) ||
+        !(o.function_tolerance > 0.0 && o.function_tolerance < 1.0)) {
       throw std::invalid_argument(
           "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
           "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0, "
-          "a prior noise > 0, a reading noise >= 0 and a deviation window > 0");
+          "a prior noise > 0, a reading noise >= 0, a deviation window > 0 and a function "
+          "tolerance in (0, 1)");
     }
     n = robot.arm.dof();
     setup = make_setup(robot, o);

@@ -152,6 +152,7 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   std::vector<std::vector<double>> servo(n * 7);
   std::vector<std::vector<double>> payload(4);
   std::vector<double> read_delay, noise;
+  std::vector<WholeArmReplicaEstimate> estimates;
   int failed = 0;
   for (int r = 1; r <= bootstrap.replicas; ++r) {
     double fit_s = 0.0;
@@ -169,6 +170,20 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
     try {
       const WholeArmFit f = fit_whole_arm(robot, replica, names, options);
       fit_s = f.fit_time_s;
+      WholeArmReplicaEstimate e;
+      e.replica = r;
+      e.iterations = f.iterations;
+      e.fit_time_s = f.fit_time_s;
+      for (WholeArmServo s : f.servos) {
+        s.stddev.fill(0.0);
+        s.alpha_beta_covariance = s.coulomb_static_excess_covariance = 0.0;
+        e.servos.push_back(s);
+      }
+      e.payload_mass_kg = f.payload_mass_kg;
+      e.payload_com_m = f.payload_com_m;
+      e.read_delay_s = f.read_delay_s;
+      e.reading_noise_rad = f.reading_noise_rad;
+      estimates.push_back(std::move(e));
       for (size_t j = 0; j < n; ++j) {
         const WholeArmServo& s = f.servos[j];
         const double p[7] = {s.alpha_nm_per_v,      s.beta_nm_s_per_rad, s.armature_kg_m2,
@@ -209,6 +224,34 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   if (fit.reading_noise_fitted) fit.reading_noise_stddev_rad = stddev(noise);
   fit.bootstrap_replicas = done;
   fit.bootstrap_failed = failed;
+  fit.bootstrap_estimates = std::move(estimates);
+}
+
+std::string format_bootstrap_replicas(const WholeArmFit& fit) {
+  if (fit.bootstrap_estimates.empty()) return "";
+  std::string out = "replica,iterations,fit_time_s";
+  for (const WholeArmServo& s : fit.servos) {
+    for (const char* k : {"torque_constant_nm_per_a", "resistance_ohm", "armature_kg_m2",
+                          "coulomb_nm", "static_nm", "viscous_nm_s_per_rad"}) {
+      out += fmt::format(",{}.{}", s.joint, k);
+    }
+  }
+  if (fit.payload_fitted) out += ",payload_mass_kg,payload_com_x_m,payload_com_y_m,payload_com_z_m";
+  out += ",read_delay_s,reading_noise_rad\n";
+  for (const WholeArmReplicaEstimate& e : fit.bootstrap_estimates) {
+    out += fmt::format("{},{},{:.3f}", e.replica, e.iterations, e.fit_time_s);
+    for (const WholeArmServo& s : e.servos) {
+      out += fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", s.torque_constant_nm_per_a(),
+                         s.resistance_ohm(), s.armature_kg_m2, s.coulomb_nm,
+                         s.coulomb_nm + s.static_excess_nm, s.viscous_nm_s_per_rad);
+    }
+    if (fit.payload_fitted) {
+      out += fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g}", e.payload_mass_kg, e.payload_com_m[0],
+                         e.payload_com_m[1], e.payload_com_m[2]);
+    }
+    out += fmt::format(",{:.9g},{:.9g}\n", e.read_delay_s, e.reading_noise_rad);
+  }
+  return out;
 }
 
 }  // namespace smc::identify

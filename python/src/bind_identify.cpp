@@ -217,6 +217,7 @@ struct WholeArmResult {
   std::vector<IdentificationFile> files;
   py::object summary;
   std::string summary_yaml, text;
+  std::string bootstrap_replicas_csv;           // OUT/bootstrap-replicas.csv ("" without)
   std::vector<identify::WholeArmTrace> traces;  // training logs, then held out
 };
 
@@ -459,6 +460,9 @@ void bind_identify(py::module_& m) {
                     "As `smc identify --whole-arm --json` writes it")
       .def_readonly("summary_yaml", &WholeArmResult::summary_yaml, "OUT/whole-arm.yaml's text")
       .def_readonly("text", &WholeArmResult::text, "What `smc identify --whole-arm` prints")
+      .def_readonly("bootstrap_replicas_csv", &WholeArmResult::bootstrap_replicas_csv,
+                    "With bootstrap: each replica's estimates, OUT/bootstrap-replicas.csv's text "
+                    "(empty without)")
       .def_property_readonly(
           "traces",
           [](const WholeArmResult& r) {
@@ -473,8 +477,14 @@ void bind_identify(py::module_& m) {
       [](const plant::RobotDescription& robot, const py::sequence& logs,
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
          double prior_spread, double prior_noise_rad, const std::string& ticks,
-         const py::object& reading_noise_rad, int bootstrap, double deviation_window_s) {
+         const py::object& reading_noise_rad, int bootstrap, double deviation_window_s,
+         double function_tolerance) {
         identify::WholeArmOptions o;
+        if (!(function_tolerance >= 1e-12 && function_tolerance <= 1e-2)) {
+          throw InputError("function_tolerance", "",
+                           fmt::format("{}, expected 1e-12..0.01", function_tolerance));
+        }
+        o.function_tolerance = function_tolerance;
         if (!(deviation_window_s >= 0.005 && deviation_window_s <= 60.0)) {
           throw InputError(
               "deviation_window_s", "",
@@ -552,6 +562,7 @@ void bind_identify(py::module_& m) {
             identify::WholeArmBootstrapOptions bo;
             bo.replicas = bootstrap;
             identify::bootstrap_whole_arm(fit, robot, train_logs, train_names, o, bo);
+            r.bootstrap_replicas_csv = identify::format_bootstrap_replicas(fit);
           }
           for (size_t k = 0; k < train_logs.size(); ++k)
             train_traces.push_back(
@@ -579,6 +590,7 @@ void bind_identify(py::module_& m) {
       py::arg("prior_spread") = 0.0, py::arg("prior_noise_rad") = 0.0005,
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
+      py::arg("function_tolerance") = identify::WholeArmOptions{}.function_tolerance,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -591,7 +603,9 @@ void bind_identify(py::module_& m) {
       "rest ('fit', the default: 0.05 to 1 tick) or given (> 0, [rad]); 0, compared with the "
       "position itself. bootstrap (= --bootstrap): the deviations from that many parametric-"
       "bootstrap replicas (each one fit more; 0: the linearised ones). deviation_window_s (= "
-      "--deviation-window): the linearised deviations' sandwich window [s]. The GIL is released "
+      "--deviation-window): the linearised deviations' sandwich window [s]. function_tolerance (= "
+      "--function-tolerance): Levenberg–Marquardt stops when an iteration lowers the cost by "
+      "less than this fraction of it. The GIL is released "
       "while it fits.");
 
   using identify::ExcitationDesign;

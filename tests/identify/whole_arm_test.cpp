@@ -217,6 +217,9 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
   WholeArmOptions bad = o;
   bad.prior_relative_spread = -0.1;
   EXPECT_THROW(fit_whole_arm(nominal, {on}, {"on"}, bad), std::invalid_argument);
+  bad = o;
+  bad.function_tolerance = 0.0;  // it would stop only on the iteration limit
+  EXPECT_THROW(fit_whole_arm(nominal, {on}, {"on"}, bad), std::invalid_argument);
 }
 
 // A short fit's outputs: one smc-identification/1 file per joint that reads back equal, that a
@@ -378,6 +381,21 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
   }
   EXPECT_GT(a.payload_mass_stddev_kg, 0.0);
   EXPECT_EQ(a.linearised->payload_mass_stddev_kg, fit.payload_mass_stddev_kg);
+  // The replicas' own estimates, kept and written: their b column's sample deviation is the
+  // deviation reported (two replicas: |b₁ − b₂| / √2).
+  ASSERT_EQ(a.bootstrap_estimates.size(), 2u);
+  EXPECT_EQ(a.bootstrap_estimates[1].replica, 2);
+  for (size_t j = 0; j < a.servos.size(); ++j) {
+    const double b1 = a.bootstrap_estimates[0].servos[j].viscous_nm_s_per_rad;
+    const double b2 = a.bootstrap_estimates[1].servos[j].viscous_nm_s_per_rad;
+    EXPECT_NEAR(a.servos[j].stddev[6], std::abs(b1 - b2) / std::sqrt(2.0), 1e-15) << j;
+  }
+  const std::string csv = format_bootstrap_replicas(a);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
+  EXPECT_EQ(csv.rfind("replica,iterations,fit_time_s,base_yaw.torque_constant_nm_per_a,", 0), 0u)
+      << csv;
+  EXPECT_NE(csv.find(",payload_mass_kg,payload_com_x_m,"), std::string::npos) << csv;
+  EXPECT_EQ(format_bootstrap_replicas(fit), "");
   bootstrap_whole_arm(b, nominal, {log}, {"ms"}, o, bo);
   for (size_t j = 0; j < a.servos.size(); ++j)
     EXPECT_EQ(a.servos[j].stddev[6], b.servos[j].stddev[6]);

@@ -108,6 +108,18 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
         cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
         for a, b in zip(f.parameters, cli.parameters):
             assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    # Each replica's estimates: the same rows (their fit times aside) from both.
+    cli_rows = (tmp_path / "cli" / "bootstrap-replicas.csv").read_text().splitlines()
+    rows = r.bootstrap_replicas_csv.splitlines()
+    assert len(rows) == len(cli_rows) == 3 and rows[0] == cli_rows[0]
+    time_column = rows[0].split(",").index("fit_time_s")
+    for a, b in zip(rows[1:], cli_rows[1:]):
+        a, b = a.split(","), b.split(",")
+        del a[time_column], b[time_column]
+        assert [float(x) for x in a] == pytest.approx([float(x) for x in b], rel=1e-6, abs=1e-12)
+    with pytest.raises(smc.InputError) as e:
+        smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], function_tolerance=0.0)
+    assert e.value.source == "function_tolerance" and "expected 1e-12..0.01" in str(e.value)
     with pytest.raises(smc.InputError) as e:
         smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], bootstrap=1)
     assert e.value.source == "bootstrap" and "expected 0 (none) or 2..200" in str(e.value)

@@ -121,6 +121,17 @@ struct WholeArmDeviations {
   double read_delay_stddev_s = 0.0, reading_noise_stddev_rad = 0.0;
 };
 
+// One bootstrap replica's fit (bootstrap_whole_arm): its estimates, as WholeArmFit's.
+struct WholeArmReplicaEstimate {
+  int replica = 0;  // 1..replicas
+  int iterations = 0;
+  double fit_time_s = 0.0;
+  std::vector<WholeArmServo> servos;  // values only (no deviations)
+  double payload_mass_kg = 0.0;
+  std::array<double, 3> payload_com_m{};
+  double read_delay_s = 0.0, reading_noise_rad = 0.0;
+};
+
 struct WholeArmFit {
   std::vector<WholeArmServo> servos;  // one per arm joint, in the arm's order
   bool payload_fitted = false;
@@ -167,6 +178,7 @@ struct WholeArmFit {
   // linearised deviations they replaced.
   int bootstrap_replicas = 0, bootstrap_failed = 0;
   std::optional<WholeArmDeviations> linearised;
+  std::vector<WholeArmReplicaEstimate> bootstrap_estimates;  // the replicas fitted, in order
   WholeArmDeviations deviations() const;
 };
 
@@ -216,6 +228,13 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
                          const std::vector<std::string>& sources, const WholeArmOptions& options,
                          const WholeArmBootstrapOptions& bootstrap,
                          const std::function<void(int, int, double)>& progress = {});
+
+// The replicas' estimates of a bootstrapped fit as CSV (`smc identify --whole-arm --bootstrap
+// N` writes OUT/bootstrap-replicas.csv): one row per replica fitted, the columns replica,
+// iterations, fit_time_s, then per joint <joint>.torque_constant_nm_per_a, .resistance_ohm,
+// .armature_kg_m2, .coulomb_nm, .static_nm, .viscous_nm_s_per_rad, then payload_mass_kg and
+// payload_com_{x,y,z}_m (when fitted), read_delay_s, reading_noise_rad. Empty without replicas.
+std::string format_bootstrap_replicas(const WholeArmFit& fit);
 
 // How much `logs` inform the whole-arm fit's parameters at the robot file's values (the
 // excitation design's criterion, `smc excite`): the Gauss–Newton information of the servo,
