@@ -11,7 +11,9 @@
 # on the same logs; one more whole-arm fit is made to the mean of the seeds' training logs
 # (scripts/average-logs.py: the noise averaged out); the table and the spread over seeds are
 # printed by scripts/whole-arm-table.py.
-#   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--out DIR] [--smc PATH]
+#   scripts/whole-arm-validation.sh [--robot cool3|arm6] [--seeds N] [--first-seed K] [--out DIR]
+#       [--smc PATH]            (seeds K..K+N-1, default K = 1: more seeds for an earlier run's
+#                                DIR with --first-seed N+1, the table then over seeds 1..K+N-1)
 #       [--fit-option OPT]...   (passed to the whole-arm fit, e.g. --ticks=none)
 #       [--sim-option OPT]...   (passed to the plant, e.g. --no-quantize, or
 #                                --encoder-noise-in-firmware: then no fit to the seeds' mean)
@@ -24,6 +26,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
+first_seed=1
 robot=cool3
 out=""
 fit_options=()
@@ -37,6 +40,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --robot) robot="$2"; shift 2 ;;
     --seeds) seeds="$2"; shift 2 ;;
+    --first-seed) first_seed="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --smc) smc="$2"; shift 2 ;;
     --fit-option) fit_options+=("$2"); shift 2 ;;
@@ -45,7 +49,7 @@ while [ $# -gt 0 ]; do
     --plant-substeps) substeps="$2"; shift 2 ;;
     --noise) noise="$2"; shift 2 ;;
     --train-torque-off) train_off+=("$2"); shift 2 ;;
-    -h|--help) sed -n 2,23p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,25p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -99,7 +103,11 @@ for d in 1 2 3; do
   "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 ${extra[@]+"${extra[@]}"} \
     --out "$out/design$d.csv" --quiet
 done
-for s in $(seq 1 "$seeds"); do
+case "$first_seed" in
+  '' | *[!0-9]* | 0) echo "whole-arm-validation.sh: --first-seed K with K >= 1, not '$first_seed'" >&2; exit 2 ;;
+esac
+last_seed=$((first_seed + seeds - 1))
+for s in $(seq "$first_seed" "$last_seed"); do
   dir="$out/seed$s"
   mkdir -p "$dir"
   common=(--robot "$out/truth.yaml" --position-noise "$noise" --latency 0.002 --quiet
@@ -151,16 +159,16 @@ if [ "$noise_in_firmware" = 1 ]; then
   # The firmware acts on the noise: the seeds' runs differ in their motion, not only in their
   # readings, and their mean is no plant's run.
   echo "== no fit to the mean of the seeds' logs: with the noise in the firmware each seed's arm moves differently"
-elif [ "$seeds" -ge 2 ]; then
+elif [ "$last_seed" -ge 2 ]; then
   mkdir -p "$out/average"
   for d in 1 2 3; do
     logs=()
-    for s in $(seq 1 "$seeds"); do logs+=("$out/seed$s/train$d.csv"); done
+    for s in $(seq 1 "$last_seed"); do logs+=("$out/seed$s/train$d.csv"); done
     python3 "$root/scripts/average-logs.py" "$out/average/train$d.csv" "${logs[@]}"
   done
-  echo "== the mean of the $seeds seeds' training logs: whole arm"
+  echo "== the mean of the $last_seed seeds' training logs: whole arm"
   "$smc" identify --robot "$robot" --whole-arm ${fit_options[@]+"${fit_options[@]}"} \
     --logs "$out/average/train1.csv" "$out/average/train2.csv" "$out/average/train3.csv" \
     --out "$out/average/whole-arm" --json "$out/average/whole-arm.json" --quiet
 fi
-python3 "$root/scripts/whole-arm-table.py" "$out" "$seeds"
+python3 "$root/scripts/whole-arm-table.py" "$out" "$last_seed"
