@@ -4,6 +4,7 @@ logs, every parameter's error against the truth, the reported deviation against 
 noise seeds, held-out MAE per joint and fit times.
   scripts/whole-arm-table.py OUT_DIR SEEDS"""
 import json
+import math
 import os
 import statistics
 import sys
@@ -117,6 +118,12 @@ if finite:
     print(f"\nσ reported / σ over seeds: {sum(1 / 1.5 <= r <= 1.5 for r in finite)} of "
           f"{len(ratios)} within a factor 1.5 ({min(finite):.2f}–{max(finite):.2f}, geometric "
           f"mean {statistics.geometric_mean(finite):.2f})")
+    if seeds > 1:
+        # What exact deviations would reach by chance: the seeds' spread taken as log-normal,
+        # its relative uncertainty 1/√(2(seeds − 1)) (docs/identify.md, "The bootstrap re-run").
+        chance = math.erf(math.log(1.5) * math.sqrt(seeds - 1))
+        print(f"(exact deviations would be within a factor 1.5 for about {chance * len(ratios):.1f} "
+              f"of {len(ratios)} by chance, with {seeds} seeds' spread as the reference)")
 print("\nHeld-out MAE per joint [mrad], mean over seeds (whole arm | one joint):\n")
 print("| log | " + " | ".join(joints) + " |")
 print("| --- | " + " | ".join("---" for _ in joints) + " |")
