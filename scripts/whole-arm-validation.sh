@@ -53,6 +53,9 @@ while [ $# -gt 0 ]; do
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
+case "$first_seed" in
+  '' | *[!0-9]* | 0) echo "whole-arm-validation.sh: --first-seed K with K >= 1, not '$first_seed'" >&2; exit 2 ;;
+esac
 for t in ${train_off[@]+"${train_off[@]}"}; do
   case "$t" in
     [123]:*:*) ;;
@@ -103,9 +106,6 @@ for d in 1 2 3; do
   "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 ${extra[@]+"${extra[@]}"} \
     --out "$out/design$d.csv" --quiet
 done
-case "$first_seed" in
-  '' | *[!0-9]* | 0) echo "whole-arm-validation.sh: --first-seed K with K >= 1, not '$first_seed'" >&2; exit 2 ;;
-esac
 last_seed=$((first_seed + seeds - 1))
 for s in $(seq "$first_seed" "$last_seed"); do
   dir="$out/seed$s"
