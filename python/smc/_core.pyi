@@ -484,6 +484,8 @@ class WholeArmResult:
     @property
     def text(self) -> str: ...
     @property
+    def bootstrap_replicas_csv(self) -> str: ...
+    @property
     def traces(self) -> list[dict[str, Any]]: ...
 
 def identify_whole_arm(
@@ -500,6 +502,7 @@ def identify_whole_arm(
     reading_noise_rad: float | Literal["fit"] = "fit",
     bootstrap: int = 0,
     deviation_window_s: float = 0.5,
+    function_tolerance: float = 1e-06,
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 
