@@ -211,9 +211,13 @@ int run_whole_arm(const IdentifyArgs& a) {
   write_file_atomic((fs::path(a.out) / "whole-arm.yaml").string(),
                     identify::format_whole_arm_summary(fit, robot, train_traces, holdout_traces,
                                                        names, hash, tool));
+  // A replicas file of an earlier run in the same directory would not be this fit's.
+  const fs::path replicas = fs::path(a.out) / "bootstrap-replicas.csv";
   if (!fit.bootstrap_estimates.empty()) {
-    write_file_atomic((fs::path(a.out) / "bootstrap-replicas.csv").string(),
-                      identify::format_bootstrap_replicas(fit));
+    write_file_atomic(replicas.string(), identify::format_bootstrap_replicas(fit));
+  } else {
+    std::error_code ignored;
+    fs::remove(replicas, ignored);
   }
   std::vector<std::string> paths = a.logs;
   paths.insert(paths.end(), a.holdout.begin(), a.holdout.end());

@@ -19,6 +19,14 @@ for f in base_yaw shoulder elbow; do test -s "$out/fit/$f.identification.yaml"; 
 test -s "$out/fit/whole-arm.yaml" && test -s "$out/fit/train.fit.csv" && test -s "$out/fit/steps.fit.csv"
 grep -q "schema: smc-whole-arm/1" "$out/fit/whole-arm.yaml"
 grep -q "identifiability: information rank" "$out/fit.txt"
+# With --bootstrap, each replica's estimates (a header and one row per replica); a later fit
+# into the same directory without it removes them (they would not be that fit's).
+"$smc" identify --robot cool3 --whole-arm --iterations 2 --bootstrap 2 --logs "$out/train.csv" \
+  --out "$out/boot" --quiet
+test "$(wc -l < "$out/boot/bootstrap-replicas.csv")" -eq 3
+head -1 "$out/boot/bootstrap-replicas.csv" | grep -q "^replica,iterations,fit_time_s,base_yaw.torque_constant_nm_per_a,"
+"$smc" identify --robot cool3 --whole-arm --iterations 2 --logs "$out/train.csv" --out "$out/boot" --quiet
+test ! -e "$out/boot/bootstrap-replicas.csv"
 # A robot file that names the shoulder's identification runs.
 cp "$src/plant/robots/cool3.urdf" "$out/fit/"
 sed 's|shoulder: {servo: XM430-W350, id: 2}|shoulder: {servo: XM430-W350, id: 2, identification: shoulder.identification.yaml}|' \
