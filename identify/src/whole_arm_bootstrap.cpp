@@ -148,11 +148,7 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   }
   const plant::RobotDescription fitted = whole_arm_fitted_robot(fit, robot);
   const size_t n = fit.servos.size();
-  // Per replica: every servo's seven parameters, the payload's four, the read delay, the noise.
-  std::vector<std::vector<double>> servo(n * 7);
-  std::vector<std::vector<double>> payload(4);
-  std::vector<double> read_delay, noise;
-  std::vector<WholeArmReplicaEstimate> estimates;
+  std::vector<WholeArmReplicaEstimate> estimates;  // of the replicas fitted
   int failed = 0;
   for (int r = 1; r <= bootstrap.replicas; ++r) {
     double fit_s = 0.0;
@@ -184,17 +180,6 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
       e.read_delay_s = f.read_delay_s;
       e.reading_noise_rad = f.reading_noise_rad;
       estimates.push_back(std::move(e));
-      for (size_t j = 0; j < n; ++j) {
-        const WholeArmServo& s = f.servos[j];
-        const double p[7] = {s.alpha_nm_per_v,      s.beta_nm_s_per_rad, s.armature_kg_m2,
-                             s.coulomb_nm,          s.static_excess_nm,  s.stribeck_velocity_rad_s,
-                             s.viscous_nm_s_per_rad};
-        for (size_t k = 0; k < 7; ++k) servo[7 * j + k].push_back(p[k]);
-      }
-      payload[0].push_back(f.payload_mass_kg);
-      for (size_t k = 0; k < 3; ++k) payload[k + 1].push_back(f.payload_com_m[k]);
-      read_delay.push_back(f.read_delay_s);
-      noise.push_back(f.reading_noise_rad);
     } catch (const std::runtime_error&) {
       ++failed;  // the spread is of the replicas that could be fitted; the count says so
     }
@@ -206,22 +191,46 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
         fmt::format("bootstrap: {} of {} replicas could not be simulated or fitted: no spread",
                     failed, bootstrap.replicas));
   }
+  // One estimate over the replicas.
+  const auto column = [&estimates](const auto& value) {
+    std::vector<double> c;
+    for (const WholeArmReplicaEstimate& e : estimates) c.push_back(value(e));
+    return c;
+  };
+  // Servo j's parameter k in WholeArmServo::stddev's order.
+  const auto servo = [&column](size_t j, size_t k) {
+    return column([j, k](const WholeArmReplicaEstimate& e) {
+      const WholeArmServo& s = e.servos[j];
+      const double p[7] = {s.alpha_nm_per_v,      s.beta_nm_s_per_rad, s.armature_kg_m2,
+                           s.coulomb_nm,          s.static_excess_nm,  s.stribeck_velocity_rad_s,
+                           s.viscous_nm_s_per_rad};
+      return p[k];
+    });
+  };
   fit.linearised = fit.deviations();
   for (size_t j = 0; j < n; ++j) {
     WholeArmServo& s = fit.servos[j];
     for (size_t k = 0; k < 7; ++k) {
       if (std::isnan(s.stddev[k])) continue;  // held (the Stribeck velocity): no deviation
-      s.stddev[k] = stddev(servo[7 * j + k]);
+      s.stddev[k] = stddev(servo(j, k));
     }
-    s.alpha_beta_covariance = covariance(servo[7 * j + 0], servo[7 * j + 1]);
-    s.coulomb_static_excess_covariance = covariance(servo[7 * j + 3], servo[7 * j + 4]);
+    s.alpha_beta_covariance = covariance(servo(j, 0), servo(j, 1));
+    s.coulomb_static_excess_covariance = covariance(servo(j, 3), servo(j, 4));
   }
   if (fit.payload_fitted) {
-    fit.payload_mass_stddev_kg = stddev(payload[0]);
-    for (size_t k = 0; k < 3; ++k) fit.payload_com_stddev_m[k] = stddev(payload[k + 1]);
+    fit.payload_mass_stddev_kg =
+        stddev(column([](const WholeArmReplicaEstimate& e) { return e.payload_mass_kg; }));
+    for (size_t k = 0; k < 3; ++k) {
+      fit.payload_com_stddev_m[k] =
+          stddev(column([k](const WholeArmReplicaEstimate& e) { return e.payload_com_m[k]; }));
+    }
   }
-  fit.read_delay_stddev_s = stddev(read_delay);
-  if (fit.reading_noise_fitted) fit.reading_noise_stddev_rad = stddev(noise);
+  fit.read_delay_stddev_s =
+      stddev(column([](const WholeArmReplicaEstimate& e) { return e.read_delay_s; }));
+  if (fit.reading_noise_fitted) {
+    fit.reading_noise_stddev_rad =
+        stddev(column([](const WholeArmReplicaEstimate& e) { return e.reading_noise_rad; }));
+  }
   fit.bootstrap_replicas = done;
   fit.bootstrap_failed = failed;
   fit.bootstrap_estimates = std::move(estimates);
