@@ -317,15 +317,16 @@ TEST(RecordTorqueOff, TheTorqueOnBlendTakesACoastingJointBackWithoutAJolt) {
 // The measurements docs/deploy.md quotes for `--torque-on-blend 0.3`, beside the test above:
 // the base coasting 0.6 s from 2.0 s (0.45 rad off its goal as its torque comes on: |duty| up to
 // 1.0 at once, 0.59 blended) and from 2.8 s (0.035 rad off a goal that moves on: 0.27 at once,
-// 0.37 blended, as the blend catches up), and the whole arm after a 0.2 s fall (full PWM in 59 of
-// the 60 samples after it at once, 50 blended: the servos must stop the fall and lift the arm).
+// 0.37 blended, as the blend catches up), and the whole arm after a 0.2 s fall (of the three
+// joints' 180 samples in the 0.3 s after it, 59 at full PWM at once, 50 blended: the servos must
+// stop the fall and lift the arm).
 TEST(RecordTorqueOff, TheTorqueOnBlendHelpsWhereTheJointIsFarFromItsGoal) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   const std::atomic<bool> stop{false};
   const double limit = robot.servos[1].servo.firmware.duty_max();
   struct Back {
     double gap_rad = 0.0, peak_at_once = 0.0, peak_blended = 0.0;
-    int full_at_once = 0, full_blended = 0;  // samples at full PWM, every joint
+    int full_at_once = 0, full_blended = 0;  // samples at full PWM, summed over the joints
   };
   // The 0.3 s after `off` ends, recorded with the goals at once and blended.
   const auto back = [&](const plant::TorqueOffInterval& off) {
@@ -353,7 +354,7 @@ TEST(RecordTorqueOff, TheTorqueOnBlendHelpsWhereTheJointIsFarFromItsGoal) {
     }
     std::printf(
         "[ info ] torque on at %.1f s: the base %.3f rad off, |duty| up to %.3f at once, %.3f "
-        "blended; %d and %d samples at full PWM\n",
+        "blended; %d and %d of the joints' samples at full PWM\n",
         off.end_s, b.gap_rad, b.peak_at_once, b.peak_blended, b.full_at_once, b.full_blended);
     return b;
   };
@@ -365,7 +366,7 @@ TEST(RecordTorqueOff, TheTorqueOnBlendHelpsWhereTheJointIsFarFromItsGoal) {
   EXPECT_LT(std::abs(near.gap_rad), 0.05);
   EXPECT_GT(near.peak_blended, near.peak_at_once);  // no help: the blend catches up
   const Back fall = back({2.0, 2.2});
-  EXPECT_GT(fall.full_blended, 40);  // still at full PWM most of the time
+  EXPECT_GT(fall.full_blended, 40);  // still many samples at full PWM
   EXPECT_LT(fall.full_blended, fall.full_at_once);
 }
 
