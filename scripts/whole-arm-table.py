@@ -9,6 +9,8 @@ import os
 import statistics
 import sys
 
+from identification_fields import read_ident
+
 out, seeds = sys.argv[1], int(sys.argv[2])
 # The truth the validation's plant ran with (written by scripts/whole-arm-validation.sh).
 with open(f"{out}/truth.json") as f:
@@ -23,19 +25,6 @@ payload_truth = truth_file["payload_mass_kg"]
 def load(path):
     with open(path) as f:
         return json.load(f)
-
-
-def read_ident(path):
-    # The few fields needed from an smc-identification/1 file: "  name: {value: V, stddev: S"
-    params = {}
-    with open(path) as f:
-        for line in f:
-            s = line.strip()
-            if ": {value:" in s:
-                name, rest = s.split(": {", 1)
-                fields = dict(kv.split(": ", 1) for kv in rest.rstrip("}").split(", "))
-                params[name] = (float(fields["value"]), float(fields.get("stddev", "nan")))
-    return params
 
 
 whole, one = [], []
