@@ -6,9 +6,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -197,6 +199,24 @@ int run_batch(const TuneArgs& a, tune::Communicator& comm) {
 // Under mpirun, a rank that dies makes mpirun end the others with SIGTERM: rank 0 says what
 // that means for the outputs before it goes (write(2) only: async-signal-safe), then ends as
 // the signal says.
+//
+// The other ranks wait a moment before they end. Open MPI 4.1's mpirun sends SIGTERM to every
+// rank, then waits a second before SIGKILL, but its wait is sleep(3) in a loop: a child's
+// SIGCHLD interrupts it and sleep's remainder is truncated to whole seconds (0), so the first
+// rank to die ends the wait. A rank without a handler dies at once, and rank 0 had only a
+// millisecond or so to print. On a loaded machine it was SIGKILLed before its handler ran,
+// and the message was lost (1 run in 12 of tune.mpi_killed_rank_resumes with a fit beside).
+// Lingering 0.3 s (nanosleep: async-signal-safe) gives rank 0 that time. A cancelled job ends
+// no later for it.
+constexpr timespec kServingRankLinger{0, 300'000'000};
+extern "C" void on_sigterm_serving(int signal) {
+  timespec left = kServingRankLinger;
+  while (::nanosleep(&left, &left) != 0 && errno == EINTR) {
+  }
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
 char g_sigterm_message[1024];
 std::size_t g_sigterm_message_length = 0;
 extern "C" void on_sigterm(int signal) {
@@ -226,6 +246,7 @@ int run_tune(const TuneArgs& a) {
     throw InputError("--threads", "", fmt::format("{}, expected 1..64", a.threads));
   const std::unique_ptr<tune::Communicator> comm = tune::world();
   if (comm->rank() != 0) {
+    std::signal(SIGTERM, on_sigterm_serving);
     std::vector<tune::TuneJob> jobs;
     try {
       jobs = batch_jobs(a);
