@@ -5,6 +5,8 @@
 //   build/release/bench/identify_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only
 // SMC_BENCH_LOG_S=20 sets the Jacobian benchmark's log length [s] (6 by default).
 #include <benchmark/benchmark.h>
+
+#include <array>
 #include <ceres/ceres.h>
 
 #include <cstdlib>
@@ -104,12 +106,12 @@ struct DirectArmResidual {
   const ArmCostCase* t;
   template <typename T>
   bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, const T* noise,
-                  T* r) const {
+                  const T* offset, T* r) const {
     using namespace smc::identify::detail;
     std::vector<const T*> blocks;
     for (int j = 0; j < 3; ++j) blocks.push_back(servo + kArmServoParams * j);
     std::vector<T> q(static_cast<size_t>(3 * t->log.samples));
-    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise);
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise, offset);
     for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
     return true;
   }
@@ -127,14 +129,16 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise,
     cost.reset(make_arm_cost(3, t.setup, t.log));
   } else {
     cost.reset(new ceres::AutoDiffCostFunction<DirectArmResidual, ceres::DYNAMIC,
-                                               3 * kArmServoParams, kArmPayloadParams, 1, 3, 1>(
-        new DirectArmResidual{&t}, 3 * t.log.samples));
+                                               3 * kArmServoParams, kArmPayloadParams, 1, 3, 1,
+                                               3>(new DirectArmResidual{&t}, 3 * t.log.samples));
   }
-  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data(), &noise};
+  const std::array<double, 3> offset{};  // the encoders' position offsets: none
+  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data(), &noise,
+                            offset.data()};
   const size_t m = static_cast<size_t>(3 * t.log.samples);
   std::vector<double> r(m), j0(m * 3 * kArmServoParams), j1(m * kArmPayloadParams), j2(m),
-      j3(m * 3), j4(m);
-  double* jac[] = {j0.data(), j1.data(), j2.data(), j3.data(), j4.data()};
+      j3(m * 3), j4(m), j5(m * 3);
+  double* jac[] = {j0.data(), j1.data(), j2.data(), j3.data(), j4.data(), j5.data()};
   for (auto _ : state) {
     cost->Evaluate(params, r.data(), jac);
     benchmark::DoNotOptimize(r.data());
@@ -142,14 +146,14 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise,
   }
   state.counters["ticks"] = 6000;
 }
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27, true, 0.0)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27_whole_tick_readings, true, 1e-4)
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_30, true, 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_30_whole_tick_readings, true, 1e-4)
     ->Unit(benchmark::kMillisecond);
 // One step in the ticks where a joint's friction turns (ArmRolloutSetup::crossing_steps_per_tick
 // 1) against the eight of the fit: what integrating them again costs.
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_27_one_step_at_reversals, true, 1e-4, 1)
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, lifted_30_one_step_at_reversals, true, 1e-4, 1)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_30, false, 0.0)
+BENCHMARK_CAPTURE(BM_ArmCostJacobian, autodiff_direct_33, false, 0.0)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

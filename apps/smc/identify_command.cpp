@@ -53,6 +53,7 @@ struct IdentifyArgs {
   bool whole_arm = false;     // --whole-arm: every joint and the payload at once
   int max_iterations = 60;    // --whole-arm: Levenberg–Marquardt iterations at most
   bool hold_payload = false;  // --whole-arm: keep the robot file's payload
+  bool fit_offsets = false;   // --whole-arm: each joint's encoder offset (calibration error)
   double function_tolerance = identify::WholeArmOptions{}.function_tolerance;  // --whole-arm
   double prior_spread = 0.0;  // --whole-arm: priors on the robot file's values (fraction)
   double prior_noise_rad = 0.0005;
@@ -156,6 +157,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.max_iterations = a.max_iterations;
   o.function_tolerance = a.function_tolerance;
   o.fit_payload = !a.hold_payload;
+  o.fit_position_offsets = a.fit_offsets;
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
   o.deviation_window_s = a.deviation_window_s;
@@ -237,7 +239,8 @@ int run_whole_arm(const IdentifyArgs& a) {
         identify::whole_arm_json(fit, train_traces, holdout_traces, paths_out).dump(2) + "\n");
   }
   if (a.quiet) return 0;
-  std::fputs(identify::format_whole_arm_text(fit, train_traces, holdout_traces).c_str(), stdout);
+  std::fputs(identify::format_whole_arm_text(fit, train_traces, holdout_traces, &robot).c_str(),
+             stdout);
   std::printf(
       "  written: %s/<joint>.identification.yaml (name one in the robot file's "
       "joints.<joint>.identification), %s/whole-arm.yaml, one fit trace per log\n",
@@ -430,6 +433,12 @@ Runner add_identify_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--hold-payload", args->hold_payload,
                 "--whole-arm: keep the robot file's payload instead of fitting it");
+  sub->add_flag("--fit-offsets", args->fit_offsets,
+                "--whole-arm: also fit each joint's encoder offset, the calibration error between "
+                "its reading and its angle in the robot's kinematics (a horn off its mark: a "
+                "degree biases every other estimate), and print the zero_ticks it asks for; a "
+                "joint whose angle nothing in the dynamics depends on (a vertical first axis) "
+                "is held (docs/identify.md, \"Calibration offsets\")");
   sub->add_option("--prior-spread", args->prior_spread,
                   "--whole-arm: Gaussian priors on the robot file's servo values and payload, "
                   "this fraction of each value its standard deviation (0.2 = ±20%); for what "
@@ -496,7 +505,7 @@ Runner add_identify_command(CLI::App& app) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
     for (const char* o :
-         {"--iterations", "--function-tolerance", "--hold-payload", "--prior-spread",
+         {"--iterations", "--function-tolerance", "--hold-payload", "--fit-offsets", "--prior-spread",
           "--prior-noise", "--ticks", "--reading-noise", "--deviation-window", "--bootstrap"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }

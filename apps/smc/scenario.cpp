@@ -62,6 +62,11 @@ void add_scenario_options(CLI::App* sub, ScenarioArgs& a, const std::string& pay
   sub->add_flag("--encoder-noise-in-firmware", a.plant.encoder_noise_in_firmware,
                 "The servos' firmware reads the noisy position the host reads (as a real "
                 "servo's does); by default only the host's reading is noisy");
+  sub->add_option("--encoder-offset", a.encoder_offsets,
+                  "A calibration error: JOINT's encoder reads its angle plus RAD, goals in that "
+                  "frame too, the dynamics at the true angle (a horn off its mark; repeatable, "
+                  "-0.5..0.5 rad)")
+      ->type_name("JOINT=RAD");
   sub->add_flag("--no-quantize", a.no_quantize,
                 "Firmware error and readings in real numbers, not whole ticks and velocity units "
                 "(a study of quantisation: a real servo rounds)");
@@ -126,6 +131,30 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
         {"integrator", "--integrator"}};
     const auto it = kOption.find(e.field);
     throw InputError(it != kOption.end() ? it->second : "options", "", e.why);
+  }
+  if (!a.encoder_offsets.empty()) {
+    const auto& joints = sc.nominal.arm.joints;
+    sc.plant.encoder_offset_rad.assign(joints.size(), 0.0);
+    for (const std::string& item : a.encoder_offsets) {
+      const size_t eq = item.find('=');
+      const std::string name = item.substr(0, eq);
+      const auto it = std::find_if(joints.begin(), joints.end(),
+                                   [&](const plant::ArmJoint& j) { return j.name == name; });
+      if (eq == std::string::npos || it == joints.end()) {
+        std::string names;
+        for (const plant::ArmJoint& j : joints) names += (names.empty() ? "" : ", ") + j.name;
+        throw InputError("--encoder-offset", "",
+                         fmt::format("'{}', expected JOINT=RAD with JOINT one of {}", item, names));
+      }
+      const std::string value = item.substr(eq + 1);
+      char* end = nullptr;
+      const double x = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || !(std::abs(x) <= 0.5)) {
+        throw InputError("--encoder-offset", "",
+                         fmt::format("'{}': '{}' rad, expected a number in -0.5..0.5", item, value));
+      }
+      sc.plant.encoder_offset_rad[static_cast<size_t>(it - joints.begin())] = x;
+    }
   }
   sc.trajectory = build_trajectory(a.path, sc.nominal);
   return sc;

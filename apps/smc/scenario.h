@@ -35,6 +35,7 @@ struct ScenarioArgs {
   plant::PlantOptions plant;
   std::string integrator = "heun";
   bool no_quantize = false;  // --no-quantize: the plant's firmware and readings unrounded
+  std::vector<std::string> encoder_offsets;  // --encoder-offset JOINT=RAD (repeatable)
 };
 
 // A validated simulation: the robot twice (as described, as simulated), the trajectory and the

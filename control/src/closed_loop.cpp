@@ -45,7 +45,8 @@ ClosedLoopResult run_closed_loop(const plant::PlantModel& model, Controller& con
   plant::Plant sim(model);
   plant::TrajectorySample ref;
   trajectory.sample(0.0, ref);
-  sim.reset(ref.position_rad, JointVectord::Zero(n));
+  // At rest where the encoders read the reference (the arm's angles less any encoder offset).
+  sim.reset(ref.position_rad - model.encoder_offset_rad(), JointVectord::Zero(n));
   loop.reset(ref.position_rad, JointVectord::Zero(n));
 
   LoopMeasurement reading;

@@ -370,10 +370,15 @@ class LiftedArmDynamics {
 // +4.7% on cool3's validation logs without noise, +3.6% with 0.1 mrad). With N (the joint
 // count, known at compile time) and T a Jet, the dynamics are differentiated through
 // LiftedArmDynamics; otherwise directly in T (the reference the lifted path is tested against).
+// `position_offset_rad` (n, null: zeros): each joint's encoder offset, what its reading is
+// ahead of the joint's angle in the robot file's kinematics (a calibration error). The rollout
+// runs in the encoders' frame, as the firmware and the logs do; the dynamics (M, h) are taken
+// at the positions less the offsets (plant::PlantOptions::encoder_offset_rad simulates it).
 template <typename T, int N = 0>
 void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                  const std::vector<const T*>& servo, const T* payload, const T& read_delay_s,
-                 const T* q0, T* q_out, const T* reading_noise_rad = nullptr) {
+                 const T* q0, T* q_out, const T* reading_noise_rad = nullptr,
+                 const T* position_offset_rad = nullptr) {
   const plant::ArmModel& arm = setup.arm;
   const int n = arm.dof();
   constexpr bool kLifted = N > 0 && JetDerivatives<T>::value > 0;
@@ -427,6 +432,9 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
   plant::JointVector<T> damping(n), v_end(n);           // D = β + b [N·m·s/rad] (trapezoid)
   plant::JointVector<T> v_last(n), v_mid(n), q_mid(n);  // v₋₁, v½, q½ (trapezoid)
+  plant::JointVector<T> offset(n), q_dyn(n);  // the encoders' offsets; q½ less them
+  for (int j = 0; j < n; ++j)
+    offset[j] = position_offset_rad != nullptr ? position_offset_rad[j] : T(0.0);
   using Encoder = ArmRolloutSetup::Encoder;
   const Encoder encoder = setup.quantize ? setup.encoder : Encoder::kContinuous;
   const bool whole = encoder == Encoder::kWholeTicks;
@@ -466,11 +474,12 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         q_mid = q;
       }
       v_last = v;
+      q_dyn = q_mid - offset;  // the joints' angles in the kinematics
       if constexpr (kLifted) {
-        lifted->evaluate(q_mid, v_mid, m, h);
+        lifted->evaluate(q_dyn, v_mid, m, h);
       } else {
-        m = plant::mass_matrix<T>(arm, q_mid, &inertial);
-        h = plant::bias_torque<T>(arm, q_mid, v_mid, &inertial);
+        m = plant::mass_matrix<T>(arm, q_dyn, &inertial);
+        h = plant::bias_torque<T>(arm, q_dyn, v_mid, &inertial);
       }
       for (int j = 0; j < n; ++j) {
         limit[j] = plant::dry_friction_nm<T>(friction[static_cast<size_t>(j)], v_mid[j]) * hdt;

@@ -99,14 +99,54 @@ std::vector<double> rms_per_joint(const std::vector<double>& q, const ArmFitLog&
 std::vector<double> rollout_double(const ArmRolloutSetup& setup, const ArmFitLog& log,
                                    const std::vector<double>& servo,
                                    const std::array<double, 4>& payload, double read_delay_s,
-                                   const std::vector<double>& q0, double reading_noise_rad) {
+                                   const std::vector<double>& q0, double reading_noise_rad,
+                                   const std::vector<double>& position_offset_rad) {
   const int n = setup.arm.dof();
   std::vector<const double*> blocks;
   for (int j = 0; j < n; ++j) blocks.push_back(servo.data() + kArmServoParams * j);
   std::vector<double> q(static_cast<size_t>(n * log.samples));
   detail::rollout_arm<double>(setup, log, blocks, payload.data(), read_delay_s, q0.data(), q.data(),
-                              &reading_noise_rad);
+                              &reading_noise_rad, position_offset_rad.data());
   return q;
+}
+
+// Whether anything in the arm's dynamics depends on joint j's angle: the mass matrix and the
+// gravity torque at each log's first posture, and at it with joint j turned by 0.3 rad. Not for
+// a first joint whose axis is vertical (the whole arm turns about it: no inertia or gravity
+// term changes), whose encoder offset the logs then cannot inform.
+std::vector<bool> angle_informs_dynamics(const ArmRolloutSetup& setup,
+                                         const std::vector<ArmFitLog>& logs,
+                                         const std::vector<double>& servo,
+                                         const std::array<double, 4>& payload) {
+  const int n = setup.arm.dof();
+  plant::InertialParams<double> inertial;
+  inertial.armature_kg_m2.resize(n);
+  for (int j = 0; j < n; ++j)
+    inertial.armature_kg_m2[j] = servo[static_cast<size_t>(kArmServoParams * j + detail::kArmArmature)];
+  if (setup.payload_joint >= 0) {
+    inertial.payload_joint = setup.payload_joint;
+    inertial.payload_mass_kg = payload[0];
+    inertial.payload_com_m = {payload[1], payload[2], payload[3]};
+    inertial.payload_inertia_kg_m2 = setup.payload_inertia_kg_m2;
+  }
+  std::vector<bool> informs(static_cast<size_t>(n), false);
+  const plant::JointVectord still = plant::JointVectord::Zero(n);
+  for (const ArmFitLog& log : logs) {
+    plant::JointVectord q(n);
+    for (int j = 0; j < n; ++j) q[j] = log.position(j, 0);
+    const plant::JointMatrixd m0 = plant::mass_matrix<double>(setup.arm, q, &inertial);
+    const plant::JointVectord g0 = plant::bias_torque<double>(setup.arm, q, still, &inertial);
+    const double scale = m0.cwiseAbs().maxCoeff() + g0.cwiseAbs().maxCoeff();
+    for (int j = 0; j < n; ++j) {
+      plant::JointVectord turned = q;
+      turned[j] += 0.3;
+      const double change =
+          (plant::mass_matrix<double>(setup.arm, turned, &inertial) - m0).cwiseAbs().maxCoeff() +
+          (plant::bias_torque<double>(setup.arm, turned, still, &inertial) - g0).cwiseAbs().maxCoeff();
+      if (change > 1e-9 * scale) informs[static_cast<size_t>(j)] = true;
+    }
+  }
+  return informs;
 }
 
 void check_arm(const plant::RobotDescription& robot) {
@@ -194,8 +234,13 @@ struct WholeArmProblem {
   double read_delay = 0.0;
   std::vector<std::vector<double>> q0;
   double reading_noise = 0.0;  // [rad]; ≤ 0: continuous readings
+  std::vector<double> offsets;  // the encoders' position offsets [rad] (n)
   bool fit_payload = false;
   bool fit_reading_noise = false;
+  // WholeArmOptions::fit_position_offsets: the joints whose offset is free (those whose angle
+  // the dynamics depend on); none free: the block is constant.
+  std::vector<bool> offset_free;
+  bool fit_offsets = false;
   std::unique_ptr<ceres::Problem> problem;
 
   // The residual blocks point into the members: never copied or moved.
@@ -238,6 +283,10 @@ struct WholeArmProblem {
     for (const plant::ServoModel& s : setup.servos) tick = std::max(tick, s.rad_per_tick());
     reading_noise = o.reading_noise_rad;
     if (fit_reading_noise && !(reading_noise > 0.0)) reading_noise = 0.25 * tick;
+    offsets.assign(static_cast<size_t>(n), 0.0);
+    offset_free.assign(static_cast<size_t>(n), false);
+    if (o.fit_position_offsets) offset_free = angle_informs_dynamics(setup, logs, servo, payload);
+    fit_offsets = std::find(offset_free.begin(), offset_free.end(), true) != offset_free.end();
     q0.resize(logs.size());
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -247,7 +296,8 @@ struct WholeArmProblem {
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
       data_blocks.push_back(problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr,
                                                       servo.data(), payload.data(), &read_delay,
-                                                      q0[i].data(), &reading_noise));
+                                                      q0[i].data(), &reading_noise,
+                                                      offsets.data()));
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,
                                         a.position(j, 0) - o.initial_position_bound_rad);
@@ -286,8 +336,22 @@ struct WholeArmProblem {
     } else {
       problem->SetParameterBlockConstant(&reading_noise);
     }
+    if (fit_offsets) {
+      std::vector<int> held_offsets;
+      for (int j = 0; j < n; ++j) {
+        problem->SetParameterLowerBound(offsets.data(), j, -kMaxPositionOffsetRad);
+        problem->SetParameterUpperBound(offsets.data(), j, kMaxPositionOffsetRad);
+        if (!offset_free[static_cast<size_t>(j)]) held_offsets.push_back(j);
+      }
+      if (!held_offsets.empty())
+        problem->SetManifold(offsets.data(), new ceres::SubsetManifold(n, held_offsets));
+    } else {
+      problem->SetParameterBlockConstant(offsets.data());
+    }
     if (o.prior_relative_spread > 0.0) add_priors(o.prior_relative_spread, o.prior_noise_rad);
   }
+  // A fitted encoder offset stays within this [rad] (about 11°: a horn a spline tooth off).
+  static constexpr double kMaxPositionOffsetRad = 0.2;
 
   // The logs' residual blocks (the priors' follow them).
   std::vector<ceres::ResidualBlockId> data_blocks;
@@ -334,8 +398,8 @@ struct WholeArmProblem {
   }
 
   // The parameters of interest in the tangent space's column order: every servo's six free
-  // ones, the payload's four (when fitted), the read delay, the reading noise (when fitted);
-  // the initial positions follow.
+  // ones, the payload's four (when fitted), the read delay, the reading noise (when fitted),
+  // the free encoder offsets (when fitted); the initial positions follow.
   std::vector<double*> interest() {
     std::vector<double*> c;
     for (int j = 0; j < n; ++j) {
@@ -349,6 +413,11 @@ struct WholeArmProblem {
     }
     c.push_back(&read_delay);
     if (fit_reading_noise) c.push_back(&reading_noise);
+    if (fit_offsets) {
+      for (int j = 0; j < n; ++j) {
+        if (offset_free[static_cast<size_t>(j)]) c.push_back(&offsets[static_cast<size_t>(j)]);
+      }
+    }
     return c;
   }
 
@@ -386,6 +455,7 @@ struct WholeArmProblem {
     if (fit_payload) eo.parameter_blocks.push_back(payload.data());
     eo.parameter_blocks.push_back(&read_delay);
     if (fit_reading_noise) eo.parameter_blocks.push_back(&reading_noise);
+    if (fit_offsets) eo.parameter_blocks.push_back(offsets.data());
     for (auto& q : q0) eo.parameter_blocks.push_back(q.data());
     eo.num_threads = threads;
     return eo;
@@ -573,6 +643,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.converged = summary.termination_type == ceres::CONVERGENCE;
   fit.read_delay_s = read_delay;
   fit.payload_fitted = wp.fit_payload;
+  fit.position_offsets_fitted = wp.fit_offsets;
   fit.payload_mass_kg = payload[0];
   fit.payload_com_m = {payload[1], payload[2], payload[3]};
   fit.prior_relative_spread = o.prior_relative_spread;
@@ -611,8 +682,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     double samples = 0.0, independent = 0.0;
     for (size_t i = 0; i < wp.logs.size(); ++i) {
       const ArmFitLog& a = wp.logs[i];
-      train_q.push_back(
-          rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i], wp.reading_noise));
+      train_q.push_back(rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i],
+                                       wp.reading_noise, wp.offsets));
       for (int j = 0; j < n; ++j) {
         std::vector<double> r(static_cast<size_t>(a.samples));
         for (int k = 0; k < a.samples; ++k) {
@@ -689,6 +760,11 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     const double* e = p + detail::kArmStaticExcess;
     s.alpha_beta_covariance = cov(a, be);
     s.coulomb_static_excess_covariance = cov(c, e);
+    const double* off = &wp.offsets[static_cast<size_t>(j)];
+    s.position_offset_rad = *off;
+    s.position_offset_fitted = wp.offset_free[static_cast<size_t>(j)];
+    s.position_offset_stddev_rad =
+        s.position_offset_fitted ? std::sqrt(std::max(0.0, cov(off, off))) : 0.0;
     fit.servos.push_back(s);
   }
   if (fit.payload_fitted) {
@@ -760,10 +836,11 @@ WholeArmTrace whole_arm_trace(const WholeArmFit& fit, const plant::RobotDescript
   }
   const std::array<double, 4> payload = {fit.payload_mass_kg, fit.payload_com_m[0],
                                          fit.payload_com_m[1], fit.payload_com_m[2]};
-  std::vector<double> q0;
+  std::vector<double> q0, offsets;
   for (int j = 0; j < n; ++j) q0.push_back(a.position(j, 0));
-  const std::vector<double> q =
-      rollout_double(setup, a, servo, payload, fit.read_delay_s, q0, fit.reading_noise_rad);
+  for (const WholeArmServo& s : fit.servos) offsets.push_back(s.position_offset_rad);
+  const std::vector<double> q = rollout_double(setup, a, servo, payload, fit.read_delay_s, q0,
+                                               fit.reading_noise_rad, offsets);
   WholeArmTrace t;
   t.name = source;
   t.period_s = a.period_s;

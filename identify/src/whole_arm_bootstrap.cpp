@@ -19,7 +19,8 @@ namespace smc::identify {
 WholeArmDeviations WholeArmFit::deviations() const {
   WholeArmDeviations d;
   for (const WholeArmServo& s : servos) {
-    d.servos.push_back({s.stddev, s.alpha_beta_covariance, s.coulomb_static_excess_covariance});
+    d.servos.push_back({s.stddev, s.alpha_beta_covariance, s.coulomb_static_excess_covariance,
+                        s.position_offset_stddev_rad});
   }
   d.payload_mass_stddev_kg = payload_mass_stddev_kg;
   d.payload_com_stddev_m = payload_com_stddev_m;
@@ -101,6 +102,9 @@ plant::ServoLog whole_arm_replica_log(const plant::RobotDescription& fitted, con
       fit.reading_noise_rad > 0.0 ? fit.reading_noise_rad : fit.residual_rms_rad;
   po.encoder_noise_in_firmware = true;
   po.seed = seed;
+  if (fit.position_offsets_fitted) {  // the encoders as calibrated as the fit found them
+    for (const WholeArmServo& s : fit.servos) po.encoder_offset_rad.push_back(s.position_offset_rad);
+  }
   const plant::PlantModel model(robot, po);
   const auto trajectory = plant::make_sampled_trajectory(t, goals);
   plant::ServoLog replica = plant::record_open_loop(model, *trajectory, record);
@@ -173,6 +177,7 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
       for (WholeArmServo s : f.servos) {
         s.stddev.fill(0.0);
         s.alpha_beta_covariance = s.coulomb_static_excess_covariance = 0.0;
+        s.position_offset_stddev_rad = 0.0;
         e.servos.push_back(s);
       }
       e.payload_mass_kg = f.payload_mass_kg;
@@ -216,6 +221,10 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
     }
     s.alpha_beta_covariance = covariance(servo(j, 0), servo(j, 1));
     s.coulomb_static_excess_covariance = covariance(servo(j, 3), servo(j, 4));
+    if (s.position_offset_fitted) {
+      s.position_offset_stddev_rad = stddev(column(
+          [j](const WholeArmReplicaEstimate& e) { return e.servos[j].position_offset_rad; }));
+    }
   }
   if (fit.payload_fitted) {
     fit.payload_mass_stddev_kg =
@@ -246,7 +255,11 @@ std::string format_bootstrap_replicas(const WholeArmFit& fit) {
     }
   }
   if (fit.payload_fitted) out += ",payload_mass_kg,payload_com_x_m,payload_com_y_m,payload_com_z_m";
-  out += ",read_delay_s,reading_noise_rad\n";
+  out += ",read_delay_s,reading_noise_rad";
+  if (fit.position_offsets_fitted) {
+    for (const WholeArmServo& s : fit.servos) out += fmt::format(",{}.position_offset_rad", s.joint);
+  }
+  out += "\n";
   for (const WholeArmReplicaEstimate& e : fit.bootstrap_estimates) {
     out += fmt::format("{},{},{:.3f}", e.replica, e.iterations, e.fit_time_s);
     for (const WholeArmServo& s : e.servos) {
@@ -258,7 +271,11 @@ std::string format_bootstrap_replicas(const WholeArmFit& fit) {
       out += fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g}", e.payload_mass_kg, e.payload_com_m[0],
                          e.payload_com_m[1], e.payload_com_m[2]);
     }
-    out += fmt::format(",{:.9g},{:.9g}\n", e.read_delay_s, e.reading_noise_rad);
+    out += fmt::format(",{:.9g},{:.9g}", e.read_delay_s, e.reading_noise_rad);
+    if (fit.position_offsets_fitted) {
+      for (const WholeArmServo& s : e.servos) out += fmt::format(",{:.9g}", s.position_offset_rad);
+    }
+    out += "\n";
   }
   return out;
 }

@@ -28,6 +28,14 @@ Estimate estimate(const std::string& name, const std::string& unit, double value
   return e;
 }
 
+// The robot file's zero_ticks that a fitted encoder offset δ asks for: the joint's angle is its
+// reading less δ, direction · (ticks − zero) · rad_per_tick − δ, so the zero moves by
+// direction · δ / rad_per_tick ticks (rounded: the file holds whole ticks).
+long corrected_zero_ticks(const plant::JointServo& js, const WholeArmServo& s) {
+  return js.zero_ticks +
+         std::lround(js.direction * s.position_offset_rad / js.servo.rad_per_tick());
+}
+
 double mean(const std::vector<WholeArmTrace>& logs, size_t joint) {
   if (logs.empty()) return 0.0;
   double s = 0.0;
@@ -62,6 +70,11 @@ std::vector<IdentificationFile> whole_arm_identification_files(
     f.parameters[5].at_bound = "held";
     if (s.static_excess_nm <= 1e-12)
       f.parameters[4] = estimate("static_nm", "N·m", s.coulomb_nm, 0.0);
+    if (fit.position_offsets_fitted) {
+      f.parameters.push_back(estimate("position_offset_rad", "rad", s.position_offset_rad,
+                                      s.position_offset_stddev_rad));
+      if (!s.position_offset_fitted) f.parameters.back().at_bound = "held";
+    }
     DerivedConstants d;
     d.back_emf_damping_nm_s_per_rad = {s.beta_nm_s_per_rad, s.stddev[1]};
     d.torque_per_volt_nm_per_v = {s.alpha_nm_per_v, s.stddev[0]};
@@ -111,8 +124,22 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "robot" << YAML::Value << robot.source;
   y << YAML::Key << "joints" << YAML::Value << YAML::BeginMap;
   for (size_t j = 0; j < fit.servos.size(); ++j) {
-    y << YAML::Key << fit.servos[j].joint << YAML::Value << YAML::Flow << YAML::BeginMap
-      << YAML::Key << "identification" << YAML::Value << joint_files[j] << YAML::EndMap;
+    const WholeArmServo& s = fit.servos[j];
+    y << YAML::Key << s.joint << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+      << "identification" << YAML::Value << joint_files[j];
+    if (fit.position_offsets_fitted) {
+      y << YAML::Key << "position_offset_rad" << YAML::Value << YAML::Flow << YAML::BeginMap
+        << YAML::Key << "value" << YAML::Value << s.position_offset_rad;
+      if (s.position_offset_fitted) {
+        y << YAML::Key << "stddev" << YAML::Value << s.position_offset_stddev_rad;
+        const plant::JointServo& js = robot.servos[j];
+        y << YAML::Key << "zero_ticks" << YAML::Value << corrected_zero_ticks(js, s);
+      } else {
+        y << YAML::Key << "held" << YAML::Value << true;
+      }
+      y << YAML::EndMap;
+    }
+    y << YAML::EndMap;
   }
   y << YAML::EndMap;
   if (fit.payload_fitted) {
@@ -186,7 +213,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
 }
 
 std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
-                                  const std::vector<WholeArmTrace>& holdout) {
+                                  const std::vector<WholeArmTrace>& holdout,
+                                  const plant::RobotDescription* robot) {
   std::string out = fmt::format(
       "identify --whole-arm: {} iterations, {:.1f} s, {}; residual RMS {:.2f} mrad; read delay "
       "{:.2f} ± {:.2f} ms\n",
@@ -209,6 +237,25 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
         fit.payload_mass_kg, fit.payload_mass_stddev_kg, fit.payload_com_m[0], fit.payload_com_m[1],
         fit.payload_com_m[2], fit.payload_com_stddev_m[0], fit.payload_com_stddev_m[1],
         fit.payload_com_stddev_m[2]);
+  }
+  if (fit.position_offsets_fitted) {
+    std::string row;
+    for (size_t j = 0; j < fit.servos.size(); ++j) {
+      const WholeArmServo& s = fit.servos[j];
+      row += j == 0 ? " " : ", ";
+      if (!s.position_offset_fitted) {
+        row += s.joint + " held (nothing in the dynamics depends on its angle)";
+        continue;
+      }
+      row += fmt::format("{} {:+.2f} ± {:.2f} mrad", s.joint, 1e3 * s.position_offset_rad,
+                         1e3 * s.position_offset_stddev_rad);
+      if (robot != nullptr && j < robot->servos.size()) {
+        const plant::JointServo& js = robot->servos[j];
+        const long z = corrected_zero_ticks(js, s);
+        if (z != js.zero_ticks) row += fmt::format(" (zero_ticks {} → {})", js.zero_ticks, z);
+      }
+    }
+    out += "  encoder offsets (reading − joint angle):" + row + "\n";
   }
   out += fmt::format(
       "  identifiability: information rank {} of {}, relative condition number {:.3g}; "
@@ -332,7 +379,12 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
                             {"coulomb_nm", s.coulomb_nm},
                             {"static_nm", s.coulomb_nm + s.static_excess_nm},
                             {"viscous_nm_s_per_rad", s.viscous_nm_s_per_rad}};
+    if (s.position_offset_fitted) {
+      j["joints"][s.joint]["position_offset_rad"] = s.position_offset_rad;
+      j["joints"][s.joint]["position_offset_stddev_rad"] = s.position_offset_stddev_rad;
+    }
   }
+  if (fit.position_offsets_fitted) j["position_offsets_fitted"] = true;
   for (const auto* set : {&train, &holdout}) {
     for (const WholeArmTrace& t : *set) {
       j["logs"].push_back({{"name", t.name},

@@ -61,6 +61,24 @@ PlantModel::PlantModel(RobotDescription robot, PlantOptions options)
     }
   }
   latency_ticks_ = static_cast<int>(std::lround(options_.bus_latency_s * firmware_rate_hz_));
+  const int n = arm_.dof();
+  encoder_offset_ = JointVectord::Zero(n);
+  const std::vector<double>& off = options_.encoder_offset_rad;
+  if (!off.empty()) {
+    if (off.size() != static_cast<size_t>(n)) {
+      throw PlantOptionsError("encoder_offset_rad",
+                              fmt::format("{} values for {} joints", off.size(), n));
+    }
+    for (int i = 0; i < n; ++i) {
+      const double x = off[static_cast<size_t>(i)];
+      if (!(std::abs(x) <= 0.5)) {
+        throw PlantOptionsError(
+            "encoder_offset_rad",
+            fmt::format("{} rad for joint '{}', expected -0.5..0.5 rad", x, robot_.servos[static_cast<size_t>(i)].joint_name));
+      }
+      encoder_offset_[i] = x;
+    }
+  }
 }
 
 // ------------------------------------------------------------------ Bullet side
@@ -114,10 +132,10 @@ void Plant::reset(const JointVectord& q0, const JointVectord& qd0) {
   }
   q_ = q0;
   qd_ = qd0;
-  goal_ = q0;
+  goal_ = q0 + model_->encoder_offset_rad();
   duty_ = motor_torque_ = friction_torque_ = external_ = JointVectord::Zero(n);
   last_acceleration_ = JointVectord::Zero(n);
-  encoder_rad_ = q0;
+  encoder_rad_ = q0 + model_->encoder_offset_rad();
   set_bullet_state(q0, qd0);
   for (int i = 0; i < n; ++i) {
     firmware_[i] = FirmwareState<double>{};
@@ -170,7 +188,7 @@ void Plant::record_sample() noexcept {
   m.sample_time_s = time_s_;
   for (int i = 0; i < n; ++i) {
     const ServoModel& s = model_->robot().servos[i].servo;
-    double q = q_[i], qd = qd_[i];
+    double q = q_[i] + model_->encoder_offset_rad()[i], qd = qd_[i];
     if (opt.position_noise_rad > 0.0) q += opt.position_noise_rad * bullet_->normal(bullet_->rng);
     encoder_rad_[i] = q;  // before its rounding; the firmware's next tick reads it (if told to)
     if (opt.velocity_noise_rad_s > 0.0) {
@@ -199,7 +217,9 @@ void Plant::firmware_tick() noexcept {
     // Its encoder is the noise-free position, or the noisy one the host reads (the last
     // sample, taken at this tick's time).
     double goal = goal_[i];
-    double present = model_->options().encoder_noise_in_firmware ? encoder_rad_[i] : q_[i];
+    double present = model_->options().encoder_noise_in_firmware
+                         ? encoder_rad_[i]
+                         : q_[i] + model_->encoder_offset_rad()[i];
     if (quantize) {
       goal = std::round(goal / s.rad_per_tick()) * s.rad_per_tick();
       present = std::round(present / s.rad_per_tick()) * s.rad_per_tick();

@@ -124,10 +124,15 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
   if (model.options().encoder_noise_in_firmware) {
     log.metadata["encoder_noise_in_firmware"] = std::to_string(1);  // (GCC 12 warns on = "1")
   }
+  for (int j = 0; j < n; ++j) {  // the calibration error the readings carry (PlantOptions)
+    const double off = model.encoder_offset_rad()[j];
+    if (off != 0.0) log.metadata["encoder_offset_rad." + log.joint_names[static_cast<size_t>(j)]] = fmt::format("{}", off);
+  }
   Plant sim(model);
   TrajectorySample ref;
   trajectory.sample(0.0, ref);
-  sim.reset(ref.position_rad, JointVectord::Zero(n));
+  // At rest where the encoders read the first goal (the arm's angles less their offsets).
+  sim.reset(ref.position_rad - model.encoder_offset_rad(), JointVectord::Zero(n));
   std::vector<double> goal(n), pos(n), vel(n), duty(n), vin(n), enable(n, 1.0);
   for (int j = 0; j < n; ++j) vin[j] = robot.servos[j].servo.supply_voltage_v;
   const long samples =

@@ -170,6 +170,7 @@ class PlantOptions:
     servos_enabled: bool
     end_stops: bool
     encoder_noise_in_firmware: bool
+    encoder_offset_rad: list[float]
     def __init__(
         self,
         *,
@@ -503,6 +504,7 @@ def identify_whole_arm(
     bootstrap: int = 0,
     deviation_window_s: float = 0.5,
     function_tolerance: float = 1e-06,
+    fit_offsets: bool = False,
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

@@ -478,7 +478,7 @@ void bind_identify(py::module_& m) {
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
          double prior_spread, double prior_noise_rad, const std::string& ticks,
          const py::object& reading_noise_rad, int bootstrap, double deviation_window_s,
-         double function_tolerance) {
+         double function_tolerance, bool fit_offsets) {
         identify::WholeArmOptions o;
         if (!(function_tolerance >= 1e-12 && function_tolerance <= 1e-2)) {
           throw InputError("function_tolerance", "",
@@ -549,6 +549,7 @@ void bind_identify(py::module_& m) {
         }
         o.max_iterations = max_iterations;
         o.fit_payload = fit_payload;
+        o.fit_position_offsets = fit_offsets;
         o.prior_relative_spread = prior_spread;
         o.prior_noise_rad = prior_noise_rad;
         WholeArmResult r;
@@ -577,7 +578,7 @@ void bind_identify(py::module_& m) {
             names.push_back(f.joint + ".identification.yaml");
           r.summary_yaml = identify::format_whole_arm_summary(fit, robot, train_traces, held_traces,
                                                               names, inputs.logs_hash, tool);
-          r.text = identify::format_whole_arm_text(fit, train_traces, held_traces);
+          r.text = identify::format_whole_arm_text(fit, train_traces, held_traces, &robot);
           r.traces = train_traces;
           r.traces.insert(r.traces.end(), held_traces.begin(), held_traces.end());
           summary = identify::whole_arm_json(fit, train_traces, held_traces, names);
@@ -591,6 +592,7 @@ void bind_identify(py::module_& m) {
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
       py::arg("function_tolerance") = identify::WholeArmOptions{}.function_tolerance,
+      py::arg("fit_offsets") = false,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -605,7 +607,9 @@ void bind_identify(py::module_& m) {
       "bootstrap replicas (each one fit more; 0: the linearised ones). deviation_window_s (= "
       "--deviation-window): the linearised deviations' sandwich window [s]. function_tolerance (= "
       "--function-tolerance): Levenberg–Marquardt stops when an iteration lowers the cost by "
-      "less than this fraction of it. The GIL is released "
+      "less than this fraction of it. fit_offsets (= --fit-offsets): each joint's encoder offset "
+      "too (summary joints.<j>.position_offset_rad), the calibration error between its reading "
+      "and its angle in the robot's kinematics. The GIL is released "
       "while it fits.");
 
   using identify::ExcitationDesign;

@@ -111,6 +111,10 @@ void bind_plant(py::module_& m) {
       .def_readwrite("encoder_noise_in_firmware", &PlantOptions::encoder_noise_in_firmware,
                      "True: the firmware reads the noisy position the host reads (a real "
                      "servo); False: only the host's reading is noisy")
+      .def_readwrite("encoder_offset_rad", &PlantOptions::encoder_offset_rad,
+                     "A calibration error per joint [rad] (empty: none; else one per joint, "
+                     "-0.5..0.5, checked when a plant is built): each encoder reads its joint's "
+                     "angle plus this, goals in that frame too (= simulate's --encoder-offset)")
       .def("__repr__", [](const PlantOptions& o) {
         return fmt::format(
             "PlantOptions(substeps_per_tick={}, bus_latency_s={}, position_noise_rad={}, "

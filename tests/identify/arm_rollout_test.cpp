@@ -35,13 +35,16 @@ struct Truth {
 // `fine`: the plant's Heun integrator at ten steps per firmware tick and no whole ticks (close to
 // the continuous-time arm).
 // `fine_ticks` with `fine`: the finely integrated plant in whole ticks (as a servo).
+// `encoder_offset`: the plant's PlantOptions::encoder_offset_rad (a calibration error).
 Truth make_truth(double duration_s, bool exact = false, bool torque_off = false, bool fine = false,
                  const std::string& robot = "cool3", bool fine_ticks = false,
-                 std::vector<plant::TorqueOffInterval> intervals = {}) {
+                 std::vector<plant::TorqueOffInterval> intervals = {},
+                 std::vector<double> encoder_offset = {}) {
   Truth t;
   t.robot = plant::load_robot(robot);
   plant::PlantOptions po;
   po.bus_latency_s = 0.0;
+  po.encoder_offset_rad = std::move(encoder_offset);
   if (exact) {
     po.quantize = false;
     po.integrator = plant::Integrator::kSemiImplicitEuler;
@@ -81,9 +84,11 @@ Truth make_truth(double duration_s, bool exact = false, bool torque_off = false,
   return t;
 }
 
-// `reading_noise_rad`: rollout_arm's (0: continuous readings).
+// `reading_noise_rad`: rollout_arm's (0: continuous readings); `offset`: its encoder offsets
+// (empty: none).
 std::vector<double> rollout(const Truth& t, const std::vector<std::vector<double>>& servo,
-                            const std::vector<double>& payload, double reading_noise_rad = 0.0) {
+                            const std::vector<double>& payload, double reading_noise_rad = 0.0,
+                            const std::vector<double>& offset = {}) {
   const int n = t.setup.arm.dof();
   std::vector<const double*> blocks;
   for (const auto& s : servo) blocks.push_back(s.data());
@@ -91,7 +96,7 @@ std::vector<double> rollout(const Truth& t, const std::vector<std::vector<double
   for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = t.log.position(j, 0);
   std::vector<double> out(static_cast<size_t>(n * t.log.samples));
   rollout_arm<double>(t.setup, t.log, blocks, payload.data(), 0.0, q0.data(), out.data(),
-                      &reading_noise_rad);
+                      &reading_noise_rad, offset.empty() ? nullptr : offset.data());
   return out;
 }
 
@@ -122,6 +127,30 @@ TEST(ArmRollout, ReproducesThePlantWithTheTrueParameters) {
     EXPECT_LT(e, 1e-3) << "joint " << j;
   }
   EXPECT_GT(rms_error(t, q_light, 1), 10.0 * rms_error(t, q, 1));  // the shoulder lifts it
+}
+
+// An arm whose encoders are off its kinematics (the plant's encoder_offset_rad: the shoulder
+// 20 mrad ahead, the elbow 14 mrad behind; the base's too, though nothing depends on its angle):
+// with the plant's Euler integrator and no rounding, the rollout given the same offsets follows
+// it as closely as the calibrated arm's (measured: below 0.05 µrad), and without them it does
+// not (measured: 2.37 and 0.72 mrad RMS on the shoulder and the elbow, 0.40 on the base through
+// the coupling: the gravity torques taken at the wrong angles).
+TEST(ArmRollout, TakesTheDynamicsAtTheReadingsLessTheEncoderOffsets) {
+  const std::vector<double> offset = {0.01, 0.02, -0.014};
+  const Truth t = make_truth(6.0, true, true, false, "cool3", false, {}, offset);
+  const std::vector<double> with = rollout(t, t.servo, t.payload, 0.0, offset);
+  const std::vector<double> without = rollout(t, t.servo, t.payload);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    std::printf("[ info ] %s: RMS %.4f mrad with the offsets, %.4f mrad without\n",
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * rms_error(t, with, j),
+                1e3 * rms_error(t, without, j));
+    EXPECT_LT(rms_error(t, with, j), 2e-5) << "joint " << j;
+  }
+  // The log starts where the encoders read the first goal: the rollout's first sample too.
+  for (int j = 0; j < t.setup.arm.dof(); ++j)
+    EXPECT_NEAR(t.log.position(j, 0), t.log.goal(j, 0), 1e-12) << "joint " << j;
+  EXPECT_GT(rms_error(t, without, 1), 50.0 * rms_error(t, with, 1));
+  EXPECT_GT(rms_error(t, without, 2), 50.0 * rms_error(t, with, 2));
 }
 
 // With the plant's own Euler integrator and no rounding the two compute the same model, through
@@ -464,11 +493,11 @@ struct PlainArmResidual {
   const Truth* t;
   template <typename T>
   bool operator()(const T* servo, const T* payload, const T* delay, const T* q0, const T* noise,
-                  T* r) const {
+                  const T* offset, T* r) const {
     std::vector<const T*> blocks;
     for (int j = 0; j < N; ++j) blocks.push_back(servo + kArmServoParams * j);
     std::vector<T> q(static_cast<size_t>(N * t->log.samples));
-    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise);
+    rollout_arm<T>(t->setup, t->log, blocks, payload, delay[0], q0, q.data(), noise, offset);
     for (size_t i = 0; i < q.size(); ++i) r[i] = q[i] - T(t->log.position_rad[i]);
     return true;
   }
@@ -484,7 +513,7 @@ void expect_arm_cost_matches_autodiff(const std::string& robot, double noise = 0
   std::unique_ptr<ceres::CostFunction> ours(make_arm_cost(n, t.setup, t.log));
   ASSERT_NE(ours, nullptr);
   ceres::AutoDiffCostFunction<PlainArmResidual<N>, ceres::DYNAMIC, N * kArmServoParams,
-                              kArmPayloadParams, 1, N, 1>
+                              kArmPayloadParams, 1, N, 1, N>
       reference(new PlainArmResidual<N>{&t}, N * t.log.samples);
   ASSERT_EQ(ours->parameter_block_sizes(), reference.parameter_block_sizes());
   ASSERT_EQ(ours->num_residuals(), reference.num_residuals());
@@ -493,13 +522,16 @@ void expect_arm_cost_matches_autodiff(const std::string& robot, double noise = 0
   std::vector<double> q0;
   for (int j = 0; j < n; ++j) q0.push_back(t.log.position(j, 0) + 0.001);
   const double delay = 0.0015;
-  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data(), &noise};
+  std::vector<double> offset;  // encoder offsets of a few mrad, both signs
+  for (int j = 0; j < n; ++j) offset.push_back(0.004 * (j % 2 == 0 ? 1.0 : -1.0) * (1 + j));
+  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data(), &noise,
+                            offset.data()};
   const size_t m = static_cast<size_t>(ours->num_residuals());
-  const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N, 1};
-  std::vector<std::vector<double>> ja(5), jb(5);
-  double* pa[5];
-  double* pb[5];
-  for (size_t b = 0; b < 5; ++b) {
+  const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N, 1, N};
+  std::vector<std::vector<double>> ja(6), jb(6);
+  double* pa[6];
+  double* pb[6];
+  for (size_t b = 0; b < 6; ++b) {
     ja[b].assign(m * static_cast<size_t>(sizes[b]), -1.0);
     jb[b].assign(ja[b].size(), -2.0);
     pa[b] = ja[b].data();
@@ -513,9 +545,15 @@ void expect_arm_cost_matches_autodiff(const std::string& robot, double noise = 0
     EXPECT_NEAR(ra[i], rb[i], 1e-12) << "residual " << i;
     EXPECT_NEAR(rc[i], rb[i], 1e-12) << "residual " << i;
   }
-  for (size_t b = 0; b < 5; ++b) {
+  for (size_t b = 0; b < 6; ++b) {
     for (int c = 0; c < sizes[b]; ++c) {
-      const bool held = (b == 0 && c % kArmServoParams == kArmStribeckV) || (b == 4 && noise <= 0);
+      // Held or unused: the Stribeck velocities, the noise with continuous readings, the offset
+      // of a joint nothing in the dynamics depends on the angle of (a vertical first axis).
+      bool nothing_depends = b == 5;
+      for (size_t i = 0; i < m && nothing_depends; ++i)
+        nothing_depends = jb[b][i * static_cast<size_t>(sizes[b]) + static_cast<size_t>(c)] == 0.0;
+      const bool held = (b == 0 && c % kArmServoParams == kArmStribeckV) ||
+                        (b == 4 && noise <= 0) || nothing_depends;
       double worst = 0.0, scale = 0.0;
       for (size_t i = 0; i < m; ++i) {
         const double a = ja[b][i * static_cast<size_t>(sizes[b]) + static_cast<size_t>(c)];

@@ -43,13 +43,16 @@ plant::RobotDescription truth_robot() {
   return r;
 }
 
+// `encoder_offset`: the plant's PlantOptions::encoder_offset_rad (a calibration error).
 plant::ServoLog record(const plant::RobotDescription& truth, const std::string& kind,
                        std::vector<double> frequencies, unsigned seed, double duration_s,
-                       std::vector<plant::TorqueOffInterval> torque_off = {}) {
+                       std::vector<plant::TorqueOffInterval> torque_off = {},
+                       std::vector<double> encoder_offset = {}) {
   plant::PlantOptions po;
   po.bus_latency_s = 0.002;
   po.position_noise_rad = 0.0005;
   po.seed = seed;
+  po.encoder_offset_rad = std::move(encoder_offset);
   const plant::PlantModel model(truth, po);
   plant::ExcitationSpec spec;
   spec.kind = kind;
@@ -126,6 +129,55 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
         << fit.servos[j].joint;
     EXPECT_LT(held[j], 0.003) << fit.servos[j].joint;
   }
+}
+
+// The same 12 s of the same plant, its encoders off its kinematics (the shoulder reads 20 mrad
+// ahead of its angle, the elbow 14 mrad behind, the base 30 mrad ahead): fitted with
+// fit_position_offsets, the base's offset is held at 0 (its axis is vertical: nothing in the
+// dynamics depends on its angle), every k_t is within 2% as on the calibrated arm (measured
+// 0.05–0.5%), the shoulder's offset within 3 mrad and four of its deviations (measured +21.5 ±
+// 0.9 mrad). The elbow's is within four of its deviations, but those are wide (measured −64 ±
+// 32 mrad): it carries the payload, whose centre of mass is fitted too, and turning that
+// centre of mass about the elbow does to the payload's torques what the offset does; only the
+// forearm's own mass tells the two apart. (On 60 s of the validation's logs: −5.7 ± 8.8 mrad
+// for −13.8, the shoulder +19.81 ± 0.16 for +19.94: docs/identify.md, "Calibration offsets".)
+// Without the offsets, those 60 s put the payload at +51%.
+TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
+  const plant::RobotDescription truth = truth_robot();
+  const plant::RobotDescription nominal = plant::load_robot("cool3");
+  const std::vector<double> offset = {0.03, 0.02, -0.014};
+  const double d = 6.0;
+  const std::vector<plant::ServoLog> logs = {
+      record(truth, "multisine", {0.3, 0.7, 1.3}, 1, d, {}, offset),
+      record(truth, "multisine", {0.2, 0.5, 1.1}, 2, d, {{0.6 * d, 0.6 * d + 0.3}}, offset)};
+  WholeArmOptions o;
+  o.fit_position_offsets = true;
+  const WholeArmFit fit = fit_whole_arm(nominal, logs, {"ms1", "ms2"}, o);
+  EXPECT_TRUE(fit.converged) << fit.ceres_report;
+  EXPECT_TRUE(fit.position_offsets_fitted);
+  for (size_t j = 0; j < fit.servos.size(); ++j) {
+    const WholeArmServo& s = fit.servos[j];
+    std::printf("[ info ] %s: offset %+.3f ± %.3f mrad (true %+.1f), k_t %.4f (true %.4f)\n",
+                s.joint.c_str(), 1e3 * s.position_offset_rad, 1e3 * s.position_offset_stddev_rad,
+                1e3 * offset[j], s.torque_constant_nm_per_a(),
+                truth.servos[j].servo.motor.torque_constant_nm_per_a);
+    EXPECT_LT(relative(s.torque_constant_nm_per_a(),
+                       truth.servos[j].servo.motor.torque_constant_nm_per_a),
+              0.02)
+        << s.joint;
+  }
+  std::printf("[ info ] payload %.4f kg (true 0.26); %.1f s, %d iterations\n", fit.payload_mass_kg,
+              fit.fit_time_s, fit.iterations);
+  EXPECT_FALSE(fit.servos[0].position_offset_fitted);
+  EXPECT_EQ(fit.servos[0].position_offset_rad, 0.0);
+  for (size_t j = 1; j < 3; ++j) {
+    const WholeArmServo& s = fit.servos[j];
+    EXPECT_TRUE(s.position_offset_fitted) << s.joint;
+    EXPECT_GT(s.position_offset_stddev_rad, 0.0) << s.joint;
+    EXPECT_LT(std::abs(s.position_offset_rad - offset[j]), 4.0 * s.position_offset_stddev_rad)
+        << s.joint;
+  }
+  EXPECT_NEAR(fit.servos[1].position_offset_rad, offset[1], 3e-3);
 }
 
 // The deviations of k_t = β/α, R = β/α² and τ_s = τ_c + excess by the delta method, against

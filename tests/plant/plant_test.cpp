@@ -2,6 +2,7 @@
 // and independence of parallel simulations.
 #include "smc/plant/plant.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -329,6 +330,80 @@ TEST(EncoderNoise, TheFirmwareReadsWhatTheHostReadsWhenTold) {
   EXPECT_EQ(encoder_run(true, 0.0, &quiet_on), encoder_run(false, 0.0, &quiet_off));
   EXPECT_EQ(quiet_on, 0);
   EXPECT_EQ(quiet_off, 0);
+}
+
+// A trajectory moved by a constant per joint (the same goals in another frame).
+class ShiftedTrajectory : public Trajectory {
+ public:
+  ShiftedTrajectory(const Trajectory& base, JointVectord shift) : base_(base), shift_(shift) {}
+  int dof() const override { return base_.dof(); }
+  double duration_s() const override { return base_.duration_s(); }
+  void sample(double t_s, TrajectorySample& out) const override {
+    base_.sample(t_s, out);
+    out.position_rad += shift_;
+  }
+
+ private:
+  const Trajectory& base_;
+  JointVectord shift_;
+};
+
+// encoder_offset_rad: an arm whose encoders read its angles plus whole ticks (13 ticks on the
+// shoulder, −9 on the elbow, 5 on the base), driven in that frame, is the calibrated arm driven
+// with the goals less the offsets: the same motion, sample for sample, its readings and goals
+// moved by exactly the offsets, noise in the firmware and all (the same seed). It starts where
+// its encoders read the first goal. And offsets are refused, naming the field, when there are
+// not one per joint or one is beyond ±0.5 rad.
+TEST(EncoderOffset, IsTheCalibratedArmDrivenInItsReadingsFrame) {
+  const RobotDescription robot = load_robot("cool3");
+  const double tick = robot.servos[0].servo.rad_per_tick();
+  JointVectord offset(3);
+  offset << 5 * tick, 13 * tick, -9 * tick;
+  ExcitationSpec spec;
+  spec.center_rad = robot.home_rad;
+  spec.amplitude_rad = excitation_amplitudes(robot.arm, 0.4, {});
+  spec.frequencies_hz = {0.3, 0.7, 1.1};
+  spec.duration_s = 3.0;
+  const std::unique_ptr<Trajectory> goals = make_excitation(spec);
+  PlantOptions o;
+  o.position_noise_rad = 1e-4;
+  o.encoder_noise_in_firmware = true;
+  o.seed = 7;
+  PlantOptions off = o;
+  off.encoder_offset_rad = {offset[0], offset[1], offset[2]};
+  const PlantModel miscalibrated(robot, off), calibrated(robot, o);
+  const ShiftedTrajectory less(*goals, -offset);
+  OpenLoopOptions record;
+  record.torque_off = {{1.5, 1.7, {"elbow"}}};
+  const ServoLog a = record_open_loop(miscalibrated, *goals, record);
+  const ServoLog b = record_open_loop(calibrated, less, record);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 500u);
+  double moved = 0.0;
+  for (size_t j = 0; j < 3; ++j) {
+    EXPECT_NEAR(a.joints[j].position_rad[0], a.joints[j].goal_rad[0], 0.5 * tick) << j;
+    for (size_t k = 0; k < a.size(); ++k) {
+      ASSERT_NEAR(a.joints[j].position_rad[k], b.joints[j].position_rad[k] + offset[j], 1e-9)
+          << "joint " << j << " sample " << k;
+      ASSERT_NEAR(a.joints[j].goal_rad[k], b.joints[j].goal_rad[k] + offset[j], 1e-9);
+      ASSERT_EQ(a.joints[j].duty[k], b.joints[j].duty[k]) << "joint " << j << " sample " << k;
+      moved = std::max(moved, std::abs(a.joints[j].position_rad[k] - a.joints[j].position_rad[0]));
+    }
+  }
+  EXPECT_GT(moved, 0.1);  // the arm moved: the comparison is not of two resting arms
+  EXPECT_EQ(a.metadata.at("encoder_offset_rad.shoulder"), fmt::format("{}", offset[1]));
+  for (const std::vector<double>& bad :
+       {std::vector<double>{0.1, 0.2}, std::vector<double>{0.0, 0.6, 0.0},
+        std::vector<double>{0.0, std::nan(""), 0.0}}) {
+    PlantOptions wrong = o;
+    wrong.encoder_offset_rad = bad;
+    try {
+      const PlantModel m(robot, wrong);
+      ADD_FAILURE() << "accepted " << bad.size() << " offsets";
+    } catch (const PlantOptionsError& e) {
+      EXPECT_EQ(e.field, "encoder_offset_rad");
+    }
+  }
 }
 
 TEST(PlantOptions, ValidateNamesTheBadField) {

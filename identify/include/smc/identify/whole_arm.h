@@ -37,6 +37,12 @@ struct WholeArmServo {
   std::array<double, 7> stddev{};
   double alpha_beta_covariance = 0.0;             // cov(α, β)
   double coulomb_static_excess_covariance = 0.0;  // cov(τ_c, τ_s − τ_c)
+  // The encoder's position offset [rad]: what the joint's reading is ahead of its angle in the
+  // robot file's kinematics (a calibration error; the one-joint fit's position_offset_rad).
+  // Fitted with WholeArmOptions::fit_position_offsets where the dynamics depend on the joint's
+  // angle (position_offset_fitted); otherwise 0, held.
+  double position_offset_rad = 0.0, position_offset_stddev_rad = 0.0;
+  bool position_offset_fitted = false;
   double torque_constant_nm_per_a() const { return beta_nm_s_per_rad / alpha_nm_per_v; }
   double resistance_ohm() const { return beta_nm_s_per_rad / (alpha_nm_per_v * alpha_nm_per_v); }
   // Their deviations by the delta method from α, β and cov(α, β); τ_s's from τ_c and the excess.
@@ -59,6 +65,13 @@ struct WholeArmOptions {
   enum class TickModel { kStaircase, kGoals, kNone };
   TickModel ticks = TickModel::kStaircase;
   bool fit_payload = true;  // the payload's mass and centre of mass (when the robot has one)
+  // Each joint's encoder offset (`--fit-offsets`; WholeArmServo::position_offset_rad), within
+  // ±0.2 rad, for the joints whose angle the arm's dynamics depend on (gravity, the inertia of
+  // the links beyond): a first joint about a vertical axis is held at 0, nothing informs it.
+  // An arm whose encoders are a degree off its kinematics biases everything else: on cool3's
+  // validation logs with the shoulder 20 mrad and the elbow −14 mrad off, the payload came out
+  // +51% and R −13% without it (docs/identify.md, "Calibration offsets").
+  bool fit_position_offsets = false;
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   // Levenberg–Marquardt stops when an iteration lowers the cost by less than this fraction.
   // 1e-6: on the slowest of the 12 validation seeds at 0.1 mrad (docs/identify.md, "Whole
@@ -114,6 +127,7 @@ struct WholeArmDeviations {
   struct Servo {
     std::array<double, 7> stddev{};
     double alpha_beta_covariance = 0.0, coulomb_static_excess_covariance = 0.0;
+    double position_offset_stddev_rad = 0.0;
   };
   std::vector<Servo> servos;
   double payload_mass_stddev_kg = 0.0;
@@ -135,6 +149,7 @@ struct WholeArmReplicaEstimate {
 struct WholeArmFit {
   std::vector<WholeArmServo> servos;  // one per arm joint, in the arm's order
   bool payload_fitted = false;
+  bool position_offsets_fitted = false;  // any joint's encoder offset (WholeArmServo)
   double payload_mass_kg = 0.0, payload_mass_stddev_kg = 0.0;
   std::array<double, 3> payload_com_m{}, payload_com_stddev_m{};  // in the payload link's frame
   double read_delay_s = 0.0, read_delay_stddev_s = 0.0;
@@ -300,15 +315,17 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
 // fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, deviation_window_s (with
 // the sandwich), ticks, priors (when given),
 // relative_condition_number, payload (when fitted), bootstrap_replicas and bootstrap_failed
-// (after bootstrap_whole_arm), per joint its identification file and values, per log its
-// per-joint MAE and RMS.
+// (after bootstrap_whole_arm), position_offsets_fitted, per joint its identification file and
+// values (position_offset_rad and its stddev when fitted), per log its per-joint MAE and RMS.
 nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
                               const std::vector<WholeArmTrace>& holdout,
                               const std::vector<std::string>& joint_files);
 
 // What `smc identify --whole-arm` prints: per joint the servo's values ± σ, the payload, the
+// encoder offsets (when fitted: with `robot`, the zero_ticks each asks for), the
 // identifiability and every log's per-joint MAE.
 std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
-                                  const std::vector<WholeArmTrace>& holdout);
+                                  const std::vector<WholeArmTrace>& holdout,
+                                  const plant::RobotDescription* robot = nullptr);
 
 }  // namespace smc::identify

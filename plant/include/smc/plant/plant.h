@@ -47,6 +47,14 @@ struct PlantOptions {
   // simulation runs (a reference stays inside the limits, find_limit_violation says when not);
   // on for the virtual bus, whose arm stands for a real one with torque off (docs/plant.md).
   bool end_stops = false;
+  // A calibration error per joint [rad] (empty: none; else one per joint): each encoder reads
+  // its joint's angle plus this, so the host's readings, the firmware's present position and
+  // the goal registers are all in that frame, while the arm's dynamics (gravity, inertia) are
+  // at the joint's true angle. What a servo horn mounted off its mark, or a robot file's
+  // zero_ticks off by a few ticks, does to a real arm. record_open_loop starts the arm where
+  // its encoders read the trajectory's first sample. The whole-arm fit estimates it
+  // (docs/identify.md, "Calibration offsets").
+  std::vector<double> encoder_offset_rad;
 
   // Throws PlantOptionsError naming the first bad field.
   void validate() const;
@@ -82,6 +90,8 @@ class PlantModel {
   double firmware_rate_hz() const { return firmware_rate_hz_; }
   double physics_step_s() const { return 1.0 / (firmware_rate_hz_ * options_.substeps_per_tick); }
   int latency_ticks() const { return latency_ticks_; }  // bus latency in firmware ticks
+  // PlantOptions::encoder_offset_rad as a vector of every joint's (zeros when none).
+  const JointVectord& encoder_offset_rad() const { return encoder_offset_; }
 
  private:
   RobotDescription robot_;
@@ -89,6 +99,7 @@ class PlantModel {
   PlantOptions options_;
   double firmware_rate_hz_ = 1000.0;
   int latency_ticks_ = 0;
+  JointVectord encoder_offset_;
 };
 
 class Plant {
@@ -101,8 +112,8 @@ class Plant {
   Plant(Plant&&) noexcept;
   Plant& operator=(Plant&&) noexcept;
 
-  // Puts the arm at q0 with velocity qd0, time 0, goals at q0, torque on, buffers filled
-  // with the initial state.
+  // Puts the arm at q0 with velocity qd0 (its true angles), time 0, goals where its encoders
+  // read q0 (q0 plus any encoder offset), torque on, buffers filled with the initial state.
   void reset(const JointVectord& q0, const JointVectord& qd0);
 
   // The host's Goal Position writes [rad] (n); the firmware rounds them to whole ticks.
