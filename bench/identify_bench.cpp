@@ -6,8 +6,8 @@
 // SMC_BENCH_LOG_S=20 sets the Jacobian benchmark's log length [s] (6 by default).
 #include <benchmark/benchmark.h>
 
-#include <array>
 #include <ceres/ceres.h>
+#include <array>
 
 #include <cstdlib>
 #include <memory>
@@ -129,12 +129,12 @@ void BM_ArmCostJacobian(benchmark::State& state, bool lifted, double noise,
     cost.reset(make_arm_cost(3, t.setup, t.log));
   } else {
     cost.reset(new ceres::AutoDiffCostFunction<DirectArmResidual, ceres::DYNAMIC,
-                                               3 * kArmServoParams, kArmPayloadParams, 1, 3, 1,
-                                               3>(new DirectArmResidual{&t}, 3 * t.log.samples));
+                                               3 * kArmServoParams, kArmPayloadParams, 1, 3, 1, 3>(
+        new DirectArmResidual{&t}, 3 * t.log.samples));
   }
   const std::array<double, 3> offset{};  // the encoders' position offsets: none
-  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s, t.q0.data(), &noise,
-                            offset.data()};
+  const double* params[] = {t.servo.data(), t.payload.data(), &t.delay_s,
+                            t.q0.data(),    &noise,           offset.data()};
   const size_t m = static_cast<size_t>(3 * t.log.samples);
   std::vector<double> r(m), j0(m * 3 * kArmServoParams), j1(m * kArmPayloadParams), j2(m),
       j3(m * 3), j4(m), j5(m * 3);

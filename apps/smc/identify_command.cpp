@@ -178,15 +178,21 @@ int run_whole_arm(const IdentifyArgs& a) {
   if (a.bootstrap > 0) {
     if (!a.quiet) {
       std::fprintf(stderr,
-                   "identify --whole-arm: fitted in %.1f s; %d bootstrap replicas (about %.0f s "
-                   "more) ...\n",
-                   fit.fit_time_s, a.bootstrap, a.bootstrap * fit.fit_time_s);
+                   "identify --whole-arm: fitted in %.1f s; %d bootstrap replicas and a pilot "
+                   "(about %.0f s more) ...\n",
+                   fit.fit_time_s, a.bootstrap, (a.bootstrap + 1) * fit.fit_time_s);
     }
     identify::WholeArmBootstrapOptions bo;
     bo.replicas = a.bootstrap;
     identify::bootstrap_whole_arm(
         fit, robot, train, a.logs, o, bo, [&](int done, int total, double fit_s) {
           if (a.quiet) return;
+          if (done == 0) {  // the pilot replica (WholeArmBootstrapOptions::correct_noise)
+            std::fprintf(stderr,
+                         "  bootstrap pilot replica (the fitted noise's bias): fitted in %.1f s\n",
+                         fit_s);
+            return;
+          }
           std::fprintf(stderr, "  bootstrap replica %d of %d: %s\n", done, total,
                        fit_s > 0.0 ? fmt::format("fitted in {:.1f} s", fit_s).c_str()
                                    : "could not be fitted");
@@ -504,9 +510,9 @@ Runner add_identify_command(CLI::App& app) {
          {"--model", "--joint", "--segment", "--loss", "--robust", "--coverage", "--p-divisor"}) {
       if (sub->count(o) > 0) args->single_joint_options.push_back(o);
     }
-    for (const char* o :
-         {"--iterations", "--function-tolerance", "--hold-payload", "--fit-offsets", "--prior-spread",
-          "--prior-noise", "--ticks", "--reading-noise", "--deviation-window", "--bootstrap"}) {
+    for (const char* o : {"--iterations", "--function-tolerance", "--hold-payload", "--fit-offsets",
+                          "--prior-spread", "--prior-noise", "--ticks", "--reading-noise",
+                          "--deviation-window", "--bootstrap"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

@@ -150,8 +150,9 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
       char* end = nullptr;
       const double x = std::strtod(value.c_str(), &end);
       if (value.empty() || end != value.c_str() + value.size() || !(std::abs(x) <= 0.5)) {
-        throw InputError("--encoder-offset", "",
-                         fmt::format("'{}': '{}' rad, expected a number in -0.5..0.5", item, value));
+        throw InputError(
+            "--encoder-offset", "",
+            fmt::format("'{}': '{}' rad, expected a number in -0.5..0.5", item, value));
       }
       sc.plant.encoder_offset_rad[static_cast<size_t>(it - joints.begin())] = x;
     }

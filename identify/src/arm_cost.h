@@ -3,9 +3,10 @@
 // forward-mode automatic differentiation in Jets that carry only what is free: each servo's
 // six fitted parameters, the payload's four, the read delay, the log's N initial positions and
 // the reading noise and the N encoders' position offsets (8 N + 6 derivatives; 30 for three
-// joints; the noise's and the offsets' columns are computed whether or not the fit frees them). The Stribeck velocities, which the
-// fit always holds (WholeArmProblem's SubsetManifold), are constants: their Jacobian columns
-// are zero. The dynamics are differentiated through LiftedArmDynamics.
+// joints; the noise's and the offsets' columns are computed whether or not the fit frees them). The
+// Stribeck velocities, which the fit always holds (WholeArmProblem's SubsetManifold), are
+// constants: their Jacobian columns are zero. The dynamics are differentiated through
+// LiftedArmDynamics.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -25,8 +26,7 @@ template <int N>
 class ArmCost final : public ceres::CostFunction {
  public:
   static constexpr int kServoBlock = kArmServoParams * N;
-  static constexpr int kDerivatives =
-      (kArmServoParams - 1) * N + kArmPayloadParams + 1 + N + 1 + N;
+  static constexpr int kDerivatives = (kArmServoParams - 1) * N + kArmPayloadParams + 1 + N + 1 + N;
   using Jet = ceres::Jet<double, kDerivatives>;
 
   ArmCost(const ArmRolloutSetup& setup, const ArmFitLog& log) : setup_(setup), log_(log) {

@@ -432,7 +432,7 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
   plant::JointVector<T> damping(n), v_end(n);           // D = β + b [N·m·s/rad] (trapezoid)
   plant::JointVector<T> v_last(n), v_mid(n), q_mid(n);  // v₋₁, v½, q½ (trapezoid)
-  plant::JointVector<T> offset(n), q_dyn(n);  // the encoders' offsets; q½ less them
+  plant::JointVector<T> offset(n), q_dyn(n);            // the encoders' offsets; q½ less them
   for (int j = 0; j < n; ++j)
     offset[j] = position_offset_rad != nullptr ? position_offset_rad[j] : T(0.0);
   using Encoder = ArmRolloutSetup::Encoder;

@@ -373,9 +373,9 @@ std::vector<std::string> unknown_metadata_notes(const ServoLog& log, const std::
                                       "converter",
                                       "converter_lookahead_s",
                                       "encoder_noise_in_firmware"};
-  static const char* const kPrefixes[] = {"kp.",         "p_divisor.", "pwm_limit.",
-                                          "servo.",      "zero_ticks.", "direction.",
-                                          "encoder_offset_rad."};
+  static const char* const kPrefixes[] = {
+      "kp.",         "p_divisor.", "pwm_limit.",         "servo.",
+      "zero_ticks.", "direction.", "encoder_offset_rad."};
   std::vector<std::string> notes;
   for (const auto& [key, value] : log.metadata) {
     bool known = false;

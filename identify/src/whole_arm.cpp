@@ -122,7 +122,8 @@ std::vector<bool> angle_informs_dynamics(const ArmRolloutSetup& setup,
   plant::InertialParams<double> inertial;
   inertial.armature_kg_m2.resize(n);
   for (int j = 0; j < n; ++j)
-    inertial.armature_kg_m2[j] = servo[static_cast<size_t>(kArmServoParams * j + detail::kArmArmature)];
+    inertial.armature_kg_m2[j] =
+        servo[static_cast<size_t>(kArmServoParams * j + detail::kArmArmature)];
   if (setup.payload_joint >= 0) {
     inertial.payload_joint = setup.payload_joint;
     inertial.payload_mass_kg = payload[0];
@@ -142,7 +143,9 @@ std::vector<bool> angle_informs_dynamics(const ArmRolloutSetup& setup,
       turned[j] += 0.3;
       const double change =
           (plant::mass_matrix<double>(setup.arm, turned, &inertial) - m0).cwiseAbs().maxCoeff() +
-          (plant::bias_torque<double>(setup.arm, turned, still, &inertial) - g0).cwiseAbs().maxCoeff();
+          (plant::bias_torque<double>(setup.arm, turned, still, &inertial) - g0)
+              .cwiseAbs()
+              .maxCoeff();
       if (change > 1e-9 * scale) informs[static_cast<size_t>(j)] = true;
     }
   }
@@ -233,7 +236,7 @@ struct WholeArmProblem {
   std::array<double, 4> payload{};
   double read_delay = 0.0;
   std::vector<std::vector<double>> q0;
-  double reading_noise = 0.0;  // [rad]; ≤ 0: continuous readings
+  double reading_noise = 0.0;   // [rad]; ≤ 0: continuous readings
   std::vector<double> offsets;  // the encoders' position offsets [rad] (n)
   bool fit_payload = false;
   bool fit_reading_noise = false;
@@ -294,10 +297,9 @@ struct WholeArmProblem {
     for (size_t i = 0; i < logs.size(); ++i) {
       const ArmFitLog& a = logs[i];
       for (int j = 0; j < n; ++j) q0[i].push_back(a.position(j, 0));
-      data_blocks.push_back(problem->AddResidualBlock(detail::make_arm_cost(n, setup, a), nullptr,
-                                                      servo.data(), payload.data(), &read_delay,
-                                                      q0[i].data(), &reading_noise,
-                                                      offsets.data()));
+      data_blocks.push_back(problem->AddResidualBlock(
+          detail::make_arm_cost(n, setup, a), nullptr, servo.data(), payload.data(), &read_delay,
+          q0[i].data(), &reading_noise, offsets.data()));
       for (int j = 0; j < n; ++j) {
         problem->SetParameterLowerBound(q0[i].data(), j,
                                         a.position(j, 0) - o.initial_position_bound_rad);

@@ -72,9 +72,9 @@ PlantModel::PlantModel(RobotDescription robot, PlantOptions options)
     for (int i = 0; i < n; ++i) {
       const double x = off[static_cast<size_t>(i)];
       if (!(std::abs(x) <= 0.5)) {
-        throw PlantOptionsError(
-            "encoder_offset_rad",
-            fmt::format("{} rad for joint '{}', expected -0.5..0.5 rad", x, robot_.servos[static_cast<size_t>(i)].joint_name));
+        throw PlantOptionsError("encoder_offset_rad",
+                                fmt::format("{} rad for joint '{}', expected -0.5..0.5 rad", x,
+                                            robot_.servos[static_cast<size_t>(i)].joint_name));
       }
       encoder_offset_[i] = x;
     }

@@ -126,7 +126,9 @@ ServoLog record_open_loop(const PlantModel& model, const Trajectory& trajectory,
   }
   for (int j = 0; j < n; ++j) {  // the calibration error the readings carry (PlantOptions)
     const double off = model.encoder_offset_rad()[j];
-    if (off != 0.0) log.metadata["encoder_offset_rad." + log.joint_names[static_cast<size_t>(j)]] = fmt::format("{}", off);
+    if (off != 0.0)
+      log.metadata["encoder_offset_rad." + log.joint_names[static_cast<size_t>(j)]] =
+          fmt::format("{}", off);
   }
   Plant sim(model);
   TrajectorySample ref;

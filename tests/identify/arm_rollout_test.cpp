@@ -142,8 +142,8 @@ TEST(ArmRollout, TakesTheDynamicsAtTheReadingsLessTheEncoderOffsets) {
   const std::vector<double> without = rollout(t, t.servo, t.payload);
   for (int j = 0; j < t.setup.arm.dof(); ++j) {
     std::printf("[ info ] %s: RMS %.4f mrad with the offsets, %.4f mrad without\n",
-                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(), 1e3 * rms_error(t, with, j),
-                1e3 * rms_error(t, without, j));
+                t.robot.arm.joints[static_cast<size_t>(j)].name.c_str(),
+                1e3 * rms_error(t, with, j), 1e3 * rms_error(t, without, j));
     EXPECT_LT(rms_error(t, with, j), 2e-5) << "joint " << j;
   }
   // The log starts where the encoders read the first goal: the rollout's first sample too.
@@ -524,8 +524,8 @@ void expect_arm_cost_matches_autodiff(const std::string& robot, double noise = 0
   const double delay = 0.0015;
   std::vector<double> offset;  // encoder offsets of a few mrad, both signs
   for (int j = 0; j < n; ++j) offset.push_back(0.004 * (j % 2 == 0 ? 1.0 : -1.0) * (1 + j));
-  const double* params[] = {servo.data(), t.payload.data(), &delay, q0.data(), &noise,
-                            offset.data()};
+  const double* params[] = {servo.data(), t.payload.data(), &delay,
+                            q0.data(),    &noise,           offset.data()};
   const size_t m = static_cast<size_t>(ours->num_residuals());
   const std::vector<int> sizes = {N * kArmServoParams, kArmPayloadParams, 1, N, 1, N};
   std::vector<std::vector<double>> ja(6), jb(6);

@@ -149,3 +149,23 @@ def test_plant_options_are_checked(cool3):
     with pytest.raises(smc.InputError) as e:
         smc.simulate(cool3, smc.excitation(cool3), sample_period_s=0.0)
     assert e.value.source == "sample_period_s"
+
+
+def test_encoder_offset_matches_the_command_line(tmp_path, smc_bin, cool3):
+    # `--encoder-offset shoulder=0.02` is PlantOptions.encoder_offset_rad, one value per joint;
+    # the arm starts where its encoders read the first goal, and a wrong count is refused
+    # naming the field when the plant is built.
+    out = tmp_path / "cli.csv"
+    run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", "chirp", "--duration", 1,
+            "--encoder-offset", "shoulder=0.02", "--out", out, "--quiet")
+    cli = smc.read_log(str(out))
+    options = smc.PlantOptions()
+    options.encoder_offset_rad = [0.0, 0.02, 0.0]
+    log, _ = smc.simulate(cool3, smc.excitation(cool3, "chirp", duration_s=1.0), options=options)
+    np.testing.assert_array_equal(log.position_rad, cli.position_rad)
+    plain, _ = smc.simulate(cool3, smc.excitation(cool3, "chirp", duration_s=1.0))
+    assert np.max(np.abs(log.position_rad[:, 1] - plain.position_rad[:, 1])) > 1e-3
+    bad = smc.PlantOptions()
+    bad.encoder_offset_rad = [0.02]
+    with pytest.raises(ValueError, match="encoder_offset_rad"):
+        smc.simulate(cool3, smc.excitation(cool3, "chirp", duration_s=1.0), options=bad)
