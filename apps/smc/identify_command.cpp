@@ -178,21 +178,15 @@ int run_whole_arm(const IdentifyArgs& a) {
   if (a.bootstrap > 0) {
     if (!a.quiet) {
       std::fprintf(stderr,
-                   "identify --whole-arm: fitted in %.1f s; %d bootstrap replicas and a pilot "
-                   "(about %.0f s more) ...\n",
-                   fit.fit_time_s, a.bootstrap, (a.bootstrap + 1) * fit.fit_time_s);
+                   "identify --whole-arm: fitted in %.1f s; %d bootstrap replicas (about %.0f s "
+                   "more) ...\n",
+                   fit.fit_time_s, a.bootstrap, a.bootstrap * fit.fit_time_s);
     }
     identify::WholeArmBootstrapOptions bo;
     bo.replicas = a.bootstrap;
     identify::bootstrap_whole_arm(
         fit, robot, train, a.logs, o, bo, [&](int done, int total, double fit_s) {
           if (a.quiet) return;
-          if (done == 0) {  // the pilot replica (WholeArmBootstrapOptions::correct_noise)
-            std::fprintf(stderr,
-                         "  bootstrap pilot replica (the fitted noise's bias): fitted in %.1f s\n",
-                         fit_s);
-            return;
-          }
           std::fprintf(stderr, "  bootstrap replica %d of %d: %s\n", done, total,
                        fit_s > 0.0 ? fmt::format("fitted in {:.1f} s", fit_s).c_str()
                                    : "could not be fitted");

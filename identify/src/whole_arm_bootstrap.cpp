@@ -155,57 +155,19 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   const size_t n = fit.servos.size();
   std::vector<WholeArmReplicaEstimate> estimates;  // of the replicas fitted
   int failed = 0;
-  // Replica r's logs (r = 0: the pilot), the fitted arm run with noise `noise_rad`, and their
-  // names for messages. A log that cannot be replayed (a simulation that diverges, metadata the
-  // replay needs missing) is refused as it is: every replica would fail alike.
-  const auto replica_logs = [&](int r, double noise_rad, std::vector<std::string>& names) {
-    WholeArmFit generator = fit;
-    generator.reading_noise_rad = noise_rad;
+  for (int r = 1; r <= bootstrap.replicas; ++r) {
+    double fit_s = 0.0;
+    // A log that cannot be replayed (a simulation that diverges, metadata the replay needs
+    // missing) is refused as it is: every replica would fail alike.
     std::vector<plant::ServoLog> replica;
-    names.clear();
+    std::vector<std::string> names;
     for (size_t i = 0; i < logs.size(); ++i) {
       const std::uint64_t seed =
           bootstrap.seed * 1000003ULL + 1000ULL * static_cast<std::uint64_t>(r) + i;
-      replica.push_back(whole_arm_replica_log(fitted, generator, logs[i], sources[i], seed,
+      replica.push_back(whole_arm_replica_log(fitted, fit, logs[i], sources[i], seed,
                                               bootstrap.plant_substeps_per_tick));
-      names.push_back(r == 0 ? fmt::format("{} (bootstrap pilot)", sources[i])
-                             : fmt::format("{} (bootstrap replica {})", sources[i], r));
+      names.push_back(fmt::format("{} (bootstrap replica {})", sources[i], r));
     }
-    return replica;
-  };
-  // The noise the replicas are made with. A fitted noise overstates the noise the arm was run
-  // with when the firmware reads it (the duty's dither moves the arm in ways the rollout does
-  // not follow, which the fit takes for reading noise: ×1.07 on cool3's validation), so run
-  // with the fitted value the replicas' fits would overstate it again, and the replicas would
-  // dither more than the arm did. A pilot replica made with the fitted noise measures that
-  // factor, and the replicas are made with the fitted noise divided by it (a bootstrap bias
-  // correction of the one estimate that has a bias of that size). Not when either noise is on a
-  // bound: the ratio is then the bound's.
-  double noise = fit.reading_noise_rad > 0.0 ? fit.reading_noise_rad : fit.residual_rms_rad;
-  fit.bootstrap_noise_factor = 1.0;
-  if (bootstrap.correct_noise && fit.reading_noise_fitted && fit.reading_noise_rad > 0.0) {
-    std::vector<std::string> names;
-    const std::vector<plant::ServoLog> pilot = replica_logs(0, noise, names);
-    // Only a pilot fit that converged says what the estimator does (one stopped by the
-    // iteration limit still carries its start's model error in the noise); otherwise, and when
-    // it cannot be fitted, the replicas are made with the fitted noise (factor 1).
-    double pilot_s = 0.0;
-    try {
-      const WholeArmFit f = fit_whole_arm(robot, pilot, names, options);
-      pilot_s = f.fit_time_s;
-      if (f.converged && f.reading_noise_at_bound.empty() && fit.reading_noise_at_bound.empty()) {
-        fit.bootstrap_noise_factor = f.reading_noise_rad / fit.reading_noise_rad;
-        noise /= fit.bootstrap_noise_factor;
-      }
-    } catch (const std::runtime_error&) {
-    }
-    if (progress) progress(0, bootstrap.replicas, pilot_s);
-  }
-  fit.bootstrap_noise_rad = noise;
-  for (int r = 1; r <= bootstrap.replicas; ++r) {
-    double fit_s = 0.0;
-    std::vector<std::string> names;
-    const std::vector<plant::ServoLog> replica = replica_logs(r, noise, names);
     try {
       const WholeArmFit f = fit_whole_arm(robot, replica, names, options);
       fit_s = f.fit_time_s;

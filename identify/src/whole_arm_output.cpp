@@ -192,8 +192,6 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   if (fit.bootstrap_replicas > 0) {
     y << YAML::Key << "bootstrap_replicas" << YAML::Value << fit.bootstrap_replicas;
     y << YAML::Key << "bootstrap_failed" << YAML::Value << fit.bootstrap_failed;
-    y << YAML::Key << "bootstrap_noise_rad" << YAML::Value << fit.bootstrap_noise_rad;
-    y << YAML::Key << "bootstrap_noise_factor" << YAML::Value << fit.bootstrap_noise_factor;
   }
   y << YAML::EndMap;
   y << YAML::Key << "logs" << YAML::Value << YAML::BeginSeq;
@@ -264,17 +262,10 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
       "{}; ticks: {}; readings: {}\n",
       fit.information_rank, fit.information_columns, fit.relative_condition_number,
       fit.bootstrap_replicas > 0
-          ? fmt::format("deviations from {} bootstrap replicas{}, made with {:.3g} mrad of "
-                        "noise{} (the linearised ones below)",
+          ? fmt::format("deviations from {} bootstrap replicas{} (the linearised ones below)",
                         fit.bootstrap_replicas,
                         fit.bootstrap_failed > 0
                             ? fmt::format(", {} more could not be fitted", fit.bootstrap_failed)
-                            : std::string(),
-                        1e3 * fit.bootstrap_noise_rad,
-                        fit.bootstrap_noise_factor != 1.0
-                            ? fmt::format(" (the fitted noise / {:.3f}, a pilot replica's "
-                                          "overstatement)",
-                                          fit.bootstrap_noise_factor)
                             : std::string())
       : fit.reading_noise_rad > 0.0
           ? fmt::format("deviations by a leverage-adjusted sandwich over {:.3g} s windows (the "
@@ -357,8 +348,6 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;
     j["bootstrap_failed"] = fit.bootstrap_failed;
-    j["bootstrap_noise_rad"] = fit.bootstrap_noise_rad;
-    j["bootstrap_noise_factor"] = fit.bootstrap_noise_factor;
   }
   j["ticks"] = tick_model_name(fit.ticks);
   j["reading_noise_rad"] = fit.reading_noise_rad;

@@ -408,19 +408,12 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
   WholeArmFit a = fit, b = fit;
   int calls = 0;
   bootstrap_whole_arm(a, nominal, {log}, {"ms"}, o, bo, [&](int done, int total, double fit_s) {
-    EXPECT_EQ(done, calls);  // 0: the pilot replica, which measures the noise's bias
     ++calls;
+    EXPECT_EQ(done, calls);
     EXPECT_EQ(total, 2);
     EXPECT_GT(fit_s, 0.0);
   });
-  EXPECT_EQ(calls, 3);
-  // The pilot ran, but a fit of 4 iterations does not converge (its pilot's neither: its noise
-  // then carries the start's model error, 2.7 times the fitted one here), so the replicas are
-  // made with the fitted noise itself.
-  ASSERT_TRUE(fit.reading_noise_fitted);
-  EXPECT_FALSE(fit.converged);
-  EXPECT_EQ(a.bootstrap_noise_factor, 1.0);
-  EXPECT_EQ(a.bootstrap_noise_rad, fit.reading_noise_rad);
+  EXPECT_EQ(calls, 2);
   EXPECT_EQ(a.bootstrap_replicas, 2);
   EXPECT_EQ(a.bootstrap_failed, 0);
   ASSERT_TRUE(a.linearised.has_value());

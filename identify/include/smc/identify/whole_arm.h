@@ -192,9 +192,6 @@ struct WholeArmFit {
   // (0: the deviations are the linearised ones, as fitted), the replicas that failed, and the
   // linearised deviations they replaced.
   int bootstrap_replicas = 0, bootstrap_failed = 0;
-  // The noise the replicas were made with [rad], and the pilot's factor it is the fitted noise
-  // divided by (1: no correction; WholeArmBootstrapOptions::correct_noise).
-  double bootstrap_noise_rad = 0.0, bootstrap_noise_factor = 1.0;
   std::optional<WholeArmDeviations> linearised;
   std::vector<WholeArmReplicaEstimate> bootstrap_estimates;  // the replicas fitted, in order
   WholeArmDeviations deviations() const;
@@ -221,11 +218,6 @@ struct WholeArmBootstrapOptions {
   int replicas = 0;                  // at least 2 (8 to 16 advised: a spread of 8 is ±25%)
   std::uint64_t seed = 1;            // replica r's log i has noise seed seed·1000003 + 1000 r + i
   int plant_substeps_per_tick = 10;  // the replicas' plant: physics steps per firmware tick
-  // With a fitted reading noise: one pilot replica (r = 0, one fit more, not in the spread) made
-  // with the fitted noise; its fit's noise over the fitted one is the factor by which the fit
-  // overstates the noise it was made with, and the replicas are made with the fitted noise
-  // divided by it (WholeArmFit::bootstrap_noise_factor; docs/identify.md, "Whole arm").
-  bool correct_noise = true;
 };
 
 // `robot` with the fit's servo values (k_t, R, armature, friction) and payload.
@@ -245,8 +237,7 @@ plant::ServoLog whole_arm_replica_log(const plant::RobotDescription& fitted, con
 // `bootstrap.replicas` replicas' fits (`fit.linearised` keeps the ones it had). A replica whose
 // fit fails (std::runtime_error) is counted in bootstrap_failed and skipped; std::runtime_error
 // when fewer than 2 succeed. A log that cannot be replayed (whole_arm_replica_log) throws.
-// `progress` (optional) is called after each replica: (done, total, that replica's fit time [s]),
-// and after the pilot replica with done = 0 (WholeArmBootstrapOptions::correct_noise).
+// `progress` (optional) is called after each replica: (done, total, that replica's fit time [s]).
 void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
                          const std::vector<plant::ServoLog>& logs,
                          const std::vector<std::string>& sources, const WholeArmOptions& options,
