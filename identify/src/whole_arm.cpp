@@ -550,6 +550,71 @@ Eigen::MatrixXd relative_marginal_information(const Eigen::MatrixXd& info, int p
   return scale.asDiagonal() * a * scale.asDiagonal();
 }
 
+// Whether the logs ask for encoder offsets that a fit without them held at 0 (WholeArmFit::
+// offset_hints): the offsets of the joints whose angle the dynamics depend on are freed at the
+// solution, and one Gauss–Newton step in them, every other parameter re-optimised to first
+// order, is Δδ = −S⁻¹ (g_δ − I_δθ I_θθ⁺ g_θ) (S the Schur complement of the information in the
+// offsets, g the gradient Jᵀr, the priors' included), with the white-residual covariance σ² S⁻¹.
+// A joint whose step is beyond three of its deviations and at least one tick is a hint. One
+// Jacobian evaluation more. The problem is left with the offsets free (it is not solved again).
+std::vector<WholeArmOffsetHint> offset_score_test(WholeArmProblem& wp, int threads, double sigma2) {
+  const std::vector<bool> informs = angle_informs_dynamics(wp.setup, wp.logs, wp.servo, wp.payload);
+  std::vector<int> held, free;
+  for (int j = 0; j < wp.n; ++j) (informs[static_cast<size_t>(j)] ? free : held).push_back(j);
+  if (free.empty()) return {};
+  const int before = static_cast<int>(wp.interest().size());  // the offsets' first column
+  wp.problem->SetParameterBlockVariable(wp.offsets.data());
+  if (!held.empty())
+    wp.problem->SetManifold(wp.offsets.data(), new ceres::SubsetManifold(wp.n, held));
+  wp.offset_free = informs;
+  wp.fit_offsets = true;
+  std::vector<ceres::ResidualBlockId> blocks = wp.data_blocks;
+  blocks.insert(blocks.end(), wp.prior_blocks.begin(), wp.prior_blocks.end());
+  ceres::Problem::EvaluateOptions eo = wp.evaluate_options(blocks, threads);
+  double cost = 0.0;
+  std::vector<double> gradient;
+  ceres::CRSMatrix jac;
+  wp.problem->Evaluate(eo, &cost, nullptr, &gradient, &jac);
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
+  for (int r = 0; r < jac.num_rows; ++r) {
+    for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
+      for (int y = x; y < jac.rows[r + 1]; ++y) {
+        const int cx = jac.cols[x], cy = jac.cols[y];
+        info(std::min(cx, cy), std::max(cx, cy)) += jac.values[x] * jac.values[y];
+      }
+    }
+  }
+  info = info.selfadjointView<Eigen::Upper>();
+  const int k = static_cast<int>(free.size()), m = jac.num_cols;
+  std::vector<int> others;  // every column but the offsets'
+  for (int c = 0; c < m; ++c)
+    if (c < before || c >= before + k) others.push_back(c);
+  Eigen::MatrixXd i_tt(others.size(), others.size()), i_dt(k, others.size());
+  Eigen::VectorXd g_t(others.size()), g_d(k);
+  for (size_t a = 0; a < others.size(); ++a) {
+    g_t[static_cast<Eigen::Index>(a)] = gradient[static_cast<size_t>(others[a])];
+    for (size_t b = 0; b < others.size(); ++b)
+      i_tt(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = info(others[a], others[b]);
+    for (int d = 0; d < k; ++d) i_dt(d, static_cast<Eigen::Index>(a)) = info(before + d, others[a]);
+  }
+  for (int d = 0; d < k; ++d) g_d[d] = gradient[static_cast<size_t>(before + d)];
+  const Eigen::MatrixXd i_tt_inv = pseudo_inverse(i_tt);
+  const Eigen::MatrixXd schur =
+      info.block(before, before, k, k) - i_dt * i_tt_inv * i_dt.transpose();
+  const Eigen::MatrixXd schur_inv = pseudo_inverse(schur);
+  const Eigen::VectorXd step = -schur_inv * (g_d - i_dt * i_tt_inv * g_t);
+  std::vector<WholeArmOffsetHint> hints;
+  for (int d = 0; d < k; ++d) {
+    const int j = free[static_cast<size_t>(d)];
+    const double sd = std::sqrt(std::max(0.0, sigma2 * schur_inv(d, d)));
+    const double tick = wp.setup.servos[static_cast<size_t>(j)].rad_per_tick();
+    if (std::abs(step[d]) > 3.0 * sd && std::abs(step[d]) >= tick) {
+      hints.push_back({j, step[d], sd});
+    }
+  }
+  return hints;
+}
+
 Eigen::VectorXd value_scale(const std::vector<double*>& params) {
   Eigen::VectorXd s(static_cast<Eigen::Index>(params.size()));
   for (size_t c = 0; c < params.size(); ++c) {
@@ -784,6 +849,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
+  if (!o.fit_position_offsets) fit.offset_hints = offset_score_test(wp, o.num_threads, sigma2);
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;
 }

@@ -178,6 +178,15 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "information_rank" << YAML::Value << fit.information_rank;
   y << YAML::Key << "free_parameters" << YAML::Value << fit.information_columns;
   y << YAML::Key << "relative_condition_number" << YAML::Value << fit.relative_condition_number;
+  if (!fit.offset_hints.empty()) {  // WholeArmOffsetHint: refit with --fit-offsets
+    y << YAML::Key << "offsets_asked_for_rad" << YAML::Value << YAML::BeginMap;
+    for (const WholeArmOffsetHint& h : fit.offset_hints) {
+      y << YAML::Key << fit.servos[static_cast<size_t>(h.joint)].joint << YAML::Value << YAML::Flow
+        << YAML::BeginMap << YAML::Key << "step" << YAML::Value << h.step_rad << YAML::Key
+        << "stddev" << YAML::Value << h.step_stddev_rad << YAML::EndMap;
+    }
+    y << YAML::EndMap;
+  }
   y << YAML::EndMap;
   y << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "residual_rms_rad" << YAML::Value << fit.residual_rms_rad;
@@ -237,6 +246,19 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
         fit.payload_mass_kg, fit.payload_mass_stddev_kg, fit.payload_com_m[0], fit.payload_com_m[1],
         fit.payload_com_m[2], fit.payload_com_stddev_m[0], fit.payload_com_stddev_m[1],
         fit.payload_com_stddev_m[2]);
+  }
+  if (!fit.offset_hints.empty()) {
+    std::string row;
+    for (const WholeArmOffsetHint& h : fit.offset_hints) {
+      const std::string joint = h.joint < static_cast<int>(fit.servos.size())
+                                    ? fit.servos[static_cast<size_t>(h.joint)].joint
+                                    : std::to_string(h.joint);
+      row += fmt::format("{}{} {:+.2f} ± {:.2f} mrad", row.empty() ? "" : ", ", joint,
+                         1e3 * h.step_rad, 1e3 * h.step_stddev_rad);
+    }
+    out += "  note: these logs ask for encoder offsets (a score test at this fit: " + row +
+           "); an arm whose encoders are off its kinematics biases every estimate above: refit "
+           "with --fit-offsets (docs/identify.md, \"Calibration offsets\")\n";
   }
   if (fit.position_offsets_fitted) {
     std::string row;
@@ -385,6 +407,10 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
     }
   }
   if (fit.position_offsets_fitted) j["position_offsets_fitted"] = true;
+  for (const WholeArmOffsetHint& h : fit.offset_hints) {
+    j["offsets_asked_for_rad"][fit.servos[static_cast<size_t>(h.joint)].joint] = {
+        {"step", h.step_rad}, {"stddev", h.step_stddev_rad}};
+  }
   for (const auto* set : {&train, &holdout}) {
     for (const WholeArmTrace& t : *set) {
       j["logs"].push_back({{"name", t.name},

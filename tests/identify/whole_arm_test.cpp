@@ -118,6 +118,8 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
     std::printf("[ info ] held-out steps, %s: RMS %.3f mrad\n", fit.servos[j].joint.c_str(),
                 1e3 * held[j]);
   EXPECT_TRUE(fit.converged) << fit.ceres_report;
+  // A calibrated arm: the score test asks for no encoder offset.
+  EXPECT_TRUE(fit.offset_hints.empty()) << fit.offset_hints.front().joint;
   // What 12 s of logs give: every k_t within 2% (measured 0.06-0.4%) and the held-out steps
   // within 3 mrad RMS on every joint (measured 0.64-0.73; the one-joint fits: 5 to 71 mrad).
   // Not asserted here: R (measured +1.6 to +2.2%) and the payload (−4.2%, 0.249 kg; the file
@@ -178,6 +180,22 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
         << s.joint;
   }
   EXPECT_NEAR(fit.servos[1].position_offset_rad, offset[1], 3e-3);
+  EXPECT_TRUE(fit.offset_hints.empty());  // the score test is for fits without the offsets
+  // The same logs fitted without the offsets: the score test at that fit asks for the
+  // shoulder's (measured: a step of +20.5 ± 1.1 mrad, for 20), with the same sign.
+  WholeArmOptions plain;
+  const WholeArmFit blind = fit_whole_arm(nominal, logs, {"ms1", "ms2"}, plain);
+  for (const WholeArmOffsetHint& h : blind.offset_hints) {
+    std::printf("[ info ] without the offsets, the score test asks for %s: %+.2f ± %.2f mrad\n",
+                blind.servos[static_cast<size_t>(h.joint)].joint.c_str(), 1e3 * h.step_rad,
+                1e3 * h.step_stddev_rad);
+  }
+  const auto shoulder = std::find_if(blind.offset_hints.begin(), blind.offset_hints.end(),
+                                     [](const WholeArmOffsetHint& h) { return h.joint == 1; });
+  ASSERT_NE(shoulder, blind.offset_hints.end());
+  EXPECT_GT(shoulder->step_rad, 0.0);
+  EXPECT_NE(format_whole_arm_text(blind, {}, {}).find("refit with --fit-offsets"),
+            std::string::npos);
 }
 
 // The deviations of k_t = β/α, R = β/α² and τ_s = τ_c + excess by the delta method, against

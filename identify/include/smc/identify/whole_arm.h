@@ -146,8 +146,20 @@ struct WholeArmReplicaEstimate {
   double read_delay_s = 0.0, reading_noise_rad = 0.0;
 };
 
+// A fit without encoder offsets (WholeArmOptions::fit_position_offsets false) whose logs ask
+// for one: a score test at its solution (one Gauss–Newton step in the offsets of the joints
+// whose angle the dynamics depend on, every other parameter re-optimised to first order) that
+// lands beyond three of its deviations and at least a tick from 0. A hint to refit with
+// --fit-offsets, not an estimate: the step is taken from a solution the offsets have biased.
+struct WholeArmOffsetHint {
+  int joint = 0;                 // the arm's joint index
+  double step_rad = 0.0;         // the step's offset [rad]
+  double step_stddev_rad = 0.0;  // its deviation (white residuals, inflated)
+};
+
 struct WholeArmFit {
-  std::vector<WholeArmServo> servos;  // one per arm joint, in the arm's order
+  std::vector<WholeArmServo> servos;             // one per arm joint, in the arm's order
+  std::vector<WholeArmOffsetHint> offset_hints;  // WholeArmOffsetHint (empty: none)
   bool payload_fitted = false;
   bool position_offsets_fitted = false;  // any joint's encoder offset (WholeArmServo)
   double payload_mass_kg = 0.0, payload_mass_stddev_kg = 0.0;
