@@ -437,15 +437,24 @@ struct WholeArmProblem {
   // its leverage (LeverageAdjustedScore, CR2) against the information plus the priors', and
   // the outer products summed. It keeps what varies from sample to sample, as the readings'
   // rounding does, and what is correlated within a window.
+  // With `gradient`, also the gradient Jᵀr of the whole cost (the logs' and the priors').
   Eigen::MatrixXd information(int threads, double& cost, Eigen::MatrixXd& prior,
-                              Eigen::MatrixXd* score = nullptr, int window = 1) {
+                              Eigen::MatrixXd* score = nullptr, int window = 1,
+                              std::vector<double>* gradient = nullptr) {
     prior.resize(0, 0);
+    std::vector<double> prior_gradient;
     if (!prior_blocks.empty()) {
       double prior_cost = 0.0;
-      prior = information_of(prior_blocks, 1, prior_cost);
+      prior = information_of(prior_blocks, 1, prior_cost, nullptr, 1, nullptr,
+                             gradient != nullptr ? &prior_gradient : nullptr);
     }
-    Eigen::MatrixXd info = information_of(data_blocks, threads, cost, score, window, &prior);
+    Eigen::MatrixXd info =
+        information_of(data_blocks, threads, cost, score, window, &prior, gradient);
     if (prior.size() == 0) prior = Eigen::MatrixXd::Zero(info.rows(), info.cols());
+    if (gradient != nullptr) {
+      for (size_t c = 0; c < prior_gradient.size() && c < gradient->size(); ++c)
+        (*gradient)[c] += prior_gradient[c];
+    }
     return info;
   }
 
@@ -468,11 +477,12 @@ struct WholeArmProblem {
   // against JᵀJ plus `prior` (when not empty).
   Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
                                  double& cost, Eigen::MatrixXd* score = nullptr, int window = 1,
-                                 const Eigen::MatrixXd* prior = nullptr) {
+                                 const Eigen::MatrixXd* prior = nullptr,
+                                 std::vector<double>* gradient = nullptr) {
     ceres::Problem::EvaluateOptions eo = evaluate_options(blocks, threads);
     ceres::CRSMatrix jac;
     std::vector<double> res;
-    problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, nullptr, &jac);
+    problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, gradient, &jac);
     // The rows' outer products added into the upper triangle of `m`.
     const auto add_rows = [&jac](Eigen::MatrixXd& m, int first, int last) {
       for (int r = first; r < last; ++r) {
@@ -554,10 +564,12 @@ Eigen::MatrixXd relative_marginal_information(const Eigen::MatrixXd& info, int p
 // offset_hints): the offsets of the joints whose angle the dynamics depend on are freed at the
 // solution, and one Gauss–Newton step in them, every other parameter re-optimised to first
 // order, is Δδ = −S⁻¹ (g_δ − I_δθ I_θθ⁺ g_θ) (S the Schur complement of the information in the
-// offsets, g the gradient Jᵀr, the priors' included), with the white-residual covariance σ² S⁻¹.
+// offsets, g the gradient Jᵀr, the priors' included), its covariance as the fit's deviations
+// are taken (the leverage-adjusted sandwich with whole-tick readings, else σ² S⁻¹).
 // A joint whose step is beyond three of its deviations and at least one tick is a hint. One
 // Jacobian evaluation more. The problem is left with the offsets free (it is not solved again).
-std::vector<WholeArmOffsetHint> offset_score_test(WholeArmProblem& wp, int threads, double sigma2) {
+std::vector<WholeArmOffsetHint> offset_score_test(WholeArmProblem& wp, int threads, double sigma2,
+                                                  bool sandwich, int window) {
   const std::vector<bool> informs = angle_informs_dynamics(wp.setup, wp.logs, wp.servo, wp.payload);
   std::vector<int> held, free;
   for (int j = 0; j < wp.n; ++j) (informs[static_cast<size_t>(j)] ? free : held).push_back(j);
@@ -568,45 +580,40 @@ std::vector<WholeArmOffsetHint> offset_score_test(WholeArmProblem& wp, int threa
     wp.problem->SetManifold(wp.offsets.data(), new ceres::SubsetManifold(wp.n, held));
   wp.offset_free = informs;
   wp.fit_offsets = true;
-  std::vector<ceres::ResidualBlockId> blocks = wp.data_blocks;
-  blocks.insert(blocks.end(), wp.prior_blocks.begin(), wp.prior_blocks.end());
-  ceres::Problem::EvaluateOptions eo = wp.evaluate_options(blocks, threads);
   double cost = 0.0;
+  Eigen::MatrixXd prior, score;
   std::vector<double> gradient;
-  ceres::CRSMatrix jac;
-  wp.problem->Evaluate(eo, &cost, nullptr, &gradient, &jac);
-  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(jac.num_cols, jac.num_cols);
-  for (int r = 0; r < jac.num_rows; ++r) {
-    for (int x = jac.rows[r]; x < jac.rows[r + 1]; ++x) {
-      for (int y = x; y < jac.rows[r + 1]; ++y) {
-        const int cx = jac.cols[x], cy = jac.cols[y];
-        info(std::min(cx, cy), std::max(cx, cy)) += jac.values[x] * jac.values[y];
-      }
-    }
-  }
-  info = info.selfadjointView<Eigen::Upper>();
-  const int k = static_cast<int>(free.size()), m = jac.num_cols;
+  const Eigen::MatrixXd info =
+      wp.information(threads, cost, prior, sandwich ? &score : nullptr, window, &gradient) + prior;
+  const int k = static_cast<int>(free.size()), m = static_cast<int>(info.rows());
+  // The step is −S⁻¹ L g with L = [−I_δθ I_θθ⁺, 1] (the offsets' rows, every column).
   std::vector<int> others;  // every column but the offsets'
   for (int c = 0; c < m; ++c)
     if (c < before || c >= before + k) others.push_back(c);
-  Eigen::MatrixXd i_tt(others.size(), others.size()), i_dt(k, others.size());
-  Eigen::VectorXd g_t(others.size()), g_d(k);
-  for (size_t a = 0; a < others.size(); ++a) {
-    g_t[static_cast<Eigen::Index>(a)] = gradient[static_cast<size_t>(others[a])];
-    for (size_t b = 0; b < others.size(); ++b)
-      i_tt(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = info(others[a], others[b]);
-    for (int d = 0; d < k; ++d) i_dt(d, static_cast<Eigen::Index>(a)) = info(before + d, others[a]);
+  const Eigen::Index t = static_cast<Eigen::Index>(others.size());
+  Eigen::MatrixXd i_tt(t, t), i_dt(k, t);
+  for (Eigen::Index a = 0; a < t; ++a) {
+    for (Eigen::Index b = 0; b < t; ++b)
+      i_tt(a, b) = info(others[static_cast<size_t>(a)], others[static_cast<size_t>(b)]);
+    for (int d = 0; d < k; ++d) i_dt(d, a) = info(before + d, others[static_cast<size_t>(a)]);
   }
-  for (int d = 0; d < k; ++d) g_d[d] = gradient[static_cast<size_t>(before + d)];
   const Eigen::MatrixXd i_tt_inv = pseudo_inverse(i_tt);
-  const Eigen::MatrixXd schur =
-      info.block(before, before, k, k) - i_dt * i_tt_inv * i_dt.transpose();
-  const Eigen::MatrixXd schur_inv = pseudo_inverse(schur);
-  const Eigen::VectorXd step = -schur_inv * (g_d - i_dt * i_tt_inv * g_t);
+  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(k, m);
+  const Eigen::MatrixXd lt = -i_dt * i_tt_inv;
+  for (Eigen::Index a = 0; a < t; ++a) l.col(others[static_cast<size_t>(a)]) = lt.col(a);
+  for (int d = 0; d < k; ++d) l(d, before + d) = 1.0;
+  const Eigen::MatrixXd schur_inv = pseudo_inverse(l * info * l.transpose());
+  const Eigen::VectorXd g = Eigen::Map<const Eigen::VectorXd>(gradient.data(), m);
+  const Eigen::VectorXd step = -schur_inv * (l * g);
+  // Its covariance as the fit's deviations are taken: the sandwich's with whole-tick readings,
+  // S⁻¹ L B Lᵀ S⁻¹ (B the score's covariance over the fit's windows), else σ² S⁻¹.
+  const Eigen::MatrixXd cov =
+      sandwich ? Eigen::MatrixXd(schur_inv * l * score * l.transpose() * schur_inv)
+               : Eigen::MatrixXd(sigma2 * schur_inv);
   std::vector<WholeArmOffsetHint> hints;
   for (int d = 0; d < k; ++d) {
     const int j = free[static_cast<size_t>(d)];
-    const double sd = std::sqrt(std::max(0.0, sigma2 * schur_inv(d, d)));
+    const double sd = std::sqrt(std::max(0.0, cov(d, d)));
     const double tick = wp.setup.servos[static_cast<size_t>(j)].rad_per_tick();
     if (std::abs(step[d]) > 3.0 * sd && std::abs(step[d]) >= tick) {
       hints.push_back({j, step[d], sd});
@@ -849,7 +856,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
-  if (!o.fit_position_offsets) fit.offset_hints = offset_score_test(wp, o.num_threads, sigma2);
+  if (!o.fit_position_offsets)
+    fit.offset_hints = offset_score_test(wp, o.num_threads, sigma2, sandwich, window);
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;
 }

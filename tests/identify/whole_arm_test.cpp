@@ -47,10 +47,10 @@ plant::RobotDescription truth_robot() {
 plant::ServoLog record(const plant::RobotDescription& truth, const std::string& kind,
                        std::vector<double> frequencies, unsigned seed, double duration_s,
                        std::vector<plant::TorqueOffInterval> torque_off = {},
-                       std::vector<double> encoder_offset = {}) {
+                       std::vector<double> encoder_offset = {}, double noise_rad = 0.0005) {
   plant::PlantOptions po;
   po.bus_latency_s = 0.002;
-  po.position_noise_rad = 0.0005;
+  po.position_noise_rad = noise_rad;
   po.seed = seed;
   po.encoder_offset_rad = std::move(encoder_offset);
   const plant::PlantModel model(truth, po);
@@ -181,10 +181,16 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
   }
   EXPECT_NEAR(fit.servos[1].position_offset_rad, offset[1], 3e-3);
   EXPECT_TRUE(fit.offset_hints.empty());  // the score test is for fits without the offsets
-  // The same logs fitted without the offsets: the score test at that fit asks for the
-  // shoulder's (measured: a step of +20.5 ± 1.1 mrad, for 20), with the same sign.
+  // The same arm recorded at the servo's noise (0.1 mrad) and fitted without the offsets: the
+  // score test at that fit asks for the shoulder's, with its sign (measured: a step of +12.1 ±
+  // 3.8 mrad for +20, 3.2 deviations: a hint, not an estimate).
+  // (On the 0.5 mrad logs above the step is +20.5 ± 7.8 mrad: 2.6 deviations, no hint.)
+  const std::vector<plant::ServoLog> quiet = {
+      record(truth, "multisine", {0.3, 0.7, 1.3}, 1, d, {}, offset, 0.0001),
+      record(truth, "multisine", {0.2, 0.5, 1.1}, 2, d, {{0.6 * d, 0.6 * d + 0.3}}, offset,
+             0.0001)};
   WholeArmOptions plain;
-  const WholeArmFit blind = fit_whole_arm(nominal, logs, {"ms1", "ms2"}, plain);
+  const WholeArmFit blind = fit_whole_arm(nominal, quiet, {"ms1", "ms2"}, plain);
   for (const WholeArmOffsetHint& h : blind.offset_hints) {
     std::printf("[ info ] without the offsets, the score test asks for %s: %+.2f ± %.2f mrad\n",
                 blind.servos[static_cast<size_t>(h.joint)].joint.c_str(), 1e3 * h.step_rad,

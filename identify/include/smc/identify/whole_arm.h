@@ -152,9 +152,10 @@ struct WholeArmReplicaEstimate {
 // lands beyond three of its deviations and at least a tick from 0. A hint to refit with
 // --fit-offsets, not an estimate: the step is taken from a solution the offsets have biased.
 struct WholeArmOffsetHint {
-  int joint = 0;                 // the arm's joint index
-  double step_rad = 0.0;         // the step's offset [rad]
-  double step_stddev_rad = 0.0;  // its deviation (white residuals, inflated)
+  int joint = 0;          // the arm's joint index
+  double step_rad = 0.0;  // the step's offset [rad]
+  double step_stddev_rad =
+      0.0;  // its deviation, taken as the fit's are (the sandwich's with whole-tick readings)
 };
 
 struct WholeArmFit {
