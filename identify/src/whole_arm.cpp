@@ -856,7 +856,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
-  if (!o.fit_position_offsets)
+  if (!o.fit_position_offsets && o.offset_score_test)
     fit.offset_hints = offset_score_test(wp, o.num_threads, sigma2, sandwich, window);
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;

@@ -169,7 +169,9 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
       names.push_back(fmt::format("{} (bootstrap replica {})", sources[i], r));
     }
     try {
-      const WholeArmFit f = fit_whole_arm(robot, replica, names, options);
+      WholeArmOptions replica_options = options;
+      replica_options.offset_score_test = false;  // a replica's hints would go unread
+      const WholeArmFit f = fit_whole_arm(robot, replica, names, replica_options);
       fit_s = f.fit_time_s;
       WholeArmReplicaEstimate e;
       e.replica = r;

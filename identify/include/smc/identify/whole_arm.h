@@ -72,6 +72,10 @@ struct WholeArmOptions {
   // validation logs with the shoulder 20 mrad and the elbow −14 mrad off, the payload came out
   // +51% and R −13% without it (docs/identify.md, "Calibration offsets").
   bool fit_position_offsets = false;
+  // Without fit_position_offsets: a score test at the solution says whether the logs ask for
+  // encoder offsets (WholeArmFit::offset_hints; one Jacobian more). The bootstrap's replicas
+  // skip it.
+  bool offset_score_test = true;
   int max_iterations = 60;  // Levenberg–Marquardt iterations at most
   // Levenberg–Marquardt stops when an iteration lowers the cost by less than this fraction.
   // 1e-6: on the slowest of the 12 validation seeds at 0.1 mrad (docs/identify.md, "Whole
