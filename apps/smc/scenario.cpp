@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "smc/common/error.h"
+#include "smc/plant/recorder.h"
 
 namespace smc::app {
 
@@ -133,19 +134,16 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
     throw InputError(it != kOption.end() ? it->second : "options", "", e.why);
   }
   if (!a.encoder_offsets.empty()) {
-    const auto& joints = sc.nominal.arm.joints;
-    sc.plant.encoder_offset_rad.assign(joints.size(), 0.0);
+    const plant::ArmModel& arm = sc.nominal.arm;
+    sc.plant.encoder_offset_rad.assign(static_cast<size_t>(arm.dof()), 0.0);
     for (const std::string& item : a.encoder_offsets) {
       const size_t eq = item.find('=');
-      const std::string name = item.substr(0, eq);
-      const auto it = std::find_if(joints.begin(), joints.end(),
-                                   [&](const plant::ArmJoint& j) { return j.name == name; });
-      if (eq == std::string::npos || it == joints.end()) {
-        std::string names;
-        for (const plant::ArmJoint& j : joints) names += (names.empty() ? "" : ", ") + j.name;
-        throw InputError("--encoder-offset", "",
-                         fmt::format("'{}', expected JOINT=RAD with JOINT one of {}", item, names));
+      if (eq == std::string::npos) {
+        throw InputError("--encoder-offset", "", fmt::format("'{}', expected JOINT=RAD", item));
       }
+      const std::string name = item.substr(0, eq);
+      if (const std::string e = plant::unknown_joint_error(arm, name); !e.empty())
+        throw InputError("--encoder-offset", "", fmt::format("'{}': {}", item, e));
       const std::string value = item.substr(eq + 1);
       char* end = nullptr;
       const double x = std::strtod(value.c_str(), &end);
@@ -154,7 +152,7 @@ SimulationSetup build_setup(const ScenarioArgs& a, double default_payload_scale)
             "--encoder-offset", "",
             fmt::format("'{}': '{}' rad, expected a number in -0.5..0.5", item, value));
       }
-      sc.plant.encoder_offset_rad[static_cast<size_t>(it - joints.begin())] = x;
+      sc.plant.encoder_offset_rad[static_cast<size_t>(arm.joint_index(name))] = x;
     }
   }
   sc.trajectory = build_trajectory(a.path, sc.nominal);

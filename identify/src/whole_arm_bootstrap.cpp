@@ -155,6 +155,8 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   const size_t n = fit.servos.size();
   std::vector<WholeArmReplicaEstimate> estimates;  // of the replicas fitted
   int failed = 0;
+  WholeArmOptions replica_options = options;
+  replica_options.offset_score_test = false;  // a replica's hints would go unread
   for (int r = 1; r <= bootstrap.replicas; ++r) {
     double fit_s = 0.0;
     // A log that cannot be replayed (a simulation that diverges, metadata the replay needs
@@ -169,8 +171,6 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
       names.push_back(fmt::format("{} (bootstrap replica {})", sources[i], r));
     }
     try {
-      WholeArmOptions replica_options = options;
-      replica_options.offset_score_test = false;  // a replica's hints would go unread
       const WholeArmFit f = fit_whole_arm(robot, replica, names, replica_options);
       fit_s = f.fit_time_s;
       WholeArmReplicaEstimate e;

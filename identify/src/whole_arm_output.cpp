@@ -250,11 +250,9 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
   if (!fit.offset_hints.empty()) {
     std::string row;
     for (const WholeArmOffsetHint& h : fit.offset_hints) {
-      const std::string joint = h.joint < static_cast<int>(fit.servos.size())
-                                    ? fit.servos[static_cast<size_t>(h.joint)].joint
-                                    : std::to_string(h.joint);
-      row += fmt::format("{}{} {:+.2f} ± {:.2f} mrad", row.empty() ? "" : ", ", joint,
-                         1e3 * h.step_rad, 1e3 * h.step_stddev_rad);
+      row += fmt::format("{}{} {:+.2f} ± {:.2f} mrad", row.empty() ? "" : ", ",
+                         fit.servos[static_cast<size_t>(h.joint)].joint, 1e3 * h.step_rad,
+                         1e3 * h.step_stddev_rad);
     }
     out += "  note: these logs ask for encoder offsets (a score test at this fit: " + row +
            "); an arm whose encoders are off its kinematics biases every estimate above: refit "
