@@ -17,7 +17,7 @@ function(smc_add_test name)
 endfunction()
 
 smc_add_test(common_tests SOURCES common/csv_test.cpp common/atomic_file_test.cpp
-             common/io_guard_test.cpp common/strict_parse_test.cpp
+             common/io_guard_test.cpp common/strict_parse_test.cpp common/stale_scratch_test.cpp
              DEPS smc::common yaml-cpp nlohmann_json::nlohmann_json)
 smc_add_test(plant_tests
   SOURCES plant/dynamics_test.cpp plant/bullet_agreement_test.cpp plant/servo_model_test.cpp

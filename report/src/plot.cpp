@@ -7,6 +7,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+
+#include "smc/common/stale_scratch.h"
 
 namespace smc::report {
 
@@ -23,6 +26,18 @@ std::string gnuplot_quote(const std::string& text) {
   return o;
 }
 
+void remove_stale_plot_scratch() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    std::error_code ec;
+    const std::filesystem::path tmp = std::filesystem::temp_directory_path(ec);
+    if (ec) return;
+    for (const char* prefix : {"smc-gnuplot-", "smc-plot-", "smc-report-"}) {
+      remove_stale_scratch(tmp, prefix, kStaleScratchAge);
+    }
+  });
+}
+
 bool run_gnuplot(const std::string& script, const std::string& tmp_output,
                  const std::string& output, std::string& error) {
   namespace fs = std::filesystem;
@@ -30,6 +45,7 @@ bool run_gnuplot(const std::string& script, const std::string& tmp_output,
     error = "gnuplot not found (install gnuplot-nox); plot skipped";
     return false;
   }
+  remove_stale_plot_scratch();
   static int counter = 0;
   const fs::path dir =
       fs::temp_directory_path() / fmt::format("smc-gnuplot-{}-{}", ::getpid(), counter++);
@@ -61,6 +77,7 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
     error = "gnuplot not found (install gnuplot-nox); plot skipped";
     return false;
   }
+  remove_stale_plot_scratch();
   const fs::path dir = fs::temp_directory_path() / fmt::format("smc-plot-{}", ::getpid());
   fs::create_directories(dir);
   const fs::path data = dir / "run.dat";

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "smc/common/atomic_file.h"
+#include "smc/common/stale_scratch.h"
 #include "smc/report/html.h"
 #include "smc/report/plot.h"
 
@@ -17,7 +18,11 @@ namespace fs = std::filesystem;
 
 Stage::Stage(fs::path out, int max_points) : final_(std::move(out)), max_points_(max_points) {
   work_ = fs::temp_directory_path() / fmt::format("smc-report-{}", ::getpid());
-  out_ = final_.parent_path() / fmt::format(".{}.tmp-{}", final_.filename().string(), ::getpid());
+  const std::string staging = fmt::format(".{}.tmp-", final_.filename().string());
+  out_ = final_.parent_path() / fmt::format("{}{}", staging, ::getpid());
+  remove_stale_plot_scratch();
+  remove_stale_scratch(final_.parent_path().empty() ? "." : final_.parent_path(), staging,
+                       kStaleScratchAge);
   fs::create_directories(work_);
   fs::create_directories(out_);
 }

@@ -4,12 +4,20 @@
 // trace of `smc identify`.
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <vector>
 
 #include "smc/control/closed_loop.h"
 
 namespace smc::report {
+
+// The scratch directories of the plots and reports ("smc-gnuplot-PID-N", "smc-plot-PID",
+// "smc-report-PID" in the temporary directory) that killed runs left, once they are this old,
+// are removed by the next run's first plot (smc::remove_stale_scratch); likewise a report's
+// staging directory beside its output.
+inline constexpr std::chrono::seconds kStaleScratchAge{600};
+void remove_stale_plot_scratch();
 
 // True when gnuplot is on the PATH.
 bool have_gnuplot();
