@@ -5,6 +5,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -191,6 +192,45 @@ double WholeArmServo::alpha_beta_correlation() const {
 }
 
 namespace {
+
+// One parameter of interest as WholeArmFit reports it.
+struct NamedEstimate {
+  std::string name;
+  double value = 0.0, stddev = 0.0;
+};
+
+// WholeArmFit's parameters of interest in WholeArmFit::parameter_names' order, with their
+// reported values and deviations. The order is WholeArmProblem::interest()'s, the servos'
+// α, β and τ_s − τ_c given as k_t, R and τ_s.
+std::vector<NamedEstimate> named_estimates(const WholeArmFit& fit) {
+  std::vector<NamedEstimate> e;
+  for (const WholeArmServo& s : fit.servos) {
+    e.push_back({s.joint + ".torque_constant_nm_per_a", s.torque_constant_nm_per_a(),
+                 s.torque_constant_stddev()});
+    e.push_back({s.joint + ".resistance_ohm", s.resistance_ohm(), s.resistance_stddev()});
+    e.push_back({s.joint + ".armature_kg_m2", s.armature_kg_m2, s.stddev[detail::kArmArmature]});
+    e.push_back({s.joint + ".coulomb_nm", s.coulomb_nm, s.stddev[detail::kArmCoulomb]});
+    e.push_back({s.joint + ".static_nm", s.coulomb_nm + s.static_excess_nm, s.static_stddev()});
+    e.push_back(
+        {s.joint + ".viscous_nm_s_per_rad", s.viscous_nm_s_per_rad, s.stddev[detail::kArmViscous]});
+  }
+  if (fit.payload_fitted) {
+    e.push_back({"payload.mass_kg", fit.payload_mass_kg, fit.payload_mass_stddev_kg});
+    const char* axis[3] = {"payload.com_x_m", "payload.com_y_m", "payload.com_z_m"};
+    for (size_t k = 0; k < 3; ++k)
+      e.push_back({axis[k], fit.payload_com_m[k], fit.payload_com_stddev_m[k]});
+  }
+  e.push_back({"read_delay_s", fit.read_delay_s, fit.read_delay_stddev_s});
+  if (fit.reading_noise_fitted)
+    e.push_back({"reading_noise_rad", fit.reading_noise_rad, fit.reading_noise_stddev_rad});
+  for (const WholeArmServo& s : fit.servos) {
+    if (s.position_offset_fitted) {
+      e.push_back(
+          {s.joint + ".position_offset_rad", s.position_offset_rad, s.position_offset_stddev_rad});
+    }
+  }
+  return e;
+}
 
 // Gaussian priors on entries of one parameter block: residual i is w_i (x[c_i] − x0_i).
 class PriorCost final : public ceres::CostFunction {
@@ -856,10 +896,85 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));
   }
+  {
+    // The parameters by name, their linearised correlation in k_t, R and τ_s (the delta
+    // method's Jacobian T from α, β, τ_c, τ_s − τ_c: C' = T C Tᵀ), and each one's bound.
+    const std::vector<NamedEstimate> named = named_estimates(fit);
+    if (static_cast<int>(named.size()) != p_interest)
+      throw std::logic_error("whole-arm fit: the parameters' names do not match their columns");
+    Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p_interest, p_interest);
+    for (int j = 0; j < n; ++j) {
+      const int c = (kArmServoParams - 1) * j;  // α, β, J_a, τ_c, τ_s − τ_c, b (no v_s)
+      const double a = fit.servos[static_cast<size_t>(j)].alpha_nm_per_v,
+                   b = fit.servos[static_cast<size_t>(j)].beta_nm_s_per_rad;
+      t(c, c) = -b / (a * a);  // k_t = β/α
+      t(c, c + 1) = 1.0 / a;
+      t(c + 1, c) = -2.0 * b / (a * a * a);  // R = β/α²
+      t(c + 1, c + 1) = 1.0 / (a * a);
+      t(c + 4, c + 3) = 1.0;  // τ_s = τ_c + (τ_s − τ_c)
+    }
+    const Eigen::MatrixXd c = t * cov_all.topLeftCorner(p_interest, p_interest) * t.transpose();
+    fit.parameter_correlation = Eigen::MatrixXd::Zero(p_interest, p_interest);
+    for (int a = 0; a < p_interest; ++a) {
+      for (int b = 0; b < p_interest; ++b) {
+        const double d = std::sqrt(std::max(0.0, c(a, a)) * std::max(0.0, c(b, b)));
+        fit.parameter_correlation(a, b) = d > 0.0 ? std::clamp(c(a, b) / d, -1.0, 1.0) : 0.0;
+      }
+    }
+    const double com_distance =
+        std::sqrt(payload[1] * payload[1] + payload[2] * payload[2] + payload[3] * payload[3]);
+    for (const NamedEstimate& e : named) {
+      fit.parameter_names.push_back(e.name);
+      double bound = kWeakRelativeDeviation * std::abs(e.value);
+      if (e.name.rfind("payload.com_", 0) == 0) bound = kWeakRelativeDeviation * com_distance;
+      if (e.name == "read_delay_s" || e.name == "reading_noise_rad") bound = 0.0;
+      fit.weak_deviation_bound.push_back(bound);
+    }
+    for (int j = 0; j < n; ++j) {  // an offset: one tick of its encoder
+      const std::string name = fit.servos[static_cast<size_t>(j)].joint + ".position_offset_rad";
+      for (size_t k = 0; k < fit.parameter_names.size(); ++k) {
+        if (fit.parameter_names[k] == name)
+          fit.weak_deviation_bound[k] = robot.servos[static_cast<size_t>(j)].servo.rad_per_tick();
+      }
+    }
+  }
   if (!o.fit_position_offsets && o.offset_score_test)
     fit.offset_hints = offset_score_test(wp, o.num_threads, sigma2, sandwich, window);
   fit.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;
+}
+
+std::vector<WholeArmWeakParameter> weak_parameters(const WholeArmFit& fit) {
+  const std::vector<NamedEstimate> named = named_estimates(fit);
+  const size_t p = fit.parameter_names.size();
+  std::vector<WholeArmWeakParameter> weak;
+  if (named.size() != p || fit.weak_deviation_bound.size() != p ||
+      fit.parameter_correlation.rows() != static_cast<Eigen::Index>(p)) {
+    return weak;  // a fit made without them (a replica's estimates)
+  }
+  for (size_t i = 0; i < p; ++i) {
+    const double bound = fit.weak_deviation_bound[i];
+    if (!(bound > 0.0) || !(named[i].stddev > bound)) continue;
+    WholeArmWeakParameter w;
+    w.name = named[i].name;
+    w.value = named[i].value;
+    w.stddev = named[i].stddev;
+    w.relative = named[i].stddev / bound;
+    for (size_t k = 0; k < p; ++k) {
+      const double rho =
+          fit.parameter_correlation(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k));
+      if (k != i && std::abs(rho) >= 0.5 && std::abs(rho) > std::abs(w.correlation)) {
+        w.partner = named[k].name;
+        w.correlation = rho;
+      }
+    }
+    weak.push_back(w);
+  }
+  std::stable_sort(weak.begin(), weak.end(),
+                   [](const WholeArmWeakParameter& a, const WholeArmWeakParameter& b) {
+                     return a.relative > b.relative;
+                   });
+  return weak;
 }
 
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -178,6 +179,20 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   y << YAML::Key << "information_rank" << YAML::Value << fit.information_rank;
   y << YAML::Key << "free_parameters" << YAML::Value << fit.information_columns;
   y << YAML::Key << "relative_condition_number" << YAML::Value << fit.relative_condition_number;
+  if (const auto weak = weak_parameters(fit); !weak.empty()) {  // WholeArmWeakParameter
+    y << YAML::Key << "weakly_determined" << YAML::Value << YAML::BeginSeq;
+    for (const WholeArmWeakParameter& w : weak) {
+      y << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << w.name << YAML::Key
+        << "value" << YAML::Value << w.value << YAML::Key << "stddev" << YAML::Value << w.stddev
+        << YAML::Key << "over_bound" << YAML::Value << w.relative;
+      if (!w.partner.empty()) {
+        y << YAML::Key << "trades_with" << YAML::Value << w.partner << YAML::Key << "correlation"
+          << YAML::Value << w.correlation;
+      }
+      y << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
+  }
   if (!fit.offset_hints.empty()) {  // WholeArmOffsetHint: refit with --fit-offsets
     y << YAML::Key << "offsets_asked_for_rad" << YAML::Value << YAML::BeginMap;
     for (const WholeArmOffsetHint& h : fit.offset_hints) {
@@ -271,8 +286,13 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                          1e3 * s.position_offset_stddev_rad);
       if (robot != nullptr && j < robot->servos.size()) {
         const plant::JointServo& js = robot->servos[j];
+        const double ticks = s.position_offset_stddev_rad / js.servo.rad_per_tick();
         const long z = corrected_zero_ticks(js, s);
-        if (z != js.zero_ticks) row += fmt::format(" (zero_ticks {} → {})", js.zero_ticks, z);
+        if (ticks > 1.0) {  // weakly determined (weak_parameters): no zero_ticks to set by it
+          row += fmt::format(" (± {:.1f} ticks: too uncertain to set zero_ticks by)", ticks);
+        } else if (z != js.zero_ticks) {
+          row += fmt::format(" (zero_ticks {} → {})", js.zero_ticks, z);
+        }
       }
     }
     out += "  encoder offsets (reading − joint angle):" + row + "\n";
@@ -313,6 +333,25 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         1e3 * fit.reading_noise_rad)
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
+  if (const auto weak = weak_parameters(fit); !weak.empty()) {
+    // The weakest few, one per line; whole-arm.yaml has them all.
+    constexpr size_t kShown = 5;
+    out += fmt::format(
+        "  weakly determined (a deviation beyond {:.0f}% of the value, of the centre of mass's "
+        "distance for its axes, a tick for an offset):\n",
+        100.0 * kWeakRelativeDeviation);
+    for (size_t i = 0; i < std::min(kShown, weak.size()); ++i) {
+      const WholeArmWeakParameter& w = weak[i];
+      out += fmt::format(
+          "    {} {:.4g} ± {:.2g} ({:.1f} times that){}\n", w.name, w.value, w.stddev, w.relative,
+          w.partner.empty()
+              ? std::string()
+              : fmt::format(": trades with {} (correlation {:+.3f})", w.partner, w.correlation));
+    }
+    if (weak.size() > kShown)
+      out += fmt::format("    and {} more (whole-arm.yaml, identifiability.weakly_determined)\n",
+                         weak.size() - kShown);
+  }
   if (fit.linearised && fit.linearised->servos.size() == fit.servos.size()) {
     // The same columns, the linearised deviations (a sandwich's with whole-tick readings).
     out += "  linearised deviations, for comparison:\n";
@@ -405,6 +444,15 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
     }
   }
   if (fit.position_offsets_fitted) j["position_offsets_fitted"] = true;
+  for (const WholeArmWeakParameter& w : weak_parameters(fit)) {
+    nlohmann::json e = {
+        {"name", w.name}, {"value", w.value}, {"stddev", w.stddev}, {"over_bound", w.relative}};
+    if (!w.partner.empty()) {
+      e["trades_with"] = w.partner;
+      e["correlation"] = w.correlation;
+    }
+    j["weakly_determined"].push_back(e);
+  }
   for (const WholeArmOffsetHint& h : fit.offset_hints) {
     j["offsets_asked_for_rad"][fit.servos[static_cast<size_t>(h.joint)].joint] = {
         {"step", h.step_rad}, {"stddev", h.step_stddev_rad}};

@@ -139,11 +139,17 @@ TEST(WholeArm, RecoversTheTorqueConstantsAndPredictsHeldOutStepsOfAKnownPlant) {
 // dynamics depends on its angle), every k_t is within 2% as on the calibrated arm (measured
 // 0.05–0.5%), the shoulder's offset within 3 mrad and four of its deviations (measured +21.5 ±
 // 0.9 mrad). The elbow's is within four of its deviations, but those are wide (measured −64 ±
-// 32 mrad): it carries the payload, whose centre of mass is fitted too, and turning that
-// centre of mass about the elbow does to the payload's torques what the offset does; only the
-// forearm's own mass tells the two apart. (On 60 s of the validation's logs: −5.7 ± 8.8 mrad
-// for −13.8, the shoulder +19.81 ± 0.16 for +19.94: docs/identify.md, "Calibration offsets".)
-// Without the offsets, those 60 s put the payload at +51%.
+// 32 mrad): it moves the payload, whose centre of mass is fitted too, and to first order the
+// two are one. An offset δ turns the forearm's whole first moment M₁ (its own mass's and the
+// payload's) about the elbow's axis y; the payload's centre of mass moved by δ (M₁_z, 0,
+// −M₁_x)/m_p does the same to every gravity and coupling torque, and only the second moments
+// (the inertia about the base's axis) tell them apart. The fit says so (weak_parameters): the
+// elbow's offset is weakly determined, trading with the payload's centre of mass along x at a
+// correlation near +1, and the regression slope of that centre of mass on the offset in the
+// fit's covariance, ρ σ_x/σ_δ, is M₁_z/m_p (measured 0.406 m against 0.401). (On 60 s of the
+// validation's logs: −5.7 ± 8.8 mrad for −13.8, the shoulder +19.81 ± 0.16 for +19.94:
+// docs/identify.md, "Calibration offsets", which also measures what holding the elbow's offset
+// instead would cost.) Without the offsets, those 60 s put the payload at +51%.
 TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
   const plant::RobotDescription truth = truth_robot();
   const plant::RobotDescription nominal = plant::load_robot("cool3");
@@ -181,6 +187,56 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
   }
   EXPECT_NEAR(fit.servos[1].position_offset_rad, offset[1], 3e-3);
   EXPECT_TRUE(fit.offset_hints.empty());  // the score test is for fits without the offsets
+  // The elbow's offset and the payload's centre of mass: the confound the physics predicts.
+  const std::vector<WholeArmWeakParameter> weak = weak_parameters(fit);
+  for (const WholeArmWeakParameter& w : weak) {
+    std::printf(
+        "[ info ] weakly determined: %s %.4g ± %.2g (%.1f times its bound), trades with %s "
+        "(%+.3f)\n",
+        w.name.c_str(), w.value, w.stddev, w.relative, w.partner.c_str(), w.correlation);
+  }
+  const auto elbow = std::find_if(weak.begin(), weak.end(), [](const WholeArmWeakParameter& w) {
+    return w.name == "elbow.position_offset_rad";
+  });
+  ASSERT_NE(elbow, weak.end());
+  EXPECT_EQ(elbow->partner, "payload.com_x_m");
+  EXPECT_GT(elbow->correlation, 0.95);
+  EXPECT_EQ(std::count_if(weak.begin(), weak.end(),
+                          [](const WholeArmWeakParameter& w) {
+                            return w.name == "shoulder.position_offset_rad";
+                          }),
+            0)
+      << "the shoulder's offset is held by the upper arm's own mass";
+  const plant::ArmJoint& forearm = nominal.arm.joints[2];  // its link and the tool fixed to it
+  const Eigen::Vector3d payload_com(fit.payload_com_m[0], fit.payload_com_m[1],
+                                    fit.payload_com_m[2]);
+  const Eigen::Vector3d first_moment =
+      forearm.link.mass_kg * forearm.link.com_m + fit.payload_mass_kg * payload_com;
+  const double slope = elbow->correlation * fit.payload_com_stddev_m[0] / elbow->stddev;
+  std::printf("[ info ] payload com x on the elbow's offset: slope %.4f m, M1_z/m_p %.4f m\n",
+              slope, first_moment.z() / fit.payload_mass_kg);
+  EXPECT_NEAR(slope, first_moment.z() / fit.payload_mass_kg,
+              0.05 * first_moment.z() / fit.payload_mass_kg);
+  // The text suggests the shoulder's zero_ticks (0.6 tick of deviation), not the elbow's.
+  const std::string text = format_whole_arm_text(fit, {}, {}, &nominal);
+  EXPECT_NE(text.find("shoulder +21"), std::string::npos) << text;
+  EXPECT_NE(text.find("(zero_ticks 2048 → 2062)"), std::string::npos) << text;
+  EXPECT_NE(text.find("too uncertain to set zero_ticks by"), std::string::npos) << text;
+  EXPECT_NE(text.find("elbow.position_offset_rad"), std::string::npos) << text;
+  // With the torque on but for one 0.3 s fall, β = k_t²/R and b act as one damping: a weak b
+  // trades with its own servo's k_t or R.
+  int viscous = 0;
+  for (const WholeArmWeakParameter& w : weak) {
+    const size_t dot = w.name.find('.');
+    if (w.name.substr(dot) != ".viscous_nm_s_per_rad") continue;
+    ++viscous;
+    const std::string joint = w.name.substr(0, dot + 1);
+    EXPECT_TRUE(w.partner == joint + "torque_constant_nm_per_a" ||
+                w.partner == joint + "resistance_ohm")
+        << w.name << " trades with " << w.partner;
+    EXPECT_LT(w.correlation, -0.5) << w.name;  // more damping from one, less from the other
+  }
+  EXPECT_GE(viscous, 1);
   // The same arm recorded at the servo's noise (0.1 mrad) and fitted without the offsets: the
   // score test at that fit asks for the shoulder's, with its sign (measured: a step of +12.1 ±
   // 3.8 mrad for +20, 3.2 deviations: a hint, not an estimate).
@@ -202,6 +258,56 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
   EXPECT_GT(shoulder->step_rad, 0.0);
   EXPECT_NE(format_whole_arm_text(blind, {}, {}).find("refit with --fit-offsets"),
             std::string::npos);
+}
+
+// weak_parameters on a fit written by hand: a deviation beyond its bound is weak, weakest first,
+// with the most correlated other parameter when |ρ| ≥ 0.5; the read delay is never judged; the
+// deviations are the fit's as reported now (a bootstrap's once it has replaced them).
+TEST(WholeArm, WeakParametersAreTheDeviationsBeyondTheirBounds) {
+  WholeArmFit fit;
+  WholeArmServo s;
+  s.joint = "j";
+  s.alpha_nm_per_v = 0.4;
+  s.beta_nm_s_per_rad = 0.6;
+  s.stddev = {1e-4, 1e-4, 1e-5, 1e-4, 1e-4, std::nan(""), 0.003};  // b = 0.03 ± 10%
+  s.armature_kg_m2 = 0.01;
+  s.coulomb_nm = 0.1;
+  s.static_excess_nm = 0.05;
+  s.viscous_nm_s_per_rad = 0.03;
+  s.position_offset_fitted = true;
+  s.position_offset_rad = 0.01;
+  s.position_offset_stddev_rad = 0.003;  // two ticks of 1.5 mrad
+  fit.servos = {s};
+  fit.read_delay_s = 0.002;
+  fit.read_delay_stddev_s = 0.001;  // 50%, but not judged
+  fit.parameter_names = {"j.torque_constant_nm_per_a",
+                         "j.resistance_ohm",
+                         "j.armature_kg_m2",
+                         "j.coulomb_nm",
+                         "j.static_nm",
+                         "j.viscous_nm_s_per_rad",
+                         "read_delay_s",
+                         "j.position_offset_rad"};
+  fit.weak_deviation_bound = {0.03, 0.075, 2e-4, 2e-3, 3e-3, 6e-4, 0.0, 1.5e-3};
+  fit.parameter_correlation = Eigen::MatrixXd::Identity(8, 8);
+  fit.parameter_correlation(5, 1) = fit.parameter_correlation(1, 5) = -0.7;  // b and R
+  fit.parameter_correlation(5, 0) = fit.parameter_correlation(0, 5) = 0.6;   // b and k_t
+  fit.parameter_correlation(7, 6) = fit.parameter_correlation(6, 7) = 0.4;   // below 0.5
+  std::vector<WholeArmWeakParameter> weak = weak_parameters(fit);
+  ASSERT_EQ(weak.size(), 2u);
+  EXPECT_EQ(weak[0].name, "j.viscous_nm_s_per_rad");
+  EXPECT_NEAR(weak[0].relative, 5.0, 1e-12);
+  EXPECT_EQ(weak[0].partner, "j.resistance_ohm");
+  EXPECT_DOUBLE_EQ(weak[0].correlation, -0.7);
+  EXPECT_EQ(weak[1].name, "j.position_offset_rad");
+  EXPECT_NEAR(weak[1].relative, 2.0, 1e-12);
+  EXPECT_TRUE(weak[1].partner.empty());
+  fit.servos[0].stddev[6] = 5e-4;  // as a bootstrap would report it: within its bound now
+  weak = weak_parameters(fit);
+  ASSERT_EQ(weak.size(), 1u);
+  EXPECT_EQ(weak[0].name, "j.position_offset_rad");
+  fit.parameter_names.pop_back();  // names that do not match the fit's parameters: none
+  EXPECT_TRUE(weak_parameters(fit).empty());
 }
 
 // The deviations of k_t = β/α, R = β/α² and τ_s = τ_c + excess by the delta method, against

@@ -162,6 +162,19 @@ struct WholeArmOffsetHint {
       0.0;  // its deviation, taken as the fit's are (the sandwich's with whole-tick readings)
 };
 
+// A parameter the logs leave weakly determined (weak_parameters): its reported deviation is
+// beyond kWeakRelativeDeviation of its value (of the centre of mass's distance from its link's
+// origin, for the payload's centre of mass), or an encoder offset's beyond one tick; with the
+// parameter its linearised estimate is most correlated with, which is what it trades with.
+struct WholeArmWeakParameter {
+  std::string name;  // as in WholeArmFit::parameter_names
+  double value = 0.0, stddev = 0.0;
+  double relative = 0.0;  // the deviation over the bound it is judged by (> 1: weak)
+  std::string partner;    // the most correlated other parameter; "" when none is |ρ| ≥ 0.5
+  double correlation = 0.0;
+};
+inline constexpr double kWeakRelativeDeviation = 0.02;  // the 2% issue 16 asks of each estimate
+
 struct WholeArmFit {
   std::vector<WholeArmServo> servos;             // one per arm joint, in the arm's order
   std::vector<WholeArmOffsetHint> offset_hints;  // WholeArmOffsetHint (empty: none)
@@ -178,6 +191,18 @@ struct WholeArmFit {
   // marginalised): √(largest / smallest relative variance along a principal direction).
   int information_rank = 0, information_columns = 0;
   double relative_condition_number = 0.0;
+  // The parameters of interest by name, as the identification files name them, in one order:
+  // per joint "<joint>.torque_constant_nm_per_a", ".resistance_ohm", ".armature_kg_m2",
+  // ".coulomb_nm", ".static_nm", ".viscous_nm_s_per_rad"; then "payload.mass_kg",
+  // "payload.com_x_m", "_y_m", "_z_m" (when fitted), "read_delay_s", "reading_noise_rad" (when
+  // fitted), "<joint>.position_offset_rad" (the free offsets). Their correlation in the
+  // linearised covariance (k_t, R and τ_s from α, β and τ_c, τ_s − τ_c by the delta method, the
+  // initial positions marginalised; 0 where a parameter has no deviation); and the deviation
+  // beyond which each is weakly determined (WholeArmWeakParameter; 0: not judged, the read
+  // delay and the noise). A bootstrap leaves the correlations as fitted.
+  std::vector<std::string> parameter_names;
+  Eigen::MatrixXd parameter_correlation;
+  std::vector<double> weak_deviation_bound;
   double residual_rms_rad = 0.0;  // RMS of every training residual at the solution [rad]
   // The factor the white-residual covariance is scaled by for correlated residuals, Σ n / Σ (n /
   // τ) over every log's and joint's residual series, τ its integrated autocorrelation time in
@@ -213,6 +238,10 @@ struct WholeArmFit {
   std::vector<WholeArmReplicaEstimate> bootstrap_estimates;  // the replicas fitted, in order
   WholeArmDeviations deviations() const;
 };
+
+// The parameters whose reported deviations (the bootstrap's after bootstrap_whole_arm) are
+// beyond their bound (WholeArmFit::weak_deviation_bound), weakest first.
+std::vector<WholeArmWeakParameter> weak_parameters(const WholeArmFit& fit);
 
 // Fits `robot`'s servos (starting from the robot file's values) and payload to `logs`
 // (resampled to a uniform period, every joint of the arm in each, named `sources` for
