@@ -286,12 +286,15 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                          1e3 * s.position_offset_stddev_rad);
       if (robot != nullptr && j < robot->servos.size()) {
         const plant::JointServo& js = robot->servos[j];
+        // A zero_ticks to set only for an offset three deviations from 0 (as the score test's
+        // hints), with the deviation in ticks when it is more than half a tick.
         const double ticks = s.position_offset_stddev_rad / js.servo.rad_per_tick();
         const long z = corrected_zero_ticks(js, s);
-        if (ticks > 1.0) {  // weakly determined (weak_parameters): no zero_ticks to set by it
-          row += fmt::format(" (± {:.1f} ticks: too uncertain to set zero_ticks by)", ticks);
+        if (!(std::abs(s.position_offset_rad) >= 3.0 * s.position_offset_stddev_rad)) {
+          row += " (within three deviations of 0: zero_ticks as it is)";
         } else if (z != js.zero_ticks) {
-          row += fmt::format(" (zero_ticks {} → {})", js.zero_ticks, z);
+          row += fmt::format(" (zero_ticks {} → {}{})", js.zero_ticks, z,
+                             ticks > 0.5 ? fmt::format(" ± {:.1f}", ticks) : std::string());
         }
       }
     }

@@ -217,11 +217,13 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
               slope, first_moment.z() / fit.payload_mass_kg);
   EXPECT_NEAR(slope, first_moment.z() / fit.payload_mass_kg,
               0.05 * first_moment.z() / fit.payload_mass_kg);
-  // The text suggests the shoulder's zero_ticks (0.6 tick of deviation), not the elbow's.
+  // The text suggests the shoulder's zero_ticks (23 deviations from 0, 0.6 tick of deviation),
+  // not the elbow's (2.0 deviations from 0).
   const std::string text = format_whole_arm_text(fit, {}, {}, &nominal);
   EXPECT_NE(text.find("shoulder +21"), std::string::npos) << text;
-  EXPECT_NE(text.find("(zero_ticks 2048 → 2062)"), std::string::npos) << text;
-  EXPECT_NE(text.find("too uncertain to set zero_ticks by"), std::string::npos) << text;
+  EXPECT_NE(text.find("(zero_ticks 2048 → 2062 ± 0.6)"), std::string::npos) << text;
+  EXPECT_NE(text.find("within three deviations of 0: zero_ticks as it is"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("elbow.position_offset_rad"), std::string::npos) << text;
   // With the torque on but for one 0.3 s fall, β = k_t²/R and b act as one damping: a weak b
   // trades with its own servo's k_t or R.
