@@ -398,6 +398,23 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
     EXPECT_GT(s.stddev[6], prior_sd / 1.5) << s.joint;
     EXPECT_LT(s.stddev[6], prior_sd * 1.5) << s.joint;
   }
+  // What only a prior informs is weakly determined, and says with what it trades: each b, at
+  // about its prior's 20% (ten times the 2% bound), against its own servo's back-EMF damping
+  // through k_t or R.
+  const std::vector<WholeArmWeakParameter> weak = weak_parameters(fit);
+  for (const WholeArmServo& s : fit.servos) {
+    const auto b = std::find_if(weak.begin(), weak.end(), [&s](const WholeArmWeakParameter& w) {
+      return w.name == s.joint + ".viscous_nm_s_per_rad";
+    });
+    ASSERT_NE(b, weak.end()) << s.joint;
+    std::printf("[ info ] weakly determined: %s (%.1f times its bound), trades with %s (%+.3f)\n",
+                b->name.c_str(), b->relative, b->partner.c_str(), b->correlation);
+    EXPECT_GT(b->relative, 10.0 / 1.5) << s.joint;
+    EXPECT_LT(b->relative, 10.0 * 1.5) << s.joint;
+    EXPECT_TRUE(b->partner == s.joint + ".torque_constant_nm_per_a" ||
+                b->partner == s.joint + ".resistance_ohm")
+        << s.joint << ": " << b->partner;
+  }
   WholeArmOptions bad = o;
   bad.prior_relative_spread = -0.1;
   EXPECT_THROW(fit_whole_arm(nominal, {on}, {"on"}, bad), std::invalid_argument);
