@@ -52,6 +52,10 @@ def test_same_fit_as_the_command_line(tmp_path, smc_bin, ticks, reading_noise):
         assert r.summary["reading_noise_rad"] == cli_summary["reading_noise_rad"] == reading_noise
         assert "reading_noise_fitted" not in r.summary
     assert r.summary["read_delay_s"] == pytest.approx(cli_summary["read_delay_s"], rel=1e-9)
+    # What 4 s leave weakly determined, the same in both, each beyond its bound.
+    weak = r.summary["weakly_determined"]
+    assert [w["name"] for w in weak] == [w["name"] for w in cli_summary["weakly_determined"]]
+    assert weak and all(w["over_bound"] > 1 and w["stddev"] > 0 for w in weak)
     assert "schema: smc-whole-arm/1" in r.summary_yaml
     assert "identifiability" in r.text
     held = r.traces[1]
