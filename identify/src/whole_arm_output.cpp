@@ -290,9 +290,11 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
         // hints), with the deviation in ticks when it is more than half a tick.
         const double ticks = s.position_offset_stddev_rad / js.servo.rad_per_tick();
         const long z = corrected_zero_ticks(js, s);
-        if (!(std::abs(s.position_offset_rad) >= 3.0 * s.position_offset_stddev_rad)) {
+        if (z == js.zero_ticks) {
+          // nothing to set
+        } else if (!(std::abs(s.position_offset_rad) >= 3.0 * s.position_offset_stddev_rad)) {
           row += " (within three deviations of 0: zero_ticks as it is)";
-        } else if (z != js.zero_ticks) {
+        } else {
           row += fmt::format(" (zero_ticks {} → {}{})", js.zero_ticks, z,
                              ticks > 0.5 ? fmt::format(" ± {:.1f}", ticks) : std::string());
         }
