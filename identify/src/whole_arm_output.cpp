@@ -338,6 +338,15 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         1e3 * fit.reading_noise_rad)
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
+  if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
+    // The linearised deviations' known limit (docs/identify.md, "The bootstrap re-run, against
+    // 24 seeds": 9 of 19 within a factor 1.5 of the seeds' spread, geometric mean 0.63).
+    out +=
+        "  note: where the servos' firmware acts on the encoder's noise, as a real servo's does, "
+        "these deviations can be about 1.6 times too small (most with joints coasting); "
+        "--bootstrap 8 gives deviations that come much closer (docs/identify.md, \"The "
+        "bootstrap\")\n";
+  }
   if (const auto weak = weak_parameters(fit); !weak.empty()) {
     // The weakest few, one per line; whole-arm.yaml has them all.
     constexpr size_t kShown = 5;
