@@ -1,6 +1,7 @@
 #include "smc/common/stale_scratch.h"
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -36,14 +37,21 @@ int remove_stale_scratch(const fs::path& dir, const std::string& prefix,
   if (ec) return 0;
   const auto now = fs::file_time_type::clock::now();
   int removed = 0;
-  for (const fs::directory_entry& e : it) {
-    const pid_t pid = scratch_pid(e.path().filename().string(), prefix);
+  for (; it != fs::directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    const fs::path path = it->path();
+    const pid_t pid = scratch_pid(path.filename().string(), prefix);
     if (pid <= 0 || pid == ::getpid()) continue;
+    // Only a real directory of this user (not a symlink, not another user's in a shared /tmp).
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid())
+      continue;
     // kill(pid, 0) fails with ESRCH only when no such process exists (EPERM: it exists).
     if (::kill(pid, 0) == 0 || errno != ESRCH) continue;
-    const auto modified = fs::last_write_time(e.path(), ec);
-    if (ec || now - modified < min_age) continue;
-    if (fs::remove_all(e.path(), ec) > 0 && !ec) ++removed;
+    std::error_code e;
+    const auto modified = fs::last_write_time(path, e);
+    if (e || now - modified < min_age) continue;
+    if (fs::remove_all(path, e) > 0 && !e) ++removed;
   }
   return removed;
 }

@@ -210,7 +210,10 @@ std::vector<NamedEstimate> named_estimates(const WholeArmFit& fit) {
     e.push_back({s.joint + ".resistance_ohm", s.resistance_ohm(), s.resistance_stddev()});
     e.push_back({s.joint + ".armature_kg_m2", s.armature_kg_m2, s.stddev[detail::kArmArmature]});
     e.push_back({s.joint + ".coulomb_nm", s.coulomb_nm, s.stddev[detail::kArmCoulomb]});
-    e.push_back({s.joint + ".static_nm", s.coulomb_nm + s.static_excess_nm, s.static_stddev()});
+    // On its bound (no excess) τ_s is τ_c, with no deviation of its own: as the identification
+    // file writes it.
+    e.push_back({s.joint + ".static_nm", s.coulomb_nm + s.static_excess_nm,
+                 s.static_excess_nm <= 1e-12 ? 0.0 : s.static_stddev()});
     e.push_back(
         {s.joint + ".viscous_nm_s_per_rad", s.viscous_nm_s_per_rad, s.stddev[detail::kArmViscous]});
   }

@@ -37,6 +37,12 @@ long corrected_zero_ticks(const plant::JointServo& js, const WholeArmServo& s) {
          std::lround(js.direction * s.position_offset_rad / js.servo.rad_per_tick());
 }
 
+// An offset worth setting the robot file's zero_ticks by: three of its deviations from 0 (the
+// score test's hints use the same three).
+bool offset_worth_setting(const WholeArmServo& s) {
+  return std::abs(s.position_offset_rad) >= 3.0 * s.position_offset_stddev_rad;
+}
+
 double mean(const std::vector<WholeArmTrace>& logs, size_t joint) {
   if (logs.empty()) return 0.0;
   double s = 0.0;
@@ -133,8 +139,12 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
         << YAML::Key << "value" << YAML::Value << s.position_offset_rad;
       if (s.position_offset_fitted) {
         y << YAML::Key << "stddev" << YAML::Value << s.position_offset_stddev_rad;
+        // A zero_ticks to set only for an offset three deviations from 0, as the text says.
         const plant::JointServo& js = robot.servos[j];
-        y << YAML::Key << "zero_ticks" << YAML::Value << corrected_zero_ticks(js, s);
+        if (offset_worth_setting(s))
+          y << YAML::Key << "zero_ticks" << YAML::Value << corrected_zero_ticks(js, s);
+        else
+          y << YAML::Key << "within_three_deviations_of_0" << YAML::Value << true;
       } else {
         y << YAML::Key << "held" << YAML::Value << true;
       }
@@ -292,7 +302,7 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
         const long z = corrected_zero_ticks(js, s);
         if (z == js.zero_ticks) {
           // nothing to set
-        } else if (!(std::abs(s.position_offset_rad) >= 3.0 * s.position_offset_stddev_rad)) {
+        } else if (!offset_worth_setting(s)) {
           row += " (within three deviations of 0: zero_ticks as it is)";
         } else {
           row += fmt::format(" (zero_ticks {} → {}{})", js.zero_ticks, z,

@@ -49,6 +49,8 @@ bool run_gnuplot(const std::string& script, const std::string& tmp_output,
   static int counter = 0;
   const fs::path dir =
       fs::temp_directory_path() / fmt::format("smc-gnuplot-{}-{}", ::getpid(), counter++);
+  std::error_code stale;
+  fs::remove_all(dir, stale);  // one a killed run of a process with this PID left
   fs::create_directories(dir);
   const fs::path script_path = dir / "plot.gp";
   std::ofstream(script_path) << script;
@@ -79,6 +81,8 @@ bool plot_closed_loop(const control::ClosedLoopResult& r, const std::string& png
   }
   remove_stale_plot_scratch();
   const fs::path dir = fs::temp_directory_path() / fmt::format("smc-plot-{}", ::getpid());
+  std::error_code stale;
+  fs::remove_all(dir, stale);  // one a killed run of a process with this PID left
   fs::create_directories(dir);
   const fs::path data = dir / "run.dat";
   {

@@ -23,6 +23,9 @@ Stage::Stage(fs::path out, int max_points) : final_(std::move(out)), max_points_
   remove_stale_plot_scratch();
   remove_stale_scratch(final_.parent_path().empty() ? "." : final_.parent_path(), staging,
                        kStaleScratchAge);
+  std::error_code stale;  // what a killed run of a process with this PID left
+  fs::remove_all(work_, stale);
+  fs::remove_all(out_, stale);
   fs::create_directories(work_);
   fs::create_directories(out_);
 }

@@ -50,7 +50,25 @@ TEST(StaleScratch, OnlyOldDirectoriesOfProcessesThatAreGoneAreRemoved) {
   const fs::path not_a_pid = make_scratch(dir, "smc-gnuplot-" + dead + "x", true);
   const fs::path no_pid = make_scratch(dir, "smc-gnuplot-", true);
 
-  EXPECT_EQ(smc::remove_stale_scratch(dir, "smc-gnuplot-", std::chrono::seconds(600)), 2);
+  // Not a real directory of this user: a symlink to one (its target untouched), a file.
+  const fs::path target = make_scratch(dir, "target", true);
+  const fs::path link = dir / ("smc-gnuplot-" + dead + "-7");
+  fs::create_directory_symlink(target, link);
+  const fs::path file = dir / ("smc-gnuplot-" + dead + "-8");
+  std::ofstream(file) << "x";
+  fs::last_write_time(file, fs::file_time_type::clock::now() - std::chrono::hours(1));
+  // Another user's (when this test may give one away: as root).
+  const fs::path theirs = make_scratch(dir, "smc-gnuplot-" + dead + "-9", true);
+  const bool given_away = ::chown(theirs.c_str(), 65534, 65534) == 0;
+
+  EXPECT_EQ(smc::remove_stale_scratch(dir, "smc-gnuplot-", std::chrono::seconds(600)),
+            given_away ? 2 : 3);
+  EXPECT_TRUE(fs::is_symlink(link));
+  EXPECT_TRUE(fs::exists(target / "plot.gp"));
+  EXPECT_TRUE(fs::exists(file));
+  if (given_away) {
+    EXPECT_TRUE(fs::exists(theirs)) << "another user's";
+  }
   EXPECT_FALSE(fs::exists(gone));
   EXPECT_FALSE(fs::exists(gone_plain));
   EXPECT_TRUE(fs::exists(recent)) << "younger than the age given";

@@ -225,6 +225,12 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
   EXPECT_NE(text.find("within three deviations of 0: zero_ticks as it is"), std::string::npos)
       << text;
   EXPECT_NE(text.find("elbow.position_offset_rad"), std::string::npos) << text;
+  // whole-arm.yaml the same: the shoulder's zero_ticks, none for the elbow.
+  const std::string yaml =
+      format_whole_arm_summary(fit, nominal, {}, {}, {"b.yaml", "s.yaml", "e.yaml"}, "h", "t");
+  EXPECT_NE(yaml.find("zero_ticks: 2062"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.find("zero_ticks: 2006"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("within_three_deviations_of_0: true"), std::string::npos) << yaml;
   // With the torque on but for one 0.3 s fall, β = k_t²/R and b act as one damping: a weak b
   // trades with its own servo's k_t or R.
   int viscous = 0;

@@ -14,9 +14,9 @@ namespace smc {
 // (the names our scratch directories take: "smc-gnuplot-" + PID + "-" + counter), whose process
 // no longer exists and that was last modified at least `min_age` ago (a process of another PID
 // namespace sharing the directory, which this one cannot see, is not that old: scratch
-// directories live for the seconds a plot or a report takes). The running process's own
-// entries are kept. Best effort: entries that cannot be read or removed are left. Returns how
-// many were removed.
+// directories live for the seconds a plot or a report takes). Only real directories (not
+// symlinks) owned by this user are touched; the running process's own are kept. Best effort:
+// entries that cannot be read or removed are left. Returns how many were removed.
 int remove_stale_scratch(const std::filesystem::path& dir, const std::string& prefix,
                          std::chrono::seconds min_age);
 

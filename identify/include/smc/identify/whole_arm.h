@@ -198,8 +198,9 @@ struct WholeArmFit {
   // fitted), "<joint>.position_offset_rad" (the free offsets). Their correlation in the
   // linearised covariance (k_t, R and τ_s from α, β and τ_c, τ_s − τ_c by the delta method, the
   // initial positions marginalised; 0 where a parameter has no deviation); and the deviation
-  // beyond which each is weakly determined (WholeArmWeakParameter; 0: not judged, the read
-  // delay and the noise). A bootstrap leaves the correlations as fitted.
+  // beyond which each is weakly determined (WholeArmWeakParameter; 0: not judged: the read
+  // delay, the noise, and a parameter at 0, on its lower bound, or τ_s with no excess). A
+  // bootstrap leaves the correlations as fitted.
   std::vector<std::string> parameter_names;
   Eigen::MatrixXd parameter_correlation;
   std::vector<double> weak_deviation_bound;
