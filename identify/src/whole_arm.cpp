@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -161,24 +162,30 @@ void check_arm(const plant::RobotDescription& robot) {
   }
 }
 
+// The delta method's partial derivatives of k_t = β/α and R = β/α² in α and β: {∂k_t/∂α,
+// ∂k_t/∂β, ∂R/∂α, ∂R/∂β}. The deviations below and the parameters' correlations
+// (fit_whole_arm) take them.
+std::array<double, 4> torque_constant_resistance_partials(double a, double b) {
+  return {-b / (a * a), 1.0 / a, -2.0 * b / (a * a * a), 1.0 / (a * a)};
+}
+
+// √(da² σ_α² + db² σ_β² + 2 da db cov(α, β)).
+double delta_method_stddev(const WholeArmServo& s, double da, double db) {
+  const double sa = s.stddev[detail::kArmAlpha], sb = s.stddev[detail::kArmBeta];
+  return std::sqrt(std::max(
+      0.0, da * da * sa * sa + db * db * sb * sb + 2.0 * da * db * s.alpha_beta_covariance));
+}
+
 }  // namespace
 
 double WholeArmServo::torque_constant_stddev() const {
-  // k_t = β/α: ∂/∂α = −β/α², ∂/∂β = 1/α.
-  const double da = -beta_nm_s_per_rad / (alpha_nm_per_v * alpha_nm_per_v),
-               db = 1.0 / alpha_nm_per_v;
-  const double sa = stddev[detail::kArmAlpha], sb = stddev[detail::kArmBeta];
-  return std::sqrt(
-      std::max(0.0, da * da * sa * sa + db * db * sb * sb + 2.0 * da * db * alpha_beta_covariance));
+  const auto d = torque_constant_resistance_partials(alpha_nm_per_v, beta_nm_s_per_rad);
+  return delta_method_stddev(*this, d[0], d[1]);
 }
 
 double WholeArmServo::resistance_stddev() const {
-  // R = β/α²: ∂/∂α = −2β/α³, ∂/∂β = 1/α².
-  const double a = alpha_nm_per_v;
-  const double da = -2.0 * beta_nm_s_per_rad / (a * a * a), db = 1.0 / (a * a);
-  const double sa = stddev[detail::kArmAlpha], sb = stddev[detail::kArmBeta];
-  return std::sqrt(
-      std::max(0.0, da * da * sa * sa + db * db * sb * sb + 2.0 * da * db * alpha_beta_covariance));
+  const auto d = torque_constant_resistance_partials(alpha_nm_per_v, beta_nm_s_per_rad);
+  return delta_method_stddev(*this, d[2], d[3]);
 }
 
 double WholeArmServo::static_stddev() const {
@@ -908,12 +915,12 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p_interest, p_interest);
     for (int j = 0; j < n; ++j) {
       const int c = (kArmServoParams - 1) * j;  // α, β, J_a, τ_c, τ_s − τ_c, b (no v_s)
-      const double a = fit.servos[static_cast<size_t>(j)].alpha_nm_per_v,
-                   b = fit.servos[static_cast<size_t>(j)].beta_nm_s_per_rad;
-      t(c, c) = -b / (a * a);  // k_t = β/α
-      t(c, c + 1) = 1.0 / a;
-      t(c + 1, c) = -2.0 * b / (a * a * a);  // R = β/α²
-      t(c + 1, c + 1) = 1.0 / (a * a);
+      const WholeArmServo& s = fit.servos[static_cast<size_t>(j)];
+      const auto d = torque_constant_resistance_partials(s.alpha_nm_per_v, s.beta_nm_s_per_rad);
+      t(c, c) = d[0];  // k_t = β/α
+      t(c, c + 1) = d[1];
+      t(c + 1, c) = d[2];  // R = β/α²
+      t(c + 1, c + 1) = d[3];
       t(c + 4, c + 3) = 1.0;  // τ_s = τ_c + (τ_s − τ_c)
     }
     const Eigen::MatrixXd c = t * cov_all.topLeftCorner(p_interest, p_interest) * t.transpose();
