@@ -551,6 +551,93 @@ TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
   EXPECT_GT(worst, 5.0 * tick);
 }
 
+// A measurement, not run by default (docs/identify.md, "The replicas' making checked"): the
+// bootstrap with the truth of a `scripts/whole-arm-validation.sh` run as its "fit", its
+// replicas made at the truth and fitted from the robot file as the seeds were, against the
+// spread of the seeds' fits. With the truth as the fit the replicas are more noise seeds, so
+// their spread is the seeds' (measured on cool3's 24 seeds with coasts, the firmware reading
+// the noise: geometric mean 0.90, the elbow's k_t 0.84; a bootstrap made at a fit: 0.85 and
+// 0.55 over eight fits).
+//   SMC_VALIDATION_DIR=OUT [SMC_BOOTSTRAP_REPLICAS=8] identify_tests
+//     --gtest_filter='WholeArmBootstrap.AtTheTruthOfAValidation'
+TEST(WholeArmBootstrap, AtTheTruthOfAValidation) {
+  const char* dir = std::getenv("SMC_VALIDATION_DIR");
+  if (dir == nullptr) GTEST_SKIP() << "SMC_VALIDATION_DIR not set: a measurement, not a check";
+  const std::string v = dir;
+  const plant::RobotDescription truth = plant::load_robot(v + "/truth.yaml");
+  const plant::RobotDescription nominal = plant::load_robot(truth.name);
+  std::vector<plant::ServoLog> logs;
+  std::vector<std::string> names;
+  for (int d = 1; d <= 3; ++d) {
+    const std::string p = v + "/seed1/train" + std::to_string(d) + ".csv";
+    logs.push_back(resample(read_log(p), 0.005, p));
+    names.push_back(p);
+  }
+  // The truth as a fit: its servo values, its payload, the validation's latency and noise.
+  WholeArmFit fit;
+  for (size_t j = 0; j < truth.servos.size(); ++j) {
+    const plant::MotorParams<>& m = truth.servos[j].servo.motor;
+    WholeArmServo s;
+    s.joint = truth.arm.joints[j].name;
+    s.alpha_nm_per_v = m.torque_constant_nm_per_a / m.resistance_ohm;
+    s.beta_nm_s_per_rad = m.torque_constant_nm_per_a * s.alpha_nm_per_v;
+    s.armature_kg_m2 = m.armature_kg_m2;
+    s.coulomb_nm = m.friction.coulomb_nm;
+    s.static_excess_nm = m.friction.static_nm - m.friction.coulomb_nm;
+    s.stribeck_velocity_rad_s = m.friction.stribeck_velocity_rad_s;
+    s.viscous_nm_s_per_rad = m.friction.viscous_nm_s_per_rad;
+    fit.servos.push_back(s);
+  }
+  fit.payload_fitted = truth.payload.has_value();
+  if (truth.payload) {
+    fit.payload_mass_kg = truth.payload->inertia.mass_kg;
+    for (int k = 0; k < 3; ++k)
+      fit.payload_com_m[static_cast<size_t>(k)] = truth.payload->inertia.com_m[k];
+  }
+  fit.read_delay_s = metadata_number(logs[0], names[0], "bus_latency_s");
+  fit.reading_noise_rad = 1e-4;  // scripts/whole-arm-validation.sh --noise 0.0001
+  WholeArmBootstrapOptions b;
+  const char* replicas = std::getenv("SMC_BOOTSTRAP_REPLICAS");
+  b.replicas = replicas != nullptr ? std::atoi(replicas) : 8;
+  b.seed = 77;
+  bootstrap_whole_arm(fit, nominal, logs, names, WholeArmOptions{}, b);
+  EXPECT_EQ(fit.bootstrap_replicas, b.replicas);
+  EXPECT_EQ(fit.bootstrap_failed, 0);
+  // The seeds' spread, parameter by parameter, from their identification files.
+  double log_sum = 0.0;
+  int count = 0, within = 0;
+  for (const WholeArmServo& s : fit.servos) {
+    for (const char* name : {"torque_constant_nm_per_a", "resistance_ohm", "armature_kg_m2",
+                             "coulomb_nm", "static_nm", "viscous_nm_s_per_rad"}) {
+      std::vector<double> seeds;
+      for (int k = 1; std::filesystem::exists(v + "/seed" + std::to_string(k)); ++k) {
+        const IdentificationFile f = read_identification_file(
+            v + "/seed" + std::to_string(k) + "/whole-arm/" + s.joint + ".identification.yaml");
+        seeds.push_back(f.find_parameter(name)->value);
+      }
+      double mean = 0.0, var = 0.0;
+      for (double x : seeds) mean += x / static_cast<double>(seeds.size());
+      for (double x : seeds) var += (x - mean) * (x - mean);
+      const double spread = std::sqrt(var / static_cast<double>(seeds.size() - 1));
+      const std::string field = name;
+      const double reported = field == "torque_constant_nm_per_a" ? s.torque_constant_stddev()
+                              : field == "resistance_ohm"         ? s.resistance_stddev()
+                              : field == "armature_kg_m2"         ? s.stddev[2]
+                              : field == "coulomb_nm"             ? s.stddev[3]
+                              : field == "static_nm"              ? s.static_stddev()
+                                                                  : s.stddev[6];
+      const double ratio = reported / spread;
+      std::printf("[ info ] %s %s: replicas at the truth %.3g, %zu seeds %.3g, ratio %.2f\n",
+                  s.joint.c_str(), name, reported, seeds.size(), spread, ratio);
+      log_sum += std::log(ratio);
+      ++count;
+      if (ratio >= 1.0 / 1.5 && ratio <= 1.5) ++within;
+    }
+  }
+  std::printf("[ info ] %d of %d within a factor 1.5, geometric mean %.2f\n", within, count,
+              std::exp(log_sum / count));
+}
+
 // The bootstrap end to end on a short fit: its replicas' spread replaces the deviations (the
 // held Stribeck velocity keeps none), the linearised ones are kept, the same seed gives the
 // same deviations, and the identification files and the text say where they come from.
