@@ -61,6 +61,7 @@ struct IdentifyArgs {
   // --whole-arm: readings in whole ticks after this noise [rad] ("0": continuous; "fit": fitted)
   std::string reading_noise = "fit";
   double deviation_window_s = 0.5;
+  int simulated_deviations = 0;
   int bootstrap = 0;  // --whole-arm: deviations from this many bootstrap replicas (0: none)
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
@@ -161,6 +162,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   o.prior_relative_spread = a.prior_spread;
   o.prior_noise_rad = a.prior_noise_rad;
   o.deviation_window_s = a.deviation_window_s;
+  o.simulated_deviation_replicas = a.simulated_deviations;
   o.ticks = identify::parse_tick_model(a.ticks);
   identify::set_reading_noise(o, a.reading_noise);  // checked by the option's validator
   if (!a.quiet) {
@@ -482,6 +484,23 @@ Runner add_identify_command(CLI::App& app) {
                   "windows not (docs/identify.md, \"Whole arm\")")
       ->check(kFiniteNumber & CLI::Range(0.005, 60.0))
       ->capture_default_str();
+  sub->add_option("--simulated-deviations", args->simulated_deviations,
+                  "--whole-arm: the linearised deviations from N replicas of the training logs "
+                  "made by the fit's own model at the solution, with the fitted noise in its "
+                  "firmware's encoder (as a real servo's firmware reads it), each a Gauss-Newton "
+                  "step from the solution (no refit: N rollouts, seconds), instead of the "
+                  "residuals' windows (docs/identify.md, \"Simulated deviations\"). 0: the "
+                  "residuals'")
+      ->check(CLI::Range(0, 10000) &
+              CLI::Validator(
+                  [](std::string& v) -> std::string {
+                    double n = 0.0;
+                    return CLI::detail::lexical_cast(v, n) && n == 1.0
+                               ? "1: one replica has no spread, expected 0 (none) or 2..10000"
+                               : "";
+                  },
+                  "N"))
+      ->capture_default_str();
   sub->add_option("--bootstrap", args->bootstrap,
                   "--whole-arm: the deviations from N parametric-bootstrap replicas: the fitted "
                   "arm run again on the training logs' goals with the fitted noise in its "
@@ -506,7 +525,7 @@ Runner add_identify_command(CLI::App& app) {
     }
     for (const char* o : {"--iterations", "--function-tolerance", "--hold-payload", "--fit-offsets",
                           "--prior-spread", "--prior-noise", "--ticks", "--reading-noise",
-                          "--deviation-window", "--bootstrap"}) {
+                          "--deviation-window", "--simulated-deviations", "--bootstrap"}) {
       if (sub->count(o) > 0) args->whole_arm_options.push_back(o);
     }
     return run_identify(*args);

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
@@ -358,6 +359,16 @@ class LiftedArmDynamics {
   Eigen::Matrix<double, kBiasInputs, D> bias_inputs_;
 };
 
+// Noise in the firmware's encoder, for a replica of a log made by the fit's own rollout
+// (WholeArmOptions::simulated_deviation_replicas): at every firmware tick each joint's encoder
+// reads its position plus Gaussian noise of this standard deviation [rad], rounded to whole
+// ticks; the firmware acts on that reading and the host reads it, as the plant's firmware does
+// with PlantOptions::encoder_noise_in_firmware. Doubles only.
+struct FirmwareNoise {
+  double stddev_rad = 0.0;
+  std::mt19937_64 rng;
+};
+
 // Free rollout: q_out (joints × samples, joint-major) from the servo parameters (n blocks of
 // kArmServoParams), the payload (kArmPayloadParams, ignored without a payload joint), the
 // read delay [s], the initial positions (n) and the reading noise [rad]: what the rollout's
@@ -374,11 +385,13 @@ class LiftedArmDynamics {
 // ahead of the joint's angle in the robot file's kinematics (a calibration error). The rollout
 // runs in the encoders' frame, as the firmware and the logs do; the dynamics (M, h) are taken
 // at the positions less the offsets (plant::PlantOptions::encoder_offset_rad simulates it).
+// `firmware_noise` (null: none; T double only): the readings are instead the noisy whole ticks
+// of FirmwareNoise, the firmware acting on them, taken at the read delay's nearest tick.
 template <typename T, int N = 0>
 void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
                  const std::vector<const T*>& servo, const T* payload, const T& read_delay_s,
                  const T* q0, T* q_out, const T* reading_noise_rad = nullptr,
-                 const T* position_offset_rad = nullptr) {
+                 const T* position_offset_rad = nullptr, FirmwareNoise* firmware_noise = nullptr) {
   const plant::ArmModel& arm = setup.arm;
   const int n = arm.dof();
   constexpr bool kLifted = N > 0 && JetDerivatives<T>::value > 0;
@@ -429,6 +442,29 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
   };
   store(0);
   int t = 0;
+  // FirmwareNoise: each tick's noisy whole-tick readings, what the firmware and the host read.
+  std::vector<double> noisy_history;
+  std::vector<double> noisy_present(static_cast<size_t>(n));
+  std::normal_distribution<double> unit_normal;
+  auto read_noisy = [&](int tick_index) {
+    if constexpr (std::is_same_v<T, double>) {
+      for (int j = 0; j < n; ++j) {
+        const double tick = setup.servos[static_cast<size_t>(j)].rad_per_tick();
+        const double x = q[j] + firmware_noise->stddev_rad * unit_normal(firmware_noise->rng);
+        const double reading = std::round(x / tick) * tick;
+        noisy_present[static_cast<size_t>(j)] = reading;
+        noisy_history[static_cast<size_t>(j) * ticks + tick_index] = reading;
+      }
+    }
+  };
+  if (firmware_noise != nullptr) {
+    if constexpr (!std::is_same_v<T, double>) {
+      throw std::logic_error("rollout_arm: firmware noise in doubles only");
+    } else {
+      noisy_history.resize(history.size());
+      read_noisy(0);
+    }
+  }
   const bool trapezoidal = setup.integrator == ArmRolloutSetup::Integrator::kTrapezoidal;
   plant::JointVector<T> damping(n), v_end(n);           // D = β + b [N·m·s/rad] (trapezoid)
   plant::JointVector<T> v_last(n), v_mid(n), q_mid(n);  // v₋₁, v½, q½ (trapezoid)
@@ -535,14 +571,17 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         const double goal =
             setup.quantize ? std::round(log.goal(j, k) / tick) * tick : log.goal(j, k);
         T present = q[j];
-        if (whole) {
+        if (firmware_noise != nullptr) {
+          if constexpr (std::is_same_v<T, double>) present = noisy_present[js];
+        } else if (whole) {
           present = plant::round_ticks<T>(q[j] / T(tick)) * T(tick);
         } else if (expected_encoder) {
           present = (*encoder_reading[js])(q[j] / T(tick)) * T(tick);
         } else if (encoder == Encoder::kStaircase) {
           present = staircase_ticks<T>(q[j] / T(tick)) * T(tick);
         }
-        const T duty = plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present, whole);
+        const T duty = plant::firmware_duty<T>(firmware[js], fw[js], T(goal), present,
+                                               whole || firmware_noise != nullptr);
         const T supply(log.supply_v[js * log.samples + k]);
         if (trapezoidal) {  // α V u; the back-EMF −β q̇ and the viscous −b q̇ through D
           tau[j] = servo[j][kArmAlpha] * duty * supply;
@@ -571,7 +610,18 @@ void rollout_arm(const ArmRolloutSetup& setup, const ArmFitLog& log,
         integrate(crossing_steps);
       }
       store(++t);
+      if (firmware_noise != nullptr) read_noisy(t);
     }
+  }
+  if (firmware_noise != nullptr) {
+    if constexpr (std::is_same_v<T, double>) {
+      const double delay_ticks = std::round(read_delay_s / dt);  // as the plant's latency
+      for (int j = 0; j < n; ++j) {
+        read_delayed<double>(noisy_history.data() + static_cast<size_t>(j) * ticks, log.samples,
+                             sub, delay_ticks, q_out + static_cast<size_t>(j) * log.samples);
+      }
+    }
+    return;
   }
   for (int j = 0; j < n; ++j) {
     T* out = q_out + static_cast<size_t>(j) * log.samples;

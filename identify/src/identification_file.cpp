@@ -145,9 +145,11 @@ bool IdentificationFile::operator==(const IdentificationFile& o) const {
          train_mae_rad == o.train_mae_rad && holdout_mae_rad == o.holdout_mae_rad &&
          cost == o.cost && iterations == o.iterations && fit_time_s == o.fit_time_s &&
          covariance_inflation == o.covariance_inflation &&
-         bootstrap_replicas == o.bootstrap_replicas && cv_scheme == o.cv_scheme &&
-         cv_mae_rad == o.cv_mae_rad && prediction_band == o.prediction_band && logs == o.logs &&
-         logs_hash == o.logs_hash && tool == o.tool;
+         bootstrap_replicas == o.bootstrap_replicas &&
+         simulated_deviation_replicas == o.simulated_deviation_replicas &&
+         cv_scheme == o.cv_scheme && cv_mae_rad == o.cv_mae_rad &&
+         prediction_band == o.prediction_band && logs == o.logs && logs_hash == o.logs_hash &&
+         tool == o.tool;
 }
 
 IdentificationFile make_identification_file(const ServoFitResult& fit, const std::string& joint,
@@ -241,6 +243,10 @@ std::string format_identification_file(const IdentificationFile& f) {
   y << YAML::Key << "iterations" << YAML::Value << f.iterations;
   y << YAML::Key << "fit_time_s" << YAML::Value << f.fit_time_s;
   y << YAML::Key << "covariance_inflation" << YAML::Value << f.covariance_inflation;
+  if (f.simulated_deviation_replicas > 0) {
+    y << YAML::Key << "simulated_deviation_replicas" << YAML::Value
+      << f.simulated_deviation_replicas;
+  }
   if (f.bootstrap_replicas > 0)
     y << YAML::Key << "bootstrap_replicas" << YAML::Value << f.bootstrap_replicas;
   y << YAML::Key << "cv_scheme" << YAML::Value << f.cv_scheme;
@@ -282,6 +288,10 @@ std::string format_identification_text(const IdentificationFile& f) {
           model_name(f.model), 1e3 * f.train_mae_rad, cv_text.c_str(), 1e3 * f.holdout_mae_rad);
   if (f.bootstrap_replicas > 0) {
     appendf(out, "  deviations: the spread of %d bootstrap replicas' fits\n", f.bootstrap_replicas);
+  } else if (f.simulated_deviation_replicas > 0) {
+    appendf(out,
+            "  deviations: linearised, from %d replicas simulated with the noise in the firmware\n",
+            f.simulated_deviation_replicas);
   } else {
     appendf(out, "  deviations: covariance scaled by %.3g for correlated residuals\n",
             f.covariance_inflation);
@@ -438,6 +448,8 @@ IdentificationFile parse_identification_unwrapped(const std::string& text,
     r.optional_number(m, "metrics", "covariance_inflation", f.covariance_inflation);
     if (const YAML::Node b = m["bootstrap_replicas"])
       f.bootstrap_replicas = r.integer(b, "metrics.bootstrap_replicas");
+    if (const YAML::Node b = m["simulated_deviation_replicas"])
+      f.simulated_deviation_replicas = r.integer(b, "metrics.simulated_deviation_replicas");
     if (const YAML::Node c = m["cv_scheme"]) f.cv_scheme = r.text(c, "metrics.cv_scheme");
     r.optional_number(m, "metrics", "cv_mae_rad", f.cv_mae_rad);
   }

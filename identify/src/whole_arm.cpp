@@ -10,10 +10,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <limits>
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 
 #include "arm_cost.h"
 #include "arm_rollout.h"
@@ -312,12 +314,13 @@ struct WholeArmProblem {
         !(o.prior_noise_rad > 0.0) || !std::isfinite(o.prior_noise_rad) ||
         !(o.reading_noise_rad >= 0.0) || !std::isfinite(o.reading_noise_rad) ||
         !(o.deviation_window_s > 0.0) || !std::isfinite(o.deviation_window_s) ||
-        !(o.function_tolerance > 0.0 && o.function_tolerance < 1.0)) {
+        !(o.function_tolerance > 0.0 && o.function_tolerance < 1.0) ||
+        o.simulated_deviation_replicas < 0 || o.simulated_deviation_replicas == 1) {
       throw std::invalid_argument(
           "fit_whole_arm: options expect a position bound > 0, 0 <= initial read delay <= its "
           "maximum, a firmware period > 0, iterations and threads >= 1, a prior spread >= 0, "
-          "a prior noise > 0, a reading noise >= 0, a deviation window > 0 and a function "
-          "tolerance in (0, 1)");
+          "a prior noise > 0, a reading noise >= 0, a deviation window > 0, a function "
+          "tolerance in (0, 1) and 0 or at least 2 simulated-deviation replicas");
     }
     n = robot.arm.dof();
     setup = make_setup(robot, o);
@@ -576,6 +579,63 @@ struct WholeArmProblem {
     return info;
   }
 };
+
+// The covariance of the logs' score Jᵀr at the solution over `replicas` replicas of every
+// training log made by the rollout at the solution with `noise_rad` in its firmware's encoder
+// (WholeArmOptions::simulated_deviation_replicas): r = ŷ − y_replica, ŷ the solution's
+// rollout (`fitted`, per log as rollout_double gives it), J the logs' Jacobian there (one
+// evaluation). Replica r's log i draws its noise from seed·1000003 + 1000 r + i, whatever the
+// threads.
+Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
+                                           std::uint64_t seed, double noise_rad,
+                                           const std::vector<std::vector<double>>& fitted) {
+  ceres::Problem::EvaluateOptions eo = wp.evaluate_options(wp.data_blocks, threads);
+  ceres::CRSMatrix jac;
+  double cost = 0.0;
+  wp.problem->Evaluate(eo, &cost, nullptr, nullptr, &jac);
+  const int n = wp.n;
+  std::vector<const double*> blocks;
+  for (int j = 0; j < n; ++j) blocks.push_back(wp.servo.data() + kArmServoParams * j);
+  Eigen::MatrixXd scores(jac.num_cols, replicas);
+  const auto replica_score = [&](int r) {
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(jac.num_cols);
+    int first_row = 0;
+    for (size_t i = 0; i < wp.logs.size(); ++i) {
+      const ArmFitLog& a = wp.logs[i];
+      detail::FirmwareNoise noise;
+      noise.stddev_rad = noise_rad;
+      noise.rng.seed(seed * 1000003ULL + 1000ULL * static_cast<std::uint64_t>(r) + i);
+      std::vector<double> y(static_cast<size_t>(n * a.samples));
+      detail::rollout_arm<double>(wp.setup, a, blocks, wp.payload.data(), wp.read_delay,
+                                  wp.q0[i].data(), y.data(), nullptr, wp.offsets.data(), &noise);
+      for (size_t k = 0; k < y.size(); ++k) {
+        const int row = first_row + static_cast<int>(k);
+        const double res = fitted[i][k] - y[k];
+        for (int x = jac.rows[row]; x < jac.rows[row + 1]; ++x)
+          g[jac.cols[x]] += jac.values[x] * res;
+      }
+      first_row += n * a.samples;
+    }
+    scores.col(r) = g;
+  };
+  const int workers = std::clamp(threads, 1, replicas);
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(workers));
+  for (int w = 0; w < workers; ++w) {
+    pool.emplace_back([&, w] {
+      try {
+        for (int r = w; r < replicas; r += workers) replica_score(r);
+      } catch (...) {
+        errors[static_cast<size_t>(w)] = std::current_exception();
+      }
+    });
+  }
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  const Eigen::MatrixXd centred = scores.colwise() - scores.rowwise().mean();
+  return centred * centred.transpose() / static_cast<double>(replicas - 1);
+}
 
 // Pseudo-inverse of a symmetric positive semi-definite matrix by eigen-decomposition, the
 // eigenvalues below 1e-12 of the largest (directions nothing informs) left out; `rank` (when
@@ -849,6 +909,41 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     cov_all = bread * (score + prior_info * prior_noise2) * bread;
     fit.deviation_window_s = window * wp.logs[0].period_s;
   }
+  double reading_noise_variance = std::numeric_limits<double>::quiet_NaN();
+  if (o.simulated_deviation_replicas > 0) {
+    // The score's covariance from replicas made with the noise in the firmware
+    // (WholeArmOptions::simulated_deviation_replicas), H and J taken with the readings
+    // continuous: the expected reading at a fraction of a tick of noise is steep where the
+    // reading is about to change tick and flat between, and the parameters' spread moves the
+    // arm across many such steps, so its local slopes overstate what the logs tell (at the
+    // solution's readings the deviations came out 0.73 of the noise seeds' spread on cool3,
+    // with continuous ones 1.03: docs/identify.md, "Simulated deviations").
+    const double noise = wp.reading_noise > 0.0 ? wp.reading_noise : fit.residual_rms_rad;
+    const double reading_noise = wp.reading_noise;
+    // The continuous readings do not inform their noise: its deviation stays the residuals'.
+    if (wp.fit_reading_noise) {
+      const auto c = std::find(column_param.begin(), column_param.end(), &wp.reading_noise);
+      reading_noise_variance = cov_all(c - column_param.begin(), c - column_param.begin());
+    }
+    wp.reading_noise = 0.0;
+    double continuous_cost = 0.0;
+    Eigen::MatrixXd continuous_prior;
+    const Eigen::MatrixXd continuous_info =
+        wp.information(o.num_threads, continuous_cost, continuous_prior);
+    std::vector<std::vector<double>> continuous_q;
+    for (size_t i = 0; i < wp.logs.size(); ++i) {
+      continuous_q.push_back(rollout_double(wp.setup, wp.logs[i], servo, payload, read_delay,
+                                            wp.q0[i], 0.0, wp.offsets));
+    }
+    const Eigen::MatrixXd simulated =
+        simulated_score_covariance(wp, o.num_threads, o.simulated_deviation_replicas,
+                                   o.simulated_deviation_seed, noise, continuous_q);
+    wp.reading_noise = reading_noise;
+    const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + continuous_prior);
+    cov_all = bread * (simulated + continuous_prior * prior_noise2) * bread;
+    fit.deviation_window_s = 0.0;
+    fit.simulated_deviation_replicas = o.simulated_deviation_replicas;
+  }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;
   const auto cov = [&](const double* x, const double* y) {
@@ -900,8 +995,9 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   }
   fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
   if (wp.fit_reading_noise) {
-    fit.reading_noise_stddev_rad =
-        std::sqrt(std::max(0.0, cov(&wp.reading_noise, &wp.reading_noise)));
+    fit.reading_noise_stddev_rad = std::sqrt(
+        std::max(0.0, std::isnan(reading_noise_variance) ? cov(&wp.reading_noise, &wp.reading_noise)
+                                                         : reading_noise_variance));
   }
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));

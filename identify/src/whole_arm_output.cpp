@@ -105,6 +105,7 @@ std::vector<IdentificationFile> whole_arm_identification_files(
     f.cost = fit.final_cost;
     f.covariance_inflation = fit.covariance_inflation;
     f.bootstrap_replicas = fit.bootstrap_replicas;
+    f.simulated_deviation_replicas = fit.simulated_deviation_replicas;
     f.iterations = fit.iterations;
     f.fit_time_s = fit.fit_time_s;
     for (const auto* set : {&train, &holdout}) {
@@ -219,6 +220,10 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   if (fit.deviation_window_s > 0.0) {
     y << YAML::Key << "deviation_window_s" << YAML::Value << fit.deviation_window_s;
   }
+  if (fit.simulated_deviation_replicas > 0) {
+    y << YAML::Key << "simulated_deviation_replicas" << YAML::Value
+      << fit.simulated_deviation_replicas;
+  }
   y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
   y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
   y << YAML::Key << "converged" << YAML::Value << fit.converged;
@@ -322,6 +327,10 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         fit.bootstrap_failed > 0
                             ? fmt::format(", {} more could not be fitted", fit.bootstrap_failed)
                             : std::string())
+      : fit.simulated_deviation_replicas > 0
+          ? fmt::format("deviations from {} simulated replicas (the noise in the firmware, "
+                        "one Gauss-Newton step each, the readings' Jacobian continuous)",
+                        fit.simulated_deviation_replicas)
       : fit.reading_noise_rad > 0.0
           ? fmt::format("deviations by a leverage-adjusted sandwich over {:.3g} s windows (the "
                         "covariance inflation, {:.2f}, not applied)",
@@ -428,6 +437,8 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   j["residual_rms_rad"] = fit.residual_rms_rad;
   j["covariance_inflation"] = fit.covariance_inflation;
   if (fit.deviation_window_s > 0.0) j["deviation_window_s"] = fit.deviation_window_s;
+  if (fit.simulated_deviation_replicas > 0)
+    j["simulated_deviation_replicas"] = fit.simulated_deviation_replicas;
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;
     j["bootstrap_failed"] = fit.bootstrap_failed;

@@ -478,8 +478,14 @@ void bind_identify(py::module_& m) {
          const py::sequence& holdout, double resample_s, int max_iterations, bool fit_payload,
          double prior_spread, double prior_noise_rad, const std::string& ticks,
          const py::object& reading_noise_rad, int bootstrap, double deviation_window_s,
-         double function_tolerance, bool fit_offsets) {
+         double function_tolerance, bool fit_offsets, int simulated_deviations) {
         identify::WholeArmOptions o;
+        if (simulated_deviations == 1 || simulated_deviations < 0 || simulated_deviations > 10000) {
+          throw InputError(
+              "simulated_deviations", "",
+              fmt::format("{}, expected 0 (none) or 2..10000 replicas", simulated_deviations));
+        }
+        o.simulated_deviation_replicas = simulated_deviations;
         if (!(function_tolerance >= 1e-12 && function_tolerance <= 1e-2)) {
           throw InputError("function_tolerance", "",
                            fmt::format("{}, expected 1e-12..0.01", function_tolerance));
@@ -592,7 +598,7 @@ void bind_identify(py::module_& m) {
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
       py::arg("function_tolerance") = identify::WholeArmOptions{}.function_tolerance,
-      py::arg("fit_offsets") = false,
+      py::arg("fit_offsets") = false, py::arg("simulated_deviations") = 0,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -609,7 +615,9 @@ void bind_identify(py::module_& m) {
       "--function-tolerance): Levenberg–Marquardt stops when an iteration lowers the cost by "
       "less than this fraction of it. fit_offsets (= --fit-offsets): each joint's encoder offset "
       "too (summary joints.<j>.position_offset_rad), the calibration error between its reading "
-      "and its angle in the robot's kinematics. The GIL is released "
+      "and its angle in the robot's kinematics. simulated_deviations (= "
+      "--simulated-deviations): the linearised deviations from that many replicas made by the "
+      "fit's own model with the noise in the firmware (0: from the residuals). The GIL is released "
       "while it fits.");
 
   using identify::ExcitationDesign;

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <numbers>
 #include <numeric>
@@ -308,6 +310,62 @@ TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
         1e3 * rms_error(t, qs, j), 1e3 * rms_error(t, qc, j));
     EXPECT_GT(es, ec) << "joint " << j;
   }
+}
+
+// The firmware's noisy encoder (FirmwareNoise, what `--simulated-deviations` makes its replicas
+// with), against what it must be: without noise, the whole-tick firmware tick for tick and the
+// position rounded as the host reads it; with the torque off (the firmware not acting, so the
+// arm moves as without noise), each reading the rounded noisy position, whose error has mean 0
+// and variance σ² + tick²/12 (Sheppard's correction; the rounding's error is nearly independent
+// of the noise's at σ = 0.6 tick); one seed, one replica.
+TEST(ArmRollout, FirmwareNoiseIsTheEncodersRoundedNoisyReading) {
+  const auto noisy = [](const Truth& t, double stddev_rad, std::uint64_t seed) {
+    const int n = t.setup.arm.dof();
+    std::vector<const double*> blocks;
+    for (const auto& s : t.servo) blocks.push_back(s.data());
+    std::vector<double> q0(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = t.log.position(j, 0);
+    FirmwareNoise noise;
+    noise.stddev_rad = stddev_rad;
+    noise.rng.seed(seed);
+    std::vector<double> out(static_cast<size_t>(n * t.log.samples));
+    rollout_arm<double>(t.setup, t.log, blocks, t.payload.data(), 0.0, q0.data(), out.data(),
+                        nullptr, nullptr, &noise);
+    return out;
+  };
+  const Truth t = make_truth(3.0);  // whole ticks: the firmware's encoder rounded
+  ASSERT_EQ(t.setup.encoder, ArmRolloutSetup::Encoder::kWholeTicks);
+  const std::vector<double> q = rollout(t, t.servo, t.payload);  // continuous readings
+  const std::vector<double> quiet = noisy(t, 0.0, 1);
+  for (int j = 0; j < t.setup.arm.dof(); ++j) {
+    const double tick = t.setup.servos[static_cast<size_t>(j)].rad_per_tick();
+    for (int k = 0; k < t.log.samples; ++k) {
+      const size_t i = static_cast<size_t>(j * t.log.samples + k);
+      ASSERT_EQ(quiet[i], std::round(q[i] / tick) * tick) << "joint " << j << ", sample " << k;
+    }
+  }
+  const Truth off = make_truth(2.0, false, false, false, "cool3", false, {{0.0, 2.0}});
+  const std::vector<double> q_off = rollout(off, off.servo, off.payload);
+  const double tick = off.setup.servos[0].rad_per_tick();
+  const double sigma = 0.6 * tick;
+  const std::vector<double> a = noisy(off, sigma, 7), b = noisy(off, sigma, 7),
+                            c = noisy(off, sigma, 8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  double sum = 0.0, sum2 = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double e = a[i] - q_off[i];
+    sum += e;
+    sum2 += e * e;
+  }
+  const double count = static_cast<double>(a.size());
+  const double mean = sum / count, variance = sum2 / count - mean * mean;
+  const double expected = sigma * sigma + tick * tick / 12.0;
+  std::printf("[ info ] %zu readings: mean %.3f tick, variance %.3f of σ² + tick²/12\n", a.size(),
+              mean / tick, variance / expected);
+  // 1203 readings: the mean's standard error 0.02 tick, the variance's about 4%.
+  EXPECT_LT(std::abs(mean), 0.08 * tick);
+  EXPECT_NEAR(variance / expected, 1.0, 0.15);
 }
 
 // The expected reading against its definition, summed over the ticks the noise can reach:

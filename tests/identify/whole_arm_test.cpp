@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -558,7 +560,7 @@ TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
 // their spread is the seeds' (measured on cool3's 24 seeds with coasts, the firmware reading
 // the noise: geometric mean 0.90, the elbow's k_t 0.84; a bootstrap made at a fit: 0.85 and
 // 0.55 over eight fits).
-//   SMC_VALIDATION_DIR=OUT [SMC_BOOTSTRAP_REPLICAS=8] identify_tests
+//   SMC_VALIDATION_DIR=OUT [SMC_BOOTSTRAP_REPLICAS=8] [SMC_BOOTSTRAP_SEED=77] identify_tests
 //     --gtest_filter='WholeArmBootstrap.AtTheTruthOfAValidation'
 TEST(WholeArmBootstrap, AtTheTruthOfAValidation) {
   const char* dir = std::getenv("SMC_VALIDATION_DIR");
@@ -599,7 +601,8 @@ TEST(WholeArmBootstrap, AtTheTruthOfAValidation) {
   WholeArmBootstrapOptions b;
   const char* replicas = std::getenv("SMC_BOOTSTRAP_REPLICAS");
   b.replicas = replicas != nullptr ? std::atoi(replicas) : 8;
-  b.seed = 77;
+  const char* seed = std::getenv("SMC_BOOTSTRAP_SEED");
+  b.seed = seed != nullptr ? std::strtoull(seed, nullptr, 10) : 77;
   bootstrap_whole_arm(fit, nominal, logs, names, WholeArmOptions{}, b);
   EXPECT_EQ(fit.bootstrap_replicas, b.replicas);
   EXPECT_EQ(fit.bootstrap_failed, 0);
@@ -636,6 +639,7 @@ TEST(WholeArmBootstrap, AtTheTruthOfAValidation) {
   }
   std::printf("[ info ] %d of %d within a factor 1.5, geometric mean %.2f\n", within, count,
               std::exp(log_sum / count));
+  std::printf("%s", format_bootstrap_replicas(fit).c_str());
 }
 
 // The bootstrap end to end on a short fit: its replicas' spread replaces the deviations (the
@@ -713,6 +717,68 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
 
   bo.replicas = 1;
   EXPECT_THROW(bootstrap_whole_arm(c, nominal, {log}, {"ms"}, o, bo), std::invalid_argument);
+}
+
+// `--simulated-deviations N`: the linearised deviations from N replicas made by the fit's own
+// rollout with the noise in the firmware (no refit), in place of the residuals' sandwich; the
+// same seed gives the same deviations, another seed others; recorded in the outputs. Against
+// known truth (the spread over noise seeds) in docs/identify.md, "Simulated deviations".
+TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
+  const ShortFit sf = short_fit();
+  const auto& [nominal, log, o, fit] = sf;
+  ASSERT_GT(fit.deviation_window_s, 0.0);  // whole-tick readings: the sandwich
+  WholeArmOptions so = o;
+  so.simulated_deviation_replicas = 16;
+  const WholeArmFit a = fit_whole_arm(nominal, {log}, {"ms"}, so);
+  EXPECT_EQ(a.simulated_deviation_replicas, 16);
+  EXPECT_EQ(a.deviation_window_s, 0.0);
+  // The solution is the same; only its deviations differ.
+  ASSERT_EQ(a.servos.size(), fit.servos.size());
+  for (size_t j = 0; j < a.servos.size(); ++j) {
+    EXPECT_EQ(a.servos[j].alpha_nm_per_v, fit.servos[j].alpha_nm_per_v);
+    for (size_t k = 0; k < 7; ++k) {
+      if (std::isnan(fit.servos[j].stddev[k])) {
+        EXPECT_TRUE(std::isnan(a.servos[j].stddev[k]));
+        continue;
+      }
+      EXPECT_TRUE(std::isfinite(a.servos[j].stddev[k]) && a.servos[j].stddev[k] > 0.0)
+          << j << " " << k;
+      EXPECT_NE(a.servos[j].stddev[k], fit.servos[j].stddev[k]) << j << " " << k;
+    }
+  }
+  EXPECT_GT(a.payload_mass_stddev_kg, 0.0);
+  EXPECT_EQ(a.reading_noise_stddev_rad, fit.reading_noise_stddev_rad);  // the residuals' still
+  const WholeArmFit same = fit_whole_arm(nominal, {log}, {"ms"}, so);
+  EXPECT_EQ(same.servos[0].stddev[6], a.servos[0].stddev[6]);
+  WholeArmOptions other = so;
+  other.simulated_deviation_seed = 2;
+  const WholeArmFit c = fit_whole_arm(nominal, {log}, {"ms"}, other);
+  EXPECT_NE(c.servos[0].stddev[6], a.servos[0].stddev[6]);
+  // Threads change nothing: each replica's noise is its own seed's.
+  WholeArmOptions one_thread = so;
+  one_thread.num_threads = 1;
+  EXPECT_EQ(fit_whole_arm(nominal, {log}, {"ms"}, one_thread).servos[1].stddev[2],
+            a.servos[1].stddev[2]);
+
+  const std::vector<WholeArmTrace> train = {whole_arm_trace(a, nominal, log, "ms", so)};
+  const std::vector<IdentificationFile> files =
+      whole_arm_identification_files(a, nominal, train, {}, "fnv1a64:0", "test");
+  EXPECT_EQ(files[0].simulated_deviation_replicas, 16);
+  const IdentificationFile back =
+      parse_identification_file(format_identification_file(files[0]), "f");
+  EXPECT_TRUE(back == files[0]);
+  EXPECT_EQ(back.simulated_deviation_replicas, 16);
+  const std::string text = format_whole_arm_text(a, train, {});
+  EXPECT_NE(text.find("deviations from 16 simulated replicas"), std::string::npos) << text;
+  EXPECT_EQ(text.find("1.6 times too small"), std::string::npos) << text;
+  EXPECT_NE(format_whole_arm_summary(a, nominal, train, {}, {"a", "b", "c"}, "h", "t")
+                .find("simulated_deviation_replicas: 16"),
+            std::string::npos);
+  EXPECT_EQ(whole_arm_json(a, train, {}, {"a", "b", "c"}).at("simulated_deviation_replicas"), 16);
+
+  WholeArmOptions bad = so;
+  bad.simulated_deviation_replicas = 1;
+  EXPECT_THROW(fit_whole_arm(nominal, {log}, {"ms"}, bad), std::invalid_argument);
 }
 
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the

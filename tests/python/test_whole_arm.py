@@ -151,6 +151,28 @@ def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_b
                                                                rel=1e-3)
 
 
+def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bin):
+    train = short_log_with_a_fall(tmp_path, smc_bin)
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
+            "--simulated-deviations", 8, "--logs", train, "--out", tmp_path / "cli",
+            "--json", tmp_path / "cli.json", "--quiet")
+    r = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=2,
+                               simulated_deviations=8)
+    cli_summary = json.loads((tmp_path / "cli.json").read_text())
+    assert r.summary["simulated_deviation_replicas"] == cli_summary["simulated_deviation_replicas"] == 8
+    assert "deviation_window_s" not in cli_summary
+    assert "deviations from 8 simulated replicas" in r.text
+    for f in r.files:
+        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
+        for a, b in zip(f.parameters, cli.parameters):
+            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    for bad in (1, -1, 10001):
+        with pytest.raises(smc.InputError) as e:
+            smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], simulated_deviations=bad)
+        assert e.value.source == "simulated_deviations"
+        assert "expected 0 (none) or 2..10000" in str(e.value)
+
+
 def test_a_deviation_window_out_of_range_is_refused():
     for bad in (0.0, -1.0, float("nan"), 61.0):
         with pytest.raises(smc.InputError) as e:

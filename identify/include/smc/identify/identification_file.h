@@ -18,8 +18,9 @@
 //                    coverage_target: 0.99, coverage_achieved: 0.990}   # physical models only
 //   metrics: {train_mae_rad: ..., holdout_mae_rad: ..., cv_scheme: leave-one-gain-out,
 //             cv_mae_rad: ..., cost: ..., iterations: ..., fit_time_s: ...,
-//             covariance_inflation: ..., bootstrap_replicas: ...}   # the last: whole arm,
-//                                                                 # --bootstrap only
+//             covariance_inflation: ..., simulated_deviation_replicas: ...,
+//             bootstrap_replicas: ...}   # the last two: whole arm, with
+//                                        # --simulated-deviations, --bootstrap
 //   prediction_band: {coverage_target: 0.95, model_error_rad: ..., cv_coverage: ...,
 //                     holdout_coverage: ...}
 //   logs:
@@ -89,7 +90,10 @@ struct IdentificationFile {
   int iterations = 0;                                 // solver iterations
   double fit_time_s = 0.0;                            // wall time of the fit [s]
   double covariance_inflation = 1.0;                  // ServoFitResult::covariance_inflation
-  int bootstrap_replicas = 0;      // the deviations' bootstrap replicas (whole arm; 0: linearised)
+  int bootstrap_replicas = 0;  // the deviations' bootstrap replicas (whole arm; 0: linearised)
+  // The replicas the linearised deviations were simulated from (whole arm,
+  // `--simulated-deviations`; 0: from the residuals).
+  int simulated_deviation_replicas = 0;
   std::string cv_scheme = "none";  // CvResult::scheme of the choice
   double cv_mae_rad = 0.0;         // its cross-validated MAE [rad]
   std::optional<PredictionBandSummary> prediction_band;

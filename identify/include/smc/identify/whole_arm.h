@@ -112,6 +112,16 @@ struct WholeArmOptions {
   // what is correlated within a window is kept, what is correlated across windows is not.
   // docs/identify.md ("Whole arm") measures 0.5 s against 1 and 2 s.
   double deviation_window_s = 0.5;
+  // The linearised deviations from replicas instead of the residuals (`--simulated-deviations
+  // N`; 0: the sandwich, or σ² H⁻¹ with continuous readings): N replicas of every training log
+  // made by the fit's own rollout at the solution with noise in its firmware's encoder (the
+  // fitted reading noise, in whole ticks, the firmware acting on it: detail::FirmwareNoise),
+  // and the deviations H⁻¹ C H⁻¹, C the covariance over the replicas of the score Jᵀr they
+  // give at the solution (one Gauss–Newton step each: no refit). Where the firmware acts on
+  // the noise, as a real servo's does, the noise it feeds back moves the arm over many samples,
+  // which the residuals' windows do not see (docs/identify.md, "Simulated deviations").
+  int simulated_deviation_replicas = 0;
+  std::uint64_t simulated_deviation_seed = 1;
 };
 
 // "staircase", "goals", "none" (the names `--ticks` takes); parse_tick_model throws
@@ -213,6 +223,9 @@ struct WholeArmFit {
   // each window's adjusted for its leverage), which needs none.
   double covariance_inflation = 1.0;
   double deviation_window_s = 0.0;  // the sandwich's window [s]; 0: no sandwich
+  // WholeArmOptions::simulated_deviation_replicas: the replicas the linearised deviations
+  // were taken from (0: none; the sandwich's window is then 0 too).
+  int simulated_deviation_replicas = 0;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
@@ -360,8 +373,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
 // fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, deviation_window_s (with
-// the sandwich), ticks, priors (when given),
-// relative_condition_number, payload (when fitted), bootstrap_replicas and bootstrap_failed
+// the sandwich), simulated_deviation_replicas (with `--simulated-deviations`), ticks, priors (when
+// given), relative_condition_number, payload (when fitted), bootstrap_replicas and bootstrap_failed
 // (after bootstrap_whole_arm), position_offsets_fitted, per joint its identification file and
 // values (position_offset_rad and its stddev when fitted), per log its per-joint MAE and RMS.
 nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArmTrace>& train,
