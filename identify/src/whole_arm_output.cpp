@@ -358,13 +358,14 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
   if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
-    // The linearised deviations' known limit (docs/identify.md, "The bootstrap re-run, against
-    // 24 seeds": 9 of 19 within a factor 1.5 of the seeds' spread, geometric mean 0.63).
+    // The sandwich's known limit (docs/identify.md, "Simulated deviations": on cool3 with
+    // coasts, against 48 noise seeds, 4 of 19 within a factor 1.5 of the seeds' spread,
+    // geometric mean 0.56; the simulated deviations 19 of 19, 1.02).
     out +=
         "  note: where the servos' firmware acts on the encoder's noise, as a real servo's does, "
-        "these deviations can be about 1.6 times too small (most with joints coasting); "
-        "--bootstrap 8 gives deviations that come much closer (docs/identify.md, \"The "
-        "bootstrap\")\n";
+        "these deviations can be about 1.8 times too small (most with joints coasting); "
+        "--simulated-deviations 64 gives deviations within a factor 1.5 of the spread over "
+        "noise seeds (docs/identify.md, \"Simulated deviations\")\n";
   }
   if (const auto weak = weak_parameters(fit); !weak.empty()) {
     // The weakest few, one per line; whole-arm.yaml has them all.

@@ -770,7 +770,7 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   EXPECT_EQ(back.simulated_deviation_replicas, 16);
   const std::string text = format_whole_arm_text(a, train, {});
   EXPECT_NE(text.find("deviations from 16 simulated replicas"), std::string::npos) << text;
-  EXPECT_EQ(text.find("1.6 times too small"), std::string::npos) << text;
+  EXPECT_EQ(text.find("times too small"), std::string::npos) << text;
   EXPECT_NE(format_whole_arm_summary(a, nominal, train, {}, {"a", "b", "c"}, "h", "t")
                 .find("simulated_deviation_replicas: 16"),
             std::string::npos);
