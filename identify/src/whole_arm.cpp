@@ -914,10 +914,10 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     // The score's covariance from replicas made with the noise in the firmware
     // (WholeArmOptions::simulated_deviation_replicas), H and J taken with the readings
     // continuous: the expected reading at a fraction of a tick of noise is steep where the
-    // reading is about to change tick and flat between, and the parameters' spread moves the
-    // arm across many such steps, so its local slopes overstate what the logs tell (at the
-    // solution's readings the deviations came out 0.73 of the noise seeds' spread on cool3,
-    // with continuous ones 1.03: docs/identify.md, "Simulated deviations").
+    // reading is about to change tick and flat between, and its local slopes overstate what
+    // the logs tell. Chosen on known truth, not derived: with the readings' own slopes the
+    // deviations came out 0.73 of the noise seeds' spread on cool3 with coasts, with
+    // continuous ones 1.03 (docs/identify.md, "Simulated deviations").
     const double noise = wp.reading_noise > 0.0 ? wp.reading_noise : fit.residual_rms_rad;
     const double reading_noise = wp.reading_noise;
     // The continuous readings do not inform their noise: its deviation stays the residuals'.
