@@ -34,6 +34,20 @@ const CLI::Validator kFiniteNumber(
                                                                   : "";
     },
     "");
+
+// A replica count: 0 (none) or 2..max; one replica has no spread.
+CLI::Validator replica_count(int max) {
+  return CLI::Range(0, max) &
+         CLI::Validator(
+             [max](std::string& v) -> std::string {
+               double n = 0.0;  // as the range reads it ("01" is 1 too)
+               return CLI::detail::lexical_cast(v, n) && n == 1.0
+                          ? fmt::format("1: one replica has no spread, expected 0 (none) or 2..{}",
+                                        max)
+                          : "";
+             },
+             "N");
+}
 }  // namespace
 namespace {
 
@@ -491,15 +505,7 @@ Runner add_identify_command(CLI::App& app) {
                   "step from the solution (no refit: N rollouts, seconds), instead of the "
                   "residuals' windows (docs/identify.md, \"Simulated deviations\"). 0: the "
                   "residuals'")
-      ->check(CLI::Range(0, 10000) &
-              CLI::Validator(
-                  [](std::string& v) -> std::string {
-                    double n = 0.0;
-                    return CLI::detail::lexical_cast(v, n) && n == 1.0
-                               ? "1: one replica has no spread, expected 0 (none) or 2..10000"
-                               : "";
-                  },
-                  "N"))
+      ->check(replica_count(10000))
       ->capture_default_str();
   sub->add_option("--bootstrap", args->bootstrap,
                   "--whole-arm: the deviations from N parametric-bootstrap replicas: the fitted "
@@ -508,15 +514,7 @@ Runner add_identify_command(CLI::App& app) {
                   "logs were; N fits more (8 to 16: a spread of 8 is uncertain by ±25%). "
                   "Catches what the noise does through the firmware, which the linearised "
                   "deviations miss (docs/identify.md, \"Whole arm\"). 0: the linearised ones")
-      ->check(CLI::Range(0, 200) &
-              CLI::Validator(
-                  [](std::string& v) -> std::string {
-                    double n = 0.0;  // as the range reads it ("01" is 1 too)
-                    return CLI::detail::lexical_cast(v, n) && n == 1.0
-                               ? "1: one replica has no spread, expected 0 (none) or 2..200"
-                               : "";
-                  },
-                  "N"))
+      ->check(replica_count(200))
       ->capture_default_str();
   return [args, sub] {
     for (const char* o :
