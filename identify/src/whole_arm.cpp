@@ -4,6 +4,7 @@
 
 #include <ceres/ceres.h>
 #include <fmt/format.h>
+#include <Eigen/Sparse>
 
 #include <algorithm>
 #include <array>
@@ -580,57 +581,71 @@ struct WholeArmProblem {
   }
 };
 
-// The covariance of the logs' score Jᵀr at the solution over `replicas` replicas of every
-// training log made by the rollout at the solution with `noise_rad` in its firmware's encoder
-// (WholeArmOptions::simulated_deviation_replicas): r = ŷ − y_replica, ŷ the solution's
-// rollout (`fitted`, per log as rollout_double gives it), J the logs' Jacobian there (one
-// evaluation). Replica r's log i draws its noise from seed·1000003 + 1000 r + i, whatever the
-// threads.
+// The score's covariance for WholeArmOptions::simulated_deviation_replicas: `replicas`
+// replicas of every training log made by the rollout at the current values with `noise_rad` in
+// its firmware's encoder (detail::FirmwareNoise), the score Jᵀ(ŷ − y_replica) of each at the
+// current values (J the logs' Jacobian there, one evaluation; ŷ, the same for every replica,
+// cancels in the covariance and is not computed), and its sample covariance. `information`
+// gets that Jacobian's JᵀJ. Replica r's log i draws its noise from seed·1000003 + 1000 r + i,
+// whatever the threads. Throws std::runtime_error if the Jacobian cannot be evaluated or a
+// replica is not finite (a rollout that diverged).
 Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
                                            std::uint64_t seed, double noise_rad,
-                                           const std::vector<std::vector<double>>& fitted) {
+                                           Eigen::MatrixXd& information) {
   ceres::Problem::EvaluateOptions eo = wp.evaluate_options(wp.data_blocks, threads);
-  ceres::CRSMatrix jac;
+  ceres::CRSMatrix crs;
   double cost = 0.0;
-  wp.problem->Evaluate(eo, &cost, nullptr, nullptr, &jac);
+  if (!wp.problem->Evaluate(eo, &cost, nullptr, nullptr, &crs)) {
+    throw std::runtime_error("simulated deviations: the Jacobian could not be evaluated");
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> jac(crs.num_rows, crs.num_cols);
+  {
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(crs.values.size());
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int x = crs.rows[static_cast<size_t>(r)]; x < crs.rows[static_cast<size_t>(r) + 1]; ++x)
+        t.emplace_back(r, crs.cols[static_cast<size_t>(x)], crs.values[static_cast<size_t>(x)]);
+    }
+    jac.setFromTriplets(t.begin(), t.end());
+  }
+  information = Eigen::MatrixXd(jac.transpose() * jac);
   const int n = wp.n;
   std::vector<const double*> blocks;
   for (int j = 0; j < n; ++j) blocks.push_back(wp.servo.data() + kArmServoParams * j);
-  Eigen::MatrixXd scores(jac.num_cols, replicas);
+  Eigen::MatrixXd scores(crs.num_cols, replicas);
   const auto replica_score = [&](int r) {
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(jac.num_cols);
-    int first_row = 0;
+    Eigen::VectorXd y(crs.num_rows);  // every log's replica, in the Jacobian's row order
+    Eigen::Index first_row = 0;
     for (size_t i = 0; i < wp.logs.size(); ++i) {
       const ArmFitLog& a = wp.logs[i];
       detail::FirmwareNoise noise;
       noise.stddev_rad = noise_rad;
       noise.rng.seed(seed * 1000003ULL + 1000ULL * static_cast<std::uint64_t>(r) + i);
-      std::vector<double> y(static_cast<size_t>(n * a.samples));
       detail::rollout_arm<double>(wp.setup, a, blocks, wp.payload.data(), wp.read_delay,
-                                  wp.q0[i].data(), y.data(), nullptr, wp.offsets.data(), &noise);
-      for (size_t k = 0; k < y.size(); ++k) {
-        const int row = first_row + static_cast<int>(k);
-        const double res = fitted[i][k] - y[k];
-        for (int x = jac.rows[row]; x < jac.rows[row + 1]; ++x)
-          g[jac.cols[x]] += jac.values[x] * res;
-      }
+                                  wp.q0[i].data(), y.data() + first_row, nullptr, wp.offsets.data(),
+                                  &noise);
       first_row += n * a.samples;
     }
-    scores.col(r) = g;
+    if (!y.allFinite()) {
+      throw std::runtime_error(
+          fmt::format("simulated deviations: replica {} diverged (a reading not finite)", r + 1));
+    }
+    scores.col(r) = -(jac.transpose() * y);
   };
   const int workers = std::clamp(threads, 1, replicas);
-  std::vector<std::thread> pool;
   std::vector<std::exception_ptr> errors(static_cast<size_t>(workers));
-  for (int w = 0; w < workers; ++w) {
-    pool.emplace_back([&, w] {
-      try {
-        for (int r = w; r < replicas; r += workers) replica_score(r);
-      } catch (...) {
-        errors[static_cast<size_t>(w)] = std::current_exception();
-      }
-    });
+  const auto work = [&](int w) {
+    try {
+      for (int r = w; r < replicas; r += workers) replica_score(r);
+    } catch (...) {
+      errors[static_cast<size_t>(w)] = std::current_exception();
+    }
+  };
+  {
+    std::vector<std::jthread> pool;  // joined however this block is left
+    for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
+    work(0);
   }
-  for (std::thread& t : pool) t.join();
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
   const Eigen::MatrixXd centred = scores.colwise() - scores.rowwise().mean();
@@ -925,22 +940,15 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
       const auto c = std::find(column_param.begin(), column_param.end(), &wp.reading_noise);
       reading_noise_variance = cov_all(c - column_param.begin(), c - column_param.begin());
     }
-    wp.reading_noise = 0.0;
-    double continuous_cost = 0.0;
-    Eigen::MatrixXd continuous_prior;
-    const Eigen::MatrixXd continuous_info =
-        wp.information(o.num_threads, continuous_cost, continuous_prior);
-    std::vector<std::vector<double>> continuous_q;
-    for (size_t i = 0; i < wp.logs.size(); ++i) {
-      continuous_q.push_back(rollout_double(wp.setup, wp.logs[i], servo, payload, read_delay,
-                                            wp.q0[i], 0.0, wp.offsets));
-    }
+    wp.reading_noise = 0.0;  // restored below; on a throw `wp` is not used again
+    Eigen::MatrixXd continuous_info;
     const Eigen::MatrixXd simulated =
         simulated_score_covariance(wp, o.num_threads, o.simulated_deviation_replicas,
-                                   o.simulated_deviation_seed, noise, continuous_q);
+                                   o.simulated_deviation_seed, noise, continuous_info);
     wp.reading_noise = reading_noise;
-    const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + continuous_prior);
-    cov_all = bread * (simulated + continuous_prior * prior_noise2) * bread;
+    // The priors' information does not depend on the readings: the sandwich's is taken.
+    const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + prior_info);
+    cov_all = bread * (simulated + prior_info * prior_noise2) * bread;
     fit.deviation_window_s = 0.0;
     fit.simulated_deviation_replicas = o.simulated_deviation_replicas;
   }

@@ -156,7 +156,8 @@ void bootstrap_whole_arm(WholeArmFit& fit, const plant::RobotDescription& robot,
   std::vector<WholeArmReplicaEstimate> estimates;  // of the replicas fitted
   int failed = 0;
   WholeArmOptions replica_options = options;
-  replica_options.offset_score_test = false;  // a replica's hints would go unread
+  replica_options.offset_score_test = false;         // a replica's hints would go unread
+  replica_options.simulated_deviation_replicas = 0;  // nor its deviations
   for (int r = 1; r <= bootstrap.replicas; ++r) {
     double fit_s = 0.0;
     // A log that cannot be replayed (a simulation that diverges, metadata the replay needs

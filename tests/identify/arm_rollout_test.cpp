@@ -319,7 +319,8 @@ TEST(ArmRollout, StaircaseEncoderFollowsTheQuantisedPlantCloser) {
 // and variance σ² + tick²/12 (Sheppard's correction; the rounding's error is nearly independent
 // of the noise's at σ = 0.6 tick); one seed, one replica.
 TEST(ArmRollout, FirmwareNoiseIsTheEncodersRoundedNoisyReading) {
-  const auto noisy = [](const Truth& t, double stddev_rad, std::uint64_t seed) {
+  const auto noisy = [](const Truth& t, double stddev_rad, std::uint64_t seed,
+                        double read_delay_s = 0.0) {
     const int n = t.setup.arm.dof();
     std::vector<const double*> blocks;
     for (const auto& s : t.servo) blocks.push_back(s.data());
@@ -329,8 +330,8 @@ TEST(ArmRollout, FirmwareNoiseIsTheEncodersRoundedNoisyReading) {
     noise.stddev_rad = stddev_rad;
     noise.rng.seed(seed);
     std::vector<double> out(static_cast<size_t>(n * t.log.samples));
-    rollout_arm<double>(t.setup, t.log, blocks, t.payload.data(), 0.0, q0.data(), out.data(),
-                        nullptr, nullptr, &noise);
+    rollout_arm<double>(t.setup, t.log, blocks, t.payload.data(), read_delay_s, q0.data(),
+                        out.data(), nullptr, nullptr, &noise);
     return out;
   };
   const Truth t = make_truth(3.0);  // whole ticks: the firmware's encoder rounded
@@ -343,6 +344,27 @@ TEST(ArmRollout, FirmwareNoiseIsTheEncodersRoundedNoisyReading) {
       const size_t i = static_cast<size_t>(j * t.log.samples + k);
       ASSERT_EQ(quiet[i], std::round(q[i] / tick) * tick) << "joint " << j << ", sample " << k;
     }
+  }
+  // A read delay of 1.4 firmware ticks is read at the nearest tick, as the plant's latency:
+  // the readings one tick late (the continuous rollout at exactly one tick's delay, rounded).
+  {
+    const int n = t.setup.arm.dof();
+    std::vector<const double*> blocks;
+    for (const auto& sv : t.servo) blocks.push_back(sv.data());
+    std::vector<double> q0(static_cast<size_t>(n)), late(q.size());
+    for (int j = 0; j < n; ++j) q0[static_cast<size_t>(j)] = t.log.position(j, 0);
+    const double zero = 0.0, one_tick_s = t.setup.firmware_period_s;
+    rollout_arm<double>(t.setup, t.log, blocks, t.payload.data(), one_tick_s, q0.data(),
+                        late.data(), &zero);
+    const std::vector<double> quiet_late = noisy(t, 0.0, 1, 1.4 * one_tick_s);
+    for (int j = 0; j < n; ++j) {
+      const double tick = t.setup.servos[static_cast<size_t>(j)].rad_per_tick();
+      for (int k = 0; k < t.log.samples; ++k) {
+        const size_t i = static_cast<size_t>(j * t.log.samples + k);
+        ASSERT_EQ(quiet_late[i], std::round(late[i] / tick) * tick) << j << ", " << k;
+      }
+    }
+    EXPECT_NE(quiet_late, quiet);
   }
   const Truth off = make_truth(2.0, false, false, false, "cool3", false, {{0.0, 2.0}});
   const std::vector<double> q_off = rollout(off, off.servo, off.payload);

@@ -115,11 +115,16 @@ struct WholeArmOptions {
   // The linearised deviations from replicas instead of the residuals (`--simulated-deviations
   // N`; 0: the sandwich, or σ² H⁻¹ with continuous readings): N replicas of every training log
   // made by the fit's own rollout at the solution with noise in its firmware's encoder (the
-  // fitted reading noise, in whole ticks, the firmware acting on it: detail::FirmwareNoise),
+  // fitted reading noise, or the residuals' RMS with continuous readings; in whole ticks, the
+  // firmware acting on it: detail::FirmwareNoise),
   // and the deviations H⁻¹ C H⁻¹, C the covariance over the replicas of the score Jᵀr they
   // give at the solution (one Gauss–Newton step each: no refit). Where the firmware acts on
   // the noise, as a real servo's does, the noise it feeds back moves the arm over many samples,
-  // which the residuals' windows do not see (docs/identify.md, "Simulated deviations").
+  // which the residuals' windows do not see (docs/identify.md, "Simulated deviations"). The
+  // reading noise's own deviation stays the residuals' (continuous readings do not inform it;
+  // its correlations are then 0), and the offsets' score test (offset_score_test) keeps the
+  // residuals' too. With a bootstrap (bootstrap_whole_arm) these are the linearised deviations
+  // it keeps for comparison; its replicas' fits skip them.
   int simulated_deviation_replicas = 0;
   std::uint64_t simulated_deviation_seed = 1;
 };
