@@ -15,6 +15,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -526,17 +527,19 @@ struct WholeArmProblem {
     return eo;
   }
 
-  // JᵀJ of `blocks`; with `score` (data blocks only: their rows are each log's n × samples
-  // residuals, joint-major) the sandwich's middle of information() as well, its leverages
-  // against JᵀJ plus `prior` (when not empty).
+  // JᵀJ of `blocks` (`jacobian`, when given, gets J); with `score` (data blocks only: their rows
+  // are each log's n × samples residuals, joint-major) the sandwich's middle of information() as
+  // well, its leverages against JᵀJ plus `prior` (when not empty).
   Eigen::MatrixXd information_of(const std::vector<ceres::ResidualBlockId>& blocks, int threads,
                                  double& cost, Eigen::MatrixXd* score = nullptr, int window = 1,
                                  const Eigen::MatrixXd* prior = nullptr,
-                                 std::vector<double>* gradient = nullptr) {
+                                 std::vector<double>* gradient = nullptr,
+                                 ceres::CRSMatrix* jacobian = nullptr) {
     ceres::Problem::EvaluateOptions eo = evaluate_options(blocks, threads);
     ceres::CRSMatrix jac;
     std::vector<double> res;
-    problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, gradient, &jac);
+    if (!problem->Evaluate(eo, &cost, score != nullptr ? &res : nullptr, gradient, &jac))
+      throw std::runtime_error("whole-arm fit: the Jacobian could not be evaluated");
     // The rows' outer products added into the upper triangle of `m`.
     const auto add_rows = [&jac](Eigen::MatrixXd& m, int first, int last) {
       for (int r = first; r < last; ++r) {
@@ -577,6 +580,7 @@ struct WholeArmProblem {
       }
       *score = meat.selfadjointView<Eigen::Upper>();
     }
+    if (jacobian != nullptr) *jacobian = std::move(jac);
     return info;
   }
 };
@@ -592,23 +596,13 @@ struct WholeArmProblem {
 Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
                                            std::uint64_t seed, double noise_rad,
                                            Eigen::MatrixXd& information) {
-  ceres::Problem::EvaluateOptions eo = wp.evaluate_options(wp.data_blocks, threads);
   ceres::CRSMatrix crs;
   double cost = 0.0;
-  if (!wp.problem->Evaluate(eo, &cost, nullptr, nullptr, &crs)) {
-    throw std::runtime_error("simulated deviations: the Jacobian could not be evaluated");
-  }
-  Eigen::SparseMatrix<double, Eigen::RowMajor> jac(crs.num_rows, crs.num_cols);
-  {
-    std::vector<Eigen::Triplet<double>> t;
-    t.reserve(crs.values.size());
-    for (int r = 0; r < crs.num_rows; ++r) {
-      for (int x = crs.rows[static_cast<size_t>(r)]; x < crs.rows[static_cast<size_t>(r) + 1]; ++x)
-        t.emplace_back(r, crs.cols[static_cast<size_t>(x)], crs.values[static_cast<size_t>(x)]);
-    }
-    jac.setFromTriplets(t.begin(), t.end());
-  }
-  information = Eigen::MatrixXd(jac.transpose() * jac);
+  information =
+      wp.information_of(wp.data_blocks, threads, cost, nullptr, 1, nullptr, nullptr, &crs);
+  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> jac(
+      crs.num_rows, crs.num_cols, static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(),
+      crs.cols.data(), crs.values.data());
   const int n = wp.n;
   std::vector<const double*> blocks;
   for (int j = 0; j < n; ++j) blocks.push_back(wp.servo.data() + kArmServoParams * j);
@@ -924,7 +918,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     cov_all = bread * (score + prior_info * prior_noise2) * bread;
     fit.deviation_window_s = window * wp.logs[0].period_s;
   }
-  double reading_noise_variance = std::numeric_limits<double>::quiet_NaN();
+  std::optional<double> reading_noise_variance;  // the residuals', kept by the simulated ones
   if (o.simulated_deviation_replicas > 0) {
     // The score's covariance from replicas made with the noise in the firmware
     // (WholeArmOptions::simulated_deviation_replicas), H and J taken with the readings
@@ -1004,8 +998,7 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   fit.read_delay_stddev_s = std::sqrt(std::max(0.0, cov(&read_delay, &read_delay)));
   if (wp.fit_reading_noise) {
     fit.reading_noise_stddev_rad = std::sqrt(
-        std::max(0.0, std::isnan(reading_noise_variance) ? cov(&wp.reading_noise, &wp.reading_noise)
-                                                         : reading_noise_variance));
+        std::max(0.0, reading_noise_variance.value_or(cov(&wp.reading_noise, &wp.reading_noise))));
   }
   for (size_t i = 0; i < wp.logs.size(); ++i) {
     fit.train_rms_rad.push_back(rms_per_joint(train_q[i], wp.logs[i], n));

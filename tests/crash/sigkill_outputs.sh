@@ -176,16 +176,19 @@ wait "$bus" 2>/dev/null || true
 # Leftover temporary files are allowed, torn outputs are not. The next run that plots removes
 # the scratch directories the killed ones left (their processes gone, once 10 minutes old):
 # aged, they must all go with one more plot and one more report.
-leftover=$(find tmp run -maxdepth 1 -mindepth 1 \( -name 'smc-gnuplot-*' -o -name 'smc-plot-*' -o -name 'smc-report-*' -o -name '.report.tmp-*' \) | wc -l)
-find tmp run -maxdepth 1 -mindepth 1 \( -name 'smc-gnuplot-*' -o -name 'smc-plot-*' -o -name 'smc-report-*' -o -name '.report.tmp-*' \) \
-  -exec touch -d '1 hour ago' {} +
+# The scratch directories of the three prefixes and the reports' staging ones, one per line.
+scratch_dirs() {
+  find tmp run -maxdepth 1 -mindepth 1 \( -name 'smc-gnuplot-*' -o -name 'smc-plot-*' -o -name 'smc-report-*' -o -name '.report.tmp-*' \) "$@"
+}
+leftover=$(scratch_dirs | wc -l)
+scratch_dirs -exec touch -d '1 hour ago' {} +
 "$smc" simulate --robot cool3 --controller abnftsmc --duration 0.5 --out sweep.csv --plot sweep.png \
   > /dev/null 2>&1 || { echo "FAIL: the sweeping run failed"; failed=$((failed + 1)); }
 "$smc" report run > /dev/null 2>&1 || { echo "FAIL: the sweeping report failed"; failed=$((failed + 1)); }
-left=$(find tmp run -maxdepth 1 -mindepth 1 \( -name 'smc-gnuplot-*' -o -name 'smc-plot-*' -o -name 'smc-report-*' -o -name '.report.tmp-*' \) | wc -l)
+left=$(scratch_dirs | wc -l)
 echo "scratch directories the killed runs left: $leftover; after one more plot and report: $left"
 [ "$left" = 0 ] || { echo "FAIL: $left stale scratch directories not removed:"; \
-  find tmp run -maxdepth 1 -mindepth 1 \( -name 'smc-gnuplot-*' -o -name 'smc-plot-*' -o -name 'smc-report-*' -o -name '.report.tmp-*' \); failed=$((failed + 1)); }
+  scratch_dirs; failed=$((failed + 1)); }
 echo "$checked outputs checked after SIGKILL: $old still the previous file, $new complete new" \
   "files, $absent not written; $failed torn; $running of $kills kills found the command" \
   "running ($early_running of the $early_kills timed before the first output)"

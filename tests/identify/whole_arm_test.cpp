@@ -83,6 +83,32 @@ ShortFit short_fit() {
   return f;
 }
 
+// A robot's servo values and payload as a whole-arm fit would report them (for replicas made
+// at a known truth).
+WholeArmFit robot_as_fit(const plant::RobotDescription& robot) {
+  WholeArmFit fit;
+  for (size_t j = 0; j < robot.servos.size(); ++j) {
+    const plant::MotorParams<>& m = robot.servos[j].servo.motor;
+    WholeArmServo s;
+    s.joint = robot.arm.joints[j].name;
+    s.alpha_nm_per_v = m.torque_constant_nm_per_a / m.resistance_ohm;
+    s.beta_nm_s_per_rad = m.torque_constant_nm_per_a * s.alpha_nm_per_v;
+    s.armature_kg_m2 = m.armature_kg_m2;
+    s.coulomb_nm = m.friction.coulomb_nm;
+    s.static_excess_nm = m.friction.static_nm - m.friction.coulomb_nm;
+    s.stribeck_velocity_rad_s = m.friction.stribeck_velocity_rad_s;
+    s.viscous_nm_s_per_rad = m.friction.viscous_nm_s_per_rad;
+    fit.servos.push_back(s);
+  }
+  fit.payload_fitted = robot.payload.has_value();
+  if (robot.payload) {
+    fit.payload_mass_kg = robot.payload->inertia.mass_kg;
+    for (int k = 0; k < 3; ++k)
+      fit.payload_com_m[static_cast<size_t>(k)] = robot.payload->inertia.com_m[k];
+  }
+  return fit;
+}
+
 double relative(double got, double want) {
   return std::abs(got / want - 1.0);
 }
@@ -501,24 +527,7 @@ TEST(WholeArmBootstrap, AReplicaOfANoiseFreeLogOfTheFittedArmIsThatLog) {
   ASSERT_EQ(log.joints[1].torque_enable[150], 1.0);
 
   const plant::RobotDescription nominal = plant::load_robot("cool3");
-  WholeArmFit fit;  // the truth, as a fit would report it
-  for (const plant::JointServo& js : truth.servos) {
-    const plant::MotorParams<>& m = js.servo.motor;
-    WholeArmServo s;
-    s.alpha_nm_per_v = m.torque_constant_nm_per_a / m.resistance_ohm;
-    s.beta_nm_s_per_rad =
-        m.torque_constant_nm_per_a * m.torque_constant_nm_per_a / m.resistance_ohm;
-    s.armature_kg_m2 = m.armature_kg_m2;
-    s.coulomb_nm = m.friction.coulomb_nm;
-    s.static_excess_nm = m.friction.static_nm - m.friction.coulomb_nm;
-    s.stribeck_velocity_rad_s = m.friction.stribeck_velocity_rad_s;
-    s.viscous_nm_s_per_rad = m.friction.viscous_nm_s_per_rad;
-    fit.servos.push_back(s);
-  }
-  fit.payload_fitted = true;
-  fit.payload_mass_kg = truth.payload->inertia.mass_kg;
-  for (int k = 0; k < 3; ++k)
-    fit.payload_com_m[static_cast<size_t>(k)] = truth.payload->inertia.com_m[k];
+  WholeArmFit fit = robot_as_fit(truth);  // the truth, as a fit would report it
   fit.read_delay_s = 0.002;
   const plant::RobotDescription fitted = whole_arm_fitted_robot(fit, nominal);
   EXPECT_DOUBLE_EQ(fitted.servos[1].servo.motor.torque_constant_nm_per_a,
@@ -576,26 +585,7 @@ TEST(WholeArmBootstrap, AtTheTruthOfAValidation) {
     names.push_back(p);
   }
   // The truth as a fit: its servo values, its payload, the validation's latency and noise.
-  WholeArmFit fit;
-  for (size_t j = 0; j < truth.servos.size(); ++j) {
-    const plant::MotorParams<>& m = truth.servos[j].servo.motor;
-    WholeArmServo s;
-    s.joint = truth.arm.joints[j].name;
-    s.alpha_nm_per_v = m.torque_constant_nm_per_a / m.resistance_ohm;
-    s.beta_nm_s_per_rad = m.torque_constant_nm_per_a * s.alpha_nm_per_v;
-    s.armature_kg_m2 = m.armature_kg_m2;
-    s.coulomb_nm = m.friction.coulomb_nm;
-    s.static_excess_nm = m.friction.static_nm - m.friction.coulomb_nm;
-    s.stribeck_velocity_rad_s = m.friction.stribeck_velocity_rad_s;
-    s.viscous_nm_s_per_rad = m.friction.viscous_nm_s_per_rad;
-    fit.servos.push_back(s);
-  }
-  fit.payload_fitted = truth.payload.has_value();
-  if (truth.payload) {
-    fit.payload_mass_kg = truth.payload->inertia.mass_kg;
-    for (int k = 0; k < 3; ++k)
-      fit.payload_com_m[static_cast<size_t>(k)] = truth.payload->inertia.com_m[k];
-  }
+  WholeArmFit fit = robot_as_fit(truth);
   fit.read_delay_s = metadata_number(logs[0], names[0], "bus_latency_s");
   fit.reading_noise_rad = 1e-4;  // scripts/whole-arm-validation.sh --noise 0.0001
   WholeArmBootstrapOptions b;

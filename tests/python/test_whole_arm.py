@@ -98,6 +98,14 @@ def short_log_with_a_fall(tmp_path, smc_bin):
     return train
 
 
+def assert_same_deviations(result, cli_out):
+    """Every parameter's stddev in `result`'s files as in the command line's files in cli_out."""
+    for f in result.files:
+        cli = smc.read_identification_file(str(cli_out / f"{f.joint}.identification.yaml"))
+        for a, b in zip(f.parameters, cli.parameters):
+            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+
+
 def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
     train = short_log_with_a_fall(tmp_path, smc_bin)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
@@ -108,10 +116,7 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["bootstrap_replicas"] == cli_summary["bootstrap_replicas"] == 2
     assert "deviations from 2 bootstrap replicas" in r.text
-    for f in r.files:
-        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
-        for a, b in zip(f.parameters, cli.parameters):
-            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    assert_same_deviations(r, tmp_path / "cli")
     # Each replica's estimates: the same rows (their fit times aside) from both.
     cli_rows = (tmp_path / "cli" / "bootstrap-replicas.csv").read_text().splitlines()
     rows = r.bootstrap_replicas_csv.splitlines()
@@ -140,10 +145,7 @@ def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_b
     assert r.summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert cli_summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert "leverage-adjusted sandwich over 1 s windows" in r.text
-    for f in r.files:
-        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
-        for a, b in zip(f.parameters, cli.parameters):
-            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    assert_same_deviations(r, tmp_path / "cli")
     # The default window's deviations are another's.
     d = smc.identify_whole_arm(robot, [str(train)], max_iterations=2)
     assert d.summary["deviation_window_s"] == pytest.approx(0.5, rel=1e-12)
@@ -162,10 +164,7 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
     assert r.summary["simulated_deviation_replicas"] == cli_summary["simulated_deviation_replicas"] == 8
     assert "deviation_window_s" not in cli_summary
     assert "deviations from 8 simulated replicas" in r.text
-    for f in r.files:
-        cli = smc.read_identification_file(str(tmp_path / "cli" / f"{f.joint}.identification.yaml"))
-        for a, b in zip(f.parameters, cli.parameters):
-            assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
+    assert_same_deviations(r, tmp_path / "cli")
     for bad in (1, -1, 10001):
         with pytest.raises(smc.InputError) as e:
             smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], simulated_deviations=bad)
