@@ -591,11 +591,16 @@ struct WholeArmProblem {
 // current values (J the logs' Jacobian there, one evaluation; ŷ, the same for every replica,
 // cancels in the covariance and is not computed), and its sample covariance. `information`
 // gets that Jacobian's JᵀJ. Replica r's log i draws its noise from seed·1000003 + 1000 r + i,
-// whatever the threads. Throws std::runtime_error if the Jacobian cannot be evaluated or a
-// replica is not finite (a rollout that diverged).
+// whatever the threads. `expected` (one per log, joints × samples as the rollout writes them)
+// is what the fit compares the logs with at the solution; `residual_rms_rad` gets the replicas'
+// RMS difference from it, what the residuals would be if the noise were all the logs held.
+// Throws std::runtime_error if the Jacobian cannot be evaluated or a replica is not finite (a
+// rollout that diverged).
 Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
                                            std::uint64_t seed, double noise_rad,
-                                           Eigen::MatrixXd& information) {
+                                           const std::vector<std::vector<double>>& expected,
+                                           Eigen::MatrixXd& information,
+                                           double& residual_rms_rad) {
   ceres::CRSMatrix crs;
   double cost = 0.0;
   information =
@@ -607,6 +612,7 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
   std::vector<const double*> blocks;
   for (int j = 0; j < n; ++j) blocks.push_back(wp.servo.data() + kArmServoParams * j);
   Eigen::MatrixXd scores(crs.num_cols, replicas);
+  std::vector<double> squares(static_cast<size_t>(replicas), 0.0);  // Σ (y_replica − expected)²
   const auto replica_score = [&](int r) {
     Eigen::VectorXd y(crs.num_rows);  // every log's replica, in the Jacobian's row order
     Eigen::Index first_row = 0;
@@ -624,6 +630,16 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
       throw std::runtime_error(
           fmt::format("simulated deviations: replica {} diverged (a reading not finite)", r + 1));
     }
+    first_row = 0;
+    double sum = 0.0;
+    for (const std::vector<double>& e : expected) {
+      for (size_t k = 0; k < e.size(); ++k) {
+        const double d = y[first_row + static_cast<Eigen::Index>(k)] - e[k];
+        sum += d * d;
+      }
+      first_row += static_cast<Eigen::Index>(e.size());
+    }
+    squares[static_cast<size_t>(r)] = sum;
     scores.col(r) = -(jac.transpose() * y);
   };
   const int workers = std::clamp(threads, 1, replicas);
@@ -642,9 +658,16 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
   }
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
+  double total = 0.0;
+  for (const double q : squares) total += q;
+  residual_rms_rad = std::sqrt(total / (static_cast<double>(replicas) * crs.num_rows));
   const Eigen::MatrixXd centred = scores.colwise() - scores.rowwise().mean();
   return centred * centred.transpose() / static_cast<double>(replicas - 1);
 }
+
+// The simulated deviations are kept while the residuals' RMS is at most this many times the
+// replicas' (WholeArmFit::simulated_deviations_declined).
+constexpr double kSimulatedResidualRatioMax = 1.5;
 
 // Pseudo-inverse of a symmetric positive semi-definite matrix by eigen-decomposition, the
 // eigenvalues below 1e-12 of the largest (directions nothing informs) left out; `rank` (when
@@ -930,21 +953,31 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     const double noise = wp.reading_noise > 0.0 ? wp.reading_noise : fit.residual_rms_rad;
     const double reading_noise = wp.reading_noise;
     // The continuous readings do not inform their noise: its deviation stays the residuals'.
+    double residuals_reading_noise_variance = 0.0;
     if (wp.fit_reading_noise) {
       const auto c = std::find(column_param.begin(), column_param.end(), &wp.reading_noise);
-      reading_noise_variance = cov_all(c - column_param.begin(), c - column_param.begin());
+      residuals_reading_noise_variance = cov_all(c - column_param.begin(), c - column_param.begin());
     }
     wp.reading_noise = 0.0;  // restored below; on a throw `wp` is not used again
     Eigen::MatrixXd continuous_info;
-    const Eigen::MatrixXd simulated =
-        simulated_score_covariance(wp, o.num_threads, o.simulated_deviation_replicas,
-                                   o.simulated_deviation_seed, noise, continuous_info);
+    const Eigen::MatrixXd simulated = simulated_score_covariance(
+        wp, o.num_threads, o.simulated_deviation_replicas, o.simulated_deviation_seed, noise,
+        train_q, continuous_info, fit.simulated_residual_rms_rad);
     wp.reading_noise = reading_noise;
-    // The priors' information does not depend on the readings: the sandwich's is taken.
-    const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + prior_info);
-    cov_all = bread * (simulated + prior_info * prior_noise2) * bread;
-    fit.deviation_window_s = 0.0;
-    fit.simulated_deviation_replicas = o.simulated_deviation_replicas;
+    // The replicas hold the noise and nothing the model gets wrong. Residuals well beyond
+    // theirs are model error (on the real XL330 pendulum 61.6 mrad against their 0.75): there
+    // the replicas' deviations would count none of it (k_t ± 0.0000 where the sandwich gives
+    // ± 0.0095), and the sandwich's, which count the residuals, are kept.
+    if (fit.residual_rms_rad <= kSimulatedResidualRatioMax * fit.simulated_residual_rms_rad) {
+      // The priors' information does not depend on the readings: the sandwich's is taken.
+      const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + prior_info);
+      cov_all = bread * (simulated + prior_info * prior_noise2) * bread;
+      fit.deviation_window_s = 0.0;
+      fit.simulated_deviation_replicas = o.simulated_deviation_replicas;
+      if (wp.fit_reading_noise) reading_noise_variance = residuals_reading_noise_variance;
+    } else {
+      fit.simulated_deviations_declined = true;
+    }
   }
   std::map<const double*, int> column_of;
   for (int c = 0; c < p_interest; ++c) column_of[column_param[static_cast<size_t>(c)]] = c;

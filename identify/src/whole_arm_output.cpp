@@ -224,6 +224,13 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
     y << YAML::Key << "simulated_deviation_replicas" << YAML::Value
       << fit.simulated_deviation_replicas;
   }
+  if (fit.simulated_residual_rms_rad > 0.0) {
+    y << YAML::Key << "simulated_residual_rms_rad" << YAML::Value
+      << fit.simulated_residual_rms_rad;
+  }
+  if (fit.simulated_deviations_declined) {
+    y << YAML::Key << "simulated_deviations_declined" << YAML::Value << true;
+  }
   y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
   y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
   y << YAML::Key << "converged" << YAML::Value << fit.converged;
@@ -329,8 +336,10 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                             : std::string())
       : fit.simulated_deviation_replicas > 0
           ? fmt::format("deviations from {} simulated replicas (the noise in the firmware, "
-                        "one Gauss-Newton step each, the readings' Jacobian continuous)",
-                        fit.simulated_deviation_replicas)
+                        "one Gauss-Newton step each, the readings' Jacobian continuous; their "
+                        "residuals {:.3g} mrad RMS, the logs' {:.3g})",
+                        fit.simulated_deviation_replicas, 1e3 * fit.simulated_residual_rms_rad,
+                        1e3 * fit.residual_rms_rad)
       : fit.reading_noise_rad > 0.0
           ? fmt::format("deviations by a leverage-adjusted sandwich over {:.3g} s windows (the "
                         "covariance inflation, {:.2f}, not applied)",
@@ -357,7 +366,16 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         1e3 * fit.reading_noise_rad)
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
-  if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
+  if (fit.simulated_deviations_declined) {
+    out += fmt::format(
+        "  note: the simulated replicas' deviations were declined: the residuals, {:.3g} mrad "
+        "RMS, are {:.3g} times the replicas' {:.3g} mrad, so the logs hold something the "
+        "model misses (model error), which replicas of the model do not contain; these are "
+        "the residuals' sandwich's, which count it (docs/identify.md, \"When the replicas are "
+        "declined\")\n",
+        1e3 * fit.residual_rms_rad, fit.residual_rms_rad / fit.simulated_residual_rms_rad,
+        1e3 * fit.simulated_residual_rms_rad);
+  } else if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
     // The sandwich's known limit (docs/identify.md, "Simulated deviations": on cool3 with
     // coasts, against 48 noise seeds, 4 of 19 within a factor 1.5 of the seeds' spread,
     // geometric mean 0.56; the simulated deviations 19 of 19, 1.02).
@@ -440,6 +458,9 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   if (fit.deviation_window_s > 0.0) j["deviation_window_s"] = fit.deviation_window_s;
   if (fit.simulated_deviation_replicas > 0)
     j["simulated_deviation_replicas"] = fit.simulated_deviation_replicas;
+  if (fit.simulated_residual_rms_rad > 0.0)
+    j["simulated_residual_rms_rad"] = fit.simulated_residual_rms_rad;
+  if (fit.simulated_deviations_declined) j["simulated_deviations_declined"] = true;
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;
     j["bootstrap_failed"] = fit.bootstrap_failed;

@@ -738,6 +738,11 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   }
   EXPECT_GT(a.payload_mass_stddev_kg, 0.0);
   EXPECT_EQ(a.reading_noise_stddev_rad, fit.reading_noise_stddev_rad);  // the residuals' still
+  // The logs hold the noise and nothing the model misses: the replicas' residuals are theirs.
+  EXPECT_FALSE(a.simulated_deviations_declined);
+  std::printf("[ info ] residuals %.4f mrad RMS, the replicas' %.4f\n", 1e3 * a.residual_rms_rad,
+              1e3 * a.simulated_residual_rms_rad);
+  EXPECT_NEAR(a.residual_rms_rad / a.simulated_residual_rms_rad, 1.0, 0.2);
   const WholeArmFit same = fit_whole_arm(nominal, {log}, {"ms"}, so);
   EXPECT_EQ(same.servos[0].stddev[6], a.servos[0].stddev[6]);
   WholeArmOptions other = so;
@@ -769,6 +774,41 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   WholeArmOptions bad = so;
   bad.simulated_deviation_replicas = 1;
   EXPECT_THROW(fit_whole_arm(nominal, {log}, {"ms"}, bad), std::invalid_argument);
+}
+
+// Residuals the noise does not explain decline the replicas: with the payload held at the
+// robot file's 0.2 kg (the plant carries 0.26) the residuals are model error, which replicas
+// of the model do not contain; the deviations are then the sandwich's, exactly, and the text
+// says why.
+TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
+  const ShortFit sf = short_fit();
+  const auto& [nominal, log, o, fit] = sf;
+  WholeArmOptions held = o;
+  held.fit_payload = false;
+  const WholeArmFit sandwich = fit_whole_arm(nominal, {log}, {"ms"}, held);
+  held.simulated_deviation_replicas = 16;
+  const WholeArmFit a = fit_whole_arm(nominal, {log}, {"ms"}, held);
+  std::printf("[ info ] residuals %.3f mrad RMS, the replicas' %.3f\n", 1e3 * a.residual_rms_rad,
+              1e3 * a.simulated_residual_rms_rad);
+  EXPECT_TRUE(a.simulated_deviations_declined);
+  EXPECT_GT(a.residual_rms_rad, 1.5 * a.simulated_residual_rms_rad);
+  EXPECT_EQ(a.simulated_deviation_replicas, 0);
+  EXPECT_EQ(a.deviation_window_s, sandwich.deviation_window_s);
+  for (size_t j = 0; j < a.servos.size(); ++j) {
+    for (size_t k = 0; k < 7; ++k) {
+      if (std::isnan(sandwich.servos[j].stddev[k])) continue;
+      EXPECT_EQ(a.servos[j].stddev[k], sandwich.servos[j].stddev[k]) << j << " " << k;
+    }
+  }
+  const std::vector<WholeArmTrace> train = {whole_arm_trace(a, nominal, log, "ms", held)};
+  const std::string text = format_whole_arm_text(a, train, {});
+  EXPECT_NE(text.find("simulated replicas' deviations were declined"), std::string::npos) << text;
+  EXPECT_EQ(text.find("times too small"), std::string::npos) << text;
+  EXPECT_NE(format_whole_arm_summary(a, nominal, train, {}, {"a", "b", "c"}, "h", "t")
+                .find("simulated_deviations_declined: true"),
+            std::string::npos);
+  EXPECT_EQ(whole_arm_json(a, train, {}, {"a", "b", "c"}).at("simulated_deviations_declined"),
+            true);
 }
 
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the

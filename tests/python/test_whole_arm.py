@@ -163,6 +163,10 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["simulated_deviation_replicas"] == cli_summary["simulated_deviation_replicas"] == 8
     assert "deviation_window_s" not in cli_summary
+    # The residuals are the noise's: the replicas' are about as large, and they are kept.
+    assert r.summary["simulated_residual_rms_rad"] == cli_summary["simulated_residual_rms_rad"]
+    assert 0.67 < cli_summary["residual_rms_rad"] / cli_summary["simulated_residual_rms_rad"] < 1.5
+    assert "simulated_deviations_declined" not in cli_summary
     assert "deviations from 8 simulated replicas" in r.text
     assert_same_deviations(r, tmp_path / "cli")
     for bad in (1, -1, 10001):

@@ -231,6 +231,14 @@ struct WholeArmFit {
   // WholeArmOptions::simulated_deviation_replicas: the replicas the linearised deviations
   // were taken from (0: none; the sandwich's window is then 0 too).
   int simulated_deviation_replicas = 0;
+  // With simulated replicas asked for: their RMS difference from the readings the fit expects
+  // [rad], what residual_rms_rad would be if the logs held the noise and nothing else. Where
+  // the residuals are more than 1.5 times that, the model misses something the replicas do not
+  // contain (model error, as on real logs), and the replicas' deviations, which count the noise
+  // alone, are declined: simulated_deviations_declined, simulated_deviation_replicas 0, the
+  // sandwich's deviations kept (docs/identify.md, "When the replicas are declined").
+  double simulated_residual_rms_rad = 0.0;
+  bool simulated_deviations_declined = false;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
