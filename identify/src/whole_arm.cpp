@@ -599,8 +599,7 @@ struct WholeArmProblem {
 Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
                                            std::uint64_t seed, double noise_rad,
                                            const std::vector<std::vector<double>>& expected,
-                                           Eigen::MatrixXd& information,
-                                           double& residual_rms_rad) {
+                                           Eigen::MatrixXd& information, double& residual_rms_rad) {
   ceres::CRSMatrix crs;
   double cost = 0.0;
   information =
@@ -956,7 +955,8 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     double residuals_reading_noise_variance = 0.0;
     if (wp.fit_reading_noise) {
       const auto c = std::find(column_param.begin(), column_param.end(), &wp.reading_noise);
-      residuals_reading_noise_variance = cov_all(c - column_param.begin(), c - column_param.begin());
+      residuals_reading_noise_variance =
+          cov_all(c - column_param.begin(), c - column_param.begin());
     }
     wp.reading_noise = 0.0;  // restored below; on a throw `wp` is not used again
     Eigen::MatrixXd continuous_info;

@@ -225,8 +225,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
       << fit.simulated_deviation_replicas;
   }
   if (fit.simulated_residual_rms_rad > 0.0) {
-    y << YAML::Key << "simulated_residual_rms_rad" << YAML::Value
-      << fit.simulated_residual_rms_rad;
+    y << YAML::Key << "simulated_residual_rms_rad" << YAML::Value << fit.simulated_residual_rms_rad;
   }
   if (fit.simulated_deviations_declined) {
     y << YAML::Key << "simulated_deviations_declined" << YAML::Value << true;
