@@ -15,6 +15,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -593,13 +594,16 @@ struct WholeArmProblem {
 // gets that Jacobian's JᵀJ. Replica r's log i draws its noise from seed·1000003 + 1000 r + i,
 // whatever the threads. `expected` (one per log, joints × samples as the rollout writes them)
 // is what the fit compares the logs with at the solution; `residual_rms_rad` gets the replicas'
-// RMS difference from it, what the residuals would be if the noise were all the logs held.
+// RMS difference from it, what the residuals would be if the noise were all the logs held, and
+// `inflation` each replica's covariance inflation of that difference (Σ n / Σ (n / τ) over the
+// logs and joints, as WholeArmFit::covariance_inflation is taken of the residuals).
 // Throws std::runtime_error if the Jacobian cannot be evaluated or a replica is not finite (a
 // rollout that diverged).
 Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int replicas,
                                            std::uint64_t seed, double noise_rad,
                                            const std::vector<std::vector<double>>& expected,
-                                           Eigen::MatrixXd& information, double& residual_rms_rad) {
+                                           Eigen::MatrixXd& information, double& residual_rms_rad,
+                                           std::vector<double>& inflation) {
   ceres::CRSMatrix crs;
   double cost = 0.0;
   information =
@@ -612,6 +616,7 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
   for (int j = 0; j < n; ++j) blocks.push_back(wp.servo.data() + kArmServoParams * j);
   Eigen::MatrixXd scores(crs.num_cols, replicas);
   std::vector<double> squares(static_cast<size_t>(replicas), 0.0);  // Σ (y_replica − expected)²
+  inflation.assign(static_cast<size_t>(replicas), 1.0);
   const auto replica_score = [&](int r) {
     Eigen::VectorXd y(crs.num_rows);  // every log's replica, in the Jacobian's row order
     Eigen::Index first_row = 0;
@@ -630,15 +635,24 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
           fmt::format("simulated deviations: replica {} diverged (a reading not finite)", r + 1));
     }
     first_row = 0;
-    double sum = 0.0;
-    for (const std::vector<double>& e : expected) {
-      for (size_t k = 0; k < e.size(); ++k) {
-        const double d = y[first_row + static_cast<Eigen::Index>(k)] - e[k];
-        sum += d * d;
+    double sum = 0.0, samples = 0.0, independent = 0.0;
+    for (size_t i = 0; i < expected.size(); ++i) {
+      const std::vector<double>& e = expected[i];
+      const size_t m = static_cast<size_t>(wp.logs[i].samples);
+      std::vector<double> d(m);
+      for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
+        for (size_t k = 0; k < m; ++k) {
+          d[k] = y[first_row + static_cast<Eigen::Index>(j * m + k)] - e[j * m + k];
+          sum += d[k] * d[k];
+        }
+        samples += static_cast<double>(m);
+        independent += static_cast<double>(m) / integrated_autocorrelation_samples(d);
       }
       first_row += static_cast<Eigen::Index>(e.size());
     }
     squares[static_cast<size_t>(r)] = sum;
+    inflation[static_cast<size_t>(r)] =
+        independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
     scores.col(r) = -(jac.transpose() * y);
   };
   const int workers = std::clamp(threads, 1, replicas);
@@ -664,9 +678,12 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
   return centred * centred.transpose() / static_cast<double>(replicas - 1);
 }
 
-// The simulated deviations are kept while the residuals' RMS is at most this many times the
-// replicas' (WholeArmFit::simulated_deviations_declined).
+// The simulated deviations are kept while the residuals' RMS is at most kSimulatedResidualRatioMax
+// times the replicas' and their covariance inflation at most kSimulatedInflationRatioMax times
+// the replicas' mean (WholeArmFit::simulated_deviations_declined; docs/identify.md, "When the
+// replicas are declined": where the model holds, 0.95-0.98 and 0.93-0.94).
 constexpr double kSimulatedResidualRatioMax = 1.5;
+constexpr double kSimulatedInflationRatioMax = 1.2;
 
 // Pseudo-inverse of a symmetric positive semi-definite matrix by eigen-decomposition, the
 // eigenvalues below 1e-12 of the largest (directions nothing informs) left out; `rank` (when
@@ -960,15 +977,22 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     }
     wp.reading_noise = 0.0;  // restored below; on a throw `wp` is not used again
     Eigen::MatrixXd continuous_info;
+    std::vector<double> replica_inflation;
     const Eigen::MatrixXd simulated = simulated_score_covariance(
         wp, o.num_threads, o.simulated_deviation_replicas, o.simulated_deviation_seed, noise,
-        train_q, continuous_info, fit.simulated_residual_rms_rad);
+        train_q, continuous_info, fit.simulated_residual_rms_rad, replica_inflation);
+    fit.simulated_covariance_inflation =
+        std::accumulate(replica_inflation.begin(), replica_inflation.end(), 0.0) /
+        static_cast<double>(replica_inflation.size());
     wp.reading_noise = reading_noise;
     // The replicas hold the noise and nothing the model gets wrong. Residuals well beyond
-    // theirs are model error (on the real XL330 pendulum 61.6 mrad against their 0.75): there
-    // the replicas' deviations would count none of it (k_t ± 0.0000 where the sandwich gives
+    // theirs, or correlated over more samples than theirs, are model error (on the real XL330
+    // pendulum 61.6 mrad against their 0.75, an inflation of 85 against their 4.6): there the
+    // replicas' deviations would count none of it (k_t ± 0.0000 where the sandwich gives
     // ± 0.0095), and the sandwich's, which count the residuals, are kept.
-    if (fit.residual_rms_rad <= kSimulatedResidualRatioMax * fit.simulated_residual_rms_rad) {
+    if (fit.residual_rms_rad <= kSimulatedResidualRatioMax * fit.simulated_residual_rms_rad &&
+        fit.covariance_inflation <=
+            kSimulatedInflationRatioMax * fit.simulated_covariance_inflation) {
       // The priors' information does not depend on the readings: the sandwich's is taken.
       const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + prior_info);
       cov_all = bread * (simulated + prior_info * prior_noise2) * bread;

@@ -226,6 +226,8 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   }
   if (fit.simulated_residual_rms_rad > 0.0) {
     y << YAML::Key << "simulated_residual_rms_rad" << YAML::Value << fit.simulated_residual_rms_rad;
+    y << YAML::Key << "simulated_covariance_inflation" << YAML::Value
+      << fit.simulated_covariance_inflation;
   }
   if (fit.simulated_deviations_declined) {
     y << YAML::Key << "simulated_deviations_declined" << YAML::Value << true;
@@ -336,9 +338,11 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
       : fit.simulated_deviation_replicas > 0
           ? fmt::format("deviations from {} simulated replicas (the noise in the firmware, "
                         "one Gauss-Newton step each, the readings' Jacobian continuous; their "
-                        "residuals {:.3g} mrad RMS, the logs' {:.3g})",
+                        "residuals {:.3g} mrad RMS with an inflation of {:.3g}, the logs' {:.3g} "
+                        "and {:.3g})",
                         fit.simulated_deviation_replicas, 1e3 * fit.simulated_residual_rms_rad,
-                        1e3 * fit.residual_rms_rad)
+                        fit.simulated_covariance_inflation, 1e3 * fit.residual_rms_rad,
+                        fit.covariance_inflation)
       : fit.reading_noise_rad > 0.0
           ? fmt::format("deviations by a leverage-adjusted sandwich over {:.3g} s windows (the "
                         "covariance inflation, {:.2f}, not applied)",
@@ -368,12 +372,14 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
   if (fit.simulated_deviations_declined) {
     out += fmt::format(
         "  note: the simulated replicas' deviations were declined: the residuals, {:.3g} mrad "
-        "RMS, are {:.3g} times the replicas' {:.3g} mrad, so the logs hold something the "
-        "model misses (model error), which replicas of the model do not contain; these are "
-        "the residuals' sandwich's, which count it (docs/identify.md, \"When the replicas are "
-        "declined\")\n",
-        1e3 * fit.residual_rms_rad, fit.residual_rms_rad / fit.simulated_residual_rms_rad,
-        1e3 * fit.simulated_residual_rms_rad);
+        "RMS with a covariance inflation of {:.3g}, are {:.3g} and {:.3g} times the replicas', "
+        "so the logs hold something the model misses (model error), which replicas of the "
+        "model do not contain; these are the residuals' sandwich's, which count part of it. "
+        "A model error biases the estimates, and neither deviation covers that bias "
+        "(docs/identify.md, \"When the replicas are declined\")\n",
+        1e3 * fit.residual_rms_rad, fit.covariance_inflation,
+        fit.residual_rms_rad / fit.simulated_residual_rms_rad,
+        fit.covariance_inflation / fit.simulated_covariance_inflation);
   } else if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
     // The sandwich's known limit (docs/identify.md, "Simulated deviations": on cool3 with
     // coasts, against 48 noise seeds, 4 of 19 within a factor 1.5 of the seeds' spread,
@@ -457,8 +463,10 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
   if (fit.deviation_window_s > 0.0) j["deviation_window_s"] = fit.deviation_window_s;
   if (fit.simulated_deviation_replicas > 0)
     j["simulated_deviation_replicas"] = fit.simulated_deviation_replicas;
-  if (fit.simulated_residual_rms_rad > 0.0)
+  if (fit.simulated_residual_rms_rad > 0.0) {
     j["simulated_residual_rms_rad"] = fit.simulated_residual_rms_rad;
+    j["simulated_covariance_inflation"] = fit.simulated_covariance_inflation;
+  }
   if (fit.simulated_deviations_declined) j["simulated_deviations_declined"] = true;
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;

@@ -743,6 +743,10 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   std::printf("[ info ] residuals %.4f mrad RMS, the replicas' %.4f\n", 1e3 * a.residual_rms_rad,
               1e3 * a.simulated_residual_rms_rad);
   EXPECT_NEAR(a.residual_rms_rad / a.simulated_residual_rms_rad, 1.0, 0.2);
+  std::printf("[ info ] covariance inflation %.3f, the replicas' %.3f\n", a.covariance_inflation,
+              a.simulated_covariance_inflation);
+  EXPECT_GE(a.simulated_covariance_inflation, 1.0);
+  EXPECT_LE(a.covariance_inflation, 1.2 * a.simulated_covariance_inflation);
   const WholeArmFit same = fit_whole_arm(nominal, {log}, {"ms"}, so);
   EXPECT_EQ(same.servos[0].stddev[6], a.servos[0].stddev[6]);
   WholeArmOptions other = so;
@@ -809,6 +813,25 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
             std::string::npos);
   EXPECT_EQ(whole_arm_json(a, train, {}, {"a", "b", "c"}).at("simulated_deviations_declined"),
             true);
+  // A smaller error, which the residuals' RMS does not show but their correlation does: the
+  // payload's centre of mass the truth's, its mass held 10% high, the fit run to convergence.
+  // (Measured: the residuals 0.43 times the replicas' RMS, whose fitted noise went up, but an
+  // inflation 1.41 times theirs. At 2% and 5% off, 2 s of logs show nothing: 0.76 and 0.77.)
+  plant::RobotDescription near = nominal;
+  near.payload->inertia.com_m = truth_robot().payload->inertia.com_m;
+  near.payload->inertia.mass_kg = 0.26 * 1.1;
+  WholeArmOptions converged = held;
+  converged.max_iterations = 30;
+  const WholeArmFit b = fit_whole_arm(near, {log}, {"ms"}, converged);
+  std::printf(
+      "[ info ] payload 10%% high: residuals %.3f mrad RMS and inflation %.3f, the "
+      "replicas' %.3f and %.3f\n",
+      1e3 * b.residual_rms_rad, b.covariance_inflation, 1e3 * b.simulated_residual_rms_rad,
+      b.simulated_covariance_inflation);
+  EXPECT_TRUE(b.converged);
+  EXPECT_LT(b.residual_rms_rad, 1.5 * b.simulated_residual_rms_rad);
+  EXPECT_GT(b.covariance_inflation, 1.2 * b.simulated_covariance_inflation);
+  EXPECT_TRUE(b.simulated_deviations_declined);
 }
 
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the

@@ -166,6 +166,8 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
     # The residuals are the noise's: the replicas' are about as large, and they are kept.
     assert r.summary["simulated_residual_rms_rad"] == cli_summary["simulated_residual_rms_rad"]
     assert 0.67 < cli_summary["residual_rms_rad"] / cli_summary["simulated_residual_rms_rad"] < 1.5
+    assert r.summary["simulated_covariance_inflation"] == cli_summary["simulated_covariance_inflation"]
+    assert cli_summary["covariance_inflation"] <= 1.2 * cli_summary["simulated_covariance_inflation"]
     assert "simulated_deviations_declined" not in cli_summary
     assert "deviations from 8 simulated replicas" in r.text
     assert_same_deviations(r, tmp_path / "cli")

@@ -232,12 +232,15 @@ struct WholeArmFit {
   // were taken from (0: none; the sandwich's window is then 0 too).
   int simulated_deviation_replicas = 0;
   // With simulated replicas asked for: their RMS difference from the readings the fit expects
-  // [rad], what residual_rms_rad would be if the logs held the noise and nothing else. Where
-  // the residuals are more than 1.5 times that, the model misses something the replicas do not
-  // contain (model error, as on real logs), and the replicas' deviations, which count the noise
-  // alone, are declined: simulated_deviations_declined, simulated_deviation_replicas 0, the
-  // sandwich's deviations kept (docs/identify.md, "When the replicas are declined").
+  // [rad] and its covariance inflation (the replicas' mean), what residual_rms_rad and
+  // covariance_inflation would be if the logs held the noise and nothing else. Where the
+  // residuals are more than 1.5 times that RMS or their inflation more than 1.2 times that
+  // inflation, the model misses something the replicas do not contain (model error, as on real
+  // logs), and the replicas' deviations, which count the noise alone, are declined:
+  // simulated_deviations_declined, simulated_deviation_replicas 0, the sandwich's deviations
+  // kept (docs/identify.md, "When the replicas are declined").
   double simulated_residual_rms_rad = 0.0;
+  double simulated_covariance_inflation = 0.0;
   bool simulated_deviations_declined = false;
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
