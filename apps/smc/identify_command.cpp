@@ -75,7 +75,7 @@ struct IdentifyArgs {
   // --whole-arm: readings in whole ticks after this noise [rad] ("0": continuous; "fit": fitted)
   std::string reading_noise = "fit";
   double deviation_window_s = 0.5;
-  int simulated_deviations = 0;
+  int simulated_deviations = identify::WholeArmOptions{}.simulated_deviation_replicas;
   int bootstrap = 0;  // --whole-arm: deviations from this many bootstrap replicas (0: none)
   std::vector<std::string> single_joint_options;  // given options that --whole-arm refuses
   std::vector<std::string> whole_arm_options;     // given options that need --whole-arm
@@ -149,6 +149,13 @@ int run_whole_arm(const IdentifyArgs& a) {
           fmt::format("{} s, expected 0 < period <= 0.1 s", a.resample_s));
   require(a.max_iterations >= 1 && a.max_iterations <= 1000, "--iterations",
           fmt::format("{}, expected 1..1000", a.max_iterations));
+  require(a.simulated_deviations == 0 ||
+              std::find(a.whole_arm_options.begin(), a.whole_arm_options.end(),
+                        "--deviation-window") == a.whole_arm_options.end(),
+          "--deviation-window",
+          fmt::format("the window of the residuals' sandwich, which the {} simulated replicas "
+                      "replace; add --simulated-deviations 0 for the sandwich",
+                      a.simulated_deviations));
   {
     std::vector<InputPath> logs;
     for (const auto& p : a.logs) logs.push_back({"--logs", p});
@@ -493,9 +500,9 @@ Runner add_identify_command(CLI::App& app) {
           "RAD|fit"))
       ->capture_default_str();
   sub->add_option("--deviation-window", args->deviation_window_s,
-                  "--whole-arm: the linearised deviations' sandwich takes the residuals' score "
-                  "in windows of this length [s]: correlations within a window count, across "
-                  "windows not (docs/identify.md, \"Whole arm\")")
+                  "--whole-arm --simulated-deviations 0: the linearised deviations' sandwich "
+                  "takes the residuals' score in windows of this length [s]: correlations within "
+                  "a window count, across windows not (docs/identify.md, \"Whole arm\")")
       ->check(kFiniteNumber & CLI::Range(0.005, 60.0))
       ->capture_default_str();
   sub->add_option("--simulated-deviations", args->simulated_deviations,
@@ -504,7 +511,7 @@ Runner add_identify_command(CLI::App& app) {
                   "firmware's encoder (as a real servo's firmware reads it), each a Gauss-Newton "
                   "step from the solution (no refit: N rollouts, seconds), instead of the "
                   "residuals' windows (docs/identify.md, \"Simulated deviations\"). 0: the "
-                  "residuals'")
+                  "residuals' sandwich (docs/identify.md, \"Which deviations by default\")")
       ->check(replica_count(10000))
       ->capture_default_str();
   sub->add_option("--bootstrap", args->bootstrap,

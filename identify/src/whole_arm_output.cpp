@@ -386,9 +386,10 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
     // geometric mean 0.56; the simulated deviations 19 of 19, 1.02).
     out +=
         "  note: where the servos' firmware acts on the encoder's noise, as a real servo's does, "
-        "these deviations can be about 1.8 times too small (most with joints coasting); "
-        "--simulated-deviations 64 gives deviations within a factor 1.5 of the spread over "
-        "noise seeds (docs/identify.md, \"Simulated deviations\")\n";
+        "these deviations can be about 1.8 times too small (most with joints coasting); the "
+        "default, 64 simulated replicas (leave out --simulated-deviations 0), came within a "
+        "factor 1.5 of the spread over noise seeds there (docs/identify.md, \"Which "
+        "deviations by default\")\n";
   }
   if (const auto weak = weak_parameters(fit); !weak.empty()) {
     // The weakest few, one per line; whole-arm.yaml has them all.

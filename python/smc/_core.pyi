@@ -505,7 +505,7 @@ def identify_whole_arm(
     deviation_window_s: float = 0.5,
     function_tolerance: float = 1e-06,
     fit_offsets: bool = False,
-    simulated_deviations: int = 0,
+    simulated_deviations: int = 64,
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 

@@ -598,7 +598,7 @@ void bind_identify(py::module_& m) {
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
       py::arg("function_tolerance") = identify::WholeArmOptions{}.function_tolerance,
-      py::arg("fit_offsets") = false, py::arg("simulated_deviations") = 0,
+      py::arg("fit_offsets") = false, py::arg("simulated_deviations") = identify::WholeArmOptions{}.simulated_deviation_replicas,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
@@ -617,7 +617,8 @@ void bind_identify(py::module_& m) {
       "too (summary joints.<j>.position_offset_rad), the calibration error between its reading "
       "and its angle in the robot's kinematics. simulated_deviations (= "
       "--simulated-deviations): the linearised deviations from that many replicas made by the "
-      "fit's own model with the noise in the firmware (0: from the residuals). The GIL is released "
+      "fit's own model with the noise in the firmware (64 by default; 0: from the residuals' "
+      "sandwich, deviation_window_s applying then). The GIL is released "
       "while it fits.");
 
   using identify::ExcitationDesign;

@@ -187,6 +187,10 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
       record(truth, "multisine", {0.3, 0.7, 1.3}, 1, d, {}, offset),
       record(truth, "multisine", {0.2, 0.5, 1.1}, 2, d, {{0.6 * d, 0.6 * d + 0.3}}, offset)};
   WholeArmOptions o;
+  // The sandwich: these logs' plant rounds a noise-free encoder for its firmware, where the
+  // residuals' deviations are the right ones and the simulated replicas, with the noise in
+  // the firmware, about 1.5 times too large (docs/identify.md, "Which deviations by default").
+  o.simulated_deviation_replicas = 0;
   o.fit_position_offsets = true;
   const WholeArmFit fit = fit_whole_arm(nominal, logs, {"ms1", "ms2"}, o);
   EXPECT_TRUE(fit.converged) << fit.ceres_report;
@@ -715,8 +719,14 @@ TEST(WholeArmBootstrap, ReplacesTheDeviationsByTheReplicasSpread) {
 // known truth (the spread over noise seeds) in docs/identify.md, "Simulated deviations".
 TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   const ShortFit sf = short_fit();
-  const auto& [nominal, log, o, fit] = sf;
+  const auto& [nominal, log, o, default_fit] = sf;
+  EXPECT_EQ(default_fit.simulated_deviation_replicas, 64);  // the default
+  EXPECT_EQ(default_fit.deviation_window_s, 0.0);
+  WholeArmOptions sandwich = o;
+  sandwich.simulated_deviation_replicas = 0;
+  const WholeArmFit fit = fit_whole_arm(nominal, {log}, {"ms"}, sandwich);
   ASSERT_GT(fit.deviation_window_s, 0.0);  // whole-tick readings: the sandwich
+  EXPECT_EQ(fit.simulated_deviation_replicas, 0);
   WholeArmOptions so = o;
   so.simulated_deviation_replicas = 16;
   const WholeArmFit a = fit_whole_arm(nominal, {log}, {"ms"}, so);
@@ -770,6 +780,12 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   const std::string text = format_whole_arm_text(a, train, {});
   EXPECT_NE(text.find("deviations from 16 simulated replicas"), std::string::npos) << text;
   EXPECT_EQ(text.find("times too small"), std::string::npos) << text;
+  // The sandwich's text says what it can miss, and how to get the default back.
+  const std::string sandwich_text =
+      format_whole_arm_text(fit, {whole_arm_trace(fit, nominal, log, "ms", sandwich)}, {});
+  EXPECT_NE(sandwich_text.find("times too small"), std::string::npos) << sandwich_text;
+  EXPECT_NE(sandwich_text.find("leave out --simulated-deviations 0"), std::string::npos)
+      << sandwich_text;
   EXPECT_NE(format_whole_arm_summary(a, nominal, train, {}, {"a", "b", "c"}, "h", "t")
                 .find("simulated_deviation_replicas: 16"),
             std::string::npos);

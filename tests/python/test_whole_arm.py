@@ -3,6 +3,7 @@
 the chain of tests/identify/whole_arm_cli.sh), a few iterations."""
 
 import json
+import subprocess
 
 import numpy as np
 import pytest
@@ -137,17 +138,18 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
 def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_bin):
     train = short_log_with_a_fall(tmp_path, smc_bin)
     run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
-            "--deviation-window", 1, "--logs", train, "--out", tmp_path / "cli",
-            "--json", tmp_path / "cli.json", "--quiet")
+            "--simulated-deviations", 0, "--deviation-window", 1, "--logs", train,
+            "--out", tmp_path / "cli", "--json", tmp_path / "cli.json", "--quiet")
     robot = smc.load_robot("cool3")
-    r = smc.identify_whole_arm(robot, [str(train)], max_iterations=2, deviation_window_s=1.0)
+    r = smc.identify_whole_arm(robot, [str(train)], max_iterations=2, deviation_window_s=1.0,
+                               simulated_deviations=0)
     cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert cli_summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert "leverage-adjusted sandwich over 1 s windows" in r.text
     assert_same_deviations(r, tmp_path / "cli")
     # The default window's deviations are another's.
-    d = smc.identify_whole_arm(robot, [str(train)], max_iterations=2)
+    d = smc.identify_whole_arm(robot, [str(train)], max_iterations=2, simulated_deviations=0)
     assert d.summary["deviation_window_s"] == pytest.approx(0.5, rel=1e-12)
     assert d.files[0].parameters[0]["stddev"] != pytest.approx(r.files[0].parameters[0]["stddev"],
                                                                rel=1e-3)
@@ -171,6 +173,20 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
     assert "simulated_deviations_declined" not in cli_summary
     assert "deviations from 8 simulated replicas" in r.text
     assert_same_deviations(r, tmp_path / "cli")
+    # 64 replicas unless told otherwise, on the command line as in Python.
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
+            "--logs", train, "--out", tmp_path / "default", "--json", tmp_path / "default.json",
+            "--quiet")
+    d = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=2)
+    assert d.summary["simulated_deviation_replicas"] == 64
+    assert json.loads((tmp_path / "default.json").read_text())["simulated_deviation_replicas"] == 64
+    assert_same_deviations(d, tmp_path / "default")
+    # A sandwich's window with the replicas is refused: it would change nothing.
+    p = subprocess.run([str(smc_bin), "identify", "--robot", "cool3", "--whole-arm",
+                        "--deviation-window", "1", "--logs", str(train), "--out",
+                        str(tmp_path / "refused")], capture_output=True, text=True)
+    assert p.returncode != 0 and "--simulated-deviations 0" in p.stderr
+    assert not (tmp_path / "refused").exists()
     for bad in (1, -1, 10001):
         with pytest.raises(smc.InputError) as e:
             smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], simulated_deviations=bad)

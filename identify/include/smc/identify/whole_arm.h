@@ -113,7 +113,8 @@ struct WholeArmOptions {
   // docs/identify.md ("Whole arm") measures 0.5 s against 1 and 2 s.
   double deviation_window_s = 0.5;
   // The linearised deviations from replicas instead of the residuals (`--simulated-deviations
-  // N`; 0: the sandwich, or σ² H⁻¹ with continuous readings): N replicas of every training log
+  // N`, 64 by default; 0: the sandwich, or σ² H⁻¹ with continuous readings, deviation_window_s
+  // applying only then): N replicas of every training log
   // made by the fit's own rollout at the solution with noise in its firmware's encoder (the
   // fitted reading noise, or the residuals' RMS with continuous readings; in whole ticks, the
   // firmware acting on it: detail::FirmwareNoise),
@@ -124,8 +125,12 @@ struct WholeArmOptions {
   // reading noise's own deviation stays the residuals' (continuous readings do not inform it;
   // its correlations are then 0), and the offsets' score test (offset_score_test) keeps the
   // residuals' too. With a bootstrap (bootstrap_whole_arm) these are the linearised deviations
-  // it keeps for comparison; its replicas' fits skip them.
-  int simulated_deviation_replicas = 0;
+  // it keeps for comparison; its replicas' fits skip them. The default: on the three
+  // validations whose firmware reads its noise, as a real servo's does, they are within a
+  // factor 1.5 of the noise seeds' spread for 19 of 19, 18 of 19 and 31 of 37 parameters where
+  // the sandwich is for 4, 17 and 29; on a plant whose firmware reads a noise-free encoder they
+  // are about 1.5 times too large (docs/identify.md, "Which deviations by default").
+  int simulated_deviation_replicas = 64;
   std::uint64_t simulated_deviation_seed = 1;
 };
 
