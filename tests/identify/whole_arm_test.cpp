@@ -805,6 +805,7 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
   const auto& [nominal, log, o, fit] = sf;
   WholeArmOptions held = o;
   held.fit_payload = false;
+  held.simulated_deviation_replicas = 0;
   const WholeArmFit sandwich = fit_whole_arm(nominal, {log}, {"ms"}, held);
   held.simulated_deviation_replicas = 16;
   const WholeArmFit a = fit_whole_arm(nominal, {log}, {"ms"}, held);
