@@ -598,7 +598,8 @@ void bind_identify(py::module_& m) {
       py::arg("ticks") = "staircase", py::arg("reading_noise_rad") = py::str("fit"),
       py::arg("bootstrap") = 0, py::arg("deviation_window_s") = 0.5,
       py::arg("function_tolerance") = identify::WholeArmOptions{}.function_tolerance,
-      py::arg("fit_offsets") = false, py::arg("simulated_deviations") = identify::WholeArmOptions{}.simulated_deviation_replicas,
+      py::arg("fit_offsets") = false,
+      py::arg("simulated_deviations") = identify::WholeArmOptions{}.simulated_deviation_replicas,
       "`smc identify --robot R --whole-arm`: every joint's servo (k_t, R, armature, friction), "
       "the payload's mass and centre of mass (fit_payload) and the read delay at once, through "
       "the arm's rigid-body dynamics, fitted to every joint's logged position (logs: paths or "
