@@ -149,13 +149,6 @@ int run_whole_arm(const IdentifyArgs& a) {
           fmt::format("{} s, expected 0 < period <= 0.1 s", a.resample_s));
   require(a.max_iterations >= 1 && a.max_iterations <= 1000, "--iterations",
           fmt::format("{}, expected 1..1000", a.max_iterations));
-  require(a.simulated_deviations == 0 ||
-              std::find(a.whole_arm_options.begin(), a.whole_arm_options.end(),
-                        "--deviation-window") == a.whole_arm_options.end(),
-          "--deviation-window",
-          fmt::format("the window of the residuals' sandwich, which the {} simulated replicas "
-                      "replace; add --simulated-deviations 0 for the sandwich",
-                      a.simulated_deviations));
   {
     std::vector<InputPath> logs;
     for (const auto& p : a.logs) logs.push_back({"--logs", p});
@@ -500,7 +493,8 @@ Runner add_identify_command(CLI::App& app) {
           "RAD|fit"))
       ->capture_default_str();
   sub->add_option("--deviation-window", args->deviation_window_s,
-                  "--whole-arm --simulated-deviations 0: the linearised deviations' sandwich "
+                  "--whole-arm: the residuals' sandwich (the deviations with --simulated-"
+                  "deviations 0 or where the replicas are declined, and the offsets' score test) "
                   "takes the residuals' score in windows of this length [s]: correlations within "
                   "a window count, across windows not (docs/identify.md, \"Whole arm\")")
       ->check(kFiniteNumber & CLI::Range(0.005, 60.0))

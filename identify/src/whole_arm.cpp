@@ -681,7 +681,7 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
 // The simulated deviations are kept while the residuals' RMS is at most kSimulatedResidualRatioMax
 // times the replicas' and their covariance inflation at most kSimulatedInflationRatioMax times
 // the replicas' mean (WholeArmFit::simulated_deviations_declined; docs/identify.md, "When the
-// replicas are declined": where the model holds, 0.95-0.98 and 0.93-0.94).
+// replicas are declined": where the model holds, 0.91-0.98 and 0.84-0.94).
 constexpr double kSimulatedResidualRatioMax = 1.5;
 constexpr double kSimulatedInflationRatioMax = 1.2;
 
@@ -975,24 +975,43 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
       residuals_reading_noise_variance =
           cov_all(c - column_param.begin(), c - column_param.begin());
     }
-    wp.reading_noise = 0.0;  // restored below; on a throw `wp` is not used again
-    Eigen::MatrixXd continuous_info;
+    wp.reading_noise = 0.0;  // restored below, on a throw too
+    Eigen::MatrixXd continuous_info, simulated;
     std::vector<double> replica_inflation;
-    const Eigen::MatrixXd simulated = simulated_score_covariance(
-        wp, o.num_threads, o.simulated_deviation_replicas, o.simulated_deviation_seed, noise,
-        train_q, continuous_info, fit.simulated_residual_rms_rad, replica_inflation);
-    fit.simulated_covariance_inflation =
-        std::accumulate(replica_inflation.begin(), replica_inflation.end(), 0.0) /
-        static_cast<double>(replica_inflation.size());
+    try {
+      simulated = simulated_score_covariance(
+          wp, o.num_threads, o.simulated_deviation_replicas, o.simulated_deviation_seed, noise,
+          train_q, continuous_info, fit.simulated_residual_rms_rad, replica_inflation);
+      fit.simulated_covariance_inflation =
+          std::accumulate(replica_inflation.begin(), replica_inflation.end(), 0.0) /
+          static_cast<double>(replica_inflation.size());
+    } catch (const std::runtime_error& e) {  // a replica diverged: the fit itself stands
+      fit.simulated_declined_because = e.what();
+    }
     wp.reading_noise = reading_noise;
     // The replicas hold the noise and nothing the model gets wrong. Residuals well beyond
     // theirs, or correlated over more samples than theirs, are model error (on the real XL330
     // pendulum 61.6 mrad against their 0.75, an inflation of 85 against their 4.6): there the
     // replicas' deviations would count none of it (k_t ± 0.0000 where the sandwich gives
-    // ± 0.0095), and the sandwich's, which count the residuals, are kept.
-    if (fit.residual_rms_rad <= kSimulatedResidualRatioMax * fit.simulated_residual_rms_rad &&
-        fit.covariance_inflation <=
-            kSimulatedInflationRatioMax * fit.simulated_covariance_inflation) {
+    // ± 0.0095), and the sandwich's, which count the residuals, are kept. (With continuous
+    // readings the replicas' noise is the residuals' RMS, so only the inflation can decline.)
+    if (fit.simulated_declined_because.empty() &&
+        !(fit.residual_rms_rad <= kSimulatedResidualRatioMax * fit.simulated_residual_rms_rad)) {
+      fit.simulated_declined_because = fmt::format(
+          "the residuals' RMS, {:.3g} mrad, is {:.3g} times the replicas' {:.3g} (more than {})",
+          1e3 * fit.residual_rms_rad, fit.residual_rms_rad / fit.simulated_residual_rms_rad,
+          1e3 * fit.simulated_residual_rms_rad, kSimulatedResidualRatioMax);
+    }
+    if (fit.simulated_declined_because.empty() &&
+        !(fit.covariance_inflation <=
+          kSimulatedInflationRatioMax * fit.simulated_covariance_inflation)) {
+      fit.simulated_declined_because = fmt::format(
+          "the residuals' covariance inflation, {:.3g}, is {:.3g} times the replicas' {:.3g} "
+          "(more than {}): they are correlated over more samples than noise makes them",
+          fit.covariance_inflation, fit.covariance_inflation / fit.simulated_covariance_inflation,
+          fit.simulated_covariance_inflation, kSimulatedInflationRatioMax);
+    }
+    if (fit.simulated_declined_because.empty()) {
       // The priors' information does not depend on the readings: the sandwich's is taken.
       const Eigen::MatrixXd bread = pseudo_inverse(continuous_info + prior_info);
       cov_all = bread * (simulated + prior_info * prior_noise2) * bread;

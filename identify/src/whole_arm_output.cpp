@@ -231,6 +231,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
   }
   if (fit.simulated_deviations_declined) {
     y << YAML::Key << "simulated_deviations_declined" << YAML::Value << true;
+    y << YAML::Key << "simulated_declined_because" << YAML::Value << fit.simulated_declined_because;
   }
   y << YAML::Key << "cost" << YAML::Value << fit.final_cost;
   y << YAML::Key << "iterations" << YAML::Value << fit.iterations;
@@ -370,16 +371,22 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
   if (fit.simulated_deviations_declined) {
+    const std::string kept = fit.deviation_window_s > 0.0
+                                 ? "the residuals' sandwich's, which count part of it"
+                                 : "the residuals' variance times (JᵀJ)⁻¹, scaled by the "
+                                   "covariance inflation, which count part of it";
+    const bool diverged = fit.simulated_residual_rms_rad == 0.0;  // no replica statistics
     out += fmt::format(
-        "  note: the simulated replicas' deviations were declined: the residuals, {:.3g} mrad "
-        "RMS with a covariance inflation of {:.3g}, are {:.3g} and {:.3g} times the replicas', "
-        "so the logs hold something the model misses (model error), which replicas of the "
-        "model do not contain; these are the residuals' sandwich's, which count part of it. "
-        "A model error biases the estimates, and neither deviation covers that bias "
-        "(docs/identify.md, \"When the replicas are declined\")\n",
-        1e3 * fit.residual_rms_rad, fit.covariance_inflation,
-        fit.residual_rms_rad / fit.simulated_residual_rms_rad,
-        fit.covariance_inflation / fit.simulated_covariance_inflation);
+        "  note: the simulated replicas' deviations were declined: {}{}; {} {}. A model error "
+        "biases the estimates, and neither deviation covers that bias (docs/identify.md, "
+        "\"When the replicas are declined\")\n",
+        fit.simulated_declined_because,
+        diverged ? ""
+                 : ", so the logs hold something the model misses (model error), which "
+                   "replicas of the model do not contain",
+        fit.bootstrap_replicas > 0 ? "the linearised deviations, which the bootstrap's replace,"
+                                   : "the deviations",
+        "are " + kept);
   } else if (fit.bootstrap_replicas == 0 && fit.deviation_window_s > 0.0) {
     // The sandwich's known limit (docs/identify.md, "Simulated deviations": on cool3 with
     // coasts, against 48 noise seeds, 4 of 19 within a factor 1.5 of the seeds' spread,
@@ -468,7 +475,10 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
     j["simulated_residual_rms_rad"] = fit.simulated_residual_rms_rad;
     j["simulated_covariance_inflation"] = fit.simulated_covariance_inflation;
   }
-  if (fit.simulated_deviations_declined) j["simulated_deviations_declined"] = true;
+  if (fit.simulated_deviations_declined) {
+    j["simulated_deviations_declined"] = true;
+    j["simulated_declined_because"] = fit.simulated_declined_because;
+  }
   if (fit.bootstrap_replicas > 0) {
     j["bootstrap_replicas"] = fit.bootstrap_replicas;
     j["bootstrap_failed"] = fit.bootstrap_failed;

@@ -619,7 +619,8 @@ void bind_identify(py::module_& m) {
       "and its angle in the robot's kinematics. simulated_deviations (= "
       "--simulated-deviations): the linearised deviations from that many replicas made by the "
       "fit's own model with the noise in the firmware (64 by default; 0: from the residuals' "
-      "sandwich, deviation_window_s applying then). The GIL is released "
+      "sandwich, which deviation_window_s sets, as where the replicas are declined). The GIL is "
+      "released "
       "while it fits.");
 
   using identify::ExcitationDesign;

@@ -405,6 +405,9 @@ TEST(WholeArm, PriorsInformWhatTheLogsCannotSeparate) {
   WholeArmOptions o;
   const WholeArmInformation without = whole_arm_information(nominal, {on}, {"on"}, o);
   o.prior_relative_spread = 0.2;
+  // The sandwich, whose deviations the figures below were measured with (the plant's firmware
+  // reads a noise-free encoder: docs/identify.md, "Which deviations by default").
+  o.simulated_deviation_replicas = 0;
   const WholeArmInformation with = whole_arm_information(nominal, {on}, {"on"}, o);
   // The three β/b directions gain their priors' information. (The relative figure scales each
   // column by its value: the payload's lateral centre of mass, 0 in the file, stays below its
@@ -755,7 +758,7 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   EXPECT_NEAR(a.residual_rms_rad / a.simulated_residual_rms_rad, 1.0, 0.2);
   std::printf("[ info ] covariance inflation %.3f, the replicas' %.3f\n", a.covariance_inflation,
               a.simulated_covariance_inflation);
-  EXPECT_GE(a.simulated_covariance_inflation, 1.0);
+  EXPECT_GE(a.covariance_inflation, 0.7 * a.simulated_covariance_inflation);  // measured 0.84
   EXPECT_LE(a.covariance_inflation, 1.2 * a.simulated_covariance_inflation);
   const WholeArmFit same = fit_whole_arm(nominal, {log}, {"ms"}, so);
   EXPECT_EQ(same.servos[0].stddev[6], a.servos[0].stddev[6]);
@@ -823,7 +826,10 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
   }
   const std::vector<WholeArmTrace> train = {whole_arm_trace(a, nominal, log, "ms", held)};
   const std::string text = format_whole_arm_text(a, train, {});
-  EXPECT_NE(text.find("simulated replicas' deviations were declined"), std::string::npos) << text;
+  EXPECT_NE(text.find("simulated replicas' deviations were declined: the residuals' RMS"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("the deviations are the residuals' sandwich's"), std::string::npos) << text;
   EXPECT_EQ(text.find("times too small"), std::string::npos) << text;
   EXPECT_NE(format_whole_arm_summary(a, nominal, train, {}, {"a", "b", "c"}, "h", "t")
                 .find("simulated_deviations_declined: true"),
@@ -849,6 +855,8 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
   EXPECT_LT(b.residual_rms_rad, 1.5 * b.simulated_residual_rms_rad);
   EXPECT_GT(b.covariance_inflation, 1.2 * b.simulated_covariance_inflation);
   EXPECT_TRUE(b.simulated_deviations_declined);
+  EXPECT_EQ(b.simulated_declined_because.find("the residuals' covariance inflation"), 0u)
+      << b.simulated_declined_because;
 }
 
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the

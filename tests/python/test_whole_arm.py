@@ -3,7 +3,6 @@
 the chain of tests/identify/whole_arm_cli.sh), a few iterations."""
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -178,15 +177,10 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
             "--logs", train, "--out", tmp_path / "default", "--json", tmp_path / "default.json",
             "--quiet")
     d = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=2)
+    assert "simulated_deviations_declined" not in d.summary, d.summary["simulated_declined_because"]
     assert d.summary["simulated_deviation_replicas"] == 64
     assert json.loads((tmp_path / "default.json").read_text())["simulated_deviation_replicas"] == 64
     assert_same_deviations(d, tmp_path / "default")
-    # A sandwich's window with the replicas is refused: it would change nothing.
-    p = subprocess.run([str(smc_bin), "identify", "--robot", "cool3", "--whole-arm",
-                        "--deviation-window", "1", "--logs", str(train), "--out",
-                        str(tmp_path / "refused")], capture_output=True, text=True)
-    assert p.returncode != 0 and "--simulated-deviations 0" in p.stderr
-    assert not (tmp_path / "refused").exists()
     for bad in (1, -1, 10001):
         with pytest.raises(smc.InputError) as e:
             smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], simulated_deviations=bad)

@@ -113,25 +113,24 @@ struct WholeArmOptions {
   // docs/identify.md ("Whole arm") measures 0.5 s against 1 and 2 s.
   double deviation_window_s = 0.5;
   // The linearised deviations from replicas instead of the residuals (`--simulated-deviations
-  // N`, 64 by default; 0: the sandwich, or σ² H⁻¹ with continuous readings, deviation_window_s
-  // applying only then): N replicas of every training log
-  // made by the fit's own rollout at the solution with noise in its firmware's encoder (the
-  // fitted reading noise, or the residuals' RMS with continuous readings; in whole ticks, the
-  // firmware acting on it: detail::FirmwareNoise),
-  // and the deviations H⁻¹ C H⁻¹, C the covariance over the replicas of the score Jᵀr they
-  // give at the solution (one Gauss–Newton step each: no refit). Where the firmware acts on
-  // the noise, as a real servo's does, the noise it feeds back moves the arm over many samples,
-  // which the residuals' windows do not see (docs/identify.md, "Simulated deviations"). The
-  // reading noise's own deviation stays the residuals' (continuous readings do not inform it;
-  // its correlations are then 0), and the offsets' score test (offset_score_test) keeps the
-  // residuals' too. With a bootstrap (bootstrap_whole_arm) these are the linearised deviations
-  // it keeps for comparison; its replicas' fits skip them. The default: on the three
-  // validations whose firmware reads its noise, as a real servo's does, they are within a
-  // factor 1.5 of the noise seeds' spread for 19 of 19, 18 of 19 and 31 of 37 parameters where
-  // the sandwich is for 4, 17 and 29; on a plant whose firmware reads a noise-free encoder they
-  // are about 1.5 times too large. Where the residuals show model error, which the replicas do
-  // not contain, they are declined and the sandwich's kept (WholeArmFit::
-  // simulated_deviations_declined; docs/identify.md, "Which deviations by default").
+  // N`, 64 by default; 0: the sandwich, or σ² H⁻¹ with continuous readings; deviation_window_s
+  // still sets the sandwich kept where the replicas are declined and the offsets' score test): N
+  // replicas of every training log made by the fit's own rollout at the solution with noise in its
+  // firmware's encoder (the fitted reading noise, or the residuals' RMS with continuous readings;
+  // in whole ticks, the firmware acting on it: detail::FirmwareNoise), and the deviations H⁻¹ C
+  // H⁻¹, C the covariance over the replicas of the score Jᵀr they give at the solution (one
+  // Gauss–Newton step each: no refit). Where the firmware acts on the noise, as a real servo's
+  // does, the noise it feeds back moves the arm over many samples, which the residuals' windows do
+  // not see (docs/identify.md, "Simulated deviations"). The reading noise's own deviation stays the
+  // residuals' (continuous readings do not inform it; its correlations are then 0), and the
+  // offsets' score test (offset_score_test) keeps the residuals' too. With a bootstrap
+  // (bootstrap_whole_arm) these are the linearised deviations it keeps for comparison; its
+  // replicas' fits skip them. The default: on the three validations whose firmware reads its noise,
+  // as a real servo's does, they are within a factor 1.5 of the noise seeds' spread for 19 of 19,
+  // 18 of 19 and 31 of 37 parameters where the sandwich is for 4, 17 and 29; on a plant whose
+  // firmware reads a noise-free encoder they are about 1.5 times too large. Where the residuals
+  // show model error, which the replicas do not contain, they are declined and the sandwich's kept
+  // (WholeArmFit:: simulated_deviations_declined; docs/identify.md, "Which deviations by default").
   int simulated_deviation_replicas = 64;
   std::uint64_t simulated_deviation_seed = 1;
 };
@@ -249,6 +248,8 @@ struct WholeArmFit {
   double simulated_residual_rms_rad = 0.0;
   double simulated_covariance_inflation = 0.0;
   bool simulated_deviations_declined = false;
+  std::string simulated_declined_because;  // which limit the residuals passed, or the replica
+                                           // that diverged (then the replicas' statistics are 0)
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
@@ -396,7 +397,9 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
 
 // `smc identify --whole-arm --json`: schema smc-whole-arm/1, converged, iterations,
 // fit_time_s, read_delay_s, residual_rms_rad, covariance_inflation, deviation_window_s (with
-// the sandwich), simulated_deviation_replicas (with `--simulated-deviations`), ticks, priors (when
+// the sandwich), simulated_deviation_replicas (with the simulated deviations),
+// simulated_residual_rms_rad and simulated_covariance_inflation (whenever replicas were made),
+// simulated_deviations_declined and simulated_declined_because (when declined), ticks, priors (when
 // given), relative_condition_number, payload (when fitted), bootstrap_replicas and bootstrap_failed
 // (after bootstrap_whole_arm), position_offsets_fitted, per joint its identification file and
 // values (position_offset_rad and its stddev when fitted), per log its per-joint MAE and RMS.
