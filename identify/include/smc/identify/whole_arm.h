@@ -130,7 +130,8 @@ struct WholeArmOptions {
   // 18 of 19 and 31 of 37 parameters where the sandwich is for 4, 17 and 29; on a plant whose
   // firmware reads a noise-free encoder they are about 1.5 times too large. Where the residuals
   // show model error, which the replicas do not contain, they are declined and the sandwich's kept
-  // (WholeArmFit:: simulated_deviations_declined; docs/identify.md, "Which deviations by default").
+  // (WholeArmFit::simulated_deviations_declined; docs/identify.md, "Which deviations by
+  // default").
   int simulated_deviation_replicas = 64;
   std::uint64_t simulated_deviation_seed = 1;
 };
