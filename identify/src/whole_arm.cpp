@@ -586,6 +586,30 @@ struct WholeArmProblem {
   }
 };
 
+// The covariance inflation Σ n / Σ (n / τ) of residual series, τ each series' integrated
+// autocorrelation time (WholeArmFit::covariance_inflation; at least 1): add() takes one log's
+// a − b, joints × samples, joint-major, and returns its sum of squares.
+struct ResidualInflation {
+  double samples = 0.0, independent = 0.0;
+  double add(const double* a, const double* b, int joints, int samples_per_joint) {
+    const size_t m = static_cast<size_t>(samples_per_joint);
+    std::vector<double> r(m);
+    double squares = 0.0;
+    for (size_t j = 0; j < static_cast<size_t>(joints); ++j) {
+      for (size_t k = 0; k < m; ++k) {
+        r[k] = a[j * m + k] - b[j * m + k];
+        squares += r[k] * r[k];
+      }
+      samples += static_cast<double>(m);
+      independent += static_cast<double>(m) / integrated_autocorrelation_samples(r);
+    }
+    return squares;
+  }
+  double inflation() const {
+    return independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
+  }
+};
+
 // The score's covariance for WholeArmOptions::simulated_deviation_replicas: `replicas`
 // replicas of every training log made by the rollout at the current values with `noise_rad` in
 // its firmware's encoder (detail::FirmwareNoise), the score Jᵀ(ŷ − y_replica) of each at the
@@ -635,24 +659,14 @@ Eigen::MatrixXd simulated_score_covariance(WholeArmProblem& wp, int threads, int
           fmt::format("simulated deviations: replica {} diverged (a reading not finite)", r + 1));
     }
     first_row = 0;
-    double sum = 0.0, samples = 0.0, independent = 0.0;
+    ResidualInflation sums;
+    double sum = 0.0;
     for (size_t i = 0; i < expected.size(); ++i) {
-      const std::vector<double>& e = expected[i];
-      const size_t m = static_cast<size_t>(wp.logs[i].samples);
-      std::vector<double> d(m);
-      for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
-        for (size_t k = 0; k < m; ++k) {
-          d[k] = y[first_row + static_cast<Eigen::Index>(j * m + k)] - e[j * m + k];
-          sum += d[k] * d[k];
-        }
-        samples += static_cast<double>(m);
-        independent += static_cast<double>(m) / integrated_autocorrelation_samples(d);
-      }
-      first_row += static_cast<Eigen::Index>(e.size());
+      sum += sums.add(y.data() + first_row, expected[i].data(), n, wp.logs[i].samples);
+      first_row += static_cast<Eigen::Index>(expected[i].size());
     }
     squares[static_cast<size_t>(r)] = sum;
-    inflation[static_cast<size_t>(r)] =
-        independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
+    inflation[static_cast<size_t>(r)] = sums.inflation();
     scores.col(r) = -(jac.transpose() * y);
   };
   const int workers = std::clamp(threads, 1, replicas);
@@ -911,22 +925,14 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
   // joint's residual series at the solution.
   std::vector<std::vector<double>> train_q;
   {
-    double samples = 0.0, independent = 0.0;
+    ResidualInflation sums;
     for (size_t i = 0; i < wp.logs.size(); ++i) {
       const ArmFitLog& a = wp.logs[i];
       train_q.push_back(rollout_double(wp.setup, a, servo, payload, read_delay, wp.q0[i],
                                        wp.reading_noise, wp.offsets));
-      for (int j = 0; j < n; ++j) {
-        std::vector<double> r(static_cast<size_t>(a.samples));
-        for (int k = 0; k < a.samples; ++k) {
-          r[static_cast<size_t>(k)] =
-              train_q.back()[static_cast<size_t>(j * a.samples + k)] - a.position(j, k);
-        }
-        samples += a.samples;
-        independent += a.samples / integrated_autocorrelation_samples(r);
-      }
+      sums.add(train_q.back().data(), a.position_rad.data(), n, a.samples);
     }
-    fit.covariance_inflation = independent > 0.0 ? std::max(1.0, samples / independent) : 1.0;
+    fit.covariance_inflation = sums.inflation();
   }
   const double sigma2 = fit.covariance_inflation * 2.0 * cost /
                         std::max<double>(1.0, static_cast<double>(residuals) - cols);
@@ -1018,8 +1024,6 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
       fit.deviation_window_s = 0.0;
       fit.simulated_deviation_replicas = o.simulated_deviation_replicas;
       if (wp.fit_reading_noise) reading_noise_variance = residuals_reading_noise_variance;
-    } else {
-      fit.simulated_deviations_declined = true;
     }
   }
   std::map<const double*, int> column_of;

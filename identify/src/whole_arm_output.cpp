@@ -229,7 +229,7 @@ std::string format_whole_arm_summary(const WholeArmFit& fit, const plant::RobotD
     y << YAML::Key << "simulated_covariance_inflation" << YAML::Value
       << fit.simulated_covariance_inflation;
   }
-  if (fit.simulated_deviations_declined) {
+  if (fit.simulated_deviations_declined()) {
     y << YAML::Key << "simulated_deviations_declined" << YAML::Value << true;
     y << YAML::Key << "simulated_declined_because" << YAML::Value << fit.simulated_declined_because;
   }
@@ -370,7 +370,7 @@ std::string format_whole_arm_text(const WholeArmFit& fit, const std::vector<Whol
                         1e3 * fit.reading_noise_rad)
           : fmt::format("whole ticks after {:.3g} ± {:.2g} mrad of noise (fitted)",
                         1e3 * fit.reading_noise_rad, 1e3 * fit.reading_noise_stddev_rad));
-  if (fit.simulated_deviations_declined) {
+  if (fit.simulated_deviations_declined()) {
     const std::string kept = fit.deviation_window_s > 0.0
                                  ? "the residuals' sandwich's, which count part of it"
                                  : "the residuals' variance times (JᵀJ)⁻¹, scaled by the "
@@ -475,7 +475,7 @@ nlohmann::json whole_arm_json(const WholeArmFit& fit, const std::vector<WholeArm
     j["simulated_residual_rms_rad"] = fit.simulated_residual_rms_rad;
     j["simulated_covariance_inflation"] = fit.simulated_covariance_inflation;
   }
-  if (fit.simulated_deviations_declined) {
+  if (fit.simulated_deviations_declined()) {
     j["simulated_deviations_declined"] = true;
     j["simulated_declined_because"] = fit.simulated_declined_because;
   }

@@ -752,7 +752,7 @@ TEST(WholeArm, SimulatedDeviationsReplaceTheResidualsSandwich) {
   EXPECT_GT(a.payload_mass_stddev_kg, 0.0);
   EXPECT_EQ(a.reading_noise_stddev_rad, fit.reading_noise_stddev_rad);  // the residuals' still
   // The logs hold the noise and nothing the model misses: the replicas' residuals are theirs.
-  EXPECT_FALSE(a.simulated_deviations_declined);
+  EXPECT_FALSE(a.simulated_deviations_declined());
   std::printf("[ info ] residuals %.4f mrad RMS, the replicas' %.4f\n", 1e3 * a.residual_rms_rad,
               1e3 * a.simulated_residual_rms_rad);
   EXPECT_NEAR(a.residual_rms_rad / a.simulated_residual_rms_rad, 1.0, 0.2);
@@ -814,7 +814,7 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
   const WholeArmFit a = fit_whole_arm(nominal, {log}, {"ms"}, held);
   std::printf("[ info ] residuals %.3f mrad RMS, the replicas' %.3f\n", 1e3 * a.residual_rms_rad,
               1e3 * a.simulated_residual_rms_rad);
-  EXPECT_TRUE(a.simulated_deviations_declined);
+  EXPECT_TRUE(a.simulated_deviations_declined());
   EXPECT_GT(a.residual_rms_rad, 1.5 * a.simulated_residual_rms_rad);
   EXPECT_EQ(a.simulated_deviation_replicas, 0);
   EXPECT_EQ(a.deviation_window_s, sandwich.deviation_window_s);
@@ -854,7 +854,7 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
   EXPECT_TRUE(b.converged);
   EXPECT_LT(b.residual_rms_rad, 1.5 * b.simulated_residual_rms_rad);
   EXPECT_GT(b.covariance_inflation, 1.2 * b.simulated_covariance_inflation);
-  EXPECT_TRUE(b.simulated_deviations_declined);
+  EXPECT_TRUE(b.simulated_deviations_declined());
   EXPECT_EQ(b.simulated_declined_because.find("the residuals' covariance inflation"), 0u)
       << b.simulated_declined_because;
 }

@@ -106,14 +106,21 @@ def assert_same_deviations(result, cli_out):
             assert a["stddev"] == pytest.approx(b["stddev"], rel=1e-4, abs=1e-12), (f.joint, a["name"])
 
 
+def cli_and_python(tmp_path, smc_bin, train, cli_options, name="cli", **options):
+    """The same whole-arm fit of cool3 by the command line (`cli_options` and the iterations of
+    `options`, into tmp_path/name and tmp_path/name.json) and by Python (`options`): Python's
+    result and the command line's JSON summary."""
+    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations",
+            options["max_iterations"], *cli_options, "--logs", train, "--out", tmp_path / name,
+            "--json", tmp_path / f"{name}.json", "--quiet")
+    r = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], **options)
+    return r, json.loads((tmp_path / f"{name}.json").read_text())
+
+
 def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
     train = short_log_with_a_fall(tmp_path, smc_bin)
-    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 3,
-            "--bootstrap", 2, "--logs", train, "--out", tmp_path / "cli",
-            "--json", tmp_path / "cli.json", "--quiet")
-    r = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=3,
-                               bootstrap=2)
-    cli_summary = json.loads((tmp_path / "cli.json").read_text())
+    r, cli_summary = cli_and_python(tmp_path, smc_bin, train, ["--bootstrap", 2],
+                                    max_iterations=3, bootstrap=2)
     assert r.summary["bootstrap_replicas"] == cli_summary["bootstrap_replicas"] == 2
     assert "deviations from 2 bootstrap replicas" in r.text
     assert_same_deviations(r, tmp_path / "cli")
@@ -136,13 +143,11 @@ def test_the_bootstrap_gives_the_command_lines_deviations(tmp_path, smc_bin):
 
 def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_bin):
     train = short_log_with_a_fall(tmp_path, smc_bin)
-    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
-            "--simulated-deviations", 0, "--deviation-window", 1, "--logs", train,
-            "--out", tmp_path / "cli", "--json", tmp_path / "cli.json", "--quiet")
+    r, cli_summary = cli_and_python(tmp_path, smc_bin, train,
+                                    ["--simulated-deviations", 0, "--deviation-window", 1],
+                                    max_iterations=2, deviation_window_s=1.0,
+                                    simulated_deviations=0)
     robot = smc.load_robot("cool3")
-    r = smc.identify_whole_arm(robot, [str(train)], max_iterations=2, deviation_window_s=1.0,
-                               simulated_deviations=0)
-    cli_summary = json.loads((tmp_path / "cli.json").read_text())
     assert r.summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert cli_summary["deviation_window_s"] == pytest.approx(1.0, rel=1e-12)
     assert "leverage-adjusted sandwich over 1 s windows" in r.text
@@ -156,12 +161,8 @@ def test_the_deviation_window_gives_the_command_lines_deviations(tmp_path, smc_b
 
 def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bin):
     train = short_log_with_a_fall(tmp_path, smc_bin)
-    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
-            "--simulated-deviations", 8, "--logs", train, "--out", tmp_path / "cli",
-            "--json", tmp_path / "cli.json", "--quiet")
-    r = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=2,
-                               simulated_deviations=8)
-    cli_summary = json.loads((tmp_path / "cli.json").read_text())
+    r, cli_summary = cli_and_python(tmp_path, smc_bin, train, ["--simulated-deviations", 8],
+                                    max_iterations=2, simulated_deviations=8)
     assert r.summary["simulated_deviation_replicas"] == cli_summary["simulated_deviation_replicas"] == 8
     assert "deviation_window_s" not in cli_summary
     # The residuals are the noise's: the replicas' are about as large, and they are kept.
@@ -173,13 +174,11 @@ def test_simulated_deviations_give_the_command_lines_deviations(tmp_path, smc_bi
     assert "deviations from 8 simulated replicas" in r.text
     assert_same_deviations(r, tmp_path / "cli")
     # 64 replicas unless told otherwise, on the command line as in Python.
-    run_cli(smc_bin, "identify", "--robot", "cool3", "--whole-arm", "--iterations", 2,
-            "--logs", train, "--out", tmp_path / "default", "--json", tmp_path / "default.json",
-            "--quiet")
-    d = smc.identify_whole_arm(smc.load_robot("cool3"), [str(train)], max_iterations=2)
+    d, default_summary = cli_and_python(tmp_path, smc_bin, train, [], name="default",
+                                        max_iterations=2)
     assert "simulated_deviations_declined" not in d.summary, d.summary["simulated_declined_because"]
     assert d.summary["simulated_deviation_replicas"] == 64
-    assert json.loads((tmp_path / "default.json").read_text())["simulated_deviation_replicas"] == 64
+    assert default_summary["simulated_deviation_replicas"] == 64
     assert_same_deviations(d, tmp_path / "default")
     for bad in (1, -1, 10001):
         with pytest.raises(smc.InputError) as e:

@@ -248,9 +248,9 @@ struct WholeArmFit {
   // kept (docs/identify.md, "When the replicas are declined").
   double simulated_residual_rms_rad = 0.0;
   double simulated_covariance_inflation = 0.0;
-  bool simulated_deviations_declined = false;
   std::string simulated_declined_because;  // which limit the residuals passed, or the replica
                                            // that diverged (then the replicas' statistics are 0)
+  bool simulated_deviations_declined() const { return !simulated_declined_because.empty(); }
   double prior_relative_spread = 0.0, prior_noise_rad = 0.0;  // as WholeArmOptions (0: none)
   WholeArmOptions::TickModel ticks = WholeArmOptions::TickModel::kStaircase;  // as the options
   // The readings' noise [rad]: as the options, or as fitted (reading_noise_fitted, with its
