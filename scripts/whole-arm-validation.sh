@@ -23,6 +23,8 @@
 #                                0.0005; the shared XL330 logs at rest suggest far less)
 #       [--train-torque-off D:START:END[:JOINT,...]]...  (more torque off in training log D,
 #                                1..3, as `smc simulate --torque-off`; the designs unchanged)
+#       [--excite-option OPT]... (passed to the three `smc excite` designs, e.g. --amplitude,
+#                                --criterion; default: 8 candidates, ranked by ln det)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -35,6 +37,7 @@ whole_only=0
 substeps=10
 noise=0.0005
 train_off=()
+excite_options=()
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -49,7 +52,8 @@ while [ $# -gt 0 ]; do
     --plant-substeps) substeps="$2"; shift 2 ;;
     --noise) noise="$2"; shift 2 ;;
     --train-torque-off) train_off+=("$2"); shift 2 ;;
-    -h|--help) sed -n 2,25p "$0"; exit 0 ;;
+    --excite-option) excite_options+=("$2"); shift 2 ;;
+    -h|--help) sed -n 2,27p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -100,11 +104,15 @@ case "$robot" in
   *) echo "whole-arm-validation.sh: --robot cool3 or arm6, not '$robot'" >&2; exit 2 ;;
 esac
 # The designs are made on the nominal robot (what a user has before identifying).
+candidates=(--candidates 8)
+for o in ${excite_options[@]+"${excite_options[@]}"}; do
+  case "$o" in --candidates | --candidates=*) candidates=() ;; esac
+done
 for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
-  "$smc" excite --robot "$robot" --duration 20 --seed "$d" --candidates 8 ${extra[@]+"${extra[@]}"} \
-    --out "$out/design$d.csv" --quiet
+  "$smc" excite --robot "$robot" --duration 20 --seed "$d" ${candidates[@]+"${candidates[@]}"} ${extra[@]+"${extra[@]}"} \
+    ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" --quiet
 done
 last_seed=$((first_seed + seeds - 1))
 for s in $(seq "$first_seed" "$last_seed"); do

@@ -19,6 +19,8 @@ struct ExciteArgs {
   std::string out = "excite.csv";
   identify::ExcitationDesignOptions options;
   std::vector<std::string> torque_off;
+  std::string criterion = "log-det";
+  double noise_rad = 0.0005;
   bool quiet = false;
 };
 
@@ -26,6 +28,10 @@ int run_excite(const ExciteArgs& a) {
   const plant::RobotDescription robot = load_robot(a.robot);
   identify::ExcitationDesignOptions o = a.options;
   o.torque_off = parse_torque_off(a.torque_off);
+  o.criterion = identify::parse_criterion(a.criterion);
+  if (!(a.noise_rad > 0.0 && a.noise_rad <= 0.1))
+    throw InputError("--noise", "",
+                     fmt::format("{} rad, expected 0 < noise <= 0.1 rad", a.noise_rad));
   o.validate();
   identify::check_design_joints(robot, o);
   if (!a.quiet) {
@@ -36,17 +42,20 @@ int run_excite(const ExciteArgs& a) {
                  robot.arm.dof(), robot.source.c_str(), o.duration_s, o.harmonics_per_joint,
                  o.base_frequency_hz, o.candidates);
   }
-  const auto progress = [&](int i, int n, double log_det) {
-    if (!a.quiet) std::fprintf(stderr, "  candidate %d/%d: ln det %.2f\n", i + 1, n, log_det);
+  const auto progress = [&](int i, int n, const identify::WholeArmInformation& info) {
+    if (!a.quiet)
+      std::fprintf(stderr, "  candidate %d/%d: ln det %.2f, worst deviation %.2f%% (%s)\n", i + 1,
+                   n, info.log_det, 100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
+                   info.worst_parameter.c_str());
   };
   const identify::ExcitationDesign d = identify::design_excitation(robot, o, progress);
   write_file_atomic(a.out, identify::format_goal_csv(d));
   if (a.quiet) return 0;
   std::printf(
-      "excite: candidate %d kept: ln det %.2f of the relative information (%d "
+      "excite: candidate %d kept (--criterion %s): ln det %.2f of the relative information (%d "
       "parameters, rank %d, condition number %.3g)\n",
-      d.chosen + 1, d.information.log_det, d.information.parameters, d.information.rank,
-      d.information.condition_number);
+      d.chosen + 1, a.criterion.c_str(), d.information.log_det, d.information.parameters,
+      d.information.rank, d.information.condition_number);
   std::printf("  %-12s %-28s %14s %18s\n", "joint", "frequencies [Hz]", "peak [rad]",
               "peak goal [rad/s]");
   for (size_t j = 0; j < d.joints.size(); ++j) {
@@ -55,6 +64,31 @@ int run_excite(const ExciteArgs& a) {
     std::printf("  %-12s %-28s %14.3f %18.2f\n", d.joints[j].c_str(), f.c_str(), d.amplitude_rad[j],
                 d.peak_velocity_rad_s[j]);
   }
+  // What a fit to this one log would report at --noise, to first order (continuous readings:
+  // whole ticks inform less, so these are lower bounds; several logs add their information).
+  std::printf(
+      "  predicted deviations from this log alone at %.3g mrad of reading noise (linearised, "
+      "continuous readings: a lower bound):\n",
+      1e3 * a.noise_rad);
+  const identify::WholeArmInformation& info = d.information;
+  for (size_t i = 0; i < info.names.size(); ++i) {
+    const double dev = a.noise_rad * info.deviation_per_rad[i];
+    const bool com = info.names[i].rfind("payload.com_", 0) == 0;
+    const bool relative = !com && std::abs(info.values[i]) > 0.0;
+    std::string shown = std::isfinite(dev) ? fmt::format("± {:<10.3g}", dev)
+                                           : std::string("not informed (a null direction)");
+    if (relative && std::isfinite(dev))
+      shown += fmt::format(" ({:.2f}%)", 100.0 * dev / std::abs(info.values[i]));
+    std::printf("  %-34s %12.5g %s\n", info.names[i].c_str(), info.values[i], shown.c_str());
+  }
+  std::printf("  worst-informed: %s, ±%.2f%%%s\n", info.worst_parameter.c_str(),
+              100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
+              info.uninformed_parameters > 0
+                  ? fmt::format("; {} more not informed (a fall or a coast, the torque off, "
+                                "separates the back-EMF from the viscous friction)",
+                                info.uninformed_parameters)
+                        .c_str()
+                  : "");
   const size_t asked =
       a.options.coast_joints.size() * static_cast<size_t>(a.options.coasts_per_joint);
   if (d.coasts.size() < asked)
@@ -127,6 +161,16 @@ Runner add_excite_command(CLI::App& app) {
   sub->add_option("--coasts", args->options.coasts_per_joint, "--coast: intervals per joint")
       ->capture_default_str();
   sub->add_option("--coast-duration", args->options.coast_s, "--coast: each interval [s]")
+      ->capture_default_str();
+  sub->add_option("--criterion", args->criterion,
+                  "Rank the candidates by log-det (the largest ln det of the relative "
+                  "information: D-optimal) or worst-deviation (the smallest largest relative "
+                  "deviation of a servo parameter or the payload's mass)")
+      ->check(CLI::IsMember({"log-det", "worst-deviation"}))
+      ->capture_default_str();
+  sub->add_option("--noise", args->noise_rad,
+                  "Reading noise [rad] the predicted deviations are printed at (one standard "
+                  "deviation; it does not change the design)")
       ->capture_default_str();
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_excite(*args); };

@@ -72,6 +72,18 @@ class HarmonicTrajectory : public plant::Trajectory {
 
 }  // namespace
 
+const char* criterion_name(ExcitationDesignOptions::Criterion c) {
+  return c == ExcitationDesignOptions::Criterion::kLogDet ? "log-det" : "worst-deviation";
+}
+
+ExcitationDesignOptions::Criterion parse_criterion(const std::string& name) {
+  for (auto c : {ExcitationDesignOptions::Criterion::kLogDet,
+                 ExcitationDesignOptions::Criterion::kWorstDeviation}) {
+    if (name == criterion_name(c)) return c;
+  }
+  throw InputError("--criterion", "", "'" + name + "', expected log-det or worst-deviation");
+}
+
 void ExcitationDesignOptions::validate() const {
   const auto need = [](bool ok, const char* option, const std::string& why) {
     if (!ok) throw InputError(option, "", why);
@@ -199,8 +211,10 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> phase(0.0, kTwoPi), weight(0.5, 1.0);
   ExcitationDesign best;
-  double best_log_det = -std::numeric_limits<double>::infinity();
-  std::vector<double> scores;
+  double best_log_det = 0.0, best_worst = 0.0;
+  int best_uninformed = 0;
+  std::vector<double> scores, worst;
+  std::vector<int> uninformed;
   for (int c = 0; c < o.candidates; ++c) {
     std::vector<HarmonicTrajectory::Joint> joints(static_cast<size_t>(n));
     std::vector<double> peak_v(static_cast<size_t>(n));
@@ -243,9 +257,19 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     const WholeArmInformation info =
         whole_arm_information(robot, {log}, {fmt::format("candidate {}", c + 1)}, wo);
     scores.push_back(info.log_det);
-    if (progress) progress(c, o.candidates, info.log_det);
-    if (info.log_det > best_log_det) {
+    worst.push_back(info.worst_relative_deviation_per_rad);
+    uninformed.push_back(info.uninformed_parameters);
+    if (progress) progress(c, o.candidates, info);
+    // worst-deviation: fewer uninformed parameters first, then the smaller worst deviation.
+    const bool better = c == 0 || (o.criterion == ExcitationDesignOptions::Criterion::kLogDet
+                                       ? info.log_det > best_log_det
+                                       : std::make_pair(info.uninformed_parameters,
+                                                        info.worst_relative_deviation_per_rad) <
+                                             std::make_pair(best_uninformed, best_worst));
+    if (better) {
       best_log_det = info.log_det;
+      best_uninformed = info.uninformed_parameters;
+      best_worst = info.worst_relative_deviation_per_rad;
       best = ExcitationDesign{};
       best.chosen = c;
       best.information = info;
@@ -278,6 +302,8 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     }
   }
   best.candidate_log_det = scores;
+  best.candidate_worst_deviation = worst;
+  best.candidate_uninformed = uninformed;
   return best;
 }
 

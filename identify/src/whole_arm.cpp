@@ -1164,6 +1164,99 @@ std::vector<WholeArmWeakParameter> weak_parameters(const WholeArmFit& fit) {
   return weak;
 }
 
+namespace {
+
+constexpr double kUninformedEigenvalue = 1e-10, kUninformedComponent = 1e-3;
+
+// WholeArmInformation's names, values and deviations per rad of noise for `wp`'s parameters of
+// interest at their current values, from `info` (JᵀJ over every free parameter, interest()
+// first). The covariance is taken relative (each column scaled by its value; the centre of
+// mass's by its distance from the joint, as the weak-parameter bound takes it), so that its
+// pseudo-inverse is well scaled, then α, β → k_t, R and τ_c, τ_s − τ_c → τ_s as the fit's
+// correlation is (T C Tᵀ).
+void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
+                        WholeArmInformation& out) {
+  const std::vector<double*> interest = wp.interest();
+  const int p = static_cast<int>(interest.size());
+  const double com_distance =
+      std::sqrt(wp.payload[1] * wp.payload[1] + wp.payload[2] * wp.payload[2] +
+                wp.payload[3] * wp.payload[3]);
+  Eigen::VectorXd scale = value_scale(interest);
+  for (int k = 1; k < 4 && wp.fit_payload; ++k) {
+    const int c = (kArmServoParams - 1) * wp.n + k;
+    scale[c] = std::max(com_distance, 1e-9);
+  }
+  // A direction the logs do not inform (an eigenvalue below kUninformedEigenvalue of the
+  // largest: β and b with the torque on throughout) leaves every parameter it involves without
+  // a deviation (infinite), rather than the pseudo-inverse's silence about it.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(
+      relative_marginal_information(info, p, scale));
+  const double largest = eig.eigenvalues().maxCoeff();
+  Eigen::MatrixXd rel = Eigen::MatrixXd::Zero(p, p);
+  std::vector<bool> uninformed(static_cast<size_t>(p), false);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const double l = eig.eigenvalues()[k];
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    if (l > kUninformedEigenvalue * largest) {
+      rel += v * v.transpose() / l;
+      continue;
+    }
+    for (int i = 0; i < p; ++i) {
+      if (std::abs(v[i]) > kUninformedComponent) uninformed[static_cast<size_t>(i)] = true;
+    }
+  }
+  const Eigen::MatrixXd cov = scale.asDiagonal() * rel * scale.asDiagonal();
+  Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p, p);
+  for (int j = 0; j < wp.n; ++j) {
+    const int c = (kArmServoParams - 1) * j;
+    const double* s = wp.servo.data() + kArmServoParams * j;
+    const auto d = torque_constant_resistance_partials(s[detail::kArmAlpha], s[detail::kArmBeta]);
+    t(c, c) = d[0];
+    t(c, c + 1) = d[1];
+    t(c + 1, c) = d[2];
+    t(c + 1, c + 1) = d[3];
+    t(c + 4, c + 3) = 1.0;
+    const std::string& name = wp.setup.arm.joints[static_cast<size_t>(j)].name;
+    const double kt = s[detail::kArmBeta] / s[detail::kArmAlpha];
+    out.names.insert(out.names.end(), {name + ".torque_constant_nm_per_a", name + ".resistance_ohm",
+                                       name + ".armature_kg_m2", name + ".coulomb_nm",
+                                       name + ".static_nm", name + ".viscous_nm_s_per_rad"});
+    out.values.insert(
+        out.values.end(),
+        {kt, kt / s[detail::kArmAlpha], s[detail::kArmArmature], s[detail::kArmCoulomb],
+         s[detail::kArmCoulomb] + s[detail::kArmStaticExcess], s[detail::kArmViscous]});
+  }
+  if (wp.fit_payload) {
+    out.names.insert(out.names.end(),
+                     {"payload.mass_kg", "payload.com_x_m", "payload.com_y_m", "payload.com_z_m"});
+    out.values.insert(out.values.end(), wp.payload.begin(), wp.payload.end());
+  }
+  out.names.push_back("read_delay_s");
+  out.values.push_back(wp.read_delay);
+  if (static_cast<int>(out.names.size()) != p)
+    throw std::logic_error(
+        "whole_arm_information: the parameters' names do not match their columns");
+  const Eigen::MatrixXd c = t * cov * t.transpose();
+  for (int i = 0; i < p; ++i) {
+    bool none = false;  // through T: k_t and R from α and β, τ_s from τ_c and τ_s − τ_c
+    for (int k = 0; k < p; ++k)
+      none = none || (t(i, k) != 0.0 && uninformed[static_cast<size_t>(k)]);
+    const double d =
+        none ? std::numeric_limits<double>::infinity() : std::sqrt(std::max(0.0, c(i, i)));
+    out.deviation_per_rad.push_back(d);
+    const bool target =
+        i < (kArmServoParams - 1) * wp.n || (wp.fit_payload && i == (kArmServoParams - 1) * wp.n);
+    const double r = d / std::max(std::abs(out.values[static_cast<size_t>(i)]), 1e-12);
+    if (target && none) ++out.uninformed_parameters;
+    if (target && !none && r > out.worst_relative_deviation_per_rad) {
+      out.worst_relative_deviation_per_rad = r;
+      out.worst_parameter = out.names[static_cast<size_t>(i)];
+    }
+  }
+}
+
+}  // namespace
+
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
                                           const std::vector<plant::ServoLog>& logs,
                                           const std::vector<std::string>& sources,
@@ -1191,6 +1284,7 @@ WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
   const double smallest = eig.eigenvalues().minCoeff();
   out.condition_number =
       smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();
+  predict_deviations(wp, info, out);
   return out;
 }
 

@@ -530,7 +530,17 @@ class ExcitationDesign:
     @property
     def candidate_log_det(self) -> list[float]: ...
     @property
+    def candidate_worst_deviation(self) -> list[float]: ...
+    @property
+    def candidate_uninformed(self) -> list[int]: ...
+    @property
     def chosen(self) -> int: ...
+    @property
+    def predicted_deviation_per_rad(self) -> dict[str, float]: ...
+    @property
+    def design_values(self) -> dict[str, float]: ...
+    @property
+    def worst_parameter(self) -> str: ...
     @property
     def coasts(self) -> list[tuple[float, float, list[str]]]: ...
     @property
@@ -561,9 +571,11 @@ def design_excitation(
     coast: Sequence[str] = (),
     coasts: int = 4,
     coast_s: float = 0.5,
+    criterion: str = "log-det",
     progress: Optional[Callable[[int, int, float], None]] = None,
 ) -> ExcitationDesign:
-    """`smc excite`: a multi-joint goal trajectory for identify_whole_arm (D-optimal)."""
+    """`smc excite`: a multi-joint goal trajectory for identify_whole_arm (D-optimal, or
+    criterion="worst-deviation")."""
 
 # ------------------------------------------------------------------ tuning
 

@@ -647,7 +647,36 @@ void bind_identify(py::module_& m) {
                     "Per joint: the goal's peak speed [rad/s]")
       .def_readonly("candidate_log_det", &ExcitationDesign::candidate_log_det,
                     "Per candidate: ln det of the fit's relative information")
+      .def_readonly("candidate_worst_deviation", &ExcitationDesign::candidate_worst_deviation,
+                    "Per candidate: its largest relative deviation of a servo parameter or the "
+                    "payload's mass, per rad of reading noise")
+      .def_readonly("candidate_uninformed", &ExcitationDesign::candidate_uninformed,
+                    "Per candidate: its servo parameters and payload mass with no deviation (a "
+                    "direction its log does not inform)")
       .def_readonly("chosen", &ExcitationDesign::chosen, "The candidate kept (0-based)")
+      .def_property_readonly(
+          "predicted_deviation_per_rad",
+          [](const ExcitationDesign& d) {
+            py::dict out;
+            for (size_t i = 0; i < d.information.names.size(); ++i)
+              out[py::str(d.information.names[i])] = d.information.deviation_per_rad[i];
+            return out;
+          },
+          "The kept candidate's linearised deviation per rad of reading noise, by parameter "
+          "(continuous readings: a lower bound; `smc excite --noise` prints them)")
+      .def_property_readonly(
+          "design_values",
+          [](const ExcitationDesign& d) {
+            py::dict out;
+            for (size_t i = 0; i < d.information.names.size(); ++i)
+              out[py::str(d.information.names[i])] = d.information.values[i];
+            return out;
+          },
+          "The values the design was scored at (the robot file's), by parameter")
+      .def_property_readonly(
+          "worst_parameter",
+          [](const ExcitationDesign& d) { return d.information.worst_parameter; },
+          "The servo parameter or payload mass with the largest relative deviation")
       .def_property_readonly(
           "coasts",
           [](const ExcitationDesign& d) {
@@ -688,7 +717,7 @@ void bind_identify(py::module_& m) {
          int harmonics, double amplitude_rad, double limit_fraction, double velocity_fraction,
          double ramp_s, int candidates, std::uint64_t seed, double sample_period_s,
          const py::sequence& torque_off_s, const std::vector<std::string>& coast, int coasts,
-         double coast_s, const py::object& progress) {
+         double coast_s, const std::string& criterion, const py::object& progress) {
         identify::ExcitationDesignOptions o;
         o.duration_s = duration_s;
         o.base_frequency_hz = base_frequency_hz;
@@ -706,6 +735,7 @@ void bind_identify(py::module_& m) {
         o.coast_s = coast_s;
         plant::check_torque_off_joints(o.torque_off, robot.arm, "torque_off_s");
         static const std::map<std::string, std::string> kArguments = {
+            {"--criterion", "criterion"},
             {"--duration", "duration_s"},
             {"--base-frequency", "base_frequency_hz"},
             {"--harmonics", "harmonics"},
@@ -720,6 +750,7 @@ void bind_identify(py::module_& m) {
             {"--coasts", "coasts"},
             {"--coast-duration", "coast_s"}};
         try {
+          o.criterion = identify::parse_criterion(criterion);
           o.validate();
         } catch (const InputError& e) {
           rethrow_with_argument_name(e, kArguments);
@@ -727,17 +758,18 @@ void bind_identify(py::module_& m) {
         // After each candidate, on this thread with the GIL: Ctrl-C is looked for and the
         // progress callback called; either stops the design, raised again here.
         std::optional<py::error_already_set> callback_error;
-        const identify::DesignProgress on_progress = [&](int i, int n, double log_det) {
-          if (callback_error) return;
-          py::gil_scoped_acquire acquire;
-          try {
-            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-            if (!progress.is_none()) progress(i, n, log_det);
-          } catch (py::error_already_set& e) {
-            callback_error = std::move(e);
-            throw std::runtime_error("the progress callback raised");
-          }
-        };
+        const identify::DesignProgress on_progress =
+            [&](int i, int n, const identify::WholeArmInformation& info) {
+              if (callback_error) return;
+              py::gil_scoped_acquire acquire;
+              try {
+                if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+                if (!progress.is_none()) progress(i, n, info.log_det);
+              } catch (py::error_already_set& e) {
+                callback_error = std::move(e);
+                throw std::runtime_error("the progress callback raised");
+              }
+            };
         try {
           py::gil_scoped_release release;
           return identify::design_excitation(robot, o, on_progress);
@@ -753,7 +785,8 @@ void bind_identify(py::module_& m) {
       py::arg("limit_fraction") = 0.8, py::arg("velocity_fraction") = 0.8, py::arg("ramp_s") = 1.0,
       py::arg("candidates") = 8, py::arg("seed") = 1, py::arg("sample_period_s") = 0.005,
       py::arg("torque_off_s") = py::list(), py::arg("coast") = std::vector<std::string>{},
-      py::arg("coasts") = 4, py::arg("coast_s") = 0.5, py::arg("progress") = py::none(),
+      py::arg("coasts") = 4, py::arg("coast_s") = 0.5, py::arg("criterion") = "log-det",
+      py::arg("progress") = py::none(),
       "`smc excite --robot R`: a multi-joint goal trajectory for identify_whole_arm, per joint "
       "a sum of harmonics of base_frequency_hz on harmonic numbers no other joint uses, within "
       "the joint limits (limit_fraction of the room from home, at most amplitude_rad) and the "
@@ -763,7 +796,9 @@ void bind_identify(py::module_& m) {
       "torque off in the scoring simulation ((start, end, [joint, ...]) for those joints') (= "
       "--torque-off; simulate the recording with the "
       "same). coast, coasts, coast_s: --coast, --coasts, --coast-duration (the picked intervals in "
-      "the result's coasts). progress(i, n, log_det) after each candidate. The GIL is released "
+      "the result's coasts). criterion: `log-det` (D-optimal) or `worst-deviation` (the smallest "
+      "largest relative deviation of a servo parameter or the payload's mass, = --criterion). "
+      "progress(i, n, log_det) after each candidate. The GIL is released "
       "while it "
       "designs.");
 }

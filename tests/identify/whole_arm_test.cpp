@@ -859,6 +859,99 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
       << b.simulated_declined_because;
 }
 
+// The design's predicted deviations (WholeArmInformation): what physics leaves uninformed is
+// named so, information adds over logs, and they are what a fit to the same log reports.
+TEST(ExcitationDesign, PredictedDeviationsNameTheUninformedAndMatchAFit) {
+  const plant::RobotDescription nominal = plant::load_robot("cool3");
+  WholeArmOptions o;
+  o.ticks = WholeArmOptions::TickModel::kGoals;  // as the design scores
+  o.fit_reading_noise = false;
+  o.reading_noise_rad = 0.0;  // continuous readings: c σ² (JᵀJ)⁺
+  o.simulated_deviation_replicas = 0;
+  const plant::ServoLog on = record(nominal, "multisine", {0.3, 0.7, 1.3}, 1, 4.0);
+  const plant::ServoLog off = record(nominal, "multisine", {0.3, 0.7, 1.3}, 1, 4.0, {{2.0, 2.3}});
+  const WholeArmInformation i_on = whole_arm_information(nominal, {on}, {"on"}, o);
+  const WholeArmInformation i_off = whole_arm_information(nominal, {off}, {"off"}, o);
+  ASSERT_EQ(i_on.names.size(), 23u);
+  ASSERT_EQ(i_on.deviation_per_rad.size(), 23u);
+  EXPECT_EQ(i_on.names[0], "base_yaw.torque_constant_nm_per_a");
+  EXPECT_EQ(i_on.names[18], "payload.mass_kg");
+  EXPECT_NEAR(i_on.values[0], 1.78, 1e-12);
+  // Torque on throughout: β and b act as one damping, so k_t = β/α, R = β/α² and b have no
+  // deviation; α (the torque per volt), the armature and the friction do.
+  EXPECT_EQ(i_on.uninformed_parameters, 9);
+  for (size_t j = 0; j < 3; ++j) {
+    for (size_t k : {0u, 1u, 5u})
+      EXPECT_TRUE(std::isinf(i_on.deviation_per_rad[6 * j + k])) << i_on.names[6 * j + k];
+    for (size_t k : {2u, 3u, 4u})
+      EXPECT_TRUE(std::isfinite(i_on.deviation_per_rad[6 * j + k])) << i_on.names[6 * j + k];
+  }
+  EXPECT_EQ(i_off.uninformed_parameters, 0);
+  double worst = 0.0;  // over the servo parameters and the payload's mass
+  for (size_t i = 0; i <= 18; ++i)
+    worst = std::max(worst, i_off.deviation_per_rad[i] / std::abs(i_off.values[i]));
+  EXPECT_EQ(i_off.worst_relative_deviation_per_rad, worst);
+  std::printf("[ info ] worst-informed: %s, %.3g per rad\n", i_off.worst_parameter.c_str(), worst);
+  // The same log twice: twice the information, each its own initial positions: 1/√2.
+  const WholeArmInformation twice = whole_arm_information(nominal, {off, off}, {"a", "b"}, o);
+  for (size_t i = 0; i < i_off.names.size(); ++i) {
+    EXPECT_NEAR(twice.deviation_per_rad[i] * std::sqrt(2.0), i_off.deviation_per_rad[i],
+                1e-6 * i_off.deviation_per_rad[i])
+        << i_off.names[i];
+  }
+  // A fit to the log from its own truth reports c σ² (JᵀJ)⁺ at its solution: the prediction
+  // times the residuals' RMS and √c, through the fit's own delta method (WholeArmServo).
+  o.max_iterations = 3;
+  const WholeArmFit fit = fit_whole_arm(nominal, {off}, {"off"}, o);
+  const double sigma = fit.residual_rms_rad * std::sqrt(fit.covariance_inflation);
+  const auto near = [&](double reported, size_t i) {
+    std::printf("[ info ] %s: reported / predicted %.4f\n", i_off.names[i].c_str(),
+                reported / (sigma * i_off.deviation_per_rad[i]));
+    EXPECT_NEAR(reported / (sigma * i_off.deviation_per_rad[i]), 1.0, 0.15)  // 0.92-1.03
+        << i_off.names[i];
+  };
+  for (size_t j = 0; j < 3; ++j) {
+    const WholeArmServo& sv = fit.servos[j];
+    near(sv.torque_constant_stddev(), 6 * j);
+    near(sv.resistance_stddev(), 6 * j + 1);
+    near(sv.stddev[2], 6 * j + 2);  // J_a
+    near(sv.static_stddev(), 6 * j + 4);
+    near(sv.stddev[6], 6 * j + 5);  // b
+  }
+  near(fit.payload_mass_stddev_kg, 18);
+  near(fit.payload_com_stddev_m[2], 21);
+}
+
+// `--criterion worst-deviation` keeps the candidate whose worst-informed parameter is best
+// informed; the default, the largest ln det. The same draws either way.
+TEST(ExcitationDesign, TheCriterionRanksTheSameDraws) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  ExcitationDesignOptions o;
+  o.duration_s = 4.0;
+  o.base_frequency_hz = 0.25;
+  o.harmonics_per_joint = 3;
+  o.candidates = 3;
+  o.torque_off = {{2.0, 2.3}};
+  const ExcitationDesign d = design_excitation(robot, o);
+  o.criterion = ExcitationDesignOptions::Criterion::kWorstDeviation;
+  const ExcitationDesign w = design_excitation(robot, o);
+  EXPECT_EQ(w.candidate_log_det, d.candidate_log_det);
+  ASSERT_EQ(w.candidate_worst_deviation.size(), 3u);
+  std::vector<std::pair<int, double>> ranks;  // fewer uninformed parameters first
+  for (size_t c = 0; c < 3; ++c)
+    ranks.emplace_back(w.candidate_uninformed[c], w.candidate_worst_deviation[c]);
+  std::printf("[ info ] uninformed %d %d %d, worst %.3g %.3g %.3g per rad\n", ranks[0].first,
+              ranks[1].first, ranks[2].first, ranks[0].second, ranks[1].second, ranks[2].second);
+  EXPECT_EQ(w.chosen, std::min_element(ranks.begin(), ranks.end()) - ranks.begin());
+  EXPECT_EQ(d.chosen, std::max_element(d.candidate_log_det.begin(), d.candidate_log_det.end()) -
+                          d.candidate_log_det.begin());
+  EXPECT_EQ(w.information.worst_relative_deviation_per_rad,
+            w.candidate_worst_deviation[static_cast<size_t>(w.chosen)]);
+  EXPECT_EQ(parse_criterion("worst-deviation"),
+            ExcitationDesignOptions::Criterion::kWorstDeviation);
+  EXPECT_THROW(parse_criterion("e-optimal"), InputError);
+}
+
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the
 // fades, apart from each other and from the arm's fall by kCoastGap_s, scored with them: the
 // design's information then separates the base's back-EMF from its viscous friction, which

@@ -79,3 +79,28 @@ def test_coasts_are_the_command_lines(tmp_path, smc_bin):
         f"{a:g}:{b:g}:{j[0]}" for a, b, j in d.coasts]
     with pytest.raises(smc.InputError, match="coast"):
         smc.design_excitation(smc.load_robot("cool3"), coast=["wrist"], **OPTIONS)
+
+
+def test_worst_deviation_criterion_is_the_command_lines(tmp_path, smc_bin):
+    # criterion="worst-deviation" is `--criterion worst-deviation`, byte for byte; the same draws
+    # ranked otherwise, the kept one the smallest worst deviation; the predictions it prints.
+    import subprocess
+    out = tmp_path / "cli.csv"
+    args = ["excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 3, "--seed", 3, "--torque-off", "2:2.3",
+            "--criterion", "worst-deviation", "--noise", 0.001, "--out", out]
+    printed = subprocess.run([str(smc_bin)] + [str(a) for a in args], capture_output=True,
+                             text=True, check=True).stdout
+    options = {**OPTIONS, "candidates": 3}
+    d = smc.design_excitation(smc.load_robot("cool3"), torque_off_s=[(2.0, 2.3)],
+                              criterion="worst-deviation", **options)
+    assert d.to_csv() == out.read_text()
+    ranks = list(zip(d.candidate_uninformed, d.candidate_worst_deviation))
+    assert d.chosen == ranks.index(min(ranks))  # fewer uninformed first
+    worst = d.worst_parameter
+    rel = d.predicted_deviation_per_rad[worst] / abs(d.design_values[worst])
+    assert rel == pytest.approx(d.candidate_worst_deviation[d.chosen], rel=1e-12)
+    assert f"worst-informed: {worst}, ±{100 * 0.001 * rel:.2f}%" in printed
+    with pytest.raises(smc.InputError) as e:
+        smc.design_excitation(smc.load_robot("cool3"), criterion="a-optimal", **OPTIONS)
+    assert e.value.source == "criterion"

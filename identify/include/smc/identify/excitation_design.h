@@ -43,6 +43,12 @@ struct ExcitationDesignOptions {
   // joints without a gravity load (a base yaw, a wrist roll): their viscous friction apart from
   // their back-EMF without the arm falling (docs/identify.md, "Coasting the base").
   std::vector<std::string> coast_joints;
+  // What the candidates are ranked by: the log det of the relative information (D-optimal,
+  // every direction at once), or the largest relative deviation of a servo parameter or the
+  // payload's mass (WholeArmInformation::worst_relative_deviation_per_rad, smallest kept:
+  // aimed at the worst-informed estimate).
+  enum class Criterion { kLogDet, kWorstDeviation };
+  Criterion criterion = Criterion::kLogDet;
   int coasts_per_joint = 4;
   double coast_s = 0.5;
   void validate() const;  // smc::InputError naming the option
@@ -57,6 +63,8 @@ struct ExcitationDesign {
   std::vector<double> amplitude_rad;                // per joint: its peak excursion
   std::vector<double> peak_velocity_rad_s;          // per joint
   std::vector<double> candidate_log_det;            // per candidate
+  std::vector<double> candidate_worst_deviation;    // per candidate, per rad of noise
+  std::vector<int> candidate_uninformed;            // per candidate
   int chosen = 0;
   WholeArmInformation information;  // of the chosen candidate
   // The chosen candidate's coasts (coast_joints), in time order: run them with `smc record
@@ -67,8 +75,11 @@ struct ExcitationDesign {
 // Apart from each other and from the given torque-off intervals by at least this [s].
 inline constexpr double kCoastGap_s = 1.0;
 
-// Progress: candidate i (0-based) of n evaluated, with its log det.
-using DesignProgress = std::function<void(int i, int n, double log_det)>;
+// Progress: candidate i (0-based) of n evaluated, with its information.
+using DesignProgress = std::function<void(int i, int n, const WholeArmInformation& info)>;
+
+const char* criterion_name(ExcitationDesignOptions::Criterion c);  // "log-det", "worst-deviation"
+ExcitationDesignOptions::Criterion parse_criterion(const std::string& name);  // InputError
 
 // The joints the options name (--coast, --torque-off's) are the robot's: smc::InputError
 // naming the option otherwise (design_excitation checks it first too).

@@ -346,6 +346,22 @@ struct WholeArmInformation {
   int rank = 0;          // eigenvalues above 1e-12 of the largest
   double log_det = 0.0;  // ln det (D-optimality), eigenvalues floored at 1e-12 of the largest
   double condition_number = 0.0;  // √(largest / smallest eigenvalue)
+  // What a fit to these logs would report, to first order: per parameter of interest, named
+  // as WholeArmFit::parameter_names names them (per joint k_t, R, J_a, τ_c, τ_s and b, the
+  // payload's mass and centre of mass when fitted, the read delay), its value here and its
+  // linearised deviation per rad of reading noise, σ_i / σ from the pseudo-inverse of the
+  // information (the initial positions marginalised; k_t, R and τ_s from α, β and τ_s − τ_c by
+  // the delta method). Times the noise's deviation, it is the deviation a fit would report if
+  // the readings were continuous with that noise: a lower bound for whole-tick readings.
+  std::vector<std::string> names;
+  std::vector<double> values, deviation_per_rad;
+  // A parameter in a direction the logs do not inform at all (β and b with the torque on
+  // throughout: k_t, R and b) has an infinite deviation. Over the servo parameters and the
+  // payload's mass (the figures issue 16's 2% target is on): how many are so uninformed, and
+  // of the others the largest deviation_per_rad / |value| and its parameter, the worst-informed.
+  int uninformed_parameters = 0;
+  double worst_relative_deviation_per_rad = 0.0;
+  std::string worst_parameter;
 };
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
                                           const std::vector<plant::ServoLog>& logs,
