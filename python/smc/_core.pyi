@@ -509,6 +509,15 @@ def identify_whole_arm(
 ) -> WholeArmResult:
     """`smc identify --whole-arm`: every servo, the payload and the read delay at once."""
 
+def whole_arm_information(
+    robot: Robot,
+    logs: Sequence[LogInput],
+    *,
+    resample_s: float = 0.005,
+    fit_payload: bool = True,
+) -> dict[str, Any]:
+    """How much logs inform the whole-arm fit at the robot's values (predicted deviations)."""
+
 class ExcitationDesign:
     """`smc excite`'s design: the goals, their harmonics and the information they give."""
     @property

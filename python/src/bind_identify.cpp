@@ -623,6 +623,52 @@ void bind_identify(py::module_& m) {
       "released "
       "while it fits.");
 
+  m.def(
+      "whole_arm_information",
+      [](const plant::RobotDescription& robot, const py::sequence& logs, double resample_s,
+         bool fit_payload) {
+        const InputLogs inputs = read_input_logs(logs, py::list(), resample_s);
+        std::vector<plant::ServoLog> train;
+        std::vector<std::string> names;
+        for (const InputLog& in : inputs.train) {
+          train.push_back(in.log);
+          names.push_back(in.name);
+        }
+        identify::WholeArmOptions o;
+        o.ticks = identify::WholeArmOptions::TickModel::kGoals;  // as `smc excite` scores
+        o.fit_payload = fit_payload;
+        identify::WholeArmInformation info;
+        {
+          py::gil_scoped_release release;
+          info = identify::whole_arm_information(robot, train, names, o);
+        }
+        py::dict deviation, values;
+        for (size_t i = 0; i < info.names.size(); ++i) {
+          deviation[py::str(info.names[i])] = info.deviation_per_rad[i];
+          values[py::str(info.names[i])] = info.values[i];
+        }
+        py::dict out;
+        out["parameters"] = info.parameters;
+        out["rank"] = info.rank;
+        out["log_det"] = info.log_det;
+        out["condition_number"] = info.condition_number;
+        out["values"] = values;
+        out["deviation_per_rad"] = deviation;
+        out["uninformed_parameters"] = info.uninformed_parameters;
+        out["worst_parameter"] = info.worst_parameter;
+        out["worst_relative_deviation_per_rad"] = info.worst_relative_deviation_per_rad;
+        return out;
+      },
+      py::arg("robot"), py::arg("logs"), py::kw_only(), py::arg("resample_s") = 0.005,
+      py::arg("fit_payload") = true,
+      "How much recorded or simulated logs (paths or ServoLogs, as identify_whole_arm takes) "
+      "inform the whole-arm fit at the robot's values, before fitting: `smc excite`'s "
+      "criterion for these logs together. A dict: parameters, rank, log_det, condition_number, "
+      "values and deviation_per_rad by parameter name (the linearised deviation per rad of "
+      "reading noise with continuous readings, a lower bound for whole ticks; inf where a "
+      "direction is not informed), uninformed_parameters, worst_parameter and "
+      "worst_relative_deviation_per_rad (over the servo parameters and the payload's mass).");
+
   using identify::ExcitationDesign;
   py::class_<ExcitationDesign>(m, "ExcitationDesign",
                                "What design_excitation() returns (`smc excite`'s design)")

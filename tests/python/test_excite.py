@@ -104,3 +104,30 @@ def test_worst_deviation_criterion_is_the_command_lines(tmp_path, smc_bin):
     with pytest.raises(smc.InputError) as e:
         smc.design_excitation(smc.load_robot("cool3"), criterion="a-optimal", **OPTIONS)
     assert e.value.source == "criterion"
+
+
+def test_whole_arm_information_of_logs(tmp_path, smc_bin):
+    # The logs' own information, before any fit: a simulated design with its fall informs every
+    # servo parameter; twice the same log gives 1/sqrt(2); a log without torque off leaves k_t,
+    # R and b not informed (inf), as physics says.
+    goals = tmp_path / "goals.csv"
+    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 1, "--out", goals, "--quiet")
+    for name, off in (("off", ["--torque-off", "2:2.3"]), ("on", [])):
+        run_cli(smc_bin, "simulate", "--robot", "cool3", "--trajectory", goals,
+                "--out", tmp_path / f"{name}.csv", "--quiet", *off)
+    robot = smc.load_robot("cool3")
+    one = smc.whole_arm_information(robot, [str(tmp_path / "off.csv")])
+    (tmp_path / "again.csv").write_bytes((tmp_path / "off.csv").read_bytes())
+    two = smc.whole_arm_information(robot, [str(tmp_path / "off.csv"), str(tmp_path / "again.csv")])
+    assert one["parameters"] == 23 and one["uninformed_parameters"] == 0
+    assert one["values"]["payload.mass_kg"] == pytest.approx(0.2)
+    for k, v in one["deviation_per_rad"].items():
+        assert np.isfinite(v) and v > 0, k
+        assert two["deviation_per_rad"][k] * np.sqrt(2) == pytest.approx(v, rel=1e-6), k
+    on = smc.whole_arm_information(robot, [str(tmp_path / "on.csv")])
+    assert on["uninformed_parameters"] == 9
+    assert np.isinf(on["deviation_per_rad"]["elbow.viscous_nm_s_per_rad"])
+    assert np.isfinite(on["deviation_per_rad"]["elbow.armature_kg_m2"])
+    with pytest.raises(smc.InputError):
+        smc.whole_arm_information(robot, [str(tmp_path / "missing.csv")])
