@@ -859,6 +859,16 @@ TEST(WholeArm, ModelErrorDeclinesTheSimulatedDeviations) {
       << b.simulated_declined_because;
 }
 
+// A short design for the suite: 0.25 Hz harmonics, three per joint, over `duration_s`.
+ExcitationDesignOptions short_design(double duration_s, int candidates) {
+  ExcitationDesignOptions o;
+  o.duration_s = duration_s;
+  o.base_frequency_hz = 0.25;
+  o.harmonics_per_joint = 3;
+  o.candidates = candidates;
+  return o;
+}
+
 // The design's predicted deviations (WholeArmInformation): what physics leaves uninformed is
 // named so, information adds over logs, and they are what a fit to the same log reports.
 TEST(ExcitationDesign, PredictedDeviationsNameTheUninformedAndMatchAFit) {
@@ -926,11 +936,7 @@ TEST(ExcitationDesign, PredictedDeviationsNameTheUninformedAndMatchAFit) {
 // informed; the default, the largest ln det. The same draws either way.
 TEST(ExcitationDesign, TheCriterionRanksTheSameDraws) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  ExcitationDesignOptions o;
-  o.duration_s = 4.0;
-  o.base_frequency_hz = 0.25;
-  o.harmonics_per_joint = 3;
-  o.candidates = 3;
+  ExcitationDesignOptions o = short_design(4.0, 3);
   o.torque_off = {{2.0, 2.3}};
   const ExcitationDesign d = design_excitation(robot, o);
   o.criterion = ExcitationDesignOptions::Criterion::kWorstDeviation;
@@ -958,11 +964,7 @@ TEST(ExcitationDesign, TheCriterionRanksTheSameDraws) {
 // torque on throughout cannot (one rank more).
 TEST(ExcitationDesign, CoastsAJointWhereItsGoalIsFastest) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  ExcitationDesignOptions o;
-  o.duration_s = 12.0;
-  o.base_frequency_hz = 0.25;
-  o.harmonics_per_joint = 3;
-  o.candidates = 1;
+  ExcitationDesignOptions o = short_design(12.0, 1);
   const ExcitationDesign plain = design_excitation(robot, o);
   o.coast_joints = {"base_yaw"};
   o.coasts_per_joint = 3;
@@ -1023,11 +1025,7 @@ TEST(ExcitationDesign, CoastsAJointWhereItsGoalIsFastest) {
 // its own harmonics, the kept candidate the most informative, the same draw for the same seed.
 TEST(ExcitationDesign, StaysWithinTheLimitsAndKeepsTheMostInformativeDraw) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
-  ExcitationDesignOptions o;  // short, for the suite: one 4 s period of 0.25 Hz
-  o.duration_s = 4.0;
-  o.base_frequency_hz = 0.25;
-  o.harmonics_per_joint = 3;
-  o.candidates = 2;
+  ExcitationDesignOptions o = short_design(4.0, 2);  // one 4 s period of 0.25 Hz
   o.torque_off = {{2.0, 2.3}};
   const ExcitationDesign d = design_excitation(robot, o);
   ASSERT_EQ(d.joints.size(), 3u);
