@@ -25,6 +25,9 @@
 #                                1..3, as `smc simulate --torque-off`; the designs unchanged)
 #       [--excite-option OPT]... (passed to the three `smc excite` designs, e.g. --amplitude,
 #                                --criterion; default: 8 candidates, ranked by ln det)
+#       [--excite-coast JOINT]   (each design coasts JOINT where `smc excite --coast` picks, its
+#                                4 intervals of 0.5 s scored with the design and simulated)
+#       [--design-seeds A,B,C]   (the three designs' `smc excite --seed`, default 1,2,3)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -38,6 +41,8 @@ substeps=10
 noise=0.0005
 train_off=()
 excite_options=()
+excite_coast=""
+design_seeds=1,2,3
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -53,7 +58,9 @@ while [ $# -gt 0 ]; do
     --noise) noise="$2"; shift 2 ;;
     --train-torque-off) train_off+=("$2"); shift 2 ;;
     --excite-option) excite_options+=("$2"); shift 2 ;;
-    -h|--help) sed -n 2,27p "$0"; exit 0 ;;
+    --excite-coast) excite_coast="$2"; shift 2 ;;
+    --design-seeds) design_seeds="$2"; shift 2 ;;
+    -h|--help) sed -n 2,30p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -108,11 +115,20 @@ candidates=(--candidates 8)
 for o in ${excite_options[@]+"${excite_options[@]}"}; do
   case "$o" in --candidates | --candidates=*) candidates=() ;; esac
 done
+IFS=, read -r -a dseed <<< "$design_seeds"
+[ "${#dseed[@]}" = 3 ] || { echo "whole-arm-validation.sh: --design-seeds A,B,C, not '$design_seeds'" >&2; exit 2; }
 for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
-  "$smc" excite --robot "$robot" --duration 20 --seed "$d" ${candidates[@]+"${candidates[@]}"} ${extra[@]+"${extra[@]}"} \
-    ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" --quiet
+  [ -n "$excite_coast" ] && extra+=(--coast "$excite_coast")
+  "$smc" excite --robot "$robot" --duration 20 --seed "${dseed[$((d - 1))]}" ${candidates[@]+"${candidates[@]}"} ${extra[@]+"${extra[@]}"} \
+    ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" 2> "$out/design$d.log" > "$out/design$d.txt"
+  # The coasts it picked, as it prints them for smc record (the fall of design 3 has no joint).
+  if [ -n "$excite_coast" ]; then
+    for c in $(grep -o -- "--torque-off [0-9.]*:[0-9.]*:[A-Za-z0-9_,]*" "$out/design$d.txt" | cut -d' ' -f2); do
+      train_off+=("$d:$c")
+    done
+  fi
 done
 last_seed=$((first_seed + seeds - 1))
 for s in $(seq "$first_seed" "$last_seed"); do
