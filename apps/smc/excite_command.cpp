@@ -81,14 +81,17 @@ int run_excite(const ExciteArgs& a) {
       shown += fmt::format(" ({:.2f}%)", 100.0 * dev / std::abs(info.values[i]));
     std::printf("  %-34s %12.5g %s\n", info.names[i].c_str(), info.values[i], shown.c_str());
   }
-  std::printf("  worst-informed: %s, ±%.2f%%%s\n", info.worst_parameter.c_str(),
-              100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
-              info.uninformed_parameters > 0
-                  ? fmt::format("; {} more not informed (a fall or a coast, the torque off, "
-                                "separates the back-EMF from the viscous friction)",
-                                info.uninformed_parameters)
-                        .c_str()
-                  : "");
+  if (info.worst_parameter.empty())
+    std::printf("  no servo parameter or payload mass is informed by this log\n");
+  else
+    std::printf("  worst-informed: %s, ±%.2f%%%s\n", info.worst_parameter.c_str(),
+                100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
+                info.uninformed_parameters > 0
+                    ? fmt::format("; {} more not informed (a fall or a coast, the torque off, "
+                                  "separates the back-EMF from the viscous friction)",
+                                  info.uninformed_parameters)
+                          .c_str()
+                    : "");
   const size_t asked =
       a.options.coast_joints.size() * static_cast<size_t>(a.options.coasts_per_joint);
   if (d.coasts.size() < asked)

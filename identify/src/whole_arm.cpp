@@ -1166,12 +1166,16 @@ std::vector<WholeArmWeakParameter> weak_parameters(const WholeArmFit& fit) {
 
 namespace {
 
-constexpr double kUninformedEigenvalue = 1e-10, kUninformedComponent = 1e-3;
+// An exact null direction (β and b with the torque on) comes out at 1e-18..1e-20 of the largest
+// eigenvalue, a weak one (an encoder offset against the payload's centre of mass on a short
+// log) at 1e-12: only the first are cut, the second counts with its large deviation.
+constexpr double kUninformedEigenvalue = 1e-14, kUninformedComponent = 1e-3;
 
 // WholeArmInformation's names, values and deviations per rad of noise for `wp`'s parameters of
 // interest at their current values, from `info` (JᵀJ over every free parameter, interest()
 // first). The covariance is taken relative (each column scaled by its value; the centre of
-// mass's by its distance from the joint, as the weak-parameter bound takes it), so that its
+// mass's by its distance from the joint and an encoder offset's by one tick, as the
+// weak-parameter bounds take them), so that its
 // pseudo-inverse is well scaled, then α, β → k_t, R and τ_c, τ_s − τ_c → τ_s as the fit's
 // correlation is (T C Tᵀ).
 void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
@@ -1185,6 +1189,13 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
   for (int k = 1; k < 4 && wp.fit_payload; ++k) {
     const int c = (kArmServoParams - 1) * wp.n + k;
     scale[c] = std::max(com_distance, 1e-9);
+  }
+  // An encoder offset (0 at the robot file's values) by one tick of its encoder.
+  for (int j = 0,
+           c = p - static_cast<int>(std::count(wp.offset_free.begin(), wp.offset_free.end(), true));
+       j < wp.n && wp.fit_offsets; ++j) {
+    if (wp.offset_free[static_cast<size_t>(j)])
+      scale[c++] = wp.setup.servos[static_cast<size_t>(j)].rad_per_tick();
   }
   // A direction the logs do not inform (an eigenvalue below kUninformedEigenvalue of the
   // largest: β and b with the torque on throughout) leaves every parameter it involves without
@@ -1233,6 +1244,15 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
   }
   out.names.push_back("read_delay_s");
   out.values.push_back(wp.read_delay);
+  if (wp.fit_reading_noise) {
+    out.names.push_back("reading_noise_rad");
+    out.values.push_back(wp.reading_noise);
+  }
+  for (int j = 0; j < wp.n && wp.fit_offsets; ++j) {
+    if (!wp.offset_free[static_cast<size_t>(j)]) continue;
+    out.names.push_back(wp.setup.arm.joints[static_cast<size_t>(j)].name + ".position_offset_rad");
+    out.values.push_back(wp.offsets[static_cast<size_t>(j)]);
+  }
   if (static_cast<int>(out.names.size()) != p)
     throw std::logic_error(
         "whole_arm_information: the parameters' names do not match their columns");

@@ -902,6 +902,21 @@ TEST(ExcitationDesign, PredictedDeviationsNameTheUninformedAndMatchAFit) {
     worst = std::max(worst, i_off.deviation_per_rad[i] / std::abs(i_off.values[i]));
   EXPECT_EQ(i_off.worst_relative_deviation_per_rad, worst);
   std::printf("[ info ] worst-informed: %s, %.3g per rad\n", i_off.worst_parameter.c_str(), worst);
+  {  // with the encoder offsets free, theirs too (the joints whose angle the dynamics see)
+    WholeArmOptions with = o;
+    with.fit_position_offsets = true;
+    const WholeArmInformation i = whole_arm_information(nominal, {off}, {"off"}, with);
+    ASSERT_EQ(i.names.size(), i.deviation_per_rad.size());
+    EXPECT_GT(i.names.size(), 23u);
+    EXPECT_EQ(i.names.back(), "elbow.position_offset_rad");
+    for (size_t k = 23; k < i.names.size(); ++k)
+      std::printf("[ info ] %s: %.3g per rad\n", i.names[k].c_str(), i.deviation_per_rad[k]);
+    // The elbow's offset is the payload's centre of mass turned about the elbow, to first
+    // order: weakly informed (an eigenvalue about 1e-12 of the largest), not uninformed.
+    EXPECT_EQ(i.uninformed_parameters, 0);
+    EXPECT_TRUE(std::isfinite(i.deviation_per_rad.back()));
+    EXPECT_GT(i.deviation_per_rad.back(), i.deviation_per_rad[23]);
+  }
   // The same log twice: twice the information, each its own initial positions: 1/√2.
   const WholeArmInformation twice = whole_arm_information(nominal, {off, off}, {"a", "b"}, o);
   for (size_t i = 0; i < i_off.names.size(); ++i) {
