@@ -116,18 +116,25 @@ for o in ${excite_options[@]+"${excite_options[@]}"}; do
   case "$o" in --candidates | --candidates=*) candidates=() ;; esac
 done
 IFS=, read -r -a dseed <<< "$design_seeds"
-[ "${#dseed[@]}" = 3 ] || { echo "whole-arm-validation.sh: --design-seeds A,B,C, not '$design_seeds'" >&2; exit 2; }
+case "$design_seeds" in
+  *[!0-9,]* | *,,* | ,* | *,) dseed=() ;;
+esac
+[ "${#dseed[@]}" = 3 ] || { echo "whole-arm-validation.sh: --design-seeds A,B,C (three whole numbers), not '$design_seeds'" >&2; exit 2; }
 for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
   [ -n "$excite_coast" ] && extra+=(--coast "$excite_coast")
   "$smc" excite --robot "$robot" --duration 20 --seed "${dseed[$((d - 1))]}" ${candidates[@]+"${candidates[@]}"} ${extra[@]+"${extra[@]}"} \
-    ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" 2> "$out/design$d.log" > "$out/design$d.txt"
+    ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" 2> "$out/design$d.log" > "$out/design$d.txt" \
+    || { cat "$out/design$d.log" >&2; exit 1; }
   # The coasts it picked, as it prints them for smc record (the fall of design 3 has no joint).
   if [ -n "$excite_coast" ]; then
+    picked=0
     for c in $(grep -o -- "--torque-off [0-9.]*:[0-9.]*:[A-Za-z0-9_,]*" "$out/design$d.txt" | cut -d' ' -f2); do
       train_off+=("$d:$c")
+      picked=$((picked + 1))
     done
+    [ "$picked" -gt 0 ] || { echo "whole-arm-validation.sh: design $d: no coasts found in smc excite's output ($out/design$d.txt; not with --quiet)" >&2; exit 1; }
   fi
 done
 last_seed=$((first_seed + seeds - 1))

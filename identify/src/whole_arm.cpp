@@ -1186,9 +1186,23 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
       std::sqrt(wp.payload[1] * wp.payload[1] + wp.payload[2] * wp.payload[2] +
                 wp.payload[3] * wp.payload[3]);
   Eigen::VectorXd scale = value_scale(interest);
+  // A servo parameter at 0 (τ_s − τ_c on its bound, no Coulomb or viscous friction) by its
+  // joint's friction (the viscous by its back-EMF damping), so that it is not mistaken for an
+  // uninformed direction; its relative deviation is then taken against that scale too.
+  constexpr double kZero = 1e-9;
+  for (int j = 0; j < wp.n; ++j) {
+    const double* v = wp.servo.data() + kArmServoParams * j;
+    const int c = (kArmServoParams - 1) * j;
+    const double friction =
+        std::max({std::abs(v[detail::kArmCoulomb]), std::abs(v[detail::kArmStaticExcess]), 1e-3});
+    if (std::abs(v[detail::kArmCoulomb]) < kZero) scale[c + 3] = friction;
+    if (std::abs(v[detail::kArmStaticExcess]) < kZero) scale[c + 4] = friction;
+    if (std::abs(v[detail::kArmViscous]) < kZero)
+      scale[c + 5] = std::max(std::abs(v[detail::kArmBeta]), 1e-3);
+  }
   for (int k = 1; k < 4 && wp.fit_payload; ++k) {
     const int c = (kArmServoParams - 1) * wp.n + k;
-    scale[c] = std::max(com_distance, 1e-9);
+    scale[c] = com_distance > 1e-6 ? com_distance : 0.01;  // at the joint: by 1 cm
   }
   // An encoder offset (0 at the robot file's values) by one tick of its encoder.
   for (int j = 0,
@@ -1266,7 +1280,10 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
     out.deviation_per_rad.push_back(d);
     const bool target =
         i < (kArmServoParams - 1) * wp.n || (wp.fit_payload && i == (kArmServoParams - 1) * wp.n);
-    const double r = d / std::max(std::abs(out.values[static_cast<size_t>(i)]), 1e-12);
+    // Relative to the value, or for one at 0 to the scale its column took (above; τ_s is
+    // never 0 where τ_c is not).
+    const double value = std::abs(out.values[static_cast<size_t>(i)]);
+    const double r = d / (value > kZero ? value : scale[i]);
     if (target && none) ++out.uninformed_parameters;
     if (target && !none && r > out.worst_relative_deviation_per_rad) {
       out.worst_relative_deviation_per_rad = r;

@@ -917,6 +917,15 @@ TEST(ExcitationDesign, PredictedDeviationsNameTheUninformedAndMatchAFit) {
     EXPECT_TRUE(std::isfinite(i.deviation_per_rad.back()));
     EXPECT_GT(i.deviation_per_rad.back(), i.deviation_per_rad[23]);
   }
+  {  // a parameter at 0 (τ_s − τ_c on its bound: static = Coulomb) is informed, not null
+    plant::RobotDescription flat = nominal;
+    for (plant::JointServo& js : flat.servos)
+      js.servo.motor.friction.static_nm = js.servo.motor.friction.coulomb_nm;
+    const WholeArmInformation i = whole_arm_information(flat, {off}, {"off"}, o);
+    EXPECT_EQ(i.uninformed_parameters, 0);
+    EXPECT_TRUE(std::isfinite(i.deviation_per_rad[4])) << i.names[4];
+    EXPECT_NE(i.worst_parameter, "base_yaw.static_nm");
+  }
   // The same log twice: twice the information, each its own initial positions: 1/√2.
   const WholeArmInformation twice = whole_arm_information(nominal, {off, off}, {"a", "b"}, o);
   for (size_t i = 0; i < i_off.names.size(); ++i) {
