@@ -43,10 +43,17 @@ int run_excite(const ExciteArgs& a) {
                  o.base_frequency_hz, o.candidates);
   }
   const auto progress = [&](int i, int n, const identify::WholeArmInformation& info) {
-    if (!a.quiet)
-      std::fprintf(stderr, "  candidate %d/%d: ln det %.2f, worst deviation %.2f%% (%s)\n", i + 1,
-                   n, info.log_det, 100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
-                   info.worst_parameter.c_str());
+    if (a.quiet) return;
+    std::string worst =
+        info.worst_parameter.empty()
+            ? std::string("none informed")
+            : fmt::format("{:.2f}% ({})",
+                          100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
+                          info.worst_parameter);
+    if (info.uninformed_parameters > 0)
+      worst += fmt::format(", {} not informed", info.uninformed_parameters);
+    std::fprintf(stderr, "  candidate %d/%d: ln det %.2f, worst deviation %s\n", i + 1, n,
+                 info.log_det, worst.c_str());
   };
   const identify::ExcitationDesign d = identify::design_excitation(robot, o, progress);
   write_file_atomic(a.out, identify::format_goal_csv(d));
