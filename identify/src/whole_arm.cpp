@@ -174,6 +174,30 @@ std::array<double, 4> torque_constant_resistance_partials(double a, double b) {
   return {-b / (a * a), 1.0 / a, -2.0 * b / (a * a * a), 1.0 / (a * a)};
 }
 
+// The delta method's Jacobian T from the fit's columns of interest (per joint α, β, J_a, τ_c,
+// τ_s − τ_c, b; the rest as they are) to the reported ones (k_t, R, J_a, τ_c, τ_s, b): C' =
+// T C Tᵀ. `alpha_beta`: each joint's α and β.
+Eigen::MatrixXd reported_transform(int p, const std::vector<std::array<double, 2>>& alpha_beta) {
+  Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p, p);
+  for (size_t j = 0; j < alpha_beta.size(); ++j) {
+    const int c = (kArmServoParams - 1) * static_cast<int>(j);  // α, β, J_a, τ_c, τ_s − τ_c, b
+    const auto d = torque_constant_resistance_partials(alpha_beta[j][0], alpha_beta[j][1]);
+    t(c, c) = d[0];  // k_t = β/α
+    t(c, c + 1) = d[1];
+    t(c + 1, c) = d[2];  // R = β/α²
+    t(c + 1, c + 1) = d[3];
+    t(c + 4, c + 3) = 1.0;  // τ_s = τ_c + (τ_s − τ_c)
+  }
+  return t;
+}
+
+// The reported names of a joint's six servo columns (suffixes of its name) and of the payload's.
+constexpr std::array<const char*, 6> kServoFields = {
+    ".torque_constant_nm_per_a", ".resistance_ohm", ".armature_kg_m2", ".coulomb_nm", ".static_nm",
+    ".viscous_nm_s_per_rad"};
+constexpr std::array<const char*, 4> kPayloadFields = {"payload.mass_kg", "payload.com_x_m",
+                                                       "payload.com_y_m", "payload.com_z_m"};
+
 // √(da² σ_α² + db² σ_β² + 2 da db cov(α, β)).
 double delta_method_stddev(const WholeArmServo& s, double da, double db) {
   const double sa = s.stddev[detail::kArmAlpha], sb = s.stddev[detail::kArmBeta];
@@ -217,23 +241,21 @@ struct NamedEstimate {
 std::vector<NamedEstimate> named_estimates(const WholeArmFit& fit) {
   std::vector<NamedEstimate> e;
   for (const WholeArmServo& s : fit.servos) {
-    e.push_back({s.joint + ".torque_constant_nm_per_a", s.torque_constant_nm_per_a(),
-                 s.torque_constant_stddev()});
-    e.push_back({s.joint + ".resistance_ohm", s.resistance_ohm(), s.resistance_stddev()});
-    e.push_back({s.joint + ".armature_kg_m2", s.armature_kg_m2, s.stddev[detail::kArmArmature]});
-    e.push_back({s.joint + ".coulomb_nm", s.coulomb_nm, s.stddev[detail::kArmCoulomb]});
+    const auto field = [&](size_t k) { return s.joint + kServoFields[k]; };
+    e.push_back({field(0), s.torque_constant_nm_per_a(), s.torque_constant_stddev()});
+    e.push_back({field(1), s.resistance_ohm(), s.resistance_stddev()});
+    e.push_back({field(2), s.armature_kg_m2, s.stddev[detail::kArmArmature]});
+    e.push_back({field(3), s.coulomb_nm, s.stddev[detail::kArmCoulomb]});
     // On its bound (no excess) τ_s is τ_c, with no deviation of its own: as the identification
     // file writes it.
-    e.push_back({s.joint + ".static_nm", s.coulomb_nm + s.static_excess_nm,
+    e.push_back({field(4), s.coulomb_nm + s.static_excess_nm,
                  s.static_excess_nm <= 1e-12 ? 0.0 : s.static_stddev()});
-    e.push_back(
-        {s.joint + ".viscous_nm_s_per_rad", s.viscous_nm_s_per_rad, s.stddev[detail::kArmViscous]});
+    e.push_back({field(5), s.viscous_nm_s_per_rad, s.stddev[detail::kArmViscous]});
   }
   if (fit.payload_fitted) {
-    e.push_back({"payload.mass_kg", fit.payload_mass_kg, fit.payload_mass_stddev_kg});
-    const char* axis[3] = {"payload.com_x_m", "payload.com_y_m", "payload.com_z_m"};
+    e.push_back({kPayloadFields[0], fit.payload_mass_kg, fit.payload_mass_stddev_kg});
     for (size_t k = 0; k < 3; ++k)
-      e.push_back({axis[k], fit.payload_com_m[k], fit.payload_com_stddev_m[k]});
+      e.push_back({kPayloadFields[k + 1], fit.payload_com_m[k], fit.payload_com_stddev_m[k]});
   }
   e.push_back({"read_delay_s", fit.read_delay_s, fit.read_delay_stddev_s});
   if (fit.reading_noise_fitted)
@@ -1089,17 +1111,10 @@ WholeArmFit fit_whole_arm(const plant::RobotDescription& robot,
     const std::vector<NamedEstimate> named = named_estimates(fit);
     if (static_cast<int>(named.size()) != p_interest)
       throw std::logic_error("whole-arm fit: the parameters' names do not match their columns");
-    Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p_interest, p_interest);
-    for (int j = 0; j < n; ++j) {
-      const int c = (kArmServoParams - 1) * j;  // α, β, J_a, τ_c, τ_s − τ_c, b (no v_s)
-      const WholeArmServo& s = fit.servos[static_cast<size_t>(j)];
-      const auto d = torque_constant_resistance_partials(s.alpha_nm_per_v, s.beta_nm_s_per_rad);
-      t(c, c) = d[0];  // k_t = β/α
-      t(c, c + 1) = d[1];
-      t(c + 1, c) = d[2];  // R = β/α²
-      t(c + 1, c + 1) = d[3];
-      t(c + 4, c + 3) = 1.0;  // τ_s = τ_c + (τ_s − τ_c)
-    }
+    std::vector<std::array<double, 2>> alpha_beta;
+    for (const WholeArmServo& s : fit.servos)
+      alpha_beta.push_back({s.alpha_nm_per_v, s.beta_nm_s_per_rad});
+    const Eigen::MatrixXd t = reported_transform(p_interest, alpha_beta);
     const Eigen::MatrixXd c = t * cov_all.topLeftCorner(p_interest, p_interest) * t.transpose();
     fit.parameter_correlation = Eigen::MatrixXd::Zero(p_interest, p_interest);
     for (int a = 0; a < p_interest; ++a) {
@@ -1231,29 +1246,20 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
     }
   }
   const Eigen::MatrixXd cov = scale.asDiagonal() * rel * scale.asDiagonal();
-  Eigen::MatrixXd t = Eigen::MatrixXd::Identity(p, p);
+  std::vector<std::array<double, 2>> alpha_beta;
   for (int j = 0; j < wp.n; ++j) {
-    const int c = (kArmServoParams - 1) * j;
     const double* s = wp.servo.data() + kArmServoParams * j;
-    const auto d = torque_constant_resistance_partials(s[detail::kArmAlpha], s[detail::kArmBeta]);
-    t(c, c) = d[0];
-    t(c, c + 1) = d[1];
-    t(c + 1, c) = d[2];
-    t(c + 1, c + 1) = d[3];
-    t(c + 4, c + 3) = 1.0;
+    alpha_beta.push_back({s[detail::kArmAlpha], s[detail::kArmBeta]});
     const std::string& name = wp.setup.arm.joints[static_cast<size_t>(j)].name;
     const double kt = s[detail::kArmBeta] / s[detail::kArmAlpha];
-    out.names.insert(out.names.end(), {name + ".torque_constant_nm_per_a", name + ".resistance_ohm",
-                                       name + ".armature_kg_m2", name + ".coulomb_nm",
-                                       name + ".static_nm", name + ".viscous_nm_s_per_rad"});
+    for (const char* f : kServoFields) out.names.push_back(name + f);
     out.values.insert(
         out.values.end(),
         {kt, kt / s[detail::kArmAlpha], s[detail::kArmArmature], s[detail::kArmCoulomb],
          s[detail::kArmCoulomb] + s[detail::kArmStaticExcess], s[detail::kArmViscous]});
   }
   if (wp.fit_payload) {
-    out.names.insert(out.names.end(),
-                     {"payload.mass_kg", "payload.com_x_m", "payload.com_y_m", "payload.com_z_m"});
+    out.names.insert(out.names.end(), kPayloadFields.begin(), kPayloadFields.end());
     out.values.insert(out.values.end(), wp.payload.begin(), wp.payload.end());
   }
   out.names.push_back("read_delay_s");
@@ -1270,6 +1276,7 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
   if (static_cast<int>(out.names.size()) != p)
     throw std::logic_error(
         "whole_arm_information: the parameters' names do not match their columns");
+  const Eigen::MatrixXd t = reported_transform(p, alpha_beta);
   const Eigen::MatrixXd c = t * cov * t.transpose();
   for (int i = 0; i < p; ++i) {
     bool none = false;  // through T: k_t and R from α and β, τ_s from τ_c and τ_s − τ_c

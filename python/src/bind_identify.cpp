@@ -125,6 +125,13 @@ struct InputLogs {
   std::string logs_hash;  // provenance: FNV-1a 64 over every input's bytes, in order
 };
 
+// {names[i]: values[i]} (a fit's or a design's parameters by name).
+py::dict named_dict(const std::vector<std::string>& names, const std::vector<double>& values) {
+  py::dict out;
+  for (size_t i = 0; i < names.size(); ++i) out[py::str(names[i])] = values[i];
+  return out;
+}
+
 InputLogs read_input_logs(const py::sequence& logs, const py::sequence& holdout,
                           double resample_s) {
   for (const auto& [set, name] : {std::pair{&logs, "logs"}, std::pair{&holdout, "holdout"}}) {
@@ -642,18 +649,13 @@ void bind_identify(py::module_& m) {
           py::gil_scoped_release release;
           info = identify::whole_arm_information(robot, train, names, o);
         }
-        py::dict deviation, values;
-        for (size_t i = 0; i < info.names.size(); ++i) {
-          deviation[py::str(info.names[i])] = info.deviation_per_rad[i];
-          values[py::str(info.names[i])] = info.values[i];
-        }
         py::dict out;
         out["parameters"] = info.parameters;
         out["rank"] = info.rank;
         out["log_det"] = info.log_det;
         out["condition_number"] = info.condition_number;
-        out["values"] = values;
-        out["deviation_per_rad"] = deviation;
+        out["values"] = named_dict(info.names, info.values);
+        out["deviation_per_rad"] = named_dict(info.names, info.deviation_per_rad);
         out["uninformed_parameters"] = info.uninformed_parameters;
         out["worst_parameter"] = info.worst_parameter;
         out["worst_relative_deviation_per_rad"] = info.worst_relative_deviation_per_rad;
@@ -703,20 +705,14 @@ void bind_identify(py::module_& m) {
       .def_property_readonly(
           "predicted_deviation_per_rad",
           [](const ExcitationDesign& d) {
-            py::dict out;
-            for (size_t i = 0; i < d.information.names.size(); ++i)
-              out[py::str(d.information.names[i])] = d.information.deviation_per_rad[i];
-            return out;
+            return named_dict(d.information.names, d.information.deviation_per_rad);
           },
           "The kept candidate's linearised deviation per rad of reading noise, by parameter "
           "(continuous readings: a lower bound; `smc excite --noise` prints them)")
       .def_property_readonly(
           "design_values",
           [](const ExcitationDesign& d) {
-            py::dict out;
-            for (size_t i = 0; i < d.information.names.size(); ++i)
-              out[py::str(d.information.names[i])] = d.information.values[i];
-            return out;
+            return named_dict(d.information.names, d.information.values);
           },
           "The values the design was scored at (the robot file's), by parameter")
       .def_property_readonly(
