@@ -28,6 +28,8 @@
 #       [--excite-coast JOINT]   (each design coasts JOINT where `smc excite --coast` picks, its
 #                                4 intervals of 0.5 s scored with the design and simulated)
 #       [--design-seeds A,B,C]   (the three designs' `smc excite --seed`, default 1,2,3)
+#       [--sequential]           (design 2 scored together with design 1's simulated log, and
+#                                design 3 with both: `smc excite --given`)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seeds=3
@@ -43,6 +45,7 @@ train_off=()
 excite_options=()
 excite_coast=""
 design_seeds=1,2,3
+sequential=0
 smc="$root/build/release/apps/smc"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -59,6 +62,7 @@ while [ $# -gt 0 ]; do
     --train-torque-off) train_off+=("$2"); shift 2 ;;
     --excite-option) excite_options+=("$2"); shift 2 ;;
     --excite-coast) excite_coast="$2"; shift 2 ;;
+    --sequential) sequential=1; shift ;;
     --design-seeds) design_seeds="$2"; shift 2 ;;
     -h|--help) sed -n 2,30p "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
@@ -124,6 +128,12 @@ for d in 1 2 3; do
   extra=()
   [ "$d" = 3 ] && extra=(--torque-off 12:12.3)
   [ -n "$excite_coast" ] && extra+=(--coast "$excite_coast")
+  # Sequential: scored with the earlier designs' logs on the nominal arm (what excite simulated).
+  if [ "$sequential" = 1 ] && [ "$d" -gt 1 ]; then
+    extra+=(--given)
+    for e in $(seq 1 $((d - 1))); do extra+=("$out/design$e.sim.csv"); done
+  fi
+  [ "$sequential" = 1 ] && extra+=(--simulated-log "$out/design$d.sim.csv")
   "$smc" excite --robot "$robot" --duration 20 --seed "${dseed[$((d - 1))]}" ${candidates[@]+"${candidates[@]}"} ${extra[@]+"${extra[@]}"} \
     ${excite_options[@]+"${excite_options[@]}"} --out "$out/design$d.csv" 2> "$out/design$d.log" > "$out/design$d.txt" \
     || { cat "$out/design$d.log" >&2; exit 1; }

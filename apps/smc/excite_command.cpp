@@ -8,7 +8,10 @@
 #include "commands.h"
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
+#include "smc/common/io_guard.h"
 #include "smc/identify/excitation_design.h"
+#include "smc/identify/log_io.h"
+#include "smc/plant/log.h"
 
 namespace smc::app {
 
@@ -21,6 +24,8 @@ struct ExciteArgs {
   std::vector<std::string> torque_off;
   std::string criterion = "log-det";
   double noise_rad = 0.0005;
+  std::vector<std::string> given;  // logs the fit will also see
+  std::string simulated_log;       // the kept candidate's simulated log (empty: not written)
   bool quiet = false;
 };
 
@@ -33,14 +38,33 @@ int run_excite(const ExciteArgs& a) {
     throw InputError("--noise", "",
                      fmt::format("{} rad, expected 0 < noise <= 0.1 rad", a.noise_rad));
   o.validate();
+  {
+    std::vector<InputPath> logs;
+    for (const auto& p : a.given) logs.push_back({"--given", p});
+    check_distinct_inputs(logs);
+  }
+  // The logs in hand, on the design's sample grid (as `smc identify --resample` would take
+  // them at the same period).
+  for (const std::string& path : a.given) {
+    const plant::ServoLog raw = identify::read_log(path);
+    const std::string note = identify::describe_resampling(raw, o.sample_period_s);
+    if (!note.empty() && !a.quiet)
+      std::fprintf(stderr, "excite: %s: %s\n", path.c_str(), note.c_str());
+    o.given_logs.push_back(identify::resample(raw, o.sample_period_s, path));
+    o.given_sources.push_back(path);
+  }
   identify::check_design_joints(robot, o);
+  const std::string with = a.given.empty()
+                               ? std::string()
+                               : fmt::format(" together with the {} given log{}", a.given.size(),
+                                             a.given.size() == 1 ? "" : "s");
   if (!a.quiet) {
     std::fprintf(stderr,
                  "excite: %d joints of %s, %.0f s, %d harmonics of %.3g Hz per joint; %d "
-                 "candidates, each scored on a simulated log by the whole-arm fit's information "
-                 "...\n",
+                 "candidates, each scored on a simulated log%s by the whole-arm fit's "
+                 "information ...\n",
                  robot.arm.dof(), robot.source.c_str(), o.duration_s, o.harmonics_per_joint,
-                 o.base_frequency_hz, o.candidates);
+                 o.base_frequency_hz, o.candidates, with.c_str());
   }
   const auto progress = [&](int i, int n, const identify::WholeArmInformation& info) {
     if (a.quiet) return;
@@ -57,6 +81,7 @@ int run_excite(const ExciteArgs& a) {
   };
   const identify::ExcitationDesign d = identify::design_excitation(robot, o, progress);
   write_file_atomic(a.out, identify::format_goal_csv(d));
+  if (!a.simulated_log.empty()) plant::write_log_csv(a.simulated_log, d.simulated_log);
   if (a.quiet) return 0;
   std::printf(
       "excite: candidate %d kept (--criterion %s): ln det %.2f of the relative information (%d "
@@ -74,9 +99,9 @@ int run_excite(const ExciteArgs& a) {
   // What a fit to this one log would report at --noise, to first order (continuous readings:
   // whole ticks inform less, so these are lower bounds; several logs add their information).
   std::printf(
-      "  predicted deviations from this log alone at %.3g mrad of reading noise (linearised, "
+      "  predicted deviations from this log%s at %.3g mrad of reading noise (linearised, "
       "continuous readings: a lower bound):\n",
-      1e3 * a.noise_rad);
+      a.given.empty() ? " alone" : with.c_str(), 1e3 * a.noise_rad);
   const identify::WholeArmInformation& info = d.information;
   for (size_t i = 0; i < info.names.size(); ++i) {
     const double dev = a.noise_rad * info.deviation_per_rad[i];
@@ -89,7 +114,7 @@ int run_excite(const ExciteArgs& a) {
     std::printf("  %-34s %12.5g %s\n", info.names[i].c_str(), info.values[i], shown.c_str());
   }
   if (info.worst_parameter.empty())
-    std::printf("  no servo parameter or payload mass is informed by this log\n");
+    std::printf("  no servo parameter or payload mass is informed by this log%s\n", with.c_str());
   else
     std::printf("  worst-informed: %s, ±%.2f%%%s\n", info.worst_parameter.c_str(),
                 100.0 * a.noise_rad * info.worst_relative_deviation_per_rad,
@@ -113,6 +138,11 @@ int run_excite(const ExciteArgs& a) {
   std::printf("  written: %s (%.0f s, %zu rows); run it with `smc record --trajectory %s%s`%s\n",
               a.out.c_str(), d.duration_s, d.time_s.size(), a.out.c_str(), off.c_str(),
               off.empty() ? "" : " (or smc simulate with the same --torque-off)");
+  if (!a.simulated_log.empty())
+    std::printf(
+        "  written: %s, its log on the robot file's arm as scored (give it to the next design "
+        "with --given, or record the design and give that)\n",
+        a.simulated_log.c_str());
   return 0;
 }
 
@@ -127,7 +157,9 @@ Runner add_excite_command(CLI::App& app) {
       "servos' no-load speed, faded in and out; of --candidates random phase draws, the one "
       "whose simulated log gives the whole-arm fit the most information (largest log det, "
       "D-optimal) is written as a goal trajectory CSV (t, q_cmd.<joint>...) for `smc record "
-      "--trajectory`.");
+      "--trajectory`. With --given, each candidate is scored together with the logs already in "
+      "hand (a sequence of designs, each informing what the earlier ones leave least "
+      "informed).");
   sub->add_option("--robot", args->robot, "Preset or robot YAML")->capture_default_str();
   output_file(sub->add_option("--out", args->out, "Goal trajectory CSV"), args->out)
       ->capture_default_str();
@@ -182,6 +214,16 @@ Runner add_excite_command(CLI::App& app) {
                   "Reading noise [rad] the predicted deviations are printed at (one standard "
                   "deviation; it does not change the design)")
       ->capture_default_str();
+  sub->add_option("--given", args->given,
+                  "Logs the whole-arm fit will also be given (recorded with `smc record`, or an "
+                  "earlier design's --simulated-log): every candidate is scored together with "
+                  "them, so that the design informs what they leave least informed (resampled "
+                  "to --sample-period)");
+  output_file(sub->add_option("--simulated-log", args->simulated_log,
+                              "Also write the kept candidate's simulated log (SPEC §7 CSV: the "
+                              "robot file's arm, its coasts and --torque-off applied), for the "
+                              "next design's --given"),
+              args->simulated_log);
   sub->add_flag("--quiet", args->quiet, "Print nothing on success");
   return [args] { return run_excite(*args); };
 }

@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include "smc/common/error.h"
 #include "smc/plant/plant.h"
@@ -116,6 +117,8 @@ void ExcitationDesignOptions::validate() const {
     need(i.well_formed() && i.end_s <= duration_s, "--torque-off",
          fmt::format("{}, expected 0 <= start < end <= the duration", i.describe()));
   }
+  if (given_sources.size() != given_logs.size())
+    throw std::invalid_argument("ExcitationDesignOptions: one given_sources name per given log");
 }
 
 namespace {
@@ -168,6 +171,19 @@ void check_design_joints(const plant::RobotDescription& robot, const ExcitationD
       throw InputError("--coast", "", e);
   }
   plant::check_torque_off_joints(o.torque_off, robot.arm, "--torque-off");
+  // A given log is fitted with the design's: it needs every joint of the arm (as
+  // `smc identify --whole-arm` does), refused before any candidate is simulated.
+  for (size_t i = 0; i < o.given_logs.size() && i < o.given_sources.size(); ++i) {
+    const std::vector<std::string>& names = o.given_logs[i].joint_names;
+    for (const plant::ArmJoint& j : robot.arm.joints) {
+      if (std::find(names.begin(), names.end(), j.name) == names.end()) {
+        throw InputError(o.given_sources[i], "q." + j.name,
+                         fmt::format("--given: the arm's joint '{}' is not in the log (the "
+                                     "whole-arm fit needs every joint's columns)",
+                                     j.name));
+      }
+    }
+  }
 }
 
 ExcitationDesign design_excitation(const plant::RobotDescription& robot,
@@ -253,9 +269,13 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     const std::vector<plant::TorqueOffInterval> coasts =
         pick_coasts(trajectory, robot, o, duration);
     run.torque_off.insert(run.torque_off.end(), coasts.begin(), coasts.end());
-    const plant::ServoLog log = plant::record_open_loop(model, trajectory, run);
-    const WholeArmInformation info =
-        whole_arm_information(robot, {log}, {fmt::format("candidate {}", c + 1)}, wo);
+    plant::ServoLog log = plant::record_open_loop(model, trajectory, run);
+    // Scored with the logs already in hand, as the fit will see them all.
+    std::vector<plant::ServoLog> logs = o.given_logs;
+    std::vector<std::string> sources = o.given_sources;
+    logs.push_back(log);
+    sources.push_back(fmt::format("candidate {}", c + 1));
+    const WholeArmInformation info = whole_arm_information(robot, logs, sources, wo);
     scores.push_back(info.log_det);
     worst.push_back(info.worst_relative_deviation_per_rad);
     uninformed.push_back(info.uninformed_parameters);
@@ -274,6 +294,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
       best.chosen = c;
       best.information = info;
       best.coasts = coasts;
+      best.simulated_log = std::move(log);
       best.duration_s = duration;
       best.sample_period_s = o.sample_period_s;
       const long samples = std::lround(duration / o.sample_period_s);

@@ -537,6 +537,8 @@ class ExcitationDesign:
     @property
     def peak_velocity_rad_s(self) -> list[float]: ...
     @property
+    def simulated_log(self) -> ServoLog: ...
+    @property
     def candidate_log_det(self) -> list[float]: ...
     @property
     def candidate_worst_deviation(self) -> list[float]: ...
@@ -581,6 +583,7 @@ def design_excitation(
     coasts: int = 4,
     coast_s: float = 0.5,
     criterion: str = "log-det",
+    given: Sequence[LogInput] = (),
     progress: Optional[Callable[[int, int, float], None]] = None,
 ) -> ExcitationDesign:
     """`smc excite`: a multi-joint goal trajectory for identify_whole_arm (D-optimal, or

@@ -719,6 +719,9 @@ void bind_identify(py::module_& m) {
           "worst_parameter",
           [](const ExcitationDesign& d) { return d.information.worst_parameter; },
           "The servo parameter or payload mass with the largest relative deviation")
+      .def_readonly("simulated_log", &ExcitationDesign::simulated_log,
+                    "The kept candidate's simulated log (the robot file's arm, its coasts and "
+                    "torque_off_s applied), for the next design's given=")
       .def_property_readonly(
           "coasts",
           [](const ExcitationDesign& d) {
@@ -759,7 +762,8 @@ void bind_identify(py::module_& m) {
          int harmonics, double amplitude_rad, double limit_fraction, double velocity_fraction,
          double ramp_s, int candidates, std::uint64_t seed, double sample_period_s,
          const py::sequence& torque_off_s, const std::vector<std::string>& coast, int coasts,
-         double coast_s, const std::string& criterion, const py::object& progress) {
+         double coast_s, const std::string& criterion, const py::sequence& given,
+         const py::object& progress) {
         identify::ExcitationDesignOptions o;
         o.duration_s = duration_s;
         o.base_frequency_hz = base_frequency_hz;
@@ -776,6 +780,19 @@ void bind_identify(py::module_& m) {
         o.coasts_per_joint = coasts;
         o.coast_s = coast_s;
         plant::check_torque_off_joints(o.torque_off, robot.arm, "torque_off_s");
+        if (py::isinstance<py::str>(given) || py::isinstance<py::bytes>(given)) {
+          throw InputError(
+              "given", "",
+              "a list of logs, not one path: [" + std::string(py::str(py::repr(given))) + "]");
+        }
+        if (sample_period_s > 0.0 && sample_period_s <= 0.1) {  // else validate() says so
+          size_t i = 0;
+          for (const py::handle item : given) {
+            InputLog in = input_log(item, "given", i++, sample_period_s);
+            o.given_logs.push_back(std::move(in.log));
+            o.given_sources.push_back(in.name);
+          }
+        }
         static const std::map<std::string, std::string> kArguments = {
             {"--criterion", "criterion"},
             {"--duration", "duration_s"},
@@ -828,7 +845,7 @@ void bind_identify(py::module_& m) {
       py::arg("candidates") = 8, py::arg("seed") = 1, py::arg("sample_period_s") = 0.005,
       py::arg("torque_off_s") = py::list(), py::arg("coast") = std::vector<std::string>{},
       py::arg("coasts") = 4, py::arg("coast_s") = 0.5, py::arg("criterion") = "log-det",
-      py::arg("progress") = py::none(),
+      py::arg("given") = py::list(), py::arg("progress") = py::none(),
       "`smc excite --robot R`: a multi-joint goal trajectory for identify_whole_arm, per joint "
       "a sum of harmonics of base_frequency_hz on harmonic numbers no other joint uses, within "
       "the joint limits (limit_fraction of the room from home, at most amplitude_rad) and the "
@@ -840,9 +857,10 @@ void bind_identify(py::module_& m) {
       "same). coast, coasts, coast_s: --coast, --coasts, --coast-duration (the picked intervals in "
       "the result's coasts). criterion: `log-det` (D-optimal) or `worst-deviation` (the smallest "
       "largest relative deviation of a servo parameter or the payload's mass, = --criterion). "
-      "progress(i, n, log_det) after each candidate. The GIL is released "
-      "while it "
-      "designs.");
+      "given: logs (paths or ServoLogs, resampled to sample_period_s) the fit will also be "
+      "given, every candidate scored together with them (= --given; an earlier design's "
+      "simulated_log, or a recording). progress(i, n, log_det) after each candidate. The GIL "
+      "is released while it designs.");
 }
 
 }  // namespace smc::python

@@ -982,6 +982,61 @@ TEST(ExcitationDesign, TheCriterionRanksTheSameDraws) {
   EXPECT_THROW(parse_criterion("e-optimal"), InputError);
 }
 
+// `--given`: every candidate scored together with the logs already in hand. A torque-on design
+// alone leaves β and b uninformed; given a log of the arm's fall, none is. The kept candidate's
+// information is that of its simulated log together with the given one, each candidate's more
+// than its own, and its simulated log is the design run on the robot file's arm.
+TEST(ExcitationDesign, ScoresEachCandidateTogetherWithTheGivenLogs) {
+  const plant::RobotDescription robot = plant::load_robot("cool3");
+  ExcitationDesignOptions fall = short_design(4.0, 1);
+  fall.torque_off = {{2.0, 2.3}};
+  fall.seed = 7;
+  const ExcitationDesign first = design_excitation(robot, fall);
+  ExcitationDesignOptions o = short_design(4.0, 2);
+  const ExcitationDesign alone = design_excitation(robot, o);
+  o.given_logs = {first.simulated_log};
+  o.given_sources = {"fall.csv"};
+  const ExcitationDesign next = design_excitation(robot, o);
+  EXPECT_GT(alone.information.uninformed_parameters, 0);
+  EXPECT_EQ(next.information.uninformed_parameters, 0);
+  ASSERT_EQ(next.candidate_log_det.size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    std::printf("[ info ] candidate %zu: ln det %.2f alone, %.2f with the fall\n", c + 1,
+                alone.candidate_log_det[c], next.candidate_log_det[c]);
+    EXPECT_GT(next.candidate_log_det[c], alone.candidate_log_det[c] + 1.0);
+  }
+  EXPECT_EQ(next.chosen,
+            std::max_element(next.candidate_log_det.begin(), next.candidate_log_det.end()) -
+                next.candidate_log_det.begin());
+  WholeArmOptions wo;
+  wo.ticks = WholeArmOptions::TickModel::kGoals;
+  const WholeArmInformation together = whole_arm_information(
+      robot, {first.simulated_log, next.simulated_log}, {"fall.csv", "next"}, wo);
+  EXPECT_NEAR(next.information.log_det, together.log_det, 1e-9 * std::abs(together.log_det));
+  EXPECT_EQ(next.information.deviation_per_rad, together.deviation_per_rad);
+  // The simulated log runs the design's goals (in whole ticks) over its duration.
+  const plant::ServoLog& sim = next.simulated_log;
+  ASSERT_EQ(sim.size(), next.time_s.size());
+  EXPECT_NEAR(sim.time_s.back(), next.duration_s, 1e-9);
+  for (size_t j = 0; j < 3; ++j) {
+    const double tick = robot.servos[j].servo.rad_per_tick();
+    for (size_t k = 0; k < sim.size(); k += 97)
+      ASSERT_NEAR(sim.joints[j].goal_rad[k], next.goal_rad[j][k], 0.5 * tick + 1e-12) << k;
+  }
+  // A given log without the arm's joints is refused, naming it.
+  plant::ServoLog other = first.simulated_log;
+  other.joint_names[2] = "wrist";
+  o.given_logs = {other};
+  try {
+    design_excitation(robot, o);
+    ADD_FAILURE() << "a log without the elbow accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fall.csv"), std::string::npos) << e.what();
+  }
+  o.given_sources.clear();
+  EXPECT_THROW(design_excitation(robot, o), std::invalid_argument);
+}
+
 // `--coast base_yaw`: the base's torque alone off where its goal is fastest, inside the
 // fades, apart from each other and from the arm's fall by kCoastGap_s, scored with them: the
 // design's information then separates the base's back-EMF from its viscous friction, which

@@ -131,3 +131,34 @@ def test_whole_arm_information_of_logs(tmp_path, smc_bin):
     assert np.isfinite(on["deviation_per_rad"]["elbow.armature_kg_m2"])
     with pytest.raises(smc.InputError):
         smc.whole_arm_information(robot, [str(tmp_path / "missing.csv")])
+
+
+def test_given_logs_are_the_command_lines(tmp_path, smc_bin):
+    # A sequence of designs: the first's simulated log given to the second, from the command line
+    # (--simulated-log, --given) and from Python (simulated_log, given=) alike, byte for byte;
+    # the fall in the given log informs what the torque-on design alone cannot.
+    first, sim = tmp_path / "first.csv", tmp_path / "first.sim.csv"
+    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 1, "--torque-off", "2:2.3", "--out", first,
+            "--simulated-log", sim, "--quiet")
+    robot = smc.load_robot("cool3")
+    d1 = smc.design_excitation(robot, torque_off_s=[(2.0, 2.3)], **{**OPTIONS, "candidates": 1,
+                                                                    "seed": 1})
+    assert d1.to_csv() == first.read_text()
+    assert d1.simulated_log.to_csv() == sim.read_text()
+    second = tmp_path / "second.csv"
+    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
+            "--harmonics", 3, "--candidates", 2, "--seed", 3, "--given", sim, "--out", second,
+            "--quiet")
+    from_path = smc.design_excitation(robot, given=[str(sim)], **OPTIONS)
+    from_log = smc.design_excitation(robot, given=[d1.simulated_log], **OPTIONS)
+    assert from_path.to_csv() == second.read_text()
+    assert from_log.candidate_log_det == pytest.approx(from_path.candidate_log_det, rel=1e-9)
+    alone = smc.design_excitation(robot, **OPTIONS)
+    assert alone.candidate_uninformed[alone.chosen] == 9
+    assert from_path.candidate_uninformed == [0, 0]
+    for a, g in zip(alone.candidate_log_det, from_path.candidate_log_det):
+        assert g > a
+    with pytest.raises(smc.InputError) as e:
+        smc.design_excitation(robot, given=str(sim), **OPTIONS)
+    assert e.value.source == "given"

@@ -5,7 +5,9 @@
 // then orthogonal over a period), faded in and out; among `candidates` random draws of the
 // phases and relative amplitudes, the one whose simulated log (the robot file's arm, the plant
 // model) gives the largest log det of the fit's relative information (whole_arm_information:
-// D-optimal) is kept.
+// D-optimal) is kept. Logs already in hand (recorded on the arm, or earlier designs' simulated
+// logs) can be given: each candidate is then scored together with them, as the fit will see
+// them (a sequential design: the next experiment where the ones made inform least).
 #pragma once
 
 #include <cstdint>
@@ -51,6 +53,11 @@ struct ExcitationDesignOptions {
   Criterion criterion = Criterion::kLogDet;
   int coasts_per_joint = 4;
   double coast_s = 0.5;
+  // Logs the fit will also be given (`--given`: recorded, or earlier designs' simulated_log),
+  // at sample_period_s, with their names for messages: every candidate is scored on them
+  // together with its own simulated log. Empty: each candidate alone.
+  std::vector<plant::ServoLog> given_logs;
+  std::vector<std::string> given_sources;
   void validate() const;  // smc::InputError naming the option
 };
 
@@ -66,7 +73,11 @@ struct ExcitationDesign {
   std::vector<double> candidate_worst_deviation;    // per candidate, per rad of noise
   std::vector<int> candidate_uninformed;            // per candidate
   int chosen = 0;
-  WholeArmInformation information;  // of the chosen candidate
+  // Of the chosen candidate's simulated log together with the given logs (alone without them).
+  WholeArmInformation information;
+  // The chosen candidate's simulated log (the robot file's arm, the plant model; its coasts and
+  // torque_off applied): `--simulated-log`, given to the next design of a sequence.
+  plant::ServoLog simulated_log;
   // The chosen candidate's coasts (coast_joints), in time order: run them with `smc record
   // --torque-off START:END:JOINT` (excite prints them so).
   std::vector<plant::TorqueOffInterval> coasts;
@@ -81,8 +92,9 @@ using DesignProgress = std::function<void(int i, int n, const WholeArmInformatio
 const char* criterion_name(ExcitationDesignOptions::Criterion c);  // "log-det", "worst-deviation"
 ExcitationDesignOptions::Criterion parse_criterion(const std::string& name);  // InputError
 
-// The joints the options name (--coast, --torque-off's) are the robot's: smc::InputError
-// naming the option otherwise (design_excitation checks it first too).
+// The joints the options name (--coast, --torque-off's) are the robot's, and every given log
+// has every joint of the arm: smc::InputError naming the option or the log otherwise
+// (design_excitation checks it first too).
 void check_design_joints(const plant::RobotDescription& robot,
                          const ExcitationDesignOptions& options);
 
