@@ -707,8 +707,9 @@ void bind_identify(py::module_& m) {
           [](const ExcitationDesign& d) {
             return named_dict(d.information.names, d.information.deviation_per_rad);
           },
-          "The kept candidate's linearised deviation per rad of reading noise, by parameter "
-          "(continuous readings: a lower bound; `smc excite --noise` prints them)")
+          "The kept candidate's linearised deviation per rad of reading noise, by parameter, "
+          "its log together with the given ones (continuous readings: a lower bound; `smc "
+          "excite --noise` prints them)")
       .def_property_readonly(
           "design_values",
           [](const ExcitationDesign& d) {

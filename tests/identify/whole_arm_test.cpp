@@ -286,6 +286,8 @@ TEST(WholeArm, FitsTheEncoderOffsetsOfAMiscalibratedArm) {
       record(truth, "multisine", {0.2, 0.5, 1.1}, 2, d, {{0.6 * d, 0.6 * d + 0.3}}, offset,
              0.0001)};
   WholeArmOptions plain;
+  // The score test takes the residuals' sandwich, made before any replica: none is needed.
+  plain.simulated_deviation_replicas = 0;
   const WholeArmFit blind = fit_whole_arm(nominal, quiet, {"ms1", "ms2"}, plain);
   for (const WholeArmOffsetHint& h : blind.offset_hints) {
     std::printf("[ info ] without the offsets, the score test asks for %s: %+.2f ± %.2f mrad\n",

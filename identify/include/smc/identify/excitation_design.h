@@ -69,7 +69,7 @@ struct ExcitationDesign {
   std::vector<std::vector<double>> frequencies_hz;  // per joint
   std::vector<double> amplitude_rad;                // per joint: its peak excursion
   std::vector<double> peak_velocity_rad_s;          // per joint
-  std::vector<double> candidate_log_det;            // per candidate
+  std::vector<double> candidate_log_det;            // per candidate (with the given logs)
   std::vector<double> candidate_worst_deviation;    // per candidate, per rad of noise
   std::vector<int> candidate_uninformed;            // per candidate
   int chosen = 0;
