@@ -64,7 +64,7 @@ while [ $# -gt 0 ]; do
     --excite-coast) excite_coast="$2"; shift 2 ;;
     --sequential) sequential=1; shift ;;
     --design-seeds) design_seeds="$2"; shift 2 ;;
-    -h|--help) sed -n 2,30p "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/{/^set -euo/!p}' "$0"; exit 0 ;;
     *) echo "whole-arm-validation.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done

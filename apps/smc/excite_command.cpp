@@ -48,8 +48,21 @@ int run_excite(const ExciteArgs& a) {
   for (const std::string& path : a.given) {
     const plant::ServoLog raw = identify::read_log(path);
     const std::string note = identify::describe_resampling(raw, o.sample_period_s);
-    if (!note.empty() && !a.quiet)
-      std::fprintf(stderr, "excite: %s: %s\n", path.c_str(), note.c_str());
+    if (!note.empty() && !a.quiet) {
+      // Interpolated samples count as readings: a log recorded coarser than the design's grid
+      // would weigh more than its readings tell.
+      const double mean_s = raw.time_s.size() < 2 ? 0.0
+                                                  : (raw.time_s.back() - raw.time_s.front()) /
+                                                        static_cast<double>(raw.time_s.size() - 1);
+      const bool coarser = mean_s > 1.01 * o.sample_period_s;
+      std::fprintf(stderr, "excite: %s: %s%s\n", path.c_str(), note.c_str(),
+                   coarser ? fmt::format(" (its interpolated samples count as readings, so it "
+                                         "weighs more than it informs: --sample-period {:g} "
+                                         "scores it as recorded)",
+                                         mean_s)
+                                 .c_str()
+                           : "");
+    }
     o.given_logs.push_back(identify::resample(raw, o.sample_period_s, path));
     o.given_sources.push_back(path);
   }
@@ -80,8 +93,11 @@ int run_excite(const ExciteArgs& a) {
                  info.log_det, worst.c_str());
   };
   const identify::ExcitationDesign d = identify::design_excitation(robot, o, progress);
-  write_file_atomic(a.out, identify::format_goal_csv(d));
+  // The simulated log first: a failed second write then leaves no new goal file beside an
+  // earlier design's simulated log.
+  const std::string goals = identify::format_goal_csv(d);
   if (!a.simulated_log.empty()) plant::write_log_csv(a.simulated_log, d.simulated_log);
+  write_file_atomic(a.out, goals);
   if (a.quiet) return 0;
   std::printf(
       "excite: candidate %d kept (--criterion %s): ln det %.2f of the relative information (%d "
@@ -96,8 +112,8 @@ int run_excite(const ExciteArgs& a) {
     std::printf("  %-12s %-28s %14.3f %18.2f\n", d.joints[j].c_str(), f.c_str(), d.amplitude_rad[j],
                 d.peak_velocity_rad_s[j]);
   }
-  // What a fit to this one log would report at --noise, to first order (continuous readings:
-  // whole ticks inform less, so these are lower bounds; several logs add their information).
+  // What a fit to this log (with the given ones) would report at --noise, to first order
+  // (continuous readings: whole ticks inform less, so these are lower bounds).
   std::printf(
       "  predicted deviations from this log%s at %.3g mrad of reading noise (linearised, "
       "continuous readings: a lower bound):\n",

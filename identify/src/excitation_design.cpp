@@ -12,6 +12,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "fit_log_common.h"
 #include "smc/common/error.h"
 #include "smc/plant/plant.h"
 #include "smc/plant/recorder.h"
@@ -171,17 +172,21 @@ void check_design_joints(const plant::RobotDescription& robot, const ExcitationD
       throw InputError("--coast", "", e);
   }
   plant::check_torque_off_joints(o.torque_off, robot.arm, "--torque-off");
-  // A given log is fitted with the design's: it needs every joint of the arm (as
-  // `smc identify --whole-arm` does), refused before any candidate is simulated.
+  // A given log is fitted with the design's: it needs every joint of the arm, each as a fit
+  // takes it (`smc identify --whole-arm`'s checks: enough uniform samples, the joint moving, a
+  // servo the firmware model follows), refused before any candidate is simulated.
   for (size_t i = 0; i < o.given_logs.size() && i < o.given_sources.size(); ++i) {
     const std::vector<std::string>& names = o.given_logs[i].joint_names;
-    for (const plant::ArmJoint& j : robot.arm.joints) {
-      if (std::find(names.begin(), names.end(), j.name) == names.end()) {
-        throw InputError(o.given_sources[i], "q." + j.name,
+    for (size_t j = 0; j < robot.arm.joints.size(); ++j) {
+      const std::string& name = robot.arm.joints[j].name;
+      if (std::find(names.begin(), names.end(), name) == names.end()) {
+        throw InputError(o.given_sources[i], "q." + name,
                          fmt::format("--given: the arm's joint '{}' is not in the log (the "
                                      "whole-arm fit needs every joint's columns)",
-                                     j.name));
+                                     name));
       }
+      detail::fit_log_common(o.given_logs[i], o.given_sources[i], name,
+                             robot.servos[j].servo.supply_voltage_v);
     }
   }
 }
@@ -273,7 +278,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     // Scored with the logs already in hand, as the fit will see them all.
     std::vector<plant::ServoLog> logs = o.given_logs;
     std::vector<std::string> sources = o.given_sources;
-    logs.push_back(log);
+    logs.push_back(std::move(log));
     sources.push_back(fmt::format("candidate {}", c + 1));
     const WholeArmInformation info = whole_arm_information(robot, logs, sources, wo);
     scores.push_back(info.log_det);
@@ -294,7 +299,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
       best.chosen = c;
       best.information = info;
       best.coasts = coasts;
-      best.simulated_log = std::move(log);
+      best.simulated_log = std::move(logs.back());
       best.duration_s = duration;
       best.sample_period_s = o.sample_period_s;
       const long samples = std::lround(duration / o.sample_period_s);

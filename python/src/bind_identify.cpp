@@ -11,6 +11,7 @@
 #include "smc/common/atomic_file.h"
 #include "smc/common/error.h"
 #include "smc/common/hash.h"
+#include "smc/common/io_guard.h"
 #include "smc/identify/excitation_design.h"
 #include "smc/identify/identification_file.h"
 #include "smc/identify/identify_run.h"
@@ -694,13 +695,14 @@ void bind_identify(py::module_& m) {
       .def_readonly("peak_velocity_rad_s", &ExcitationDesign::peak_velocity_rad_s,
                     "Per joint: the goal's peak speed [rad/s]")
       .def_readonly("candidate_log_det", &ExcitationDesign::candidate_log_det,
-                    "Per candidate: ln det of the fit's relative information")
+                    "Per candidate: ln det of the fit's relative information (its log with the "
+                    "given ones)")
       .def_readonly("candidate_worst_deviation", &ExcitationDesign::candidate_worst_deviation,
                     "Per candidate: its largest relative deviation of a servo parameter or the "
                     "payload's mass, per rad of reading noise")
       .def_readonly("candidate_uninformed", &ExcitationDesign::candidate_uninformed,
                     "Per candidate: its servo parameters and payload mass with no deviation (a "
-                    "direction its log does not inform)")
+                    "direction its log, with the given ones, does not inform)")
       .def_readonly("chosen", &ExcitationDesign::chosen, "The candidate kept (0-based)")
       .def_property_readonly(
           "predicted_deviation_per_rad",
@@ -786,14 +788,6 @@ void bind_identify(py::module_& m) {
               "given", "",
               "a list of logs, not one path: [" + std::string(py::str(py::repr(given))) + "]");
         }
-        if (sample_period_s > 0.0 && sample_period_s <= 0.1) {  // else validate() says so
-          size_t i = 0;
-          for (const py::handle item : given) {
-            InputLog in = input_log(item, "given", i++, sample_period_s);
-            o.given_logs.push_back(std::move(in.log));
-            o.given_sources.push_back(in.name);
-          }
-        }
         static const std::map<std::string, std::string> kArguments = {
             {"--criterion", "criterion"},
             {"--duration", "duration_s"},
@@ -815,6 +809,29 @@ void bind_identify(py::module_& m) {
         } catch (const InputError& e) {
           rethrow_with_argument_name(e, kArguments);
         }
+        // The logs in hand, once each (as --given: a log twice would count twice), on the
+        // design's grid.
+        {
+          std::vector<py::handle> objects;
+          std::vector<InputPath> paths;
+          size_t i = 0;
+          for (const py::handle item : given) {
+            const bool object = py::isinstance<plant::ServoLog>(item);
+            for (const py::handle seen : objects) {
+              if (object && seen.is(item))
+                throw InputError("given", "", "the same ServoLog is given twice: give each once");
+            }
+            InputLog in = input_log(item, "given", i++, o.sample_period_s);
+            if (object)
+              objects.push_back(item);
+            else
+              paths.push_back({"given", in.name});
+            o.given_logs.push_back(std::move(in.log));
+            o.given_sources.push_back(in.name);
+          }
+          check_distinct_inputs(paths);
+        }
+        identify::check_design_joints(robot, o);
         // After each candidate, on this thread with the GIL: Ctrl-C is looked for and the
         // progress callback called; either stops the design, raised again here.
         std::optional<py::error_already_set> callback_error;

@@ -1010,30 +1010,51 @@ TEST(ExcitationDesign, ScoresEachCandidateTogetherWithTheGivenLogs) {
   EXPECT_EQ(next.chosen,
             std::max_element(next.candidate_log_det.begin(), next.candidate_log_det.end()) -
                 next.candidate_log_det.begin());
+  // These two draws rank the other way round with the fall given (measured: −169.84 and −170.62
+  // alone, −81.03 and −80.21 with it).
+  EXPECT_NE(next.chosen, alone.chosen);
   WholeArmOptions wo;
   wo.ticks = WholeArmOptions::TickModel::kGoals;
   const WholeArmInformation together = whole_arm_information(
       robot, {first.simulated_log, next.simulated_log}, {"fall.csv", "next"}, wo);
   EXPECT_NEAR(next.information.log_det, together.log_det, 1e-9 * std::abs(together.log_det));
   EXPECT_EQ(next.information.deviation_per_rad, together.deviation_per_rad);
-  // The simulated log runs the design's goals (in whole ticks) over its duration.
-  const plant::ServoLog& sim = next.simulated_log;
-  ASSERT_EQ(sim.size(), next.time_s.size());
-  EXPECT_NEAR(sim.time_s.back(), next.duration_s, 1e-9);
-  for (size_t j = 0; j < 3; ++j) {
-    const double tick = robot.servos[j].servo.rad_per_tick();
-    for (size_t k = 0; k < sim.size(); k += 97)
-      ASSERT_NEAR(sim.joints[j].goal_rad[k], next.goal_rad[j][k], 0.5 * tick + 1e-12) << k;
+  // The simulated log is the kept candidate's (the first of two alone, the second with the
+  // fall): the design's goals, in whole ticks, over its duration.
+  for (const ExcitationDesign* d : {&alone, &next}) {
+    const plant::ServoLog& sim = d->simulated_log;
+    ASSERT_EQ(sim.size(), d->time_s.size());
+    EXPECT_NEAR(sim.time_s.back(), d->duration_s, 1e-9);
+    for (size_t j = 0; j < 3; ++j) {
+      const double tick = robot.servos[j].servo.rad_per_tick();
+      for (size_t k = 0; k < sim.size(); k += 97)
+        ASSERT_NEAR(sim.joints[j].goal_rad[k], d->goal_rad[j][k], 0.5 * tick + 1e-12) << k;
+    }
   }
-  // A given log without the arm's joints is refused, naming it.
+  EXPECT_NE(alone.goal_rad, next.goal_rad);
+  // A given log without the arm's joints, or one a fit would refuse (too short), is refused
+  // naming it, before any candidate is simulated.
   plant::ServoLog other = first.simulated_log;
   other.joint_names[2] = "wrist";
-  o.given_logs = {other};
-  try {
-    design_excitation(robot, o);
-    ADD_FAILURE() << "a log without the elbow accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("fall.csv"), std::string::npos) << e.what();
+  plant::ServoLog brief = first.simulated_log;
+  brief.time_s.resize(10);
+  for (plant::JointChannels& ch : brief.joints) {
+    for (std::vector<double>* v : {&ch.goal_rad, &ch.position_rad, &ch.velocity_rad_s, &ch.duty,
+                                   &ch.supply_voltage_v, &ch.torque_enable})
+      v->resize(std::min(v->size(), size_t{10}));
+  }
+  for (const auto& [log, says] :
+       {std::pair{&other, "--given: the arm's joint 'elbow'"}, std::pair{&brief, "10 samples"}}) {
+    o.given_logs = {*log};
+    int simulated = 0;
+    try {
+      design_excitation(robot, o, [&](int, int, const WholeArmInformation&) { ++simulated; });
+      ADD_FAILURE() << "accepted: " << says;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("fall.csv"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(simulated, 0) << says;
   }
   o.given_sources.clear();
   EXPECT_THROW(design_excitation(robot, o), std::invalid_argument);

@@ -146,11 +146,17 @@ def test_given_logs_are_the_command_lines(tmp_path, smc_bin):
                                                                     "seed": 1})
     assert d1.to_csv() == first.read_text()
     assert d1.simulated_log.to_csv() == sim.read_text()
+    import subprocess
     second = tmp_path / "second.csv"
-    run_cli(smc_bin, "excite", "--robot", "cool3", "--duration", 4, "--base-frequency", 0.25,
-            "--harmonics", 3, "--candidates", 2, "--seed", 3, "--given", sim, "--out", second,
-            "--quiet")
+    printed = subprocess.run(
+        [str(a) for a in (smc_bin, "excite", "--robot", "cool3", "--duration", 4,
+                          "--base-frequency", 0.25, "--harmonics", 3, "--candidates", 2,
+                          "--seed", 3, "--given", sim, "--out", second)],
+        capture_output=True, text=True, check=True).stderr
     from_path = smc.design_excitation(robot, given=[str(sim)], **OPTIONS)
+    # The command line scored with the given log (its candidates' ln det are Python's).
+    for i, ld in enumerate(from_path.candidate_log_det):
+        assert f"candidate {i + 1}/2: ln det {ld:.2f}," in printed, printed
     from_log = smc.design_excitation(robot, given=[d1.simulated_log], **OPTIONS)
     assert from_path.to_csv() == second.read_text()
     assert from_log.candidate_log_det == pytest.approx(from_path.candidate_log_det, rel=1e-9)
@@ -159,6 +165,8 @@ def test_given_logs_are_the_command_lines(tmp_path, smc_bin):
     assert from_path.candidate_uninformed == [0, 0]
     for a, g in zip(alone.candidate_log_det, from_path.candidate_log_det):
         assert g > a
-    with pytest.raises(smc.InputError) as e:
-        smc.design_excitation(robot, given=str(sim), **OPTIONS)
-    assert e.value.source == "given"
+    # Once each: a log given twice would count twice.
+    for twice in ([d1.simulated_log, d1.simulated_log], [str(sim), str(sim)], str(sim)):
+        with pytest.raises(smc.InputError) as e:
+            smc.design_excitation(robot, given=twice, **OPTIONS)
+        assert e.value.source == "given"
