@@ -236,6 +236,9 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
   int best_uninformed = 0;
   std::vector<double> scores, worst;
   std::vector<int> uninformed;
+  WholeArmInformation given;
+  if (!o.given_logs.empty())
+    given = whole_arm_information(robot, o.given_logs, o.given_sources, wo);
   for (int c = 0; c < o.candidates; ++c) {
     std::vector<HarmonicTrajectory::Joint> joints(static_cast<size_t>(n));
     std::vector<double> peak_v(static_cast<size_t>(n));
@@ -274,13 +277,12 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     const std::vector<plant::TorqueOffInterval> coasts =
         pick_coasts(trajectory, robot, o, duration);
     run.torque_off.insert(run.torque_off.end(), coasts.begin(), coasts.end());
-    plant::ServoLog log = plant::record_open_loop(model, trajectory, run);
-    // Scored with the logs already in hand, as the fit will see them all.
-    std::vector<plant::ServoLog> logs = o.given_logs;
-    std::vector<std::string> sources = o.given_sources;
-    logs.push_back(std::move(log));
-    sources.push_back(fmt::format("candidate {}", c + 1));
-    const WholeArmInformation info = whole_arm_information(robot, logs, sources, wo);
+    std::vector<plant::ServoLog> logs = {plant::record_open_loop(model, trajectory, run)};
+    // Scored with the logs already in hand, as the fit will see them all (their information
+    // taken once, before the first candidate).
+    const WholeArmInformation info =
+        whole_arm_information(robot, logs, {fmt::format("candidate {}", c + 1)}, wo,
+                              o.given_logs.empty() ? nullptr : &given);
     scores.push_back(info.log_det);
     worst.push_back(info.worst_relative_deviation_per_rad);
     uninformed.push_back(info.uninformed_parameters);

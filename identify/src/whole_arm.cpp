@@ -1193,7 +1193,7 @@ constexpr double kUninformedEigenvalue = 1e-14, kUninformedComponent = 1e-3;
 // weak-parameter bounds take them), so that its
 // pseudo-inverse is well scaled, then α, β → k_t, R and τ_c, τ_s − τ_c → τ_s as the fit's
 // correlation is (T C Tᵀ).
-void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
+void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& marginal,
                         WholeArmInformation& out) {
   const std::vector<double*> interest = wp.interest();
   const int p = static_cast<int>(interest.size());
@@ -1229,8 +1229,8 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
   // A direction the logs do not inform (an eigenvalue below kUninformedEigenvalue of the
   // largest: β and b with the torque on throughout) leaves every parameter it involves without
   // a deviation (infinite), rather than the pseudo-inverse's silence about it.
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(
-      relative_marginal_information(info, p, scale));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scale.asDiagonal() * marginal *
+                                                           scale.asDiagonal());
   const double largest = eig.eigenvalues().maxCoeff();
   Eigen::MatrixXd rel = Eigen::MatrixXd::Zero(p, p);
   std::vector<bool> uninformed(static_cast<size_t>(p), false);
@@ -1304,16 +1304,26 @@ void predict_deviations(WholeArmProblem& wp, const Eigen::MatrixXd& info,
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
                                           const std::vector<plant::ServoLog>& logs,
                                           const std::vector<std::string>& sources,
-                                          const WholeArmOptions& options) {
+                                          const WholeArmOptions& options,
+                                          const WholeArmInformation* with) {
   WholeArmOptions o = options;
   o.fit_reading_noise = false;  // not a design's concern (whole_arm.h)
+  if (with != nullptr && o.prior_relative_spread > 0.0)
+    throw std::invalid_argument("whole_arm_information: `with` and priors would count them twice");
   WholeArmProblem wp(robot, logs, sources, o);
   double cost = 0.0;
   const Eigen::MatrixXd info = wp.information(options.num_threads, cost);
   const std::vector<double*> interest = wp.interest();
-  const Eigen::MatrixXd rel =
-      relative_marginal_information(info, static_cast<int>(interest.size()), value_scale(interest));
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(rel);
+  const int p = static_cast<int>(interest.size());
+  Eigen::MatrixXd marginal = relative_marginal_information(info, p, Eigen::VectorXd::Ones(p));
+  if (with != nullptr) {
+    if (with->marginal_information.rows() != p || with->marginal_information.cols() != p)
+      throw std::invalid_argument("whole_arm_information: `with` is of other parameters");
+    marginal += with->marginal_information;
+  }
+  const Eigen::VectorXd scale = value_scale(interest);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scale.asDiagonal() * marginal *
+                                                           scale.asDiagonal());
   WholeArmInformation out;
   out.parameters = static_cast<int>(interest.size());
   const double largest = eig.eigenvalues().maxCoeff();
@@ -1328,7 +1338,10 @@ WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
   const double smallest = eig.eigenvalues().minCoeff();
   out.condition_number =
       smallest > 0.0 ? std::sqrt(largest / smallest) : std::numeric_limits<double>::infinity();
-  predict_deviations(wp, info, out);
+  predict_deviations(wp, marginal, out);
+  if (with != nullptr && with->names != out.names)
+    throw std::invalid_argument("whole_arm_information: `with` is of other parameters");
+  out.marginal_information = std::move(marginal);
   return out;
 }
 

@@ -1017,8 +1017,15 @@ TEST(ExcitationDesign, ScoresEachCandidateTogetherWithTheGivenLogs) {
   wo.ticks = WholeArmOptions::TickModel::kGoals;
   const WholeArmInformation together = whole_arm_information(
       robot, {first.simulated_log, next.simulated_log}, {"fall.csv", "next"}, wo);
+  // The given log's information taken once and added (each log's initial positions its own)
+  // is the two logs' together.
   EXPECT_NEAR(next.information.log_det, together.log_det, 1e-9 * std::abs(together.log_det));
-  EXPECT_EQ(next.information.deviation_per_rad, together.deviation_per_rad);
+  ASSERT_EQ(next.information.names, together.names);
+  for (size_t i = 0; i < together.names.size(); ++i) {
+    EXPECT_NEAR(next.information.deviation_per_rad[i], together.deviation_per_rad[i],
+                1e-7 * together.deviation_per_rad[i])
+        << together.names[i];
+  }
   // The simulated log is the kept candidate's (the first of two alone, the second with the
   // fall): the design's goals, in whole ticks, over its duration.
   for (const ExcitationDesign* d : {&alone, &next}) {

@@ -362,11 +362,21 @@ struct WholeArmInformation {
   int uninformed_parameters = 0;
   double worst_relative_deviation_per_rad = 0.0;
   std::string worst_parameter;
+  // JᵀJ over the fit's parameters (α, β, J_a, τ_c, τ_s − τ_c, b per joint, then as `names`
+  // after the servos', before the delta method) with each log's initial positions
+  // marginalised, in the parameters' own units. Each log's initial positions are its own, so
+  // it adds over logs: `with` below.
+  Eigen::MatrixXd marginal_information;
 };
+// `with`: the information of other logs at the same values and options (an earlier
+// whole_arm_information's), added to these logs' as if they were given together, without
+// their rollouts again (std::invalid_argument when its parameters differ, or with priors,
+// which would count twice).
 WholeArmInformation whole_arm_information(const plant::RobotDescription& robot,
                                           const std::vector<plant::ServoLog>& logs,
                                           const std::vector<std::string>& sources,
-                                          const WholeArmOptions& options);
+                                          const WholeArmOptions& options,
+                                          const WholeArmInformation* with = nullptr);
 
 // The fitted arm's free rollout on one log (its initial positions its first samples, as for a
 // log not trained on), with what it is scored on.
