@@ -2,6 +2,7 @@
 // function that runs it (exit code).
 #pragma once
 
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include "io_options.h"
 #include "smc/common/error.h"
 #include "smc/control/gains_file.h"
+#include "smc/identify/log_io.h"
 #include "smc/plant/robot_description.h"
 
 namespace smc::app {
@@ -43,6 +45,33 @@ inline plant::RobotDescription load_robot(const std::string& name_or_path) {
   plant::RobotDescription robot = plant::load_robot(name_or_path);
   print_robot_notes(robot);
   return robot;
+}
+
+// identify::read_log, then identify::resample to `period_s`, printing on stderr what the
+// resampling did ("<command>: <path>: ...", unless `quiet`) and the metadata keys the toolkit
+// does not know. `coarser_option` (excite's --sample-period): when the log was recorded
+// coarser than `period_s`, the note adds that its interpolated samples count as readings.
+inline plant::ServoLog read_resampled_log(const std::string& path, double period_s,
+                                          const char* command, bool quiet,
+                                          const char* coarser_option = nullptr) {
+  const plant::ServoLog raw = identify::read_log(path);
+  const std::string note = identify::describe_resampling(raw, period_s);
+  if (!note.empty() && !quiet) {
+    const double mean_s = raw.time_s.size() < 2 ? 0.0
+                                                : (raw.time_s.back() - raw.time_s.front()) /
+                                                      static_cast<double>(raw.time_s.size() - 1);
+    const std::string coarser =
+        coarser_option != nullptr && mean_s > 1.01 * period_s
+            ? fmt::format(
+                  " (its interpolated samples count as readings, so it weighs more than "
+                  "it informs: {} {:g} scores it as recorded)",
+                  coarser_option, mean_s)
+            : std::string();
+    std::fprintf(stderr, "%s: %s: %s%s\n", command, path.c_str(), note.c_str(), coarser.c_str());
+  }
+  for (const std::string& n : identify::unknown_metadata_notes(raw, path))
+    std::fprintf(stderr, "note: %s\n", n.c_str());
+  return identify::resample(raw, period_s, path);
 }
 
 // The robot a gain file is used on: `robot_option` (--robot) if given, else the file's

@@ -10,7 +10,6 @@
 #include "smc/common/error.h"
 #include "smc/common/io_guard.h"
 #include "smc/identify/excitation_design.h"
-#include "smc/identify/log_io.h"
 #include "smc/plant/log.h"
 
 namespace smc::app {
@@ -46,24 +45,8 @@ int run_excite(const ExciteArgs& a) {
   // The logs in hand, on the design's sample grid (as `smc identify --resample` would take
   // them at the same period).
   for (const std::string& path : a.given) {
-    const plant::ServoLog raw = identify::read_log(path);
-    const std::string note = identify::describe_resampling(raw, o.sample_period_s);
-    if (!note.empty() && !a.quiet) {
-      // Interpolated samples count as readings: a log recorded coarser than the design's grid
-      // would weigh more than its readings tell.
-      const double mean_s = raw.time_s.size() < 2 ? 0.0
-                                                  : (raw.time_s.back() - raw.time_s.front()) /
-                                                        static_cast<double>(raw.time_s.size() - 1);
-      const bool coarser = mean_s > 1.01 * o.sample_period_s;
-      std::fprintf(stderr, "excite: %s: %s%s\n", path.c_str(), note.c_str(),
-                   coarser ? fmt::format(" (its interpolated samples count as readings, so it "
-                                         "weighs more than it informs: --sample-period {:g} "
-                                         "scores it as recorded)",
-                                         mean_s)
-                                 .c_str()
-                           : "");
-    }
-    o.given_logs.push_back(identify::resample(raw, o.sample_period_s, path));
+    o.given_logs.push_back(
+        read_resampled_log(path, o.sample_period_s, "excite", a.quiet, "--sample-period"));
     o.given_sources.push_back(path);
   }
   identify::check_design_joints(robot, o);

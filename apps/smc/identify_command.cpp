@@ -83,13 +83,7 @@ struct IdentifyArgs {
 
 identify::FitLog load(const std::string& path, const IdentifyArgs& a,
                       const std::optional<plant::RobotDescription>& robot) {
-  const plant::ServoLog raw = identify::read_log(path);
-  const plant::ServoLog log = identify::resample(raw, a.resample_s, path);
-  const std::string note = identify::describe_resampling(raw, a.resample_s);
-  if (!note.empty() && !a.quiet)
-    std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
-  for (const std::string& n : identify::unknown_metadata_notes(raw, path))
-    std::fprintf(stderr, "note: %s\n", n.c_str());
+  const plant::ServoLog log = read_resampled_log(path, a.resample_s, "identify", a.quiet);
   if (robot) return identify::make_arm_fit_log(log, path, a.joint, *robot);
   return identify::make_fit_log(log, path, a.joint);
 }
@@ -157,13 +151,7 @@ int run_whole_arm(const IdentifyArgs& a) {
   }
   const plant::RobotDescription robot = load_robot(a.robot);
   const auto read = [&](const std::string& path) {
-    const plant::ServoLog raw = identify::read_log(path);
-    const std::string note = identify::describe_resampling(raw, a.resample_s);
-    if (!note.empty() && !a.quiet)
-      std::fprintf(stderr, "identify: %s: %s\n", path.c_str(), note.c_str());
-    for (const std::string& n : identify::unknown_metadata_notes(raw, path))
-      std::fprintf(stderr, "note: %s\n", n.c_str());
-    return identify::resample(raw, a.resample_s, path);
+    return read_resampled_log(path, a.resample_s, "identify", a.quiet);
   };
   std::vector<plant::ServoLog> train, holdout;
   for (const auto& p : a.logs) train.push_back(read(p));

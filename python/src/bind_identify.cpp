@@ -831,7 +831,6 @@ void bind_identify(py::module_& m) {
           }
           check_distinct_inputs(paths);
         }
-        identify::check_design_joints(robot, o);
         // After each candidate, on this thread with the GIL: Ctrl-C is looked for and the
         // progress callback called; either stops the design, raised again here.
         std::optional<py::error_already_set> callback_error;
