@@ -118,6 +118,41 @@ InputLog input_log(const py::handle& item, const std::string& role, size_t index
   return in;
 }
 
+// Logs read once each, from paths or ServoLogs: the same ServoLog object, or the same path,
+// given twice is refused with `why`; check_files() then refuses one file under two names.
+class DistinctLogs {
+ public:
+  void read(const py::sequence& set, const char* role, double resample_s, const char* why,
+            std::vector<InputLog>& out) {
+    size_t i = 0;
+    for (const py::handle item : set) {
+      const bool object = py::isinstance<plant::ServoLog>(item);
+      if (object) {
+        for (const py::handle o : objects_) {
+          if (o.is(item))
+            throw InputError(role, "", fmt::format("the same ServoLog is given twice: {}", why));
+        }
+      }
+      InputLog log = input_log(item, role, i++, resample_s);
+      if (object) {
+        objects_.push_back(item);
+      } else {
+        for (const InputPath& p : paths_) {
+          if (p.path == log.name)
+            throw InputError(role, "", fmt::format("'{}' is given twice: {}", log.name, why));
+        }
+        paths_.push_back({role, log.name});
+      }
+      out.push_back(std::move(log));
+    }
+  }
+  void check_files() const { check_distinct_inputs(paths_); }
+
+ private:
+  std::vector<py::handle> objects_;  // borrowed from the sequences read, alive while they are
+  std::vector<InputPath> paths_;
+};
+
 // The training and held-out logs of a fit, read and resampled, checked as the command line
 // checks its --logs and --holdout: a list each (not one path), at least one training log, no
 // log both trained on and held out.
@@ -147,37 +182,15 @@ InputLogs read_input_logs(const py::sequence& logs, const py::sequence& holdout,
                      fmt::format("{} s, expected 0 < period <= 0.1 s", resample_s));
   }
   InputLogs in;
-  std::vector<py::handle> objects;  // borrowed from `logs` and `holdout`, alive here
+  DistinctLogs seen;
+  const char* why =
+      "a log both trained on and held out would make the held-out score a training score";
+  seen.read(logs, "logs", resample_s, why, in.train);
+  seen.read(holdout, "holdout", resample_s, why, in.holdout);
+  seen.check_files();
   std::uint64_t h = kFnvOffsetBasis;
-  const auto add = [&](const py::sequence& set, const char* role, std::vector<InputLog>& out) {
-    size_t i = 0;
-    for (const py::handle item : set) {
-      const bool object = py::isinstance<plant::ServoLog>(item);
-      InputLog log = input_log(item, role, i++, resample_s);
-      for (const py::handle seen : objects) {
-        if (object && seen.is(item)) {
-          throw InputError(role, "",
-                           "the same ServoLog is given twice (a log both trained on and held "
-                           "out would make the held-out score a training score)");
-        }
-      }
-      for (const auto* other : {&in.train, &in.holdout}) {
-        for (const InputLog& o : *other) {
-          if (!object && o.name == log.name) {
-            throw InputError(role, "",
-                             "'" + log.name +
-                                 "' is given twice (a log both trained on and held out would "
-                                 "make the held-out score a training score)");
-          }
-        }
-      }
-      objects.push_back(item);
-      h = fnv1a64(log.bytes, h);
-      out.push_back(std::move(log));
-    }
-  };
-  add(logs, "logs", in.train);
-  add(holdout, "holdout", in.holdout);
+  for (const auto* set : {&in.train, &in.holdout})
+    for (const InputLog& log : *set) h = fnv1a64(log.bytes, h);
   in.logs_hash = fnv1a64_label(h);
   return in;
 }
@@ -812,24 +825,14 @@ void bind_identify(py::module_& m) {
         // The logs in hand, once each (as --given: a log twice would count twice), on the
         // design's grid.
         {
-          std::vector<py::handle> objects;
-          std::vector<InputPath> paths;
-          size_t i = 0;
-          for (const py::handle item : given) {
-            const bool object = py::isinstance<plant::ServoLog>(item);
-            for (const py::handle seen : objects) {
-              if (object && seen.is(item))
-                throw InputError("given", "", "the same ServoLog is given twice: give each once");
-            }
-            InputLog in = input_log(item, "given", i++, o.sample_period_s);
-            if (object)
-              objects.push_back(item);
-            else
-              paths.push_back({"given", in.name});
+          DistinctLogs seen;
+          std::vector<InputLog> logs;
+          seen.read(given, "given", o.sample_period_s, "each counts once", logs);
+          seen.check_files();
+          for (InputLog& in : logs) {
             o.given_logs.push_back(std::move(in.log));
-            o.given_sources.push_back(in.name);
+            o.given_sources.push_back(std::move(in.name));
           }
-          check_distinct_inputs(paths);
         }
         // After each candidate, on this thread with the GIL: Ctrl-C is looked for and the
         // progress callback called; either stops the design, raised again here.

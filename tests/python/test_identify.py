@@ -3,6 +3,7 @@ parameters, deviations and per-log MAE), from paths or from ServoLog objects, wi
 released (a Python thread runs while it fits), progress callbacks, and errors that name
 the file, line and column."""
 
+import os
 import threading
 import time
 
@@ -147,6 +148,11 @@ def test_bad_options_name_the_argument():
     with pytest.raises(smc.InputError) as e:
         smc.identify(TRAIN, holdout=[TRAIN[0]])
     assert "twice" in str(e.value)
+    # One file under two names, as the command line refuses it.
+    alias = str(XL330) + "/./" + os.path.basename(TRAIN[0])
+    with pytest.raises(smc.InputError, match="is the same file as") as e:
+        smc.identify(TRAIN, holdout=[alias])
+    assert e.value.source == "holdout"
     with pytest.raises(smc.InputError):
         smc.identify([])
     with pytest.raises(smc.InputError, match="a list of logs, not one path"):
