@@ -3,6 +3,7 @@
 // the arm and `smc simulate --trajectory` on the simulated one.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "commands.h"
@@ -87,13 +88,17 @@ int run_excite(const ExciteArgs& a) {
       "parameters, rank %d, condition number %.3g)\n",
       d.chosen + 1, a.criterion.c_str(), d.information.log_det, d.information.parameters,
       d.information.rank, d.information.condition_number);
-  std::printf("  %-12s %-28s %14s %18s\n", "joint", "frequencies [Hz]", "peak [rad]",
+  // Columns as wide as the longest name (an arm6's j5_wrist_pitch, its parameters' names).
+  int joint_width = 12;
+  for (const std::string& j : d.joints)
+    joint_width = std::max(joint_width, static_cast<int>(j.size()));
+  std::printf("  %-*s %-28s %14s %18s\n", joint_width, "joint", "frequencies [Hz]", "peak [rad]",
               "peak goal [rad/s]");
   for (size_t j = 0; j < d.joints.size(); ++j) {
     std::string f;
     for (double x : d.frequencies_hz[j]) f += fmt::format("{}{:.3g}", f.empty() ? "" : " ", x);
-    std::printf("  %-12s %-28s %14.3f %18.2f\n", d.joints[j].c_str(), f.c_str(), d.amplitude_rad[j],
-                d.peak_velocity_rad_s[j]);
+    std::printf("  %-*s %-28s %14.3f %18.2f\n", joint_width, d.joints[j].c_str(), f.c_str(),
+                d.amplitude_rad[j], d.peak_velocity_rad_s[j]);
   }
   // What a fit to this log (with the given ones) would report at --noise, to first order
   // (continuous readings: whole ticks inform less, so these are lower bounds).
@@ -102,6 +107,9 @@ int run_excite(const ExciteArgs& a) {
       "continuous readings: a lower bound):\n",
       a.given.empty() ? " alone" : with.c_str(), 1e3 * a.noise_rad);
   const identify::WholeArmInformation& info = d.information;
+  int name_width = 34;
+  for (const std::string& n : info.names)
+    name_width = std::max(name_width, static_cast<int>(n.size()));
   for (size_t i = 0; i < info.names.size(); ++i) {
     const double dev = a.noise_rad * info.deviation_per_rad[i];
     const bool com = info.names[i].rfind("payload.com_", 0) == 0;
@@ -110,7 +118,8 @@ int run_excite(const ExciteArgs& a) {
                                            : std::string("not informed (a null direction)");
     if (relative && std::isfinite(dev))
       shown += fmt::format(" ({:.2f}%)", 100.0 * dev / std::abs(info.values[i]));
-    std::printf("  %-34s %12.5g %s\n", info.names[i].c_str(), info.values[i], shown.c_str());
+    std::printf("  %-*s %12.5g %s\n", name_width, info.names[i].c_str(), info.values[i],
+                shown.c_str());
   }
   if (info.worst_parameter.empty())
     std::printf("  no servo parameter or payload mass is informed by this log%s\n", with.c_str());
