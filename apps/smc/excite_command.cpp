@@ -132,8 +132,8 @@ int run_excite(const ExciteArgs& a) {
                                   info.uninformed_parameters)
                           .c_str()
                     : "");
-  const size_t asked =
-      a.options.coast_joints.size() * static_cast<size_t>(a.options.coasts_per_joint);
+  const size_t asked = identify::resolve_coast_joints(robot, a.options.coast_joints).size() *
+                       static_cast<size_t>(a.options.coasts_per_joint);
   if (d.coasts.size() < asked)
     std::fprintf(stderr,
                  "smc: warning: --coast: room for %zu of the %zu coasts asked (each %g s, %g s "
@@ -206,7 +206,9 @@ Runner add_excite_command(CLI::App& app) {
                   "Coast these joints (comma-separated): each gets --coasts intervals of "
                   "--coast-duration with its torque alone off, where its goal is fastest, scored "
                   "with them and printed as `smc record --torque-off` options. For joints without "
-                  "a gravity load (a base yaw, a wrist roll): the arm does not fall")
+                  "a gravity load (a base yaw, a wrist roll whose payload is on its axis): the "
+                  "arm does not fall. `auto`: the joints that turn about the vertical at every "
+                  "pose (a base yaw), which gravity never loads")
       ->delimiter(',');
   sub->add_option("--coasts", args->options.coasts_per_joint, "--coast: intervals per joint")
       ->capture_default_str();

@@ -166,8 +166,33 @@ std::vector<plant::TorqueOffInterval> pick_coasts(const plant::Trajectory& traje
 
 }  // namespace
 
+std::vector<std::string> resolve_coast_joints(const plant::RobotDescription& robot,
+                                              const std::vector<std::string>& names,
+                                              const std::string& option) {
+  std::vector<std::string> out;
+  const auto add = [&](const std::string& n) {
+    if (std::find(out.begin(), out.end(), n) == out.end()) out.push_back(n);
+  };
+  for (const std::string& name : names) {
+    if (name != "auto") {
+      add(name);
+      continue;
+    }
+    const std::vector<int> free = plant::gravity_free_joints(robot.arm);
+    if (free.empty()) {
+      throw InputError(option, "",
+                       fmt::format("auto: no joint of {} turns about the vertical at every pose "
+                                   "(each would carry the arm's weight with its torque off): "
+                                   "name the joints to coast",
+                                   robot.source));
+    }
+    for (int j : free) add(robot.arm.joints[static_cast<size_t>(j)].name);
+  }
+  return out;
+}
+
 void check_design_joints(const plant::RobotDescription& robot, const ExcitationDesignOptions& o) {
-  for (const std::string& name : o.coast_joints) {
+  for (const std::string& name : resolve_coast_joints(robot, o.coast_joints)) {
     if (const std::string e = plant::unknown_joint_error(robot.arm, name); !e.empty())
       throw InputError("--coast", "", e);
   }
@@ -192,10 +217,12 @@ void check_design_joints(const plant::RobotDescription& robot, const ExcitationD
 }
 
 ExcitationDesign design_excitation(const plant::RobotDescription& robot,
-                                   const ExcitationDesignOptions& o,
+                                   const ExcitationDesignOptions& options,
                                    const DesignProgress& progress) {
-  o.validate();
-  check_design_joints(robot, o);
+  options.validate();
+  check_design_joints(robot, options);
+  ExcitationDesignOptions o = options;  // with --coast auto resolved
+  o.coast_joints = resolve_coast_joints(robot, options.coast_joints);
   const int n = robot.arm.dof();
   const double period = 1.0 / o.base_frequency_hz;
   const double duration = std::ceil(o.duration_s / period - 1e-9) * period;

@@ -1,5 +1,6 @@
 #include "smc/plant/arm_model.h"
 
+#include <Eigen/Geometry>
 #include <stdexcept>
 
 namespace smc::plant {
@@ -43,6 +44,30 @@ int ArmModel::link_index(const std::string& link_name) const {
     if (joints[i].child_link == link_name) return i;
   }
   return -2;
+}
+
+std::vector<int> gravity_free_joints(const ArmModel& model) {
+  std::vector<int> free;
+  const double g = model.gravity_m_s2.norm();
+  if (!(g > 0.0)) {  // no gravity: none is loaded
+    for (int i = 0; i < model.dof(); ++i) free.push_back(i);
+    return free;
+  }
+  const Eigen::Vector3d down = model.gravity_m_s2 / g;
+  std::vector<Eigen::Matrix3d> rotation(model.joints.size());  // base-from-joint frame at q = 0
+  std::vector<bool> is_free(model.joints.size(), false);
+  for (size_t i = 0; i < model.joints.size(); ++i) {
+    const ArmJoint& j = model.joints[i];
+    const bool above_free = j.parent < 0 || is_free[static_cast<size_t>(j.parent)];
+    rotation[i] =
+        (j.parent < 0 ? Eigen::Matrix3d::Identity() : rotation[static_cast<size_t>(j.parent)]) *
+        j.origin_rotation;
+    // Joints above it that turn about the vertical keep a vertical axis vertical.
+    const Eigen::Vector3d axis = rotation[i] * j.axis.normalized();
+    is_free[i] = above_free && axis.cross(down).norm() < 1e-9;
+    if (is_free[i]) free.push_back(static_cast<int>(i));
+  }
+  return free;
 }
 
 ArmModel with_payload(const ArmModel& model, int joint_index, const RigidInertia& payload) {

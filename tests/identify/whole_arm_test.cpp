@@ -1075,7 +1075,20 @@ TEST(ExcitationDesign, CoastsAJointWhereItsGoalIsFastest) {
   const plant::RobotDescription robot = plant::load_robot("cool3");
   ExcitationDesignOptions o = short_design(12.0, 1);
   const ExcitationDesign plain = design_excitation(robot, o);
-  o.coast_joints = {"base_yaw"};
+  // `auto`: the joints gravity never loads, cool3's base yaw (and each joint once).
+  o.coast_joints = {"auto"};
+  EXPECT_EQ(resolve_coast_joints(robot, o.coast_joints), std::vector<std::string>{"base_yaw"});
+  EXPECT_EQ(resolve_coast_joints(robot, {"elbow", "auto", "base_yaw"}),
+            (std::vector<std::string>{"elbow", "base_yaw"}));
+  EXPECT_EQ(resolve_coast_joints(plant::load_robot("arm6"), {"auto"}),
+            std::vector<std::string>{"j1_yaw"});
+  try {  // a planar arm in the vertical plane: every joint carries the arm
+    resolve_coast_joints(plant::load_robot("planar2"), {"auto"});
+    ADD_FAILURE() << "--coast auto accepted on planar2";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--coast"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("name the joints"), std::string::npos) << e.what();
+  }
   o.coasts_per_joint = 3;
   o.coast_s = 0.4;
   o.torque_off = {{4.0, 4.2}};
@@ -1083,6 +1096,7 @@ TEST(ExcitationDesign, CoastsAJointWhereItsGoalIsFastest) {
   // As many as there is room for: 8 s leave room for fewer than 6.
   {
     ExcitationDesignOptions crowded = o;
+    crowded.coast_joints = {"base_yaw"};
     crowded.duration_s = 8.0;
     crowded.coasts_per_joint = 6;
     EXPECT_LT(design_excitation(robot, crowded).coasts.size(), 6u);

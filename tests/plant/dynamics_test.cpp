@@ -6,9 +6,11 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "smc/plant/robot_description.h"
 #include "test_util.h"
 
 namespace smc::plant {
@@ -266,6 +268,63 @@ TEST_P(PresetDynamics, InertialParamsMatchTheModelWithThemBuiltIn) {
       for (int r = 0; r < n; ++r) EXPECT_NEAR(tj[r].v[d], fd[r], 1e-6 * (1.0 + std::abs(fd[r])));
     }
   }
+}
+
+// The joints gravity_free_joints lists carry no gravity torque at any pose (RNEA, with the
+// payload), and every other joint carries some at one of 50 random poses.
+TEST_P(PresetDynamics, GravityFreeJointsCarryNoGravityTorqueAtAnyPose) {
+  RobotDescription robot = load_robot(GetParam());
+  // A payload off every axis: a joint not listed then carries its weight at some pose (arm6's
+  // nominal payload sits on the last wrist roll's axis, which then carries none either).
+  if (robot.payload) robot.payload->inertia.com_m += Eigen::Vector3d(0.013, 0.007, 0.0);
+  const ArmModel arm = robot.arm_with_payload();
+  const std::vector<int> free = gravity_free_joints(arm);
+  std::vector<double> largest(static_cast<size_t>(arm.dof()), 0.0);
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 50; ++trial) {
+    JointVectord q, qd;
+    test::random_state(arm, rng, 0.0, q, qd);
+    const JointVectord g = gravity_torque<double>(arm, q);
+    for (int i = 0; i < arm.dof(); ++i)
+      largest[static_cast<size_t>(i)] = std::max(largest[static_cast<size_t>(i)], std::abs(g[i]));
+  }
+  for (int i = 0; i < arm.dof(); ++i) {
+    const bool listed = std::find(free.begin(), free.end(), i) != free.end();
+    if (listed) {
+      EXPECT_LT(largest[static_cast<size_t>(i)], 1e-12) << arm.joints[static_cast<size_t>(i)].name;
+    } else {
+      EXPECT_GT(largest[static_cast<size_t>(i)], 1e-3) << arm.joints[static_cast<size_t>(i)].name;
+    }
+  }
+  const std::string name = GetParam();
+  if (name == "cool3" || name == "arm6") {
+    EXPECT_EQ(free, std::vector<int>{0});
+  }
+}
+
+// A vertical joint is gravity-free only below gravity-free joints: two yaws in a row are, a
+// yaw vertical at q = 0 below a pitch is not (the pitch tilts it), nor is a tilted yaw.
+TEST(Dynamics, GravityFreeJointsNeedEveryJointAboveVertical) {
+  ArmModel arm;
+  for (int i = 0; i < 4; ++i) {
+    ArmJoint j = link_about_y(0.1, 0.05, 1e-4, i - 1, 0.1);
+    j.link.com_m = Eigen::Vector3d(0.02, 0.01, 0.05);
+    arm.joints.push_back(j);
+  }
+  arm.joints[0].axis = Eigen::Vector3d::UnitZ();
+  arm.joints[1].axis = Eigen::Vector3d::UnitZ();
+  arm.joints[2].axis = Eigen::Vector3d::UnitY();
+  arm.joints[3].axis = Eigen::Vector3d::UnitZ();
+  EXPECT_EQ(gravity_free_joints(arm), (std::vector<int>{0, 1}));
+  // The second yaw's frame turned 90 degrees about x: its axis is horizontal.
+  arm.joints[1].origin_rotation = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).matrix();
+  EXPECT_EQ(gravity_free_joints(arm), (std::vector<int>{0}));
+  // Its axis along y in that frame is along z in the base's: vertical again, and so is the
+  // pitch's below it, now turned with it.
+  arm.joints[1].axis = Eigen::Vector3d::UnitY();
+  EXPECT_EQ(gravity_free_joints(arm), (std::vector<int>{0, 1, 2}));
+  arm.gravity_m_s2 = Eigen::Vector3d::Zero();
+  EXPECT_EQ(gravity_free_joints(arm), (std::vector<int>{0, 1, 2, 3}));
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, PresetDynamics,

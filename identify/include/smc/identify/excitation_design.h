@@ -39,7 +39,8 @@ struct ExcitationDesignOptions {
   // (as `smc simulate --torque-off`; `smc record --torque-off` records the same), empty for
   // none.
   std::vector<plant::TorqueOffInterval> torque_off;
-  // Joints to coast (`--coast`): each gets `coasts_per_joint` intervals of `coast_s` with its
+  // Joints to coast (`--coast`; "auto" for the joints gravity never loads, resolve_coast_joints):
+  // each gets `coasts_per_joint` intervals of `coast_s` with its
   // torque alone off, each starting where its goal is fastest (greedily, at least kCoastGap_s
   // from every other coast and from torque_off, inside the fades), scored with them. For
   // joints without a gravity load (a base yaw, a wrist roll): their viscous friction apart from
@@ -91,6 +92,14 @@ using DesignProgress = std::function<void(int i, int n, const WholeArmInformatio
 
 const char* criterion_name(ExcitationDesignOptions::Criterion c);  // "log-det", "worst-deviation"
 ExcitationDesignOptions::Criterion parse_criterion(const std::string& name);  // InputError
+
+// `names` (--coast) with "auto" replaced by the joints gravity never loads
+// (plant::gravity_free_joints: a base yaw, a yaw below it), in the arm's order, each once:
+// the joints that coast without the arm falling. smc::InputError naming `option` when "auto"
+// finds none.
+std::vector<std::string> resolve_coast_joints(const plant::RobotDescription& robot,
+                                              const std::vector<std::string>& names,
+                                              const std::string& option = "--coast");
 
 // The joints the options name (--coast, --torque-off's) are the robot's, and every given log
 // has every joint of the arm: smc::InputError naming the option or the log otherwise

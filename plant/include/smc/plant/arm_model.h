@@ -63,6 +63,13 @@ struct ArmModel {
   int link_index(const std::string& link_name) const;
 };
 
+// The joints whose axis stays parallel to gravity at every configuration (a base yaw, and a
+// vertical joint below only such joints): gravity exerts no torque about them whatever the
+// arm's pose or payload, so they can coast with their torque off without the arm falling.
+// Each is vertical at q = 0 (within 1e-9 rad) and every joint above it is one of them (all
+// joints without gravity).
+std::vector<int> gravity_free_joints(const ArmModel& model);
+
 // Returns a copy of `model` with `payload` (given in the frame of link `joint_index`'s child
 // link) rigidly attached to that link.
 ArmModel with_payload(const ArmModel& model, int joint_index, const RigidInertia& payload);
