@@ -124,19 +124,20 @@ void ExcitationDesignOptions::validate() const {
 
 namespace {
 
-// The coasts of `o.coast_joints` on `trajectory`: per joint, the fastest goal moments in turn,
-// each interval [t, t + coast_s) inside the fades and kCoastGap_s from every interval kept so
-// far (any joint's, and o.torque_off), on the sample grid.
+// The coasts of `coast_joints` (o.coast_joints resolved) on `trajectory`: per joint, the fastest
+// goal moments in turn, each interval [t, t + coast_s) inside the fades and kCoastGap_s from every
+// interval kept so far (any joint's, and o.torque_off), on the sample grid.
 std::vector<plant::TorqueOffInterval> pick_coasts(const plant::Trajectory& trajectory,
                                                   const plant::RobotDescription& robot,
                                                   const ExcitationDesignOptions& o,
+                                                  const std::vector<std::string>& coast_joints,
                                                   double duration_s) {
   std::vector<plant::TorqueOffInterval> kept = o.torque_off, coasts;
   const double dt = o.sample_period_s;
   const auto first = static_cast<long>(std::ceil(o.ramp_s / dt - 1e-9));
   const auto last = static_cast<long>(std::floor((duration_s - o.ramp_s - o.coast_s) / dt + 1e-9));
   plant::TrajectorySample ref;
-  for (const std::string& name : o.coast_joints) {
+  for (const std::string& name : coast_joints) {
     const int j = robot.arm.joint_index(name);
     std::vector<std::pair<double, long>> speed;  // (|goal velocity|, sample)
     for (long k = first; k <= last; ++k) {
@@ -217,12 +218,11 @@ void check_design_joints(const plant::RobotDescription& robot, const ExcitationD
 }
 
 ExcitationDesign design_excitation(const plant::RobotDescription& robot,
-                                   const ExcitationDesignOptions& options,
+                                   const ExcitationDesignOptions& o,
                                    const DesignProgress& progress) {
-  options.validate();
-  check_design_joints(robot, options);
-  ExcitationDesignOptions o = options;  // with --coast auto resolved
-  o.coast_joints = resolve_coast_joints(robot, options.coast_joints);
+  o.validate();
+  check_design_joints(robot, o);
+  const std::vector<std::string> coast_joints = resolve_coast_joints(robot, o.coast_joints);
   const int n = robot.arm.dof();
   const double period = 1.0 / o.base_frequency_hz;
   const double duration = std::ceil(o.duration_s / period - 1e-9) * period;
@@ -302,7 +302,7 @@ ExcitationDesign design_excitation(const plant::RobotDescription& robot,
     plant::check_trajectory_fits(trajectory, robot.arm, "--amplitude");
     plant::OpenLoopOptions run = oo;
     const std::vector<plant::TorqueOffInterval> coasts =
-        pick_coasts(trajectory, robot, o, duration);
+        pick_coasts(trajectory, robot, o, coast_joints, duration);
     run.torque_off.insert(run.torque_off.end(), coasts.begin(), coasts.end());
     std::vector<plant::ServoLog> logs = {plant::record_open_loop(model, trajectory, run)};
     // Scored with the logs already in hand, as the fit will see them all (their information

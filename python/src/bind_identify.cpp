@@ -126,30 +126,27 @@ class DistinctLogs {
             std::vector<InputLog>& out) {
     size_t i = 0;
     for (const py::handle item : set) {
-      const bool object = py::isinstance<plant::ServoLog>(item);
-      if (object) {
-        for (const py::handle o : objects_) {
+      if (py::isinstance<plant::ServoLog>(item)) {
+        for (const py::object& o : objects_) {
           if (o.is(item))
             throw InputError(role, "", fmt::format("the same ServoLog is given twice: {}", why));
         }
-      }
-      InputLog log = input_log(item, role, i++, resample_s);
-      if (object) {
-        objects_.push_back(item);
-      } else {
+        objects_.push_back(py::reinterpret_borrow<py::object>(item));
+      } else {  // refused before it is read
+        const std::string path = py::str(py::module_::import("os").attr("fspath")(item));
         for (const InputPath& p : paths_) {
-          if (p.path == log.name)
-            throw InputError(role, "", fmt::format("'{}' is given twice: {}", log.name, why));
+          if (p.path == path)
+            throw InputError(role, "", fmt::format("'{}' is given twice: {}", path, why));
         }
-        paths_.push_back({role, log.name});
+        paths_.push_back({role, path});
       }
-      out.push_back(std::move(log));
+      out.push_back(input_log(item, role, i++, resample_s));
     }
   }
   void check_files() const { check_distinct_inputs(paths_); }
 
  private:
-  std::vector<py::handle> objects_;  // borrowed from the sequences read, alive while they are
+  std::vector<py::object> objects_;  // held: a sequence may make its items as they are asked
   std::vector<InputPath> paths_;
 };
 

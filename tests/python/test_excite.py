@@ -64,7 +64,8 @@ def test_a_raising_callback_stops_the_design():
 
 
 def test_coasts_are_the_command_lines(tmp_path, smc_bin):
-    # `coast=` is `--coast`: the same intervals as the ones `smc excite` prints for smc record.
+    # `coast=` is `--coast`: the same intervals as the ones `smc excite` prints for smc record
+    # (and ['auto'] coasts cool3's base yaw, the joint gravity never loads).
     import subprocess
     args = ["excite", "--robot", "cool3", "--duration", 12, "--base-frequency", 0.25,
             "--harmonics", 3, "--candidates", 1, "--coast", "base_yaw", "--coasts", 3,
@@ -73,12 +74,14 @@ def test_coasts_are_the_command_lines(tmp_path, smc_bin):
                          check=True).stdout
     printed = [a for a in out.split("--torque-off ")[1:]]
     d = smc.design_excitation(smc.load_robot("cool3"), duration_s=12.0, base_frequency_hz=0.25,
-                              harmonics=3, candidates=1, coast=["base_yaw"], coasts=3, coast_s=0.4)
+                              harmonics=3, candidates=1, coast=["auto"], coasts=3, coast_s=0.4)
     assert len(d.coasts) == 3
     assert [p.split()[0].rstrip("`") for p in printed] == [
         f"{a:g}:{b:g}:{j[0]}" for a, b, j in d.coasts]
     with pytest.raises(smc.InputError, match="coast"):
         smc.design_excitation(smc.load_robot("cool3"), coast=["wrist"], **OPTIONS)
+    with pytest.raises(smc.InputError, match="name the joints to coast"):
+        smc.design_excitation(smc.load_robot("planar2"), coast=["auto"], **OPTIONS)
 
 
 def test_worst_deviation_criterion_is_the_command_lines(tmp_path, smc_bin):

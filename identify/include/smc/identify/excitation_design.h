@@ -94,9 +94,9 @@ const char* criterion_name(ExcitationDesignOptions::Criterion c);  // "log-det",
 ExcitationDesignOptions::Criterion parse_criterion(const std::string& name);  // InputError
 
 // `names` (--coast) with "auto" replaced by the joints gravity never loads
-// (plant::gravity_free_joints: a base yaw, a yaw below it), in the arm's order, each once:
-// the joints that coast without the arm falling. smc::InputError naming `option` when "auto"
-// finds none.
+// (plant::gravity_free_joints: a base yaw, a yaw below it; in the arm's order), each joint
+// once (a name given twice coasts once): the joints that coast without the arm falling.
+// smc::InputError naming `option` when "auto" finds none.
 std::vector<std::string> resolve_coast_joints(const plant::RobotDescription& robot,
                                               const std::vector<std::string>& names,
                                               const std::string& option = "--coast");
