@@ -57,9 +57,7 @@ inline plant::ServoLog read_resampled_log(const std::string& path, double period
   const plant::ServoLog raw = identify::read_log(path);
   const std::string note = identify::describe_resampling(raw, period_s);
   if (!note.empty() && !quiet) {
-    const double mean_s = raw.time_s.size() < 2 ? 0.0
-                                                : (raw.time_s.back() - raw.time_s.front()) /
-                                                      static_cast<double>(raw.time_s.size() - 1);
+    const double mean_s = identify::mean_sample_period_s(raw);
     const std::string coarser =
         coarser_option != nullptr && mean_s > 1.01 * period_s
             ? fmt::format(

@@ -60,8 +60,7 @@ FitLog fit_log_common(const plant::ServoLog& log, const std::string& source,
   const plant::JointChannels& c = log.joints[j];
   FitLog f;
   f.name = source;
-  const double period =
-      (log.time_s.back() - log.time_s.front()) / static_cast<double>(log.size() - 1);
+  const double period = mean_sample_period_s(log);
   for (size_t k = 1; k < log.size(); ++k) {
     if (std::abs(log.time_s[k] - log.time_s[k - 1] - period) > 1e-3 * period + 1e-9) {
       throw InputError(source, "t", "irregular sample times: resample the log first");

@@ -247,6 +247,11 @@ ServoLog read_log(const std::string& path) {
   return read_log_csv(path);
 }
 
+double mean_sample_period_s(const ServoLog& log) {
+  if (log.time_s.size() < 2) return 0.0;
+  return (log.time_s.back() - log.time_s.front()) / static_cast<double>(log.time_s.size() - 1);
+}
+
 std::string describe_resampling(const ServoLog& in, double period_s) {
   if (in.time_s.size() < 2) return "";
   double lo = 1e300, hi = 0.0;
@@ -263,8 +268,7 @@ std::string describe_resampling(const ServoLog& in, double period_s) {
       "{} samples {:.1f}-{:.1f} ms apart (mean {:.1f} ms) resampled to {:.0f} every {:g} ms by "
       "linear "
       "interpolation",
-      in.time_s.size(), 1e3 * lo, 1e3 * hi, 1e3 * span / static_cast<double>(in.time_s.size() - 1),
-      out, 1e3 * period_s);
+      in.time_s.size(), 1e3 * lo, 1e3 * hi, 1e3 * mean_sample_period_s(in), out, 1e3 * period_s);
 }
 
 ServoLog resample(const ServoLog& in, double period_s, const std::string& source) {

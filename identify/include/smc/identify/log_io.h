@@ -37,6 +37,10 @@ inline constexpr double kMaxResampledSamples = 2e6;
 // recording are the usual causes).
 ServoLog resample(const ServoLog& log, double period_s, const std::string& source = "log");
 
+// The log's mean sample period [s]: its time span over its intervals (0 with fewer than two
+// samples).
+double mean_sample_period_s(const ServoLog& log);
+
 // What resample(log, period_s) does to this log, for a note to the user: "" when the log is
 // already sampled every period_s, else e.g. "1510 samples 0.1-9.6 ms apart (mean 4.0 ms)
 // resampled to 1201 every 5 ms by linear interpolation".
